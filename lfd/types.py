@@ -1,0 +1,350 @@
+"""lfd's data types: frozen dataclasses over float64 numpy arrays.
+
+Time runs along axis 0. A pose is ``(x, y, z, qx, qy, qz, qw)``: metres and a
+unit quaternion with the scalar LAST (the paper's, pybullet's and ROS's order).
+Shapes are checked on construction; a wrong one raises
+:class:`lfd.errors.DataError` naming the field, the expected and the received
+shape. Content checks (NaN, time order, quaternion norm) live in
+:mod:`lfd.validation`, because they need the recording's name to be useful.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from lfd.errors import DataError
+
+POSE_DIMS = ("x", "y", "z", "qx", "qy", "qz", "qw")
+ARMS = ("left", "right")
+
+
+def _array(owner: str, name: str, value: Any, shape: tuple[int | None, ...], dtype: Any = np.float64) -> np.ndarray:
+    """Return ``value`` as a read-only array of ``dtype``; check its shape (None = any)."""
+    arr = np.array(value, dtype=dtype, copy=True)
+    ok = arr.ndim == len(shape) and all(s is None or s == d for s, d in zip(shape, arr.shape))
+    if not ok:
+        want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
+        raise DataError(
+            f"{owner}.{name} has the wrong shape: expected {want}, received {arr.shape}. "
+            f"Pass an array of shape {want}."
+        )
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True)
+class ArmStream:
+    """What one arm's own sensors recorded during a demonstration.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Seconds, strictly increasing.
+    pose : ndarray, shape (n, 7)
+        End-effector pose ``(x, y, z, qx, qy, qz, qw)``.
+    gripper : ndarray of bool, shape (n,)
+        True while the gripper grips.
+    joints : ndarray, shape (n, n_joints), optional
+        Joint angles in radians.
+    """
+
+    t: np.ndarray
+    pose: np.ndarray
+    gripper: np.ndarray | None = None
+    joints: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        t = _array("ArmStream", "t", self.t, (None,))
+        n = t.shape[0]
+        object.__setattr__(self, "t", t)
+        object.__setattr__(self, "pose", _array("ArmStream", "pose", self.pose, (n, 7)))
+        grip = np.zeros(n, bool) if self.gripper is None else self.gripper
+        object.__setattr__(self, "gripper", _array("ArmStream", "gripper", grip, (n,), bool))
+        if self.joints is not None:
+            object.__setattr__(self, "joints", _array("ArmStream", "joints", self.joints, (n, None)))
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    @property
+    def has_gripper_events(self) -> bool:
+        """True when the gripper status changes at least once."""
+        return bool(np.any(self.gripper[1:] != self.gripper[:-1]))
+
+
+@dataclass(frozen=True)
+class ObjectObservation:
+    """One perceived object: a box with a pose and a size.
+
+    Attributes
+    ----------
+    name : str
+        The perception's name for it (``"A"``), or its label in a task (``"left_pick_1"``).
+    pose : ndarray, shape (7,)
+    size : ndarray, shape (3,)
+        Box dimensions in metres.
+    """
+
+    name: str
+    pose: np.ndarray
+    size: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "pose", _array(f"ObjectObservation({self.name!r})", "pose", self.pose, (7,)))
+        object.__setattr__(self, "size", _array(f"ObjectObservation({self.name!r})", "size", self.size, (3,)))
+
+
+@dataclass(frozen=True)
+class Recording:
+    """One demonstration session by one teacher.
+
+    Attributes
+    ----------
+    arms : dict of str to ArmStream
+        ``"left"`` and/or ``"right"``.
+    objects : tuple of ObjectObservation
+        The objects as perceived at the start of the recording.
+    teacher : str
+    name : str
+        Where it came from (file name, ``sim-teacher-3``); used in error messages.
+    meta : dict
+        JSON-serialisable extras (teacher style, mistakes, source).
+    """
+
+    arms: dict[str, ArmStream]
+    objects: tuple[ObjectObservation, ...] = ()
+    teacher: str = ""
+    name: str = ""
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not self.arms:
+            raise DataError(f"Recording {self.name!r} has no arm streams: expected at least one of {ARMS}, received none.")
+        object.__setattr__(self, "objects", tuple(self.objects))
+
+
+@dataclass(frozen=True)
+class Selection:
+    """The result of selecting and aligning demonstrations (paper eq. 1-2).
+
+    Attributes
+    ----------
+    distances : ndarray, shape (N, N, D)
+        Per-dimension DTW distances.
+    similarity : ndarray, shape (N,)
+        ``similarity[i] = sum_j distances[i, j, dims].sum()``.
+    reference : int
+    partners : tuple of int
+        The recordings aligned to the reference (the paper: the single most similar one).
+    path : ndarray of int, shape (P, 2)
+        Warping path between the reference and the first partner.
+    aligned : ndarray, shape (1 + len(partners), P, 7)
+        The reference and its partners on the common time base.
+    t : ndarray, shape (P,)
+        The common time base (seconds, from the reference's clock).
+    dims : tuple of int
+        The pose dimensions the distances were summed over.
+    """
+
+    distances: np.ndarray
+    similarity: np.ndarray
+    reference: int
+    partners: tuple[int, ...]
+    path: np.ndarray
+    aligned: np.ndarray
+    t: np.ndarray
+    dims: tuple[int, ...] = tuple(range(7))
+
+    def __post_init__(self) -> None:
+        d = _array("Selection", "distances", self.distances, (None, None, None))
+        n = d.shape[0]
+        object.__setattr__(self, "distances", d)
+        object.__setattr__(self, "similarity", _array("Selection", "similarity", self.similarity, (n,)))
+        object.__setattr__(self, "path", _array("Selection", "path", self.path, (None, 2), np.int64))
+        p = self.path.shape[0]
+        object.__setattr__(self, "aligned", _array("Selection", "aligned", self.aligned, (1 + len(self.partners), p, 7)))
+        object.__setattr__(self, "t", _array("Selection", "t", self.t, (p,)))
+        object.__setattr__(self, "partners", tuple(int(i) for i in self.partners))
+        object.__setattr__(self, "reference", int(self.reference))
+
+    @property
+    def selected(self) -> tuple[int, ...]:
+        """The reference followed by its partners."""
+        return (self.reference, *self.partners)
+
+
+@dataclass(frozen=True)
+class MixtureModel:
+    """A Gaussian mixture over ``[t, x, y, z, qx, qy, qz, qw]`` (paper eq. 3).
+
+    Attributes
+    ----------
+    priors : ndarray, shape (K,)
+    means : ndarray, shape (K, D)
+    covariances : ndarray, shape (K, D, D)
+    """
+
+    priors: np.ndarray
+    means: np.ndarray
+    covariances: np.ndarray
+
+    def __post_init__(self) -> None:
+        pri = _array("MixtureModel", "priors", self.priors, (None,))
+        k = pri.shape[0]
+        object.__setattr__(self, "priors", pri)
+        means = _array("MixtureModel", "means", self.means, (k, None))
+        dim = means.shape[1]
+        object.__setattr__(self, "means", means)
+        object.__setattr__(self, "covariances", _array("MixtureModel", "covariances", self.covariances, (k, dim, dim)))
+
+    @property
+    def n_components(self) -> int:
+        return int(self.priors.shape[0])
+
+
+@dataclass(frozen=True)
+class LearnedTrajectory:
+    """The GMR output (paper eq. 4).
+
+    Attributes
+    ----------
+    t : ndarray, shape (m,)
+    pose : ndarray, shape (m, 7)
+        Unit quaternions.
+    covariance : ndarray, shape (m, 7, 7)
+    """
+
+    t: np.ndarray
+    pose: np.ndarray
+    covariance: np.ndarray
+
+    def __post_init__(self) -> None:
+        t = _array("LearnedTrajectory", "t", self.t, (None,))
+        m = t.shape[0]
+        object.__setattr__(self, "t", t)
+        object.__setattr__(self, "pose", _array("LearnedTrajectory", "pose", self.pose, (m, 7)))
+        object.__setattr__(self, "covariance", _array("LearnedTrajectory", "covariance", self.covariance, (m, 7, 7)))
+
+
+@dataclass(frozen=True)
+class Action:
+    """One step of a task: ``kind`` in (grasp, carry, release, retreat, ...).
+
+    ``start`` and ``stop`` index the arm's learned trajectory (``stop`` exclusive).
+    """
+
+    kind: str
+    arm: str
+    object_id: str
+    start: int
+    stop: int
+
+
+@dataclass(frozen=True)
+class ArmModel:
+    """What was learned for one arm."""
+
+    model: MixtureModel
+    trajectory: LearnedTrajectory
+
+
+@dataclass(frozen=True)
+class Task:
+    """A learned task, as stored in the Task Robot Library.
+
+    Attributes
+    ----------
+    name : str
+    objects : tuple of ObjectObservation
+        Labelled objects (``left_pick_1``, ...). One perceived object may appear
+        under several labels (C is ``left_place_1`` and ``right_place_1``).
+    arms : dict of str to ArmModel
+    actions : tuple of Action
+        The ordered sequence over both arms.
+    provenance : dict
+        Recordings used and selected, the composed config, lfd's version.
+    version : int
+        Set by the library; 0 before it is stored.
+    """
+
+    name: str
+    objects: tuple[ObjectObservation, ...]
+    arms: dict[str, ArmModel]
+    actions: tuple[Action, ...]
+    provenance: dict[str, Any] = field(default_factory=dict)
+    version: int = 0
+
+
+@dataclass(frozen=True)
+class ArmResult:
+    """What the low-level learning produced for one arm.
+
+    Attributes
+    ----------
+    arm : str
+    recording_ids : tuple of int
+        Which recordings (indices in load order) had this arm; ``selection``'s
+        indices index this tuple.
+    selection : Selection
+    model : MixtureModel
+    trajectory : LearnedTrajectory
+    log_likelihood : float
+        Mean log-likelihood per training sample of the fitted GMM.
+    """
+
+    arm: str
+    recording_ids: tuple[int, ...]
+    selection: Selection
+    model: MixtureModel
+    trajectory: LearnedTrajectory
+    log_likelihood: float
+
+    def recording_of(self, selection_index: int) -> int:
+        """Index in load order of the recording at ``selection_index``."""
+        return self.recording_ids[selection_index]
+
+
+@dataclass(frozen=True)
+class Segmentation:
+    """High-level learning output: labelled objects and the ordered actions."""
+
+    objects: tuple[ObjectObservation, ...]
+    actions: tuple[Action, ...]
+    events: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ExecutionReport:
+    """What a preview or an execution did.
+
+    Attributes
+    ----------
+    success : bool
+        All checks passed.
+    checks : dict of str to bool
+        Each success check by name (``"A_on_C"``, ``"left_retreated"``, ...).
+    details : dict
+        JSON-serialisable measurements behind the checks.
+    frames : ndarray of uint8, shape (F, H, W, 3), optional
+        Rendered images for the animation (preview).
+    object_tracks : dict of str to ndarray, shape (F, 7)
+        Object poses per frame, for the run log.
+    arm_tracks : dict of str to ndarray, shape (F, 7)
+        End-effector poses per frame.
+    frame_times : ndarray, shape (F,)
+    """
+
+    success: bool
+    checks: dict[str, bool]
+    details: dict[str, Any] = field(default_factory=dict)
+    frames: np.ndarray | None = None
+    object_tracks: dict[str, np.ndarray] = field(default_factory=dict)
+    arm_tracks: dict[str, np.ndarray] = field(default_factory=dict)
+    frame_times: np.ndarray | None = None
+
+    @property
+    def failed(self) -> list[str]:
+        return [name for name, ok in self.checks.items() if not ok]

@@ -1,0 +1,8 @@
+"""lfd built-in plugin `lfd_compute` (placeholder: registers nothing yet)."""
+
+from lfd import hookimpl
+
+
+@hookimpl
+def lfd_register(registry):
+    """Register this plugin's stage implementations."""
