@@ -1,0 +1,98 @@
+"""The paper's automatic selection of the most similar demonstrations (eq. 1-2).
+
+``similarity(i) = sum_j DTW7D(i, j)`` with ``DTW7D(i, j) = sum_d DTW_d(i, j)``;
+the reference is ``argmin similarity``; its partner is
+``argmin_{j != r} DTW7D(r, j)``. The pair is then aligned with the
+multi-dimensional DTW path and put on a common time base.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from lfd.errors import DataError
+from lfd.params import Options
+from lfd.stages import DTW, Selector
+from lfd.types import Selection
+
+DIMENSIONS = {"all": (0, 1, 2, 3, 4, 5, 6), "position": (0, 1, 2)}
+
+
+def similarity_vector(distances: np.ndarray, dims: Sequence[int]) -> np.ndarray:
+    """Eq. 1-2: row sums of the summed per-dimension distances.
+
+    Works on any block of rows ``(R, N, D)`` as well as on the full matrix, so
+    a distributed computation can reduce each block as soon as it is done.
+
+    Returns
+    -------
+    ndarray, shape (R,)
+    """
+    return distances[:, :, list(dims)].sum(axis=2).sum(axis=1)
+
+
+def align_on_path(a: np.ndarray, b: np.ndarray, path: np.ndarray, t_a: np.ndarray, t_b: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Warp two series along a DTW path onto a common, uniform time base.
+
+    The common clock runs from 0 to the mean of the two durations in ``P`` equal
+    steps, so the learned trajectory lasts as long as a typical demonstration.
+
+    Returns
+    -------
+    aligned : ndarray, shape (2, P, D)
+    t : ndarray, shape (P,)
+    """
+    aligned = np.stack([a[path[:, 0]], b[path[:, 1]]])
+    duration = 0.5 * ((t_a[-1] - t_a[0]) + (t_b[-1] - t_b[0]))
+    return aligned, np.linspace(0.0, duration, len(path))
+
+
+class PaperSelector(Selector):
+    """Select the reference demonstration and its most similar partner.
+
+    Parameters
+    ----------
+    dims : {"all", "position"}
+        ``"all"`` sums the seven pose dimensions (the paper's extension);
+        ``"position"`` sums only x, y, z (the original method it extends), so
+        the two can be compared.
+    """
+
+    _parameter_constraints = {"dims": [Options(tuple(DIMENSIONS))]}
+
+    def __init__(self, dims: str = "all") -> None:
+        self.dims = dims
+
+    def select(self, series: Sequence[np.ndarray], times: Sequence[np.ndarray],
+               distances: np.ndarray, dtw: DTW) -> Selection:
+        """Eq. 1-2 on ``distances`` (N, N, 7), then align the pair with ``dtw.path``.
+
+        Parameters
+        ----------
+        series : list of ndarray, shape (n_i, 7)
+            Poses, quaternions already sign-continuous and in one hemisphere.
+        times : list of ndarray, shape (n_i,)
+        distances : ndarray, shape (N, N, 7)
+        dtw : DTW
+        """
+        n = len(series)
+        if n < 2 or distances.shape[:2] != (n, n):
+            raise DataError(
+                f"PaperSelector needs at least two series and an (N, N, 7) distance matrix for them: "
+                f"received {n} series and distances of shape {distances.shape}. "
+                "Record at least two demonstrations of the arm."
+            )
+        dims = DIMENSIONS[self.dims]
+        similarity = similarity_vector(distances, dims)
+        reference = int(np.argmin(similarity))
+        to_reference = distances[reference][:, list(dims)].sum(axis=1)
+        to_reference[reference] = np.inf
+        partner = int(np.argmin(to_reference))
+        a, b = series[reference], series[partner]
+        path = dtw.path(a[:, list(dims)], b[:, list(dims)])
+        aligned, t = align_on_path(a, b, path, times[reference], times[partner])
+        return Selection(distances=distances, similarity=similarity, reference=reference,
+                         partners=(partner,), path=path, aligned=aligned, t=t, dims=dims)
