@@ -1,0 +1,3 @@
+name: local
+block_size: 64
+n_jobs: 1
