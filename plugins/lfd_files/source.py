@@ -1,0 +1,141 @@
+"""``source=files``: demonstrations recorded elsewhere, read from files on disk.
+
+.. code-block:: python
+
+    src = lfd.create("source", "files", path="/data/robottasks9/pouring.npy")
+    recordings = src.load()       # 9 recordings "pouring.npy#0" ... "pouring.npy#8"
+
+Everything is converted at the border to lfd's convention: metres, seconds,
+scalar-last unit quaternions, sign-continuous within a recording. The layouts
+and how they are detected are described in :mod:`lfd_files.readers`, the column
+names in :mod:`lfd_files.tables`, the CSV rules in :mod:`lfd_files.csvfile`.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any, ClassVar
+
+from lfd.errors import DataError
+from lfd.params import Interval, Options
+from lfd.stages import Source
+from lfd.types import ARMS, Recording
+from lfd.validation import check_recordings
+from lfd_files.readers import EXTENSIONS, FORMATS, LAYOUTS, read_file
+from lfd_files.tables import UNIT_SCALE, Table, relabel_quaternion, to_streams
+
+
+class FilesSource(Source):
+    """Recordings read from a file or a folder of files.
+
+    Parameters
+    ----------
+    path : str
+        A file, or a folder whose files matching ``pattern`` are read in name order.
+        In a folder only files with a data extension (``.csv``, ``.tsv``, ``.npy``,
+        ``.npz``, ``.mat``; for an explicit ``format``, its own) are read: READMEs and
+        licences next to the data are skipped.
+    format : str, default "auto"
+        ``"auto"`` (by extension, then content; see :mod:`lfd_files.readers`),
+        ``"robottasks9"``, ``"baxter_valve"``, ``"tud_franka"``, ``"csv"`` or ``"npy"``
+        (generic ``(n, C)`` / ``(N, n, C)`` arrays in ``.npy`` or ``.npz``).
+    quaternion : str, default "auto"
+        Order of the four quaternion columns as they appear in the file: ``"xyzw"``
+        or ``"wxyz"``. ``"auto"`` trusts the names (the CSV header, ``columns``, or the
+        layout's documented order: w-first for robottasks9, baxter_valve, tud_franka;
+        x-first for csv and npy).
+    columns : list of str, optional
+        Column names in file order, overriding the layout's order or the CSV header
+        (names as in :mod:`lfd_files.tables`: ``t, x, y, z, qx, qy, qz, qw, gripper,
+        gripper_width, joint_<k>``, ``_<skipped>``).
+    units : str, default "auto"
+        Position units of the file: ``"m"``, ``"cm"``, ``"mm"``; ``"auto"`` is the layout's
+        (centimetres for robottasks9, metres otherwise).
+    rate_hz : float or "auto", default "auto"
+        Sampling rate of files without a time column; ``"auto"`` is the layout's
+        documented rate (robottasks9 60 Hz, tud_franka 10 Hz, csv and npy 100 Hz).
+        Files with a ``t`` column keep their own clock.
+    arm : str, default "left"
+        The arm a single-arm file is loaded as. A CSV ``arm`` column overrides it.
+    pattern : str, default "*"
+        Glob inside a folder (``"*.csv"``, ``"**/*.npy"`` to recurse).
+    gripper_threshold : float, default 0.05
+        Metres: a ``gripper_width`` below it is gripping (tud_franka opens at 0.082 m and
+        grips an object at about 0.030 m).
+    """
+
+    live: ClassVar[bool] = False
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
+        "path": [str, os.PathLike],
+        "format": [Options(FORMATS)],
+        "quaternion": [Options(("auto", "xyzw", "wxyz"))],
+        "columns": [None, list],
+        "units": [Options(("auto", *UNIT_SCALE))],
+        "rate_hz": [Interval(float, 0, None, closed="neither"), "auto"],
+        "arm": [Options(ARMS)],
+        "pattern": [str],
+        "gripper_threshold": [Interval(float, 0, None, closed="neither")],
+    }
+
+    def __init__(self, path: str, format: str = "auto", quaternion: str = "auto", columns: list[str] | None = None,
+                 units: str = "auto", rate_hz: float | str = "auto", arm: str = "left", pattern: str = "*",
+                 gripper_threshold: float = 0.05) -> None:
+        self.path = path
+        self.format = format
+        self.quaternion = quaternion
+        self.columns = columns
+        self.units = units
+        self.rate_hz = rate_hz
+        self.arm = arm
+        self.pattern = pattern
+        self.gripper_threshold = gripper_threshold
+
+    def load(self, *, seed: int = 0, start: int = 0) -> list[Recording]:
+        """Read, convert and check every recording.
+
+        ``seed`` and ``start`` are ignored: files are read as they are.
+
+        Returns
+        -------
+        list of Recording
+            In file-name order, then in-file order. ``meta`` holds ``source``, ``file``,
+            ``format`` (the layout used) and ``index`` (position inside the file).
+        """
+        self.validate_params()
+        recordings = [self._recording(table) for path in self.files() for table in read_file(path, self.format, self.columns)]
+        check_recordings(recordings)
+        return recordings
+
+    def files(self) -> list[Path]:
+        """The files :meth:`load` reads, in order."""
+        path = Path(os.path.expanduser(str(self.path)))
+        if path.is_file():
+            return [path]
+        if not path.exists():
+            raise DataError(
+                f"source.path {str(path)!r} does not exist: expected a data file or a folder of them, received a "
+                "missing path. Check the spelling, or pass an absolute path (source.path=/data/demos)."
+            )
+        extensions = EXTENSIONS if self.format == "auto" else LAYOUTS[self.format].extensions
+        matched = sorted(p for p in path.glob(self.pattern) if p.is_file() and not p.name.startswith("."))
+        files = [p for p in matched if p.suffix.lower() in extensions]
+        if not files:
+            skipped = [p.name for p in matched][:5]
+            raise DataError(
+                f"Folder {str(path)!r} holds no recordings: expected files matching {self.pattern!r} ending in "
+                f"{list(extensions)}, received none (other files: {skipped}). Point source.path at the data "
+                "folder, or set source.pattern / source.format."
+            )
+        return files
+
+    def _recording(self, table: Table) -> Recording:
+        layout = LAYOUTS[table.format]
+        units = layout.units if self.units == "auto" else self.units
+        rate = layout.rate_hz if self.rate_hz == "auto" else float(self.rate_hz)
+        streams = to_streams(
+            table, relabel_quaternion(table.columns, self.quaternion), scale=UNIT_SCALE[units], rate_hz=rate,
+            default_arm=self.arm, gripper_threshold=float(self.gripper_threshold),
+        )
+        meta = {"source": "files", "file": table.file, "format": table.format, "index": table.index}
+        return Recording(arms=streams, name=table.name, meta=meta)
