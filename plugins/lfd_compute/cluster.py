@@ -87,7 +87,7 @@ class DaskCompute(Compute):
                 (r0, r1, c0, c1)
                 for r0, r1, c0, c1 in blocks
             }
-            for done, future in enumerate(distributed.as_completed(futures), 1):
+            for done, future in enumerate(distributed.as_completed(futures, loop=client.loop), 1):
                 place_block(out, futures[future], future.result(), dtw)
                 future.release()  # the worker may drop the block now
                 if progress is not None:
@@ -97,8 +97,9 @@ class DaskCompute(Compute):
     @contextmanager
     def _client(self, distributed: ModuleType) -> Iterator[Any]:
         if not self.address:
+            # dashboard_address=":0": a free port, so that two clusters never fight over 8787
             with distributed.LocalCluster(n_workers=self.n_workers, threads_per_worker=self.threads_per_worker,
-                                          processes=self.processes, dashboard_address=None,
+                                          processes=self.processes, dashboard_address=":0",
                                           silence_logs=logging.ERROR) as cluster, \
                     distributed.Client(cluster, set_as_default=False) as client:
                 yield client
