@@ -1,0 +1,394 @@
+"""The simulated dual-arm work cell in pybullet (DIRECT by default, GUI on request).
+
+A fixed torso with two arms (UR10 by default, see :mod:`lfd_pybullet.robots`)
+faces a table with the boxes of :class:`~lfd_pybullet.layout.WorldLayout`. Each
+arm carries a vacuum gripper; when switched on with the suction face on (or
+within :data:`GRASP_DISTANCE_M` of) a box face, the box is held by a fixed
+constraint; switched off, the box is released and falls under physics.
+The arms are physically stepped: a pose target goes through inverse kinematics
+(``calculateInverseKinematics``) to joint position motors, and what the robot
+"senses" is its forward kinematics (``getLinkState``) and its joint encoders.
+
+Typical use (the executor, the sim source)::
+
+    world = World(robot="ur10")                  # builds everything once
+    world.reset()                                # boxes at rest, arms at home
+    for pose in trajectory:                      # (7,) tool-tip poses
+        world.move_ee("left", pose, steps=2)     # IK + 2 physics steps
+    world.set_gripper("left", True)              # -> True when it holds a box
+    poses = world.object_poses()                 # {"A": (7,), ...}
+    image = world.render(320, 240)               # (240, 320, 3) uint8
+    world.close()
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pybullet
+from pybullet_utils.bullet_client import BulletClient
+
+from lfd.errors import StageUnavailableError
+from lfd.quaternion import conjugate, from_axis_angle, rotate
+from lfd.types import ObjectObservation
+from lfd_pybullet.layout import (DEFAULT_OBJECTS, TOOL_DOWN, BoxSpec, WorldLayout, goal_poses,
+                                 layout_from_params, task_checks)
+from lfd_pybullet.robots import ROBOTS, RobotModel, robot_model
+
+__all__ = ["World", "WorldLayout", "BoxSpec", "DEFAULT_OBJECTS", "TOOL_DOWN", "ARMS", "GRASP_DISTANCE_M",
+           "layout_from_params", "goal_poses", "task_checks", "display_available", "ROBOTS"]
+
+ARMS = ("left", "right")
+#: The vacuum holds a box when its suction face is at most this far from a box face.
+GRASP_DISTANCE_M = 0.006
+_FOOTPRINT_MARGIN_M = 0.005
+_HOLD_FORCE_N = 400.0
+_COLORS = {"A": (0.85, 0.25, 0.2, 1), "B": (0.2, 0.45, 0.85, 1), "C": (0.95, 0.75, 0.2, 1)}
+
+
+def display_available() -> bool:
+    """True when a GUI window can open (always on macOS / Windows; X11 or Wayland on Linux)."""
+    if not sys.platform.startswith("linux"):
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+class World:
+    """The simulated cell. Build once (URDF loading is the slow part), :meth:`reset` between runs.
+
+    Parameters
+    ----------
+    layout : WorldLayout, optional
+        Table, torso, mounts, home poses and boxes; default :func:`layout_from_params` ().
+    robot : {"ur10", "ur5", "kuka_iiwa"}
+        Arm model of both arms.
+    gui : bool
+        Open the pybullet GUI (needs a display) and run in real time; else DIRECT (headless).
+    timestep : float
+        Physics step in seconds (default 1/250 s: two steps per 125 Hz controller tick).
+
+    Attributes
+    ----------
+    layout : WorldLayout
+    robot : RobotModel
+        The model actually loaded (``kuka_iiwa`` if ``ur10`` fell back).
+    n_joints : int
+    time : float
+        Simulated seconds since the last :meth:`reset`.
+    """
+
+    def __init__(self, layout: WorldLayout | None = None, robot: str = "ur10", gui: bool = False,
+                 timestep: float = 1.0 / 250.0) -> None:
+        if gui and not display_available():
+            raise StageUnavailableError(
+                "The pybullet GUI was requested (gui=true) but no display is available: expected the "
+                "DISPLAY or WAYLAND_DISPLAY environment variable, received neither. Run headless with "
+                "gui=false (DIRECT mode), or start a display server (e.g. 'xvfb-run python -m lfd ...')."
+            )
+        self.layout = layout if layout is not None else layout_from_params()
+        self.robot: RobotModel = robot_model(robot)
+        self.gui = bool(gui)
+        self.timestep = float(timestep)
+        self.time = 0.0
+        self._client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        self._tmp = tempfile.TemporaryDirectory(prefix="lfd_pybullet_")
+        self._arms: dict[str, int] = {}
+        self._joints: dict[str, list[int]] = {}
+        self._tip: dict[str, int] = {}
+        self._cup: dict[str, int] = {}
+        self._home_q: dict[str, np.ndarray] = {}
+        self._on = dict.fromkeys(ARMS, False)
+        self._held: dict[str, str | None] = dict.fromkeys(ARMS)
+        self._constraint: dict[str, int | None] = dict.fromkeys(ARMS)
+        self._boxes: dict[str, int] = {}
+        self._saved_boxes: dict[str, int] = {}
+        self._sizes: dict[str, np.ndarray] = {}
+        self._wall = time.perf_counter()
+        self._build()
+
+    # ---- building -----------------------------------------------------------------
+    def _build(self) -> None:
+        p = self._client
+        if self.gui:
+            p.configureDebugVisualizer(pybullet.COV_ENABLE_GUI, 0)
+        p.setGravity(0, 0, -9.81)
+        p.setPhysicsEngineParameter(fixedTimeStep=self.timestep, numSolverIterations=50)
+        lay = self.layout
+        self._static_box((0, 0, -0.05), (10, 10, 0.1), (0.6, 0.6, 0.6, 1))  # floor
+        table_half = (*lay.table_size / 2.0, lay.table_height / 2.0)
+        self._table = self._static_box((*lay.table_center, lay.table_height / 2.0), np.multiply(table_half, 2),
+                                       (0.55, 0.4, 0.25, 1))
+        self._static_box((0, 0, lay.torso_size[2] / 2.0), lay.torso_size, (0.3, 0.3, 0.35, 1))  # torso
+        urdf = Path(self._tmp.name) / f"{self.robot.name}_vacuum.urdf"
+        urdf.write_text(self.robot.urdf_text)
+        base_q = from_axis_angle([0, 0, 1], self.robot.base_yaw)
+        for arm in ARMS:
+            body = p.loadURDF(str(urdf), lay.arm_mounts[arm].tolist(), base_q.tolist(), useFixedBase=True)
+            self._arms[arm] = body
+            info = [p.getJointInfo(body, j) for j in range(p.getNumJoints(body))]
+            self._joints[arm] = [i[0] for i in info if i[2] != pybullet.JOINT_FIXED]
+            self._tip[arm] = next(i[0] for i in info if i[12].decode() == self.robot.tip_link)
+            self._cup[arm] = next(i[0] for i in info if i[12].decode() == "vacuum_gripper")
+            self._limits = np.array([[i[8], i[9]] for i in info if i[2] != pybullet.JOINT_FIXED])
+            self._forces = [max(float(i[10]), 50.0) for i in info if i[2] != pybullet.JOINT_FIXED]
+            self._home_q[arm] = self._solve_home(arm)
+        self.n_joints = len(self._joints["left"])
+        self._place_boxes(lay.observations(), rest_on_table=True)
+        self._initial_state: int | None = None
+        self.reset()
+
+    def _static_box(self, center: Sequence[float], size: Sequence[float], rgba: Sequence[float]) -> int:
+        p = self._client
+        half = [s / 2.0 for s in size]
+        col = p.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
+        vis = p.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=list(rgba))
+        return p.createMultiBody(0.0, col, vis, list(center))
+
+    def _solve_home(self, arm: str) -> np.ndarray:
+        """Joint angles of the home pose, by IK from the model's seed (same branch every run)."""
+        p, body = self._client, self._arms[arm]
+        q = np.array(self.robot.seed_joints, float)
+        for _ in range(60):
+            for j, a in zip(self._joints[arm], q):
+                p.resetJointState(body, j, a)
+            q = np.array(self._ik(arm, self.layout.home[arm]))
+        return q
+
+    def _box_mass(self, name: str, size: np.ndarray) -> float:
+        for spec in self.layout.objects:
+            if spec.name == name:
+                return spec.mass
+        return float(np.prod(size) * 500.0)  # unknown box: light wood
+
+    def _place_boxes(self, objects: Sequence[ObjectObservation], rest_on_table: bool) -> None:
+        p = self._client
+        wanted = {o.name for o in objects}
+        for name in [n for n in self._boxes if n not in wanted]:
+            p.removeBody(self._boxes.pop(name))
+            self._sizes.pop(name)
+        for obj in objects:
+            size = np.asarray(obj.size, float)
+            pos, q = np.array(obj.pose[:3], float), np.array(obj.pose[3:], float)
+            if rest_on_table:  # keep x, y and yaw; stand flat on the table top
+                x_axis = rotate(q, [1.0, 0.0, 0.0])
+                q = from_axis_angle([0, 0, 1], np.arctan2(x_axis[1], x_axis[0]))
+                pos[2] = self.layout.table_height + size[2] / 2.0
+            if obj.name in self._boxes and not np.allclose(self._sizes[obj.name], size, atol=1e-6):
+                p.removeBody(self._boxes.pop(obj.name))
+            if obj.name not in self._boxes:
+                half = (size / 2.0).tolist()
+                col = p.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
+                vis = p.createVisualShape(pybullet.GEOM_BOX, halfExtents=half,
+                                          rgbaColor=list(_COLORS.get(obj.name, (0.5, 0.7, 0.4, 1))))
+                body = p.createMultiBody(self._box_mass(obj.name, size), col, vis, pos.tolist(), q.tolist())
+                p.changeDynamics(body, -1, lateralFriction=0.8, spinningFriction=0.001, restitution=0.0)
+                self._boxes[obj.name], self._sizes[obj.name] = body, size
+            p.resetBasePositionAndOrientation(self._boxes[obj.name], pos.tolist(), q.tolist())
+            p.resetBaseVelocity(self._boxes[obj.name], [0, 0, 0], [0, 0, 0])
+
+    # ---- the run ------------------------------------------------------------------
+    def reset(self, objects: Sequence[ObjectObservation] | None = None, rest_on_table: bool = True,
+              settle_s: float = 0.1) -> None:
+        """Start a new run: grippers off, arms at home, boxes at rest.
+
+        Parameters
+        ----------
+        objects : sequence of ObjectObservation, optional
+            The boxes to place (created, resized or removed to match). None restores the
+            layout's boxes from a saved state, bit-for-bit the same every time.
+        rest_on_table : bool
+            Stand each given box flat on the table top, keeping its x, y and yaw (a
+            perceived pose with camera noise would otherwise float or sink).
+        settle_s : float
+            Simulated seconds to let the boxes settle (not counted in :attr:`time`).
+        """
+        p = self._client
+        for arm in ARMS:
+            self._release(arm)
+            self._on[arm] = False
+        restore = objects is None and self._initial_state is not None and self._saved_boxes == self._boxes
+        if restore:
+            p.restoreState(self._initial_state)
+        else:
+            self._place_boxes(self.layout.observations() if objects is None else objects, rest_on_table)
+            for arm in ARMS:
+                for j, a in zip(self._joints[arm], self._home_q[arm]):
+                    p.resetJointState(self._arms[arm], j, a)
+            for arm in ARMS:
+                self.set_joint_targets(arm, self._home_q[arm])
+            for _ in range(int(round(settle_s / self.timestep))):
+                p.stepSimulation()
+            if objects is None:  # the layout's start state, restored bit-for-bit from now on
+                self._initial_state, self._saved_boxes = p.saveState(), dict(self._boxes)
+        for arm in ARMS:
+            self.set_joint_targets(arm, self._home_q[arm])
+        self.time = 0.0
+        self._wall = time.perf_counter()
+
+    def home_pose(self, arm: str) -> np.ndarray:
+        """Home / retreat pose (7,) of ``arm``'s tool tip (tool pointing down)."""
+        return np.array(self.layout.home[arm], float)
+
+    def _ik(self, arm: str, pose: np.ndarray) -> list[float]:
+        return self._client.calculateInverseKinematics(
+            self._arms[arm], self._tip[arm], list(pose[:3]), list(pose[3:7]),
+            maxNumIterations=30, residualThreshold=1e-5)
+
+    def set_joint_targets(self, arm: str, q: Sequence[float]) -> None:
+        """Command the joint position motors of ``arm`` (radians, (n_joints,))."""
+        self._client.setJointMotorControlArray(
+            self._arms[arm], self._joints[arm], pybullet.POSITION_CONTROL, targetPositions=list(q),
+            forces=self._forces, positionGains=[0.3] * self.n_joints)
+
+    def set_ee_target(self, arm: str, pose: Sequence[float]) -> np.ndarray:
+        """Inverse kinematics of a tip pose (7,), clipped to the joint limits, sent to the motors.
+
+        Returns the commanded joint angles (n_joints,). Call :meth:`step` to move.
+        """
+        q = np.clip(self._ik(arm, np.asarray(pose, float)), self._limits[:, 0], self._limits[:, 1])
+        self.set_joint_targets(arm, q)
+        return q
+
+    def move_ee(self, arm: str, pose: Sequence[float], steps: int = 1) -> np.ndarray:
+        """Drive ``arm``'s tool tip towards ``pose`` (7,) for ``steps`` physics steps; return its pose (7,)."""
+        self.set_ee_target(arm, pose)
+        self.step(steps)
+        return self.ee_pose(arm)
+
+    def step(self, n: int = 1) -> None:
+        """Advance the physics by ``n`` steps (real time in GUI mode); an armed vacuum seals on contact."""
+        p = self._client
+        for _ in range(n):
+            p.stepSimulation()
+        self.time += n * self.timestep
+        for arm in ARMS:
+            if self._on[arm] and self._held[arm] is None:
+                self._attach(arm)
+        if self.gui:  # pace the window like the real robot
+            ahead = self.time - (time.perf_counter() - self._wall)
+            if ahead > 0:
+                time.sleep(ahead)
+
+    # ---- sensors ------------------------------------------------------------------
+    def ee_pose(self, arm: str) -> np.ndarray:
+        """Tool-tip pose (7,) from forward kinematics of the measured joint angles."""
+        state = self._client.getLinkState(self._arms[arm], self._tip[arm], computeForwardKinematics=1)
+        return np.array([*state[4], *state[5]])
+
+    def joints(self, arm: str) -> np.ndarray:
+        """Measured joint angles (n_joints,), radians."""
+        return np.array([s[0] for s in self._client.getJointStates(self._arms[arm], self._joints[arm])])
+
+    def object_poses(self) -> dict[str, np.ndarray]:
+        """Current pose (7,) of every box, by name."""
+        get = self._client.getBasePositionAndOrientation
+        return {name: np.array([*pos, *q]) for name, (pos, q) in
+                ((n, get(b)) for n, b in self._boxes.items())}
+
+    def objects(self) -> tuple[ObjectObservation, ...]:
+        """The true boxes (pose and size) as :class:`ObjectObservation`."""
+        poses = self.object_poses()
+        return tuple(ObjectObservation(n, poses[n], self._sizes[n]) for n in self._boxes)
+
+    def checks(self) -> tuple[dict[str, bool], dict[str, float]]:
+        """The assembly's success checks on the current box poses (see :func:`task_checks`)."""
+        return task_checks(self.layout, self.object_poses())
+
+    # ---- vacuum grippers ----------------------------------------------------------
+    def gripper(self, arm: str) -> bool:
+        """True while ``arm``'s vacuum is switched on."""
+        return self._on[arm]
+
+    def held(self, arm: str) -> str | None:
+        """Name of the box ``arm`` holds, or None."""
+        return self._held[arm]
+
+    def set_gripper(self, arm: str, on: bool) -> bool:
+        """Switch ``arm``'s vacuum on or off; return True when it now holds a box.
+
+        Switched on away from any box, the vacuum stays armed and seals as soon as its
+        suction face comes within :data:`GRASP_DISTANCE_M` of a box face.
+        """
+        self._on[arm] = bool(on)
+        if not on:
+            self._release(arm)
+            return False
+        return self._held[arm] is not None or self._attach(arm)
+
+    def _box_under_tip(self, arm: str) -> str | None:
+        tip = self.ee_pose(arm)
+        approach = rotate(tip[3:], [0.0, 0.0, 1.0])  # the suction face looks along tool z
+        for name, pose in self.object_poses().items():
+            if name in self._held.values():
+                continue
+            local = rotate(conjugate(pose[3:]), tip[:3] - pose[:3])
+            direction = rotate(conjugate(pose[3:]), approach)
+            axis = int(np.argmax(np.abs(direction)))
+            half = self._sizes[name] / 2.0
+            gap = -np.sign(direction[axis]) * local[axis] - half[axis]  # tip height over that face
+            others = [i for i in range(3) if i != axis]
+            if -0.01 <= gap <= GRASP_DISTANCE_M and np.all(np.abs(local[others]) <= half[others] + _FOOTPRINT_MARGIN_M):
+                return name
+        return None
+
+    def _attach(self, arm: str) -> bool:
+        name = self._box_under_tip(arm)
+        if name is None:
+            return False
+        p, body, tip, box = self._client, self._arms[arm], self._tip[arm], self._boxes[name]
+        state = p.getLinkState(body, tip, computeForwardKinematics=1)
+        box_pos, box_q = p.getBasePositionAndOrientation(box)
+        inv_pos, inv_q = p.invertTransform(state[4], state[5])
+        rel_pos, rel_q = p.multiplyTransforms(inv_pos, inv_q, box_pos, box_q)
+        cid = p.createConstraint(body, tip, box, -1, pybullet.JOINT_FIXED, [0, 0, 0], rel_pos, [0, 0, 0],
+                                 rel_q, [0, 0, 0, 1])
+        p.changeConstraint(cid, maxForce=_HOLD_FORCE_N)
+        p.setCollisionFilterPair(body, box, self._cup[arm], -1, 0)  # the sealed cup does not push its box
+        self._constraint[arm], self._held[arm] = cid, name
+        return True
+
+    def _release(self, arm: str) -> None:
+        cid, name = self._constraint[arm], self._held[arm]
+        if cid is not None:
+            self._client.removeConstraint(cid)
+            if name in self._boxes:
+                self._client.setCollisionFilterPair(self._arms[arm], self._boxes[name], self._cup[arm], -1, 1)
+        self._constraint[arm], self._held[arm] = None, None
+
+    # ---- pictures and shutdown ----------------------------------------------------
+    def render(self, width: int = 320, height: int = 240, eye: Sequence[float] = (2.0, -1.2, 1.9),
+               target: Sequence[float] = (0.55, 0.0, 0.95), fov_deg: float = 50.0) -> np.ndarray:
+        """Picture of the cell (TinyRenderer, works headless): ndarray (height, width, 3) uint8."""
+        p = self._client
+        view = p.computeViewMatrix(list(eye), list(target), [0, 0, 1])
+        proj = p.computeProjectionMatrixFOV(fov_deg, width / height, 0.05, 10.0)
+        _, _, rgba, _, _ = p.getCameraImage(width, height, view, proj, renderer=pybullet.ER_TINY_RENDERER)
+        return np.asarray(rgba, np.uint8).reshape(height, width, 4)[..., :3].copy()
+
+    def close(self) -> None:
+        """Disconnect from pybullet and delete the generated URDF. Safe to call twice."""
+        if getattr(self, "_client", None) is not None:
+            try:
+                self._client.disconnect()
+            except pybullet.error:
+                pass
+            self._client = None
+            self._tmp.cleanup()
+
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:
+            pass
