@@ -1,0 +1,267 @@
+"""The run log: one MCAP file of what every stage received and produced, viewable in Foxglove.
+
+:class:`RunLog` is a pluggy observer (``lfd_stage_start`` / ``_end`` / ``_error``).
+Register it with the plugin manager for a run, then :meth:`RunLog.close` it (or use
+``with RunLog(path) as log:``).
+
+Timeline convention
+-------------------
+The log's clock starts at the wall-clock second the log was opened and runs on
+a *cursor*, not on the wall clock, so that Foxglove can scrub through every
+trajectory at its own speed:
+
+- events (``foxglove.Log`` on ``/lfd/log``) and results without a time axis
+  (matrices, the selection, the GMM, the scene, the match, the decision) are
+  stamped at the cursor;
+- time series (each recording, the aligned demonstrations, the GMR trajectory,
+  the preview and execution frames) start at the cursor and keep their own
+  relative times (``t - t[0]``); the cursor then moves past the series plus a
+  one-second gap, so that series never overlap. Recordings follow one another;
+  the aligned reference and partners share one window (they are aligned).
+
+Channels (``<i>`` = index in load order, ``<arm>`` = left/right)
+----------------------------------------------------------------
+``/recordings/<i>/<arm>/{ee_pose,path,gripper}``, ``/recordings/<i>/{objects,info}`` (stage ``load``;
+``/acquire/recordings/...`` and ``/acquire`` for ``acquire``), ``/<arm>/distances``, ``/<arm>/selection``,
+``/<arm>/aligned/<role>/{path,ee_pose}``, ``/<arm>/aligned``, ``/<arm>/gmm``, ``/<arm>/gmm/ellipsoids``
+(2-sigma ellipsoids of the position part), ``/<arm>/gmr/{path,ee_pose,covariance}``, ``/<arm>/gmr``,
+``/segmentation``, ``/segmentation/objects``, ``/library``, ``/scene``, ``/scene/objects``, ``/match``,
+``/<preview|execute>/{scene,report}``, ``/<preview|execute>/<arm>/{ee_pose,path}``, ``/confirm``,
+and ``/<stage>`` (scalar outputs) for a stage this module does not know.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from lfd import mcapio
+from lfd.errors import LfdError
+from lfd.hookspecs import hookimpl
+from lfd.types import POSE_DIMS, ObjectObservation, Recording
+
+GAP_S = 1.0
+N_STD = 2.0  # ellipsoids and tubes show +-2 standard deviations
+DEFAULT_SIZE = (0.05, 0.05, 0.05)
+_ARM_COLOR = {"left": mcapio.color(0.2, 0.5, 1.0), "right": mcapio.color(1.0, 0.3, 0.3)}
+_OBJECT_COLOR = mcapio.color(0.9, 0.6, 0.1, 0.8)
+_WHITE = mcapio.color(1, 1, 1)
+
+
+def _color(arm: str, alpha: float = 1.0) -> dict[str, float]:
+    return {**_ARM_COLOR.get(arm, mcapio.color(0.6, 0.6, 0.6)), "a": alpha}
+
+
+def _scalars(values: dict[str, Any]) -> dict[str, Any]:
+    return {k: mcapio.jsonable(v) for k, v in values.items() if v is None or isinstance(v, (str, bool, int, float))}
+
+
+class RunLog:
+    """Writes the stage hooks of one run to the MCAP file ``path`` (created or replaced)."""
+
+    def __init__(self, path: str | os.PathLike[str]) -> None:
+        self.path = os.fspath(path)
+        self._file = open(self.path, "wb")
+        self._writer = mcapio.JsonMcapWriter(self._file)
+        self._base = float(int(time.time()))
+        self._cursor = 0.0
+        self._started: dict[str, float] = {}
+        self._sizes: dict[str, np.ndarray] = {}  # object name -> box size, for the preview tracks
+        self.closed = False
+
+    # ------------------------------------------------------------ plumbing
+    def close(self) -> None:
+        """Finish the MCAP file (idempotent)."""
+        if not self.closed:
+            self._writer.finish()
+            self._file.close()
+            self.closed = True
+
+    def __enter__(self) -> RunLog:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+    def _now(self, dt: float = 0.0) -> float:
+        return self._base + self._cursor + dt
+
+    def _advance(self, duration: float) -> None:
+        self._cursor += max(0.0, float(duration)) + GAP_S
+
+    def _json(self, topic: str, value: Any, dt: float = 0.0) -> None:
+        self._writer.write(topic, "lfd.Json", self._now(dt), mcapio.jsonable(value))
+
+    def _log(self, stage: str, level: str, message: str) -> None:
+        if self.closed:
+            raise LfdError(
+                f"RunLog {self.path!r} is closed: expected an open run log for stage {stage!r}, received hook "
+                "calls after close(). Unregister the run log from the plugin manager before closing it."
+            )
+        self._writer.write("/lfd/log", "foxglove.Log", self._now(), mcapio.log_msg(self._now(), level, message,
+                                                                                    f"lfd.{stage}"))
+
+    @staticmethod
+    def _label(stage: str, inputs: dict[str, Any]) -> str:
+        return f"{stage} (arm={inputs['arm']})" if "arm" in inputs else stage
+
+    # --------------------------------------------------------------- hooks
+    @hookimpl
+    def lfd_stage_start(self, stage: str, inputs: dict[str, Any]) -> None:
+        self._log(stage, "info", f"{self._label(stage, inputs)} started {_scalars(inputs) or ''}".rstrip())
+        self._started[stage] = time.perf_counter()
+
+    @hookimpl
+    def lfd_stage_end(self, stage: str, inputs: dict[str, Any], outputs: dict[str, Any]) -> None:
+        handler = getattr(self, f"_on_{stage}", None)
+        try:
+            if handler is not None:
+                handler(inputs.get("arm", "arm"), outputs)
+            else:
+                self._json(f"/{stage}", {"outputs": _scalars(outputs),
+                                         "other": {k: type(v).__name__ for k, v in outputs.items()
+                                                   if k not in _scalars(outputs)}})
+        except Exception as exc:  # an observer must never break the run it observes
+            self._log(stage, "warning", f"could not log the outputs of {stage}: {type(exc).__name__}: {exc}")
+        seconds = time.perf_counter() - self._started.pop(stage, time.perf_counter())
+        self._log(stage, "info", f"{self._label(stage, inputs)} finished in {seconds:.3f} s")
+
+    @hookimpl
+    def lfd_stage_error(self, stage: str, inputs: dict[str, Any], error: BaseException) -> None:
+        self._started.pop(stage, None)
+        self._log(stage, "error", f"{self._label(stage, inputs)} failed: {type(error).__name__}: {error}")
+
+    # ------------------------------------------------------ time series
+    def _series(self, topic: str, t: np.ndarray, pose: np.ndarray) -> float:
+        """A path (PosesInFrame) and one PoseInFrame per sample from the cursor; returns the duration."""
+        rel = np.asarray(t, float) - float(t[0]) if len(t) else np.zeros(0)
+        self._writer.write(f"{topic}/path", "foxglove.PosesInFrame", self._now(), mcapio.poses_in_frame(self._now(), pose))
+        for dt, p in zip(rel, pose):
+            self._writer.write(f"{topic}/ee_pose", "foxglove.PoseInFrame", self._now(dt),
+                               mcapio.pose_in_frame(self._now(dt), p))
+        return float(rel[-1]) if len(rel) else 0.0
+
+    def _cubes(self, topic: str, objects: Sequence[ObjectObservation]) -> None:
+        ents = [mcapio.entity(self._now(), f"object/{o.name}", cubes=[mcapio.shape(o.pose, o.size, _OBJECT_COLOR)],
+                              texts=[mcapio.text(o.pose, o.name, _WHITE)]) for o in objects]
+        self._writer.write(topic, "foxglove.SceneUpdate", self._now(), mcapio.scene_update(ents))
+        self._sizes.update({o.name: o.size for o in objects})
+
+    def _recordings(self, prefix: str, recordings: Sequence[Recording]) -> None:
+        """Each recording in its own window of the timeline, one after the other."""
+        for i, rec in enumerate(recordings):
+            longest = 0.0
+            self._cubes(f"{prefix}/{i}/objects", rec.objects)
+            self._json(f"{prefix}/{i}/info", {"name": rec.name, "teacher": rec.teacher, "meta": rec.meta,
+                                              "arms": {a: len(s) for a, s in rec.arms.items()}})
+            for arm, s in rec.arms.items():
+                longest = max(longest, self._series(f"{prefix}/{i}/{arm}", s.t, s.pose))
+                for dt, g in zip(s.t - s.t[0], s.gripper):
+                    self._writer.write(f"{prefix}/{i}/{arm}/gripper", "lfd.Bool", self._now(dt), {"data": bool(g)})
+            self._advance(longest)
+
+    # ------------------------------------------------------------ stages
+    def _on_acquire(self, arm: str, out: dict[str, Any]) -> None:
+        self._json("/acquire", {"paths": out.get("paths", [])})
+        self._recordings("/acquire/recordings", out["recordings"])
+
+    def _on_load(self, arm: str, out: dict[str, Any]) -> None:
+        self._recordings("/recordings", out["recordings"])
+
+    def _on_distances(self, arm: str, out: dict[str, Any]) -> None:
+        d = np.asarray(out["distances"])
+        self._json(f"/{arm}/distances", {"dims": POSE_DIMS[: d.shape[2]], "distances": d, "summed": d.sum(axis=2)})
+
+    def _on_select(self, arm: str, out: dict[str, Any]) -> None:
+        sel, ids = out["selection"], tuple(out.get("recording_ids", ()))
+        rec = (lambda i: ids[i]) if ids else (lambda i: i)
+        self._json(f"/{arm}/selection", {
+            "reference": sel.reference, "partners": sel.partners, "similarity": sel.similarity, "dims": sel.dims,
+            "recording_ids": ids, "reference_recording": rec(sel.reference),
+            "partner_recordings": [rec(p) for p in sel.partners]})
+        self._json(f"/{arm}/aligned", {"t": sel.t, "path": sel.path, "aligned": sel.aligned})
+        duration = 0.0
+        for k, demo in enumerate(sel.aligned):
+            role = "reference" if k == 0 else f"partner_{k}"
+            duration = max(duration, self._series(f"/{arm}/aligned/{role}", sel.t, demo))
+        self._advance(duration)
+
+    def _on_gmm(self, arm: str, out: dict[str, Any]) -> None:
+        from scipy.spatial.transform import Rotation
+
+        model = out["model"]
+        self._json(f"/{arm}/gmm", {"priors": model.priors, "means": model.means, "covariances": model.covariances,
+                                   "log_likelihood": out.get("log_likelihood")})
+        first = model.means.shape[1] - 7  # the pose is the last 7 columns (after t)
+        if first < 0:
+            return
+        ents = []
+        for k in range(model.n_components):
+            vals, vecs = np.linalg.eigh(model.covariances[k, first:first + 3, first:first + 3])
+            if np.linalg.det(vecs) < 0:  # a rotation, not a reflection
+                vecs[:, 0] = -vecs[:, 0]
+            pose = np.concatenate([model.means[k, first:first + 3], Rotation.from_matrix(vecs).as_quat()])
+            size = 2 * N_STD * np.sqrt(np.clip(vals, 0, None))
+            ents.append(mcapio.entity(self._now(), f"{arm}/gmm/{k}", spheres=[mcapio.shape(pose, size, _color(arm, 0.3))]))
+        self._writer.write(f"/{arm}/gmm/ellipsoids", "foxglove.SceneUpdate", self._now(), mcapio.scene_update(ents))
+
+    def _on_gmr(self, arm: str, out: dict[str, Any]) -> None:
+        traj = out["trajectory"]
+        self._json(f"/{arm}/gmr", {"t": traj.t, "pose": traj.pose, "covariance": traj.covariance})
+        picks = np.unique(np.linspace(0, len(traj.t) - 1, min(40, len(traj.t))).astype(int))
+        tube = [mcapio.shape(traj.pose[i], 2 * N_STD * np.sqrt(np.clip(np.diag(traj.covariance[i])[:3], 0, None)),
+                             _color(arm, 0.2)) for i in picks]
+        ent = mcapio.entity(self._now(), f"{arm}/gmr", spheres=tube,
+                            lines=[mcapio.line_strip(traj.pose[:, :3], _color(arm))])
+        self._writer.write(f"/{arm}/gmr/covariance", "foxglove.SceneUpdate", self._now(), mcapio.scene_update([ent]))
+        self._advance(self._series(f"/{arm}/gmr", traj.t, traj.pose))
+
+    def _on_segment(self, arm: str, out: dict[str, Any]) -> None:
+        seg = out["segmentation"]
+        self._json("/segmentation", {"objects": [vars(o) for o in seg.objects],
+                                     "actions": [vars(a) for a in seg.actions], "events": seg.events})
+        self._cubes("/segmentation/objects", seg.objects)
+
+    def _on_library(self, arm: str, out: dict[str, Any]) -> None:
+        task = out["task"]
+        self._json("/library", {"task": task.name, "version": out.get("version", task.version),
+                                "path": out.get("path"), "objects": [o.name for o in task.objects],
+                                "actions": [vars(a) for a in task.actions], "provenance": task.provenance})
+
+    def _on_scene(self, arm: str, out: dict[str, Any]) -> None:
+        scene = tuple(out["scene"])
+        self._json("/scene", [vars(o) for o in scene])
+        self._cubes("/scene/objects", scene)
+
+    def _on_match(self, arm: str, out: dict[str, Any]) -> None:
+        self._json("/match", {"task": out.get("task"), "score": out.get("score"),
+                              "candidates": out.get("candidates", [])})
+
+    def _on_confirm(self, arm: str, out: dict[str, Any]) -> None:
+        self._json("/confirm", {"decision": out.get("decision")})
+
+    def _on_preview(self, arm: str, out: dict[str, Any], stage: str = "preview") -> None:
+        rep = out["report"]
+        self._json(f"/{stage}/report", {"success": rep.success, "checks": rep.checks, "failed": rep.failed,
+                                        "details": rep.details})
+        tracks = {**rep.object_tracks, **rep.arm_tracks}
+        n = min((len(v) for v in tracks.values()), default=0)
+        ft = np.arange(n) / 30.0 if rep.frame_times is None else np.asarray(rep.frame_times, float)[:n]
+        rel = ft - ft[0] if n else ft
+        for f in range(n):
+            ents = [mcapio.entity(self._now(rel[f]), f"object/{name}", cubes=[mcapio.shape(
+                track[f], self._sizes.get(name, DEFAULT_SIZE), _OBJECT_COLOR)]) for name, track in rep.object_tracks.items()]
+            ents += [mcapio.entity(self._now(rel[f]), f"arm/{name}", arrows=[{
+                "pose": mcapio.pose_msg(track[f]), "shaft_length": 0.06, "shaft_diameter": 0.01, "head_length": 0.03,
+                "head_diameter": 0.025, "color": _color(name)}]) for name, track in rep.arm_tracks.items()]
+            self._writer.write(f"/{stage}/scene", "foxglove.SceneUpdate", self._now(rel[f]), mcapio.scene_update(ents))
+        for name, track in rep.arm_tracks.items():
+            self._series(f"/{stage}/{name}", ft, np.asarray(track)[:n])
+        self._advance(float(rel[-1]) if n else 0.0)
+
+    def _on_execute(self, arm: str, out: dict[str, Any]) -> None:
+        self._on_preview(arm, out, stage="execute")
