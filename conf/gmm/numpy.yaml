@@ -1,0 +1,13 @@
+# gmm=numpy: lfd's own EM in numpy (full covariances, time-sliced initialisation)
+name: numpy
+# K, or "bic" to choose K in n_components_range by the Bayesian information criterion
+n_components: 6
+n_components_range: [2, 10]
+# smallest variance in any direction of a covariance (eigenvalue floor; keeps EM monotone)
+reg_covar: 1.0e-06
+max_iter: 200
+# stop when the mean log-likelihood per sample changes by less than this
+tol: 1.0e-04
+# time (K equal slices along t, as pbdlib) | random (random samples as initial means)
+init: time
+random_state: ${seed}

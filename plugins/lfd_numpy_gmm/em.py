@@ -1,0 +1,109 @@
+"""``gmm=numpy``: expectation-maximisation for a full-covariance Gaussian mixture, in numpy.
+
+Vectorised over samples and components; log-densities through the Cholesky
+factor of each covariance; responsibilities normalised in log space. The
+initial mixture is either time-sliced (pbdlib's habit: ``K`` equal slices
+along column 0, which for a trajectory means ``K`` consecutive segments) or
+``K`` distinct random samples as means with the data covariance.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+
+from lfd.gmm_common import (DEFAULT_REG_COVAR, FitResult, MixtureEstimator, floor_eigenvalues, logsumexp,
+                            time_sliced_init, weighted_log_prob)
+from lfd.params import Options
+from lfd.stages import check_is_fitted
+from lfd.types import MixtureModel
+
+
+class NumpyGMM(MixtureEstimator):
+    """Gaussian mixture fitted with our own EM (paper eq. 3).
+
+    Parameters
+    ----------
+    n_components : int or "bic"
+        ``K``; ``"bic"`` fits every ``K`` in ``n_components_range`` and keeps the smallest BIC.
+    n_components_range : list of two int
+        ``[min, max]`` (inclusive) for ``"bic"``.
+    reg_covar : float
+        Smallest variance in any direction: after each M-step every covariance eigenvalue below it
+        is raised to it, which keeps covariances positive definite and EM monotone
+        (see :mod:`lfd.gmm_common`).
+    max_iter : int
+        EM iterations at most.
+    tol : float
+        Stop when the mean log-likelihood per sample changes by less than this.
+    init : {"time", "random"}
+        Time-sliced initialisation, or random samples as initial means.
+    random_state : int or None
+        Seed of the ``"random"`` initialisation (the time-sliced one is deterministic).
+
+    Attributes
+    ----------
+    log_likelihood_history_ : list of float
+        Mean log-likelihood per sample after each iteration (length ``n_iter_``); non-decreasing.
+    """
+
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
+        **MixtureEstimator._parameter_constraints,
+        "init": [Options(("time", "random"))],
+    }
+
+    def __init__(self, n_components: int | str = 6, n_components_range: list[int] | tuple[int, int] = (2, 10),
+                 reg_covar: float = DEFAULT_REG_COVAR, max_iter: int = 200, tol: float = 1e-4,
+                 init: str = "time", random_state: int | None = 0) -> None:
+        self.n_components = n_components
+        self.n_components_range = n_components_range
+        self.reg_covar = reg_covar
+        self.max_iter = max_iter
+        self.tol = tol
+        self.init = init
+        self.random_state = random_state
+
+    @property
+    def log_likelihood_history_(self) -> list[float]:
+        check_is_fitted(self, "model_")
+        return list(self._history)
+
+    def _initial(self, X: np.ndarray, k: int) -> MixtureModel:
+        if self.init == "time":
+            return time_sliced_init(X, k, self.reg_covar)
+        rng = np.random.default_rng(self.random_state)
+        means = X[rng.choice(X.shape[0], size=k, replace=False)]
+        cov = np.atleast_2d(np.cov(X, rowvar=False, bias=True))[None]
+        return MixtureModel(np.full(k, 1.0 / k), means, np.repeat(floor_eigenvalues(cov, self.reg_covar), k, axis=0))
+
+    def _e_step(self, model: MixtureModel, X: np.ndarray) -> tuple[np.ndarray, float]:
+        """Responsibilities (n, K) and the mean log-likelihood per sample."""
+        wlp = weighted_log_prob(model, X, type(self).__name__)
+        norm = logsumexp(wlp, axis=1)
+        return np.exp(wlp - norm[:, None]), float(norm.mean())
+
+    def _m_step(self, resp: np.ndarray, X: np.ndarray) -> MixtureModel:
+        n = X.shape[0]
+        # the tiny floor keeps an emptied component finite (it then sits at the data origin with reg_covar)
+        nk = resp.sum(axis=0) + 10.0 * np.finfo(float).eps
+        means = resp.T @ X / nk[:, None]
+        diff = X[None, :, :] - means[:, None, :]  # (K, n, D)
+        covs = np.matmul(np.swapaxes(diff * resp.T[:, :, None], 1, 2), diff) / nk[:, None, None]
+        # eigenvalue floor, not "+ reg_covar * I": the floor keeps EM monotone (see lfd.gmm_common)
+        return MixtureModel(nk / n, means, floor_eigenvalues(covs, self.reg_covar))
+
+    def _fit_k(self, X: np.ndarray, n_components: int) -> FitResult:
+        model = self._initial(X, n_components)
+        resp, ll = self._e_step(model, X)
+        history: list[float] = []
+        converged = False
+        for _ in range(self.max_iter):
+            model = self._m_step(resp, X)
+            resp, ll_new = self._e_step(model, X)
+            history.append(ll_new)
+            if abs(ll_new - ll) < self.tol:
+                converged = True
+                break
+            ll = ll_new
+        return FitResult(model, len(history), converged, history)
