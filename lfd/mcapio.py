@@ -266,7 +266,8 @@ class McapContents:
 def scan(path: Path) -> McapContents:
     """Read every record of ``path`` in file order, stopping at the first damaged one.
 
-    Never raises for damaged files: ``complete`` is False and ``problem`` says why.
+    Never raises for damaged files: ``complete`` is False and ``problem`` says why
+    (mcap's stream reader only stops at the footer, so a truncated file always raises).
     """
     from mcap import records
     from mcap.stream_reader import StreamReader
@@ -274,7 +275,6 @@ def scan(path: Path) -> McapContents:
     out = McapContents()
     schemas: dict[int, records.Schema] = {}
     channels: dict[int, records.Channel] = {}
-    saw_footer = False
     try:
         with open(path, "rb") as f:
             for rec in StreamReader(f, skip_magic=False, emit_chunks=False, validate_crcs=True).records:
@@ -294,13 +294,8 @@ def scan(path: Path) -> McapContents:
                     out.attachments[rec.name] = rec.data
                 elif isinstance(rec, records.Metadata):
                     out.metadata[rec.name] = dict(rec.metadata)
-                elif isinstance(rec, records.Footer):
-                    saw_footer = True
     except Exception as exc:  # mcap raises several types for damage (McapError, struct.error, EOF...)
         out.complete, out.problem = False, f"{type(exc).__name__}: {exc}"
-        return out
-    if not saw_footer:
-        out.complete, out.problem = False, "the file ends before the MCAP footer (truncated)"
     return out
 
 

@@ -1,0 +1,243 @@
+"""Recording files, the recordings store and lfd.load_recordings, on real MCAP files."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import lfd
+from lfd import mcapio
+from lfd.errors import DataError, PluginError
+from lfd.recordings import (MANIFEST, RecordingStore, load_recordings, read_recording, recordings_equal,
+                            save_recording)
+from lfd.types import ArmStream, Recording
+from tests.conftest import shared_data
+from tests.mcap.helpers import conforms, make_recording, read_messages, schema_of
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_round_trip_is_exact(tmp_path):
+    rec = make_recording(1, name="teacher 1 / take #2")
+    # awkward values that a lossy format would change: -0.0, a subnormal, the float after 1.0
+    pose = np.array(rec.arms["right"].pose)
+    pose[0, :3] = [-0.0, 5e-324, np.nextafter(1.0, 2.0)]
+    rec = Recording(arms={**rec.arms, "right": ArmStream(rec.arms["right"].t, pose, rec.arms["right"].gripper)},
+                    objects=rec.objects, teacher=rec.teacher, name=rec.name, meta=rec.meta)
+    back = read_recording(save_recording(rec, tmp_path / "one.mcap"))
+    assert recordings_equal([rec], [back])
+    assert back.arms["left"].joints is not None and back.arms["right"].joints is None
+    assert back.arms["left"].gripper.dtype == bool
+    assert back.arms["right"].pose[0, 0].tobytes() == np.float64(-0.0).tobytes()
+    assert back.meta == rec.meta and back.teacher == "teacher-1" and [o.name for o in back.objects] == ["A", "B"]
+
+
+def test_round_trip_of_negative_times_and_no_objects(tmp_path):
+    rec = make_recording(2, t0=-3.0, joints=False)
+    rec = Recording(arms=rec.arms, objects=(), teacher="", name="neg", meta={})
+    path = save_recording(rec, tmp_path / "neg.mcap")
+    assert recordings_equal([rec], [read_recording(path)])
+    times = [m[2] for m in read_messages(path)["/left/ee_pose"]]
+    assert min(times) >= 0 and times == sorted(times)  # shifted onto MCAP's unsigned clock, order kept
+
+
+def test_recording_file_is_foxglove_layout(tmp_path):
+    rec = make_recording(3)
+    path = save_recording(rec, tmp_path / "fox.mcap")
+    msgs = read_messages(path)
+    expect = {"/left/ee_pose": "foxglove.PoseInFrame", "/left/path": "foxglove.PosesInFrame",
+              "/scene/objects": "foxglove.SceneUpdate", "/left/gripper": "lfd.Bool", "/left/joints": "lfd.JointState",
+              "/objects": "lfd.Objects", "/lfd/recording": "lfd.Recording", "/right/ee_pose": "foxglove.PoseInFrame"}
+    for topic, schema in expect.items():
+        assert msgs[topic][0][0] == schema and msgs[topic][0][1] == "jsonschema"
+    assert "/right/joints" not in msgs
+    left = rec.arms["left"]
+    assert len(msgs["/left/ee_pose"]) == len(left) == len(msgs["/left/gripper"])
+    first = msgs["/left/ee_pose"][5][3]
+    assert first["pose"]["orientation"]["w"] == left.pose[5, 6] and first["pose"]["position"]["x"] == left.pose[5, 0]
+    assert msgs["/left/ee_pose"][5][2] == round(left.t[5] * 1e9)
+    assert first["timestamp"]["sec"] * 10**9 + first["timestamp"]["nsec"] == msgs["/left/ee_pose"][5][2]
+    assert [m[3]["data"] for m in msgs["/left/gripper"]] == left.gripper.tolist()
+    assert len(msgs["/left/path"][0][3]["poses"]) == len(left)
+    cubes = [e["cubes"][0] for e in msgs["/scene/objects"][0][3]["entities"]]
+    assert [c["size"]["x"] for c in cubes] == [o.size[0] for o in rec.objects]
+    header = msgs["/lfd/recording"][0][3]
+    assert header["teacher"] == rec.teacher and header["lfd_version"] == lfd.__version__ and header["schema_version"] == 1
+    for topic, schema in expect.items():
+        if schema.startswith("foxglove."):
+            for _, _, _, message in msgs[topic][:3]:
+                assert conforms(message, schema_of(path, schema)) == []
+
+
+def test_meta_that_is_not_json_is_refused(tmp_path):
+    rec = make_recording(4)
+    bad = Recording(arms=rec.arms, name="bad-meta", meta={"array": np.zeros(3)})
+    with pytest.raises(DataError, match=r"'bad-meta' has a meta that is not JSON-serialisable.*Convert arrays"):
+        save_recording(bad, tmp_path / "bad.mcap")
+
+
+def test_save_never_overwrites(tmp_path):
+    path = save_recording(make_recording(5), tmp_path / "x.mcap")
+    with pytest.raises(FileExistsError):
+        save_recording(make_recording(6), path)
+    assert read_recording(path).teacher == "teacher-5"
+
+
+def test_store_appends_keep_everything_in_order(tmp_path):
+    store = RecordingStore(tmp_path / "store")
+    assert len(store) == 0 and store.load() == [] and store.path == tmp_path / "store"
+    first = store.append([make_recording(10, name="a"), make_recording(11, name="b")])
+    second = store.append([make_recording(12, name="c")])
+    assert [p.name for p in first + second] == ["rec-000001-a.mcap", "rec-000002-b.mcap", "rec-000003-c.mcap"]
+    assert len(store) == 3
+    expected = [make_recording(s, name=n) for s, n in ((10, "a"), (11, "b"), (12, "c"))]
+    assert recordings_equal(store.load(), expected)
+    assert recordings_equal(load_recordings(store.path), expected)
+    assert recordings_equal(lfd.load_recordings(str(first[1])), expected[1:2])
+
+
+def test_store_continues_after_existing_files(tmp_path):
+    store = RecordingStore(tmp_path)
+    store.append([make_recording(1, name="x")])
+    (tmp_path / "rec-000001-x.mcap").rename(tmp_path / "rec-000041-x.mcap")  # e.g. copied from elsewhere
+    assert store.append([make_recording(2, name="y")])[0].name == "rec-000042-y.mcap"
+    assert [r.teacher for r in store.load()] == ["teacher-1", "teacher-2"]
+
+
+def test_concurrent_appends_from_two_processes_do_not_clobber(tmp_path):
+    script = textwrap.dedent(f"""
+        import sys
+        sys.path.insert(0, {str(REPO)!r})
+        from lfd.recordings import RecordingStore
+        from tests.mcap.helpers import make_recording
+        import os, time
+        seed = int(sys.argv[1])
+        while not os.path.exists({str(tmp_path / 'go')!r}):  # start both writers together
+            time.sleep(0.005)
+        store = RecordingStore({str(tmp_path / 'store')!r})
+        for k in range(6):
+            store.append([make_recording(seed * 100 + k, n=15, name=f"p{{seed}}-{{k}}")])
+    """)
+    procs = [subprocess.Popen([sys.executable, "-c", script, str(s)], cwd=REPO) for s in (1, 2)]
+    time.sleep(0.5)
+    (tmp_path / "go").touch()
+    assert [p.wait(timeout=120) for p in procs] == [0, 0]
+    store = RecordingStore(tmp_path / "store")
+    files = store.files()
+    indices = [int(p.name.split("-")[1]) for p in files]
+    assert sorted(indices) == list(range(1, 13))
+    teachers = sorted(r.teacher for r in store.load())
+    assert teachers == sorted(f"teacher-{s * 100 + k}" for s in (1, 2) for k in range(6))
+    assert not list((tmp_path / "store").glob(".tmp-*"))
+
+
+def _written(tmp_path: Path, seed: int = 7) -> Path:
+    folder = tmp_path / "recs"
+    folder.mkdir()
+    return save_recording(make_recording(seed, n=200), folder / "take.mcap")
+
+
+def test_truncated_file_is_reported_by_name_with_what_was_read(tmp_path):
+    path = _written(tmp_path)
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) * 3 // 4])
+    with pytest.raises(DataError, match=r"'.*take\.mcap' is truncated or corrupt.*Could be read: attachment "
+                                        r"'lfd/recording\.json'.*Could not be read: everything after"):
+        load_recordings(path.parent)
+
+
+def test_flipped_bytes_in_an_array_are_detected(tmp_path):
+    path = _written(tmp_path)
+    data = bytearray(path.read_bytes())
+    blob = mcapio.npy_bytes(make_recording(7, n=200).arms["left"].pose)
+    at = bytes(data).find(blob)
+    assert at > 0
+    data[at + len(blob) // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
+    with pytest.raises(DataError, match=r"the array 'arms/left/pose\.npy' is its SHA-256 does not match.*Re-copy"):
+        read_recording(path)
+
+
+def test_corrupt_chunk_is_detected(tmp_path):
+    path = _written(tmp_path)
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2 + 500: len(data) // 2 + 520] = bytes(20)  # inside the compressed message chunk
+    path.write_bytes(bytes(data))
+    with pytest.raises(DataError, match=r"take\.mcap' is truncated or corrupt"):
+        read_recording(path)
+
+
+def test_a_file_that_is_not_mcap(tmp_path):
+    path = tmp_path / "notes.mcap"
+    path.write_text("hello")
+    with pytest.raises(DataError, match=r"notes\.mcap' is truncated or corrupt.*nothing past the header"):
+        load_recordings(path)
+
+
+def test_an_mcap_file_that_is_not_an_lfd_recording(tmp_path):
+    path = tmp_path / "other.mcap"
+    with open(path, "wb") as f:
+        w = mcapio.JsonMcapWriter(f)
+        w.write("/camera/info", "lfd.Json", 1.0, {"fps": 30})
+        w.finish()
+    with pytest.raises(DataError, match=r"other\.mcap' is not an lfd recording.*\['/camera/info'\]"):
+        load_recordings(path)
+
+
+def test_a_newer_schema_version_is_refused(tmp_path):
+    path = tmp_path / "future.mcap"
+    with open(path, "wb") as f:
+        w = mcapio.JsonMcapWriter(f)
+        w.attach(MANIFEST, json.dumps({"schema_version": 99}).encode())
+        w.finish()
+    with pytest.raises(DataError, match=r"has schema version 99: expected at most 1.*Upgrade lfd"):
+        read_recording(path)
+
+
+def test_missing_path(tmp_path):
+    with pytest.raises(DataError, match=r"does not exist\. Check the path"):
+        load_recordings(tmp_path / "nowhere")
+
+
+def test_other_files_go_to_the_files_source(tmp_path, monkeypatch):
+    from lfd import plugins
+
+    seen = []
+
+    class FakeFiles:
+        def load(self):
+            return [make_recording(20)]
+
+    monkeypatch.setattr(plugins, "available", lambda slot: ["files", "mcap"])
+    monkeypatch.setattr(plugins, "create", lambda slot, name, **kw: seen.append((slot, name, kw)) or FakeFiles())
+    (tmp_path / "demo.csv").write_text("t,x\n")
+    assert recordings_equal(load_recordings(tmp_path / "demo.csv"), [make_recording(20)])
+    assert recordings_equal(load_recordings(tmp_path), [make_recording(20)])  # a folder without .mcap files
+    assert seen == [("source", "files", {"path": str(tmp_path / "demo.csv")}), ("source", "files", {"path": str(tmp_path)})]
+
+
+def test_without_the_files_source_the_error_says_so(tmp_path, monkeypatch):
+    from lfd import plugins
+
+    monkeypatch.setattr(plugins, "available", lambda slot: ["mcap", "sim"])
+    (tmp_path / "demo.npy").write_bytes(b"")
+    with pytest.raises(PluginError, match=r"demo\.npy': it is not an MCAP file, and the 'files' source .* "
+                                          r"received \['mcap', 'sim'\]"):
+        load_recordings(tmp_path / "demo.npy")
+
+
+def test_real_files_go_through_the_files_source_and_into_the_store(tmp_path):
+    if "files" not in lfd.available("source"):
+        pytest.skip("the files source (lfd_files) is not installed")
+    recs = lfd.load_recordings(shared_data("robottasks9", "pouring.npy"))
+    assert len(recs) == 9
+    store = RecordingStore(tmp_path / "store")
+    store.append(recs)
+    assert recordings_equal(load_recordings(store.path), recs)
