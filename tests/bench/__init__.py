@@ -1,0 +1,1 @@
+"""lfd's benchmarks (not part of the test run): ``python -m tests.bench``, see README.md."""
