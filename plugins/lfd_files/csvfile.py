@@ -16,6 +16,7 @@ Rules:
   ``x, y, z, qx, qy, qz, qw``, or the source's ``columns`` option.
 - An ``arm`` column (``left``/``right``) makes it the long format: the rows of both
   arms interleave and are split by it, each arm keeping its rows' order.
+- Columns named ``_<anything>`` may hold any text; they are skipped.
 - ``gripper`` cells may be ``1``/``0`` or ``true``/``false``; an empty cell is NaN
   (reported by the validation with its sample number).
 """
@@ -115,7 +116,7 @@ def read_csv(path: Path, columns: Sequence[str] | None) -> list[Table]:
                     )
                 arms.append(arm)
                 continue
-            number_value = _number(cell)
+            number_value = float("nan") if names[c].startswith("_") else _number(cell)  # skipped: any text
             if number_value is None:
                 raise DataError(
                     f"File {str(path)!r} (csv), line {number} (sample {r}), column {names[c]!r} holds {cell!r}: "

@@ -78,23 +78,19 @@ def read_file(path: Path, fmt: str, columns: Sequence[str] | None) -> list[Table
         One of :data:`FORMATS`.
     columns : list of str, optional
         Column names overriding the layout's (or the CSV header's).
+
+    An explicit ``fmt`` reads the file whatever its name; ``"auto"`` goes by the extension.
     """
     suffix = path.suffix.lower()
     if fmt == "csv" or (fmt == "auto" and suffix in LAYOUTS["csv"].extensions):
         return read_csv(path, columns)
     if fmt == "baxter_valve" or (fmt == "auto" and suffix == ".mat"):
         return _read_baxter(path, columns)
-    if fmt in ("auto", "npy", "robottasks9", "tud_franka") and suffix in (".npy", ".npz"):
+    if fmt in ("npy", "robottasks9", "tud_franka") or (fmt == "auto" and suffix in (".npy", ".npz")):
         return _read_numpy(path, fmt, columns)
-    if fmt == "auto":
-        raise DataError(
-            f"File {str(path)!r} has an unknown extension {path.suffix!r}: expected one of {list(EXTENSIONS)}, "
-            f"received {path.name!r}. Rename it, or set source.format to one of {list(LAYOUTS)}."
-        )
     raise DataError(
-        f"File {str(path)!r} cannot be read as format {fmt!r}: expected a file ending in "
-        f"{list(LAYOUTS[fmt].extensions)}, received {path.name!r}. Set source.format=auto or point "
-        "source.path at a file of that layout."
+        f"File {str(path)!r} has an unknown extension {path.suffix!r}: expected one of {list(EXTENSIONS)}, "
+        f"received {path.name!r}. Rename it, or set source.format to one of {list(LAYOUTS)}."
     )
 
 
@@ -121,6 +117,10 @@ def _load_numpy(path: Path) -> np.ndarray | dict[str, np.ndarray]:
     """``np.load`` without pickle; an npz becomes a plain dict of arrays."""
     try:
         with open(path, "rb") as fh:
+            magic = fh.read(6)
+            if magic != b"\x93NUMPY" and not magic.startswith(b"PK"):  # np.load would try it as a pickle
+                raise ValueError(f"no .npy or .npz signature (first bytes {magic!r})")
+            fh.seek(0)
             loaded = np.load(fh, allow_pickle=False)
             if isinstance(loaded, np.lib.npyio.NpzFile):
                 with loaded:

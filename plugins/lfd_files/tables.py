@@ -126,7 +126,7 @@ def _gripper(table: Table, cols: dict[str, int], data: np.ndarray, scale: float,
             row = int(np.argmax(bad))
             raise DataError(
                 f"File {table.file!r} ({table.format}), recording {table.name!r}: the 'gripper' column holds "
-                f"{values[row]!r} at sample {row}: expected 1/true (gripping) or 0/false (open). Fix the value, "
+                f"{float(values[row])!r} at sample {row}: expected 1/true (gripping) or 0/false (open). Fix the value, "
                 "or name the column 'gripper_width' if it holds the finger opening."
             )
         return values == 1.0
@@ -136,7 +136,7 @@ def _gripper(table: Table, cols: dict[str, int], data: np.ndarray, scale: float,
             row = int(np.argmax(~np.isfinite(width)))
             raise DataError(
                 f"File {table.file!r} ({table.format}), recording {table.name!r}: 'gripper_width' is not finite "
-                f"at sample {row}: expected a width in the source's units, received {width[row]!r}. "
+                f"at sample {row}: expected a width in the source's units, received {float(width[row])!r}. "
                 "Drop or interpolate the broken samples."
             )
         return width < threshold
