@@ -33,18 +33,18 @@ def _decoder_factory() -> Any:
     return DecoderFactory()
 
 
-def _wanted(source: Any) -> dict[str, tuple[str, str]]:
-    """``{topic: (role, expected type)}`` for every topic the source is configured to read."""
+def _wanted(source: Any) -> list[tuple[str, str, str]]:
+    """``(topic, role, expected type)`` for every topic the source is configured to read."""
     roles = {
         "left_pose_topic": POSE_TYPE, "right_pose_topic": POSE_TYPE, "left_gripper_topic": BOOL_TYPE,
         "right_gripper_topic": BOOL_TYPE, "joint_states_topic": JOINTS_TYPE, "objects_topic": STRING_TYPE,
     }
-    return {getattr(source, k): (k, t) for k, t in roles.items() if getattr(source, k) is not None}
+    return [(getattr(source, k), k, t) for k, t in roles.items() if getattr(source, k) is not None]
 
 
-def _check_topics(path: Path, topics: dict[str, str], wanted: dict[str, tuple[str, str]]) -> None:
+def _check_topics(path: Path, topics: dict[str, str], wanted: list[tuple[str, str, str]]) -> None:
     available = ", ".join(f"{t} ({s})" for t, s in sorted(topics.items())) or "none"
-    for topic, (role, expected) in wanted.items():
+    for topic, role, expected in wanted:
         if topic not in topics:
             raise DataError(
                 f"ROS 2 bag {str(path)!r} has no topic {topic!r} (source.{role}): expected a {expected} topic, "
@@ -56,7 +56,7 @@ def _check_topics(path: Path, topics: dict[str, str], wanted: dict[str, tuple[st
                 f"ROS 2 bag {str(path)!r}: topic {topic!r} (source.{role}) has the type {topics[topic]}: expected "
                 f"{expected}, received {topics[topic]}. Point source.{role} at a {expected} topic."
             )
-    if not any(role.endswith("pose_topic") for role, _ in wanted.values()):
+    if not any(role.endswith("pose_topic") for _, role, _ in wanted):
         raise DataError(
             f"ROS 2 bag {str(path)!r}: no pose topic is configured: expected source.left_pose_topic and/or "
             f"source.right_pose_topic, received both null. Set one of them; the bag has: {available}."
@@ -75,8 +75,8 @@ def read_bag(path: Path, contents: Any, source: Any) -> Recording:
     factory = _decoder_factory()
     wanted = _wanted(source)
     _check_topics(path, contents.topics, wanted)
-    messages: dict[str, list[tuple[int, Any]]] = {topic: [] for topic in wanted}
-    for topic, log_ns, msg in mcapio.iter_decoded(path, [factory], topics=list(wanted)):
+    messages: dict[str, list[tuple[int, Any]]] = {topic: [] for topic, _, _ in wanted}
+    for topic, log_ns, msg in mcapio.iter_decoded(path, [factory], topics=list(messages)):
         messages[topic].append((log_ns, msg))
 
     arms = {arm: getattr(source, f"{arm}_pose_topic") for arm in ("left", "right")}
@@ -108,7 +108,7 @@ def read_bag(path: Path, contents: Any, source: Any) -> Recording:
                                  getattr(source, f"{arm}_joint_prefix"), arm)
         streams[arm] = ArmStream(t=(ns - t0) / 1e9, pose=pose, gripper=gripper, joints=joints)
     objects = _objects(path, messages[source.objects_topic]) if source.objects_topic is not None else ()
-    meta = {"source": "ros2", "path": str(path), "topics": {role: topic for topic, (role, _) in wanted.items()}}
+    meta = {"source": "ros2", "path": str(path), "topics": {role: topic for topic, role, _ in wanted}}
     return Recording(arms=streams, objects=objects, teacher="", name=path.name, meta=meta)
 
 
