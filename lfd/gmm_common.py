@@ -274,7 +274,14 @@ class MixtureEstimator(GMM):
     def score_samples(self, X: np.ndarray) -> np.ndarray:
         """Log-density of the fitted mixture at every row of ``X`` (n, D), shape (n,)."""
         check_is_fitted(self, "model_")
-        return score_samples(self.model_, check_data(X, type(self).__name__, 0))
+        X = check_data(X, type(self).__name__, 0)
+        d = self.model_.means.shape[1]
+        if X.shape[1] != d:
+            raise DataError(
+                f"{type(self).__name__} was fitted on {d} dimensions: expected X with {d} columns, received "
+                f"{X.shape[1]}. Pass samples laid out like the training data."
+            )
+        return score_samples(self.model_, X)
 
     def score(self, X: np.ndarray) -> float:
         """Mean log-likelihood per sample of ``X`` (n, D) under the fitted mixture."""

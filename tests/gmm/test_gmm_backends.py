@@ -37,6 +37,17 @@ def test_unfitted_use_raises_not_fitted(name, data):
     gmm = lfd.create("gmm", name)
     with pytest.raises(NotFittedError, match=f"This {CLASS[name]} is not fitted yet.*Call fit"):
         gmm.score_samples(data.two_demos(seed=0))
+    if name == "numpy":
+        with pytest.raises(NotFittedError, match="This NumpyGMM is not fitted yet"):
+            gmm.log_likelihood_history_
+
+
+@pytest.mark.parametrize("name", BACKENDS)
+def test_scoring_data_of_another_width_says_so(name, data):
+    gmm = lfd.create("gmm", name, n_components=2).fit(data.two_demos(seed=0))
+    with pytest.raises(DataError, match=rf"{CLASS[name]} was fitted on 8 dimensions: expected X with 8 columns, "
+                                        r"received 7\. Pass samples"):
+        gmm.score_samples(np.zeros((3, 7)))
 
 
 def test_numpy_em_never_decreases_the_log_likelihood(data):
