@@ -124,7 +124,7 @@ class World:
         table_half = (*lay.table_size / 2.0, lay.table_height / 2.0)
         self._table = self._static_box((*lay.table_center, lay.table_height / 2.0), np.multiply(table_half, 2),
                                        (0.55, 0.4, 0.25, 1))
-        self._static_box((0, 0, lay.torso_size[2] / 2.0), lay.torso_size, (0.3, 0.3, 0.35, 1))  # torso
+        torso = self._static_box((0, 0, lay.torso_size[2] / 2.0), lay.torso_size, (0.3, 0.3, 0.35, 1))
         urdf = Path(self._tmp.name) / f"{self.robot.name}_vacuum.urdf"
         urdf.write_text(self.robot.urdf_text)
         base_q = from_axis_angle([0, 0, 1], self.robot.base_yaw)
@@ -138,6 +138,8 @@ class World:
             self._limits = np.array([[i[8], i[9]] for i in info if i[2] != pybullet.JOINT_FIXED])
             self._forces = [max(float(i[10]), 50.0) for i in info if i[2] != pybullet.JOINT_FIXED]
             self._home_q[arm] = self._solve_home(arm)
+            for link in range(-1, len(info)):  # the bolted-on base resting on the torso: no contact to solve
+                p.setCollisionFilterPair(torso, body, -1, link, 0)
         self.n_joints = len(self._joints["left"])
         self._place_boxes(lay.observations(), rest_on_table=True)
         self._initial_state: int | None = None

@@ -1,0 +1,125 @@
+"""The ``sim`` scene perception: the simulated Kinect's view of the table in the online phase.
+
+Each call lays the default world's boxes out anew (seeded): every box is moved
+by up to ``displacement_m`` in a random direction on the table plane and turned
+about z by up to ``rotation_deg``, with no two boxes overlapping; then the camera
+adds its noise. With both limits at 0 (the default) the boxes stand where the
+teachers found them, and only the camera noise differs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any, ClassVar
+
+import numpy as np
+
+from lfd.errors import DataError
+from lfd.params import Interval
+from lfd.stages import ScenePerception
+from lfd.types import ObjectObservation
+from lfd_pybullet.layout import DEFAULT_TABLE_HEIGHT, BoxSpec, WorldLayout, layout_from_params, perceive
+
+_GAP_M = 0.005       # smallest free space kept between two boxes
+_ATTEMPTS = 200
+
+
+def _corners(spec: BoxSpec) -> np.ndarray:
+    """Footprint corners (4, 2) of a box on the table."""
+    c, s = np.cos(np.radians(spec.yaw_deg)), np.sin(np.radians(spec.yaw_deg))
+    half = (spec.size[:2] + _GAP_M) / 2.0
+    local = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * half
+    return local @ np.array([[c, s], [-s, c]]) + spec.position
+
+
+def footprints_overlap(a: BoxSpec, b: BoxSpec) -> bool:
+    """True when the footprints of two boxes (plus a small gap) intersect (separating-axis test)."""
+    ca, cb = _corners(a), _corners(b)
+    for corners in (ca, cb):
+        for k in range(2):
+            edge = corners[k + 1] - corners[k]
+            axis = np.array([-edge[1], edge[0]])
+            pa, pb = ca @ axis, cb @ axis
+            if pa.max() < pb.min() or pb.max() < pa.min():
+                return False
+    return True
+
+
+def _on_table(spec: BoxSpec, layout: WorldLayout) -> bool:
+    corners = _corners(spec)
+    low, high = layout.table_center - layout.table_size / 2.0, layout.table_center + layout.table_size / 2.0
+    return bool(np.all(corners >= low) and np.all(corners <= high))
+
+
+def arrange(layout: WorldLayout, rng: np.random.Generator, displacement_m: float, rotation_deg: float,
+            owner: str = "SimScene") -> WorldLayout:
+    """A new layout with every box displaced and turned at random, none overlapping, all on the table."""
+    for _ in range(_ATTEMPTS):
+        boxes = []
+        for spec in layout.objects:
+            angle = rng.uniform(0, 2 * np.pi)
+            shift = rng.uniform(0, displacement_m) * np.array([np.cos(angle), np.sin(angle)])
+            yaw = spec.yaw_deg + rng.uniform(-rotation_deg, rotation_deg)
+            boxes.append(BoxSpec(spec.name, spec.size, spec.position + shift, yaw, spec.mass))
+        clear = all(not footprints_overlap(a, b) for i, a in enumerate(boxes) for b in boxes[i + 1:])
+        if clear and all(_on_table(b, layout) for b in boxes):
+            return replace(layout, objects=tuple(boxes))
+    raise DataError(
+        f"{owner} could not lay out the boxes without overlap: expected a free arrangement within "
+        f"{_ATTEMPTS} draws, received overlapping or off-table boxes every time (displacement_m="
+        f"{displacement_m}, rotation_deg={rotation_deg}). Lower displacement_m, or move the boxes apart "
+        "in the 'objects' parameter."
+    )
+
+
+class SimScene(ScenePerception):
+    """Perceived boxes for the online phase, from a seeded new arrangement of the simulated world.
+
+    Parameters
+    ----------
+    displacement_m : float
+        Each box moves by up to this far (uniform, random direction on the table plane).
+    rotation_deg : float
+        Each box turns about z by up to this much (uniform in [-rotation_deg, rotation_deg]).
+    perception_noise_m, perception_noise_deg : float
+        Camera noise (standard deviations) on positions/sizes and orientations.
+    seed : int
+        Default seed of :meth:`perceive`.
+    objects : dict, optional
+        The boxes ``{name: {size, position, yaw_deg, mass}}``; None = the default A, B, C.
+    table_height : float
+    """
+
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
+        "displacement_m": [Interval(float, 0, 0.5)],
+        "rotation_deg": [Interval(float, 0, 180)],
+        "perception_noise_m": [Interval(float, 0, 0.1)],
+        "perception_noise_deg": [Interval(float, 0, 45)],
+        "seed": [Interval(int, 0, None)],
+        "objects": [dict, None],
+        "table_height": [Interval(float, 0.3, 1.5)],
+    }
+
+    def __init__(self, displacement_m: float = 0.0, rotation_deg: float = 0.0, perception_noise_m: float = 0.002,
+                 perception_noise_deg: float = 1.0, seed: int = 0, objects: dict | None = None,
+                 table_height: float = DEFAULT_TABLE_HEIGHT) -> None:
+        self.displacement_m = displacement_m
+        self.rotation_deg = rotation_deg
+        self.perception_noise_m = perception_noise_m
+        self.perception_noise_deg = perception_noise_deg
+        self.seed = seed
+        self.objects = objects
+        self.table_height = table_height
+
+    def layout(self, *, seed: int | None = None) -> WorldLayout:
+        """The true (noise-free) arrangement that :meth:`perceive` sees with the same seed."""
+        self.validate_params()
+        rng = np.random.default_rng([self.seed if seed is None else int(seed), 0])
+        base = layout_from_params(self.objects, self.table_height, owner=type(self).__name__)
+        return arrange(base, rng, self.displacement_m, self.rotation_deg, owner=type(self).__name__)
+
+    def perceive(self, *, seed: int | None = None) -> tuple[ObjectObservation, ...]:
+        """The boxes as the camera sees them: pose (7,) and size (3,) each, with camera noise."""
+        truth = self.layout(seed=seed)
+        rng = np.random.default_rng([self.seed if seed is None else int(seed), 1])
+        return perceive(truth.observations(), rng, self.perception_noise_m, self.perception_noise_deg)
