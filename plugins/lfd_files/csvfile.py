@@ -57,7 +57,8 @@ def _rows(path: Path) -> list[tuple[int, list[str]]]:
             f"File {str(path)!r} cannot be read as CSV text: expected UTF-8 text, received an error "
             f"({type(exc).__name__}: {exc}). Export it as a UTF-8 CSV file."
         ) from exc
-    lines = [(i + 1, line) for i, line in enumerate(text.splitlines()) if line.strip() and not line.lstrip().startswith("#")]
+    numbered = enumerate(text.splitlines(), start=1)
+    lines = [(i, line) for i, line in numbered if line.strip() and not line.lstrip().startswith("#")]
     if not lines:
         return []
     first = lines[0][1]

@@ -155,8 +155,9 @@ def _read_numpy(path: Path, fmt: str, columns: Sequence[str] | None) -> list[Tab
             "training_traj, training_ori, training_gripper, received an array. Set source.format=auto."
         )
     if fmt == "auto":
-        big = loaded.ndim == 3 and loaded.shape[-1] == 7 and np.nanmax(np.abs(loaded[..., :3]), initial=0) > _CM_EVIDENCE
-        fmt = "robottasks9" if big else "npy"
+        stack7 = loaded.ndim == 3 and loaded.shape[-1] == 7 and np.issubdtype(loaded.dtype, np.number)
+        centimetres = stack7 and np.nanmax(np.abs(loaded[..., :3]), initial=0.0) > _CM_EVIDENCE
+        fmt = "robottasks9" if centimetres else "npy"
     return _array_tables(path, fmt, loaded, columns, "")
 
 

@@ -34,8 +34,8 @@ class FilesSource(Source):
     path : str
         A file, or a folder whose files matching ``pattern`` are read in name order.
         In a folder only files with a data extension (``.csv``, ``.tsv``, ``.npy``,
-        ``.npz``, ``.mat``; for an explicit ``format``, its own) are read: READMEs and
-        licences next to the data are skipped.
+        ``.npz``, ``.mat``; for an explicit ``format``, its own) are read: READMEs,
+        licences and hidden files next to the data are skipped.
     format : str, default "auto"
         ``"auto"`` (by extension, then content; see :mod:`lfd_files.readers`),
         ``"robottasks9"``, ``"baxter_valve"``, ``"tud_franka"``, ``"csv"`` or ``"npy"``
@@ -103,7 +103,8 @@ class FilesSource(Source):
             ``format`` (the layout used) and ``index`` (position inside the file).
         """
         self.validate_params()
-        recordings = [self._recording(table) for path in self.files() for table in read_file(path, self.format, self.columns)]
+        tables = [table for path in self.files() for table in read_file(path, self.format, self.columns)]
+        recordings = [self._recording(table) for table in tables]
         check_recordings(recordings)
         return recordings
 

@@ -84,7 +84,7 @@ class SyntheticSource(Source):
     n_recordings : int, default 6
     n_samples : int, default 300
         Mean length; each recording has between 0.75 and 1.25 times as many samples.
-    arms : list of str, default ["left"]
+    arms : list of str, default ("left",)
         ``"left"`` and/or ``"right"``; every recording has all of them.
     noise : float, default 0.002
         Standard deviation of the Gaussian noise, metres on positions (and the same
@@ -107,11 +107,11 @@ class SyntheticSource(Source):
         "rate_hz": [Interval(float, 0, None, closed="neither")],
     }
 
-    def __init__(self, n_recordings: int = 6, n_samples: int = 300, arms: list[str] | None = None,
+    def __init__(self, n_recordings: int = 6, n_samples: int = 300, arms: list[str] | tuple[str, ...] = ("left",),
                  noise: float = 0.002, n_outliers: int = 1, seed: int = 0, rate_hz: float = 100.0) -> None:
         self.n_recordings = n_recordings
         self.n_samples = n_samples
-        self.arms = ["left"] if arms is None else arms
+        self.arms = arms
         self.noise = noise
         self.n_outliers = n_outliers
         self.seed = seed

@@ -119,6 +119,12 @@ def test_header_without_xyz(write_csv, pose_rows):
         load(path)
 
 
+def test_header_without_position(write_csv, pose_rows):
+    path = write_csv("rot.csv", ["t", "qx", "qy", "qz", "qw"], pose_rows(6)[:, [0, 4, 5, 6, 7]])
+    with pytest.raises(DataError, match=r"'.*rot.csv' \(csv\) has no column\(s\) \['x', 'y', 'z'\]: expected x, y, z"):
+        load(path)
+
+
 def test_header_without_quaternion(write_csv, pose_rows):
     path = write_csv("pos.csv", ["t", "x", "y", "z"], pose_rows(6)[:, :4])
     with pytest.raises(DataError, match=r"has no column\(s\) \['qx', 'qy', 'qz', 'qw'\].*position-only data"):

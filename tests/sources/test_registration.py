@@ -54,7 +54,7 @@ def test_yaml_holds_every_constructor_keyword_with_its_default(name):
         elif key == "seed":
             assert raw == "${seed}"
         elif key == "arms":
-            assert raw == ["left"] and defaults[key] is None  # None stands for ["left"]
+            assert raw == list(defaults[key]) == ["left"]
         else:
             assert raw == defaults[key], key
 
