@@ -1,8 +1,14 @@
-"""lfd built-in plugin `lfd_dryrun` (placeholder: registers nothing yet)."""
+"""lfd built-in plugin ``lfd_dryrun``: the executor ``dryrun`` (predicts, never moves).
+
+See :mod:`lfd_dryrun.executor`.
+"""
 
 from lfd import hookimpl
 
 
 @hookimpl
 def lfd_register(registry):
-    """Register this plugin's stage implementations."""
+    """Register ``executor=dryrun``."""
+    from lfd_dryrun.executor import DryRunExecutor
+
+    registry.add("executor", "dryrun", DryRunExecutor)

@@ -1,0 +1,15 @@
+# Everything but moving: builds the (adapted) reproduction and predicts the
+# outcome kinematically (grasp offsets, placements, retreat, workspace, speed).
+name: dryrun
+# The human's green light, read by the online flow (not by the executor):
+# auto = ask on a terminal, accept in a non-interactive run; ask | yes | no.
+confirm: auto
+adapt: true               # follow the perceived objects (false: plain replay)
+hold_fraction: 0.3        # share of a segment rigidly attached to its action point's object
+size_tolerance_m: 0.01    # which perceived object is which task object (by size)
+grasp_tolerance_m: 0.01   # predicted grasp offset vs the demonstrated one
+place_tolerance_m: 0.02   # predicted placement vs the demonstrated one
+clearance_m: 0.05         # distance from every object after the retreat
+max_shift_m: 0.25         # largest deviation from the learned trajectory
+max_speed_m_s: 1.5
+fps: 10.0                 # rate of the arm and object tracks for the run log

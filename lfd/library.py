@@ -1,0 +1,377 @@
+"""The Task Robot Library: learned tasks in one SQLite file (paper section 4).
+
+.. code-block:: python
+
+    with lfd.TaskLibrary("~/.lfd/library.sqlite") as lib:
+        version = lib.add(task)                 # relearning a name adds a version
+        task = lib.get("stack")                 # latest version; get("stack", 1) for an older one
+        result = lib.match(scene)               # MatchResult(task, version, score, ..., loaded)
+
+Storage, with no pickles anywhere:
+
+- ``meta``: ``schema_version`` (a file written by a newer lfd is refused with
+  a clear :class:`LibraryError`, never misread) and the creating lfd version;
+- ``tasks``: one row per (name, version): creation time, lfd version, counts,
+  actions and provenance as JSON;
+- ``objects``: the labelled objects, poses and sizes as ``.npy`` bytes;
+- ``shapes``: the distinct perceived objects (centre, size) in plain columns,
+  so that matching reads one small table and deserialises no trajectory;
+- ``arms``: per arm the mixture model and the learned trajectory with its
+  covariance, as ``.npy`` bytes (exact float64 round trip).
+
+Every write is one ``BEGIN IMMEDIATE`` transaction; the file is in WAL mode
+with a busy timeout, so concurrent writers (processes of a sweep) queue
+instead of failing, and each new version number is taken inside the writer's
+transaction. Provenance must be JSON-serialisable (numpy scalars and arrays
+are converted to numbers and lists; tuples come back as lists).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import sqlite3
+import time
+from collections.abc import Sequence
+from contextlib import contextmanager
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Iterator, NamedTuple
+
+import numpy as np
+
+from lfd.errors import LibraryError
+from lfd.types import Action, ArmModel, LearnedTrajectory, MixtureModel, ObjectObservation, Segmentation, Task
+
+SCHEMA_VERSION = 1
+BUSY_TIMEOUT_S = 60.0
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS tasks (
+    id INTEGER PRIMARY KEY AUTOINCREMENT, name TEXT NOT NULL, version INTEGER NOT NULL,
+    created TEXT NOT NULL, lfd_version TEXT NOT NULL, n_objects INTEGER NOT NULL,
+    n_actions INTEGER NOT NULL, arms TEXT NOT NULL, actions TEXT NOT NULL, provenance TEXT NOT NULL,
+    UNIQUE (name, version));
+CREATE TABLE IF NOT EXISTS objects (
+    task_id INTEGER NOT NULL, position INTEGER NOT NULL, label TEXT NOT NULL,
+    pose BLOB NOT NULL, size BLOB NOT NULL, PRIMARY KEY (task_id, position));
+CREATE TABLE IF NOT EXISTS shapes (
+    task_id INTEGER NOT NULL, position INTEGER NOT NULL, perceived TEXT NOT NULL, labels TEXT NOT NULL,
+    x REAL NOT NULL, y REAL NOT NULL, z REAL NOT NULL, sx REAL NOT NULL, sy REAL NOT NULL, sz REAL NOT NULL,
+    PRIMARY KEY (task_id, position));
+CREATE TABLE IF NOT EXISTS arms (
+    task_id INTEGER NOT NULL, position INTEGER NOT NULL, arm TEXT NOT NULL,
+    priors BLOB NOT NULL, means BLOB NOT NULL, covariances BLOB NOT NULL,
+    t BLOB NOT NULL, pose BLOB NOT NULL, covariance BLOB NOT NULL, PRIMARY KEY (task_id, arm));
+"""
+_TABLES = ("objects", "shapes", "arms")
+
+
+class TaskSummary(NamedTuple):
+    """One row of :meth:`TaskLibrary.list`."""
+
+    name: str
+    version: int
+    created: str
+    n_objects: int
+    n_actions: int
+    arms: tuple[str, ...]
+
+
+def _npy(arr: np.ndarray) -> bytes:
+    buf = io.BytesIO()
+    np.save(buf, np.ascontiguousarray(arr), allow_pickle=False)
+    return buf.getvalue()
+
+
+def _array(blob: bytes) -> np.ndarray:
+    return np.load(io.BytesIO(blob), allow_pickle=False)
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(type(value).__name__)
+
+
+class TaskLibrary:
+    """The task library in the SQLite file ``path`` (created when absent).
+
+    Parameters
+    ----------
+    path : str or Path
+    timeout_s : float
+        How long a writer waits for another writer before giving up.
+    """
+
+    def __init__(self, path: str | Path, timeout_s: float = BUSY_TIMEOUT_S) -> None:
+        self.path = Path(path).expanduser()
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._conn = sqlite3.connect(str(self.path), timeout=timeout_s, isolation_level=None)
+        try:
+            self._conn.execute(f"PRAGMA busy_timeout = {int(timeout_s * 1000)}")
+            self._wal(timeout_s)
+            self._init_schema()
+        except sqlite3.DatabaseError as exc:
+            self._conn.close()
+            raise LibraryError(
+                f"Cannot open the task library {str(self.path)!r}: expected an lfd task library (SQLite), "
+                f"received a file SQLite cannot read ({exc}). Move the file away or point paths.library "
+                "at another file; a new library is created where none exists."
+            ) from exc
+        except LibraryError:
+            self._conn.close()
+            raise
+
+    # ------------------------------------------------------------------ setup
+    def _wal(self, timeout_s: float) -> None:
+        # Switching to WAL needs a brief exclusive lock; several processes opening a new file retry.
+        deadline = time.monotonic() + timeout_s
+        while True:
+            try:
+                self._conn.execute("PRAGMA journal_mode = WAL")
+                return
+            except sqlite3.OperationalError as exc:
+                if "locked" not in str(exc) or time.monotonic() > deadline:
+                    raise
+                time.sleep(0.05)
+
+    def _init_schema(self) -> None:
+        with self._write() as cur:
+            tables = {r[0] for r in cur.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            if tables and "meta" not in tables:
+                raise LibraryError(
+                    f"{str(self.path)!r} is an SQLite file but not an lfd task library: expected a 'meta' table, "
+                    f"received tables {sorted(tables)}. Point paths.library at another file."
+                )
+            if not tables:  # a new file (executescript would commit the open transaction)
+                for statement in filter(str.strip, _SCHEMA.split(";")):
+                    cur.execute(statement)
+            row = cur.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
+            if row is None:
+                from lfd import __version__
+
+                cur.execute("INSERT INTO meta VALUES ('schema_version', ?), ('created_by', ?)",
+                            (str(SCHEMA_VERSION), f"lfd {__version__}"))
+            elif int(row[0]) > SCHEMA_VERSION:
+                raise LibraryError(
+                    f"The task library {str(self.path)!r} was written by a newer lfd: expected schema version "
+                    f"<= {SCHEMA_VERSION}, received schema version {int(row[0])}. Upgrade lfd "
+                    "(pip install -U lfd) or use another library file."
+                )
+
+    @contextmanager
+    def _write(self) -> Iterator[sqlite3.Cursor]:
+        """One transaction holding the write lock from its start (no lock upgrade deadlocks)."""
+        cur = self._conn.cursor()
+        cur.execute("BEGIN IMMEDIATE")
+        try:
+            yield cur
+        except BaseException:
+            cur.execute("ROLLBACK")
+            raise
+        cur.execute("COMMIT")
+
+    def close(self) -> None:
+        self._conn.close()
+
+    def __enter__(self) -> TaskLibrary:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        return f"TaskLibrary({str(self.path)!r})"
+
+    # ------------------------------------------------------------------ writing
+    def add(self, task: Task) -> int:
+        """Store ``task`` as the next version of its name; return that version (1, 2, ...)."""
+        from lfd import __version__
+        from lfd.matching import distinct_objects
+
+        try:
+            provenance = json.dumps(task.provenance, default=_json_default)
+        except (TypeError, ValueError) as exc:
+            raise LibraryError(
+                f"Task {task.name!r} cannot be stored: expected a JSON-serialisable provenance, received a "
+                f"value of type {exc}. Convert it to str, numbers, lists or dicts before adding the task."
+            ) from exc
+        actions = json.dumps([[a.kind, a.arm, a.object_id, int(a.start), int(a.stop)] for a in task.actions])
+        created = datetime.now(timezone.utc).isoformat(timespec="microseconds")
+        with self._write() as cur:
+            (latest,) = cur.execute("SELECT COALESCE(MAX(version), 0) FROM tasks WHERE name = ?",
+                                    (task.name,)).fetchone()
+            version = int(latest) + 1
+            cur.execute("INSERT INTO tasks (name, version, created, lfd_version, n_objects, n_actions, arms, "
+                        "actions, provenance) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                        (task.name, version, created, __version__, len(task.objects), len(task.actions),
+                         json.dumps(list(task.arms)), actions, provenance))
+            tid = cur.lastrowid
+            cur.executemany("INSERT INTO objects VALUES (?, ?, ?, ?, ?)",
+                            [(tid, i, o.name, _npy(o.pose), _npy(o.size)) for i, o in enumerate(task.objects)])
+            cur.executemany("INSERT INTO shapes VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                            [(tid, i, s.perceived, "\n".join(s.labels), *map(float, s.position), *map(float, s.size))
+                             for i, s in enumerate(distinct_objects(task))])
+            cur.executemany("INSERT INTO arms VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)", [
+                (tid, i, arm, _npy(m.model.priors), _npy(m.model.means), _npy(m.model.covariances),
+                 _npy(m.trajectory.t), _npy(m.trajectory.pose), _npy(m.trajectory.covariance))
+                for i, (arm, m) in enumerate(task.arms.items())])
+        return version
+
+    def delete(self, name: str, version: int | None = None) -> int:
+        """Delete one version of a task, or every version when ``version`` is None; return how many."""
+        with self._write() as cur:
+            ids = [r[0] for r in cur.execute(
+                "SELECT id FROM tasks WHERE name = ?" + ("" if version is None else " AND version = ?"),
+                (name,) if version is None else (name, int(version)))]
+            if not ids:
+                raise LibraryError(self._missing(cur, name, version, "delete"))
+            marks = ",".join("?" * len(ids))
+            for table in _TABLES:
+                cur.execute(f"DELETE FROM {table} WHERE task_id IN ({marks})", ids)
+            cur.execute(f"DELETE FROM tasks WHERE id IN ({marks})", ids)
+        return len(ids)
+
+    # ------------------------------------------------------------------ reading
+    def _missing(self, cur: sqlite3.Cursor, name: str, version: int | None, verb: str) -> str:
+        import difflib
+
+        names = sorted({r[0] for r in cur.execute("SELECT name FROM tasks")})
+        if name in names:
+            have = [r[0] for r in cur.execute("SELECT version FROM tasks WHERE name = ? ORDER BY version", (name,))]
+            return (f"Cannot {verb} task {name!r} version {version}: expected one of its versions {have}, "
+                    f"received {version}. Choose a stored version (library.version=<n>) or leave it out for the latest.")
+        close = difflib.get_close_matches(name, names, n=1)
+        hint = f" Did you mean {close[0]!r}?" if close else ""
+        return (f"Cannot {verb} task {name!r}: expected one of the stored tasks {names} in {str(self.path)!r}, "
+                f"received {name!r}.{hint} List them with python -m lfd stage=library library.action=list.")
+
+    def versions(self, name: str) -> list[int]:
+        """The stored versions of ``name``, oldest first (empty when unknown)."""
+        return [r[0] for r in self._conn.execute("SELECT version FROM tasks WHERE name = ? ORDER BY version", (name,))]
+
+    def list(self) -> list[TaskSummary]:
+        """Every stored task version, by name then version."""
+        rows = self._conn.execute("SELECT name, version, created, n_objects, n_actions, arms FROM tasks "
+                                  "ORDER BY name, version")
+        return [TaskSummary(n, v, c, no, na, tuple(json.loads(a))) for n, v, c, no, na, a in rows]
+
+    def __len__(self) -> int:
+        return int(self._conn.execute("SELECT COUNT(*) FROM tasks").fetchone()[0])
+
+    def get(self, name: str, version: int | None = None) -> Task:
+        """The task ``name`` at ``version`` (the latest when None)."""
+        cur = self._conn.cursor()
+        if version is None:
+            row = cur.execute("SELECT id, version, arms, actions, provenance FROM tasks WHERE name = ? "
+                              "ORDER BY version DESC LIMIT 1", (name,)).fetchone()
+        else:
+            row = cur.execute("SELECT id, version, arms, actions, provenance FROM tasks WHERE name = ? AND "
+                              "version = ?", (name, int(version))).fetchone()
+        if row is None:
+            raise LibraryError(self._missing(cur, name, version, "get"))
+        tid, stored_version, _, actions, provenance = row
+        objects = tuple(ObjectObservation(label, _array(p), _array(s)) for label, p, s in cur.execute(
+            "SELECT label, pose, size FROM objects WHERE task_id = ? ORDER BY position", (tid,)))
+        arms = {}
+        for arm, pri, mu, cov, t, pose, pcov in cur.execute(
+                "SELECT arm, priors, means, covariances, t, pose, covariance FROM arms WHERE task_id = ? "
+                "ORDER BY position", (tid,)):
+            arms[arm] = ArmModel(MixtureModel(_array(pri), _array(mu), _array(cov)),
+                                 LearnedTrajectory(_array(t), _array(pose), _array(pcov)))
+        return Task(name=name, objects=objects, arms=arms,
+                    actions=tuple(Action(k, a, o, s, e) for k, a, o, s, e in json.loads(actions)),
+                    provenance=json.loads(provenance), version=int(stored_version))
+
+    def candidates(self) -> list:
+        """The latest version of every task as :class:`lfd.matching.Candidate` (no trajectory read)."""
+        from lfd.matching import Candidate, StoredObject
+
+        rows = self._conn.execute(
+            "SELECT t.name, t.version, s.task_id, s.perceived, s.labels, s.x, s.y, s.z, s.sx, s.sy, s.sz "
+            "FROM shapes s JOIN tasks t ON t.id = s.task_id "
+            "WHERE t.version = (SELECT MAX(version) FROM tasks u WHERE u.name = t.name) "
+            "ORDER BY s.task_id, s.position").fetchall()
+        grouped: dict[int, tuple[str, int, list]] = {}
+        for name, version, tid, perceived, labels, *nums in rows:
+            entry = grouped.setdefault(tid, (name, version, []))
+            entry[2].append(StoredObject(tuple(labels.split("\n")), perceived, np.array(nums[:3]), np.array(nums[3:])))
+        return [Candidate(name, version, tuple(objs)) for name, version, objs in grouped.values()]
+
+    def match(self, scene: Sequence[ObjectObservation], size_tolerance_m: float | None = None,
+              position_tolerance_m: float | None = None):
+        """The stored task whose objects match ``scene`` (see :mod:`lfd.matching`), with its Task loaded.
+
+        Raises :class:`lfd.errors.NoMatchError` naming the nearest candidates when none matches.
+        """
+        from dataclasses import replace
+
+        from lfd import matching
+
+        size_tol = matching.SIZE_TOLERANCE_M if size_tolerance_m is None else size_tolerance_m
+        pos_tol = matching.POSITION_TOLERANCE_M if position_tolerance_m is None else position_tolerance_m
+        result = matching.best_match(self.candidates(), scene, size_tol, pos_tol)
+        return replace(result, loaded=self.get(result.task, result.version))
+
+
+# ---------------------------------------------------------------------- helpers
+def task_from_segmentation(name: str, segmentation: Segmentation, arms: dict[str, Any],
+                           provenance: dict[str, Any] | None = None) -> Task:
+    """Assemble a :class:`Task` from the segmenter's output and the per-arm learning results.
+
+    ``arms`` maps arm names to :class:`lfd.types.ArmResult` (or ArmModel).
+    The segmentation's ``labels`` (label -> perceived name) and action points
+    go into the provenance, with lfd's version, so that matching knows which
+    labels are one object.
+    """
+    from lfd import __version__
+
+    prov = dict(provenance or {})
+    prov.setdefault("lfd_version", __version__)
+    for key in ("labels", "arm_order", "action_points"):
+        if key in segmentation.events:
+            prov.setdefault(key, segmentation.events[key])
+    models = {arm: r if isinstance(r, ArmModel) else ArmModel(r.model, r.trajectory) for arm, r in arms.items()}
+    return Task(name=name, objects=segmentation.objects, arms=models, actions=segmentation.actions, provenance=prov)
+
+
+# ---------------------------------------------------------------------- text for the CLI
+def format_listing(lib: TaskLibrary) -> str:
+    """The library's tasks as a text table (``python -m lfd stage=library library.action=list``)."""
+    rows = lib.list()
+    if not rows:
+        return f"Task library {str(lib.path)!r}: empty. Teach a task with: python -m lfd"
+    head = ("name", "version", "created (UTC)", "objects", "actions", "arms")
+    body = [(r.name, str(r.version), r.created[:19].replace("T", " "), str(r.n_objects), str(r.n_actions),
+             ",".join(r.arms)) for r in rows]
+    widths = [max(len(x) for x in col) for col in zip(head, *body)]
+    lines = ["  ".join(x.ljust(w) for x, w in zip(line, widths)).rstrip() for line in (head, *body)]
+    return f"Task library {str(lib.path)!r}: {len(rows)} task version(s)\n" + "\n".join(lines)
+
+
+def format_task(task: Task) -> str:
+    """A readable description of one task (``library.action=show``)."""
+    labels = task.provenance.get("labels", {}) or {}
+    out = [f"Task {task.name!r} version {task.version}"]
+    for key in ("lfd_version", "recordings", "selected"):
+        if key in task.provenance:
+            out.append(f"  {key}: {task.provenance[key]}")
+    out.append(f"  objects ({len(task.objects)}):")
+    for o in task.objects:
+        seen = f" ({labels[o.name]})" if o.name in labels else ""
+        out.append(f"    {o.name}{seen}: position {np.round(o.pose[:3], 3).tolist()} m, "
+                   f"size {np.round(o.size, 3).tolist()} m")
+    for arm, m in task.arms.items():
+        t = m.trajectory.t
+        out.append(f"  arm {arm}: {m.model.n_components} Gaussians, trajectory of {len(t)} samples over "
+                   f"{float(t[-1] - t[0]):.2f} s")
+    out.append(f"  actions ({len(task.actions)}):")
+    for i, a in enumerate(task.actions, start=1):
+        out.append(f"    {i}. {a.arm} {a.kind} {a.object_id} [{a.start}, {a.stop})")
+    return "\n".join(out)

@@ -1,0 +1,267 @@
+"""Which stored task does the perceived scene show? (paper section 4)
+
+A task remembers its objects as perceived during the demonstrations. Several
+labels may name one perceived object (C is ``left_place_1`` and
+``right_place_1``); matching works on the *distinct* objects
+(:func:`distinct_objects`).
+
+For one candidate task, every distinct object is paired with one scene object
+by an optimal assignment (``scipy.optimize.linear_sum_assignment``) on the cost
+
+    cost(o, s) = 0.5 * size_diff(o, s) / size_tolerance_m
+               + 0.5 * position_diff(o, s) / position_tolerance_m
+
+where ``size_diff`` is the largest difference of the box dimensions (the two
+horizontal sides are compared sorted, since a box turned a quarter turn is the
+same box; boxes are upright) and ``position_diff`` the distance between the
+box centres in metres. Orientation does not count: the executors follow
+rotated objects. A pair *fits* when ``size_diff <= size_tolerance_m`` and
+``position_diff <= position_tolerance_m``; a candidate matches when every one
+of its objects has a fitting partner.
+
+Score (in [0, 1]): ``(1 - mean cost of the pairs) * k / n``, with ``k`` the
+task's distinct objects and ``n`` the scene's objects. 1 is a scene exactly as
+demonstrated; a pair at both tolerances costs 1; extra scene objects that the
+task does not explain lower the score (so the task that explains the whole
+scene wins over one that explains part of it).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lfd.errors import NoMatchError
+from lfd.types import ObjectObservation, Task
+
+SIZE_TOLERANCE_M = 0.01
+POSITION_TOLERANCE_M = 0.10
+#: Labels without a perceived name count as one object when their sizes agree within this (m)...
+SAME_SIZE_M = 1e-3
+#: ...and their centres are closer than this share of the smallest side (two distinct boxes cannot be).
+SAME_PLACE_SHARE = 0.5
+_INFEASIBLE = 1e3  # added to a pair's cost so that the assignment prefers fitting pairs
+
+
+@dataclass(frozen=True)
+class StoredObject:
+    """One distinct object of a task: its labels, perceived name, centre (3,) and size (3,)."""
+
+    labels: tuple[str, ...]
+    perceived: str
+    position: np.ndarray
+    size: np.ndarray
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A task as matching sees it: name, version and distinct objects."""
+
+    name: str
+    version: int
+    objects: tuple[StoredObject, ...]
+
+
+@dataclass(frozen=True)
+class CandidateScore:
+    """How one candidate compares with the scene.
+
+    ``assignment`` maps each label to a scene object's name; ``differences``
+    lists, per distinct object, what differed (empty when it matches).
+    """
+
+    name: str
+    version: int
+    matched: bool
+    score: float
+    cost: float
+    assignment: dict[str, str]
+    differences: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class MatchResult:
+    """The best matching task and how well it matches.
+
+    Attributes
+    ----------
+    task : str
+        The task's name (``library.get(result.task, result.version)``).
+    version : int
+    score : float in [0, 1]
+    assignment : dict of str to str
+        Task label -> scene object name.
+    candidates : tuple of CandidateScore
+        Every candidate scored, best first.
+    loaded : Task or None
+        The stored task, filled by :meth:`lfd.library.TaskLibrary.match`.
+    """
+
+    task: str
+    version: int
+    score: float
+    assignment: dict[str, str]
+    candidates: tuple[CandidateScore, ...]
+    loaded: Task | None = field(default=None, compare=False)
+
+
+def distinct_objects(task: Task) -> tuple[StoredObject, ...]:
+    """The task's distinct perceived objects.
+
+    Labels are grouped by ``task.provenance["labels"]`` (label -> perceived
+    name, written by the segmenter). A label missing from it joins an object
+    of the same size (within ``SAME_SIZE_M``) whose centre is closer than
+    ``SAME_PLACE_SHARE`` times the smallest side: two distinct boxes cannot
+    be that close, while the same box seen in two recordings can.
+    """
+    names = dict(task.provenance.get("labels", {}) or {})
+    groups: list[tuple[str, list[ObjectObservation]]] = []
+    for obj in task.objects:
+        key = names.get(obj.name)
+        for gkey, members in groups:
+            first = members[0]
+            same_name = key is not None and gkey == key
+            same_box = key is None and names.get(first.name) is None and \
+                np.abs(first.size - obj.size).max() <= SAME_SIZE_M and \
+                np.linalg.norm(first.pose[:3] - obj.pose[:3]) < SAME_PLACE_SHARE * obj.size.min()
+            if same_name or same_box:
+                members.append(obj)
+                break
+        else:
+            groups.append((key if key is not None else obj.name, [obj]))
+    return tuple(StoredObject(tuple(o.name for o in members), gkey, members[0].pose[:3].copy(),
+                              members[0].size.copy()) for gkey, members in groups)
+
+
+def size_difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Largest box-dimension difference between sizes (..., 3) and (..., 3), sides sorted."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    sa = np.concatenate([np.sort(a[..., :2], axis=-1), a[..., 2:]], axis=-1)
+    sb = np.concatenate([np.sort(b[..., :2], axis=-1), b[..., 2:]], axis=-1)
+    return np.abs(sa - sb).max(axis=-1)
+
+
+def _describe(obj: StoredObject) -> str:
+    size = "x".join(f"{v:.3f}" for v in obj.size)
+    return f"{'/'.join(obj.labels)} ({obj.perceived}, size {size} m)"
+
+
+def score_candidates(candidates: Sequence[Candidate], scene: Sequence[ObjectObservation],
+                     size_tolerance_m: float = SIZE_TOLERANCE_M,
+                     position_tolerance_m: float = POSITION_TOLERANCE_M,
+                     position_scale_m: float | None = None) -> list[CandidateScore]:
+    """Score every candidate against the scene (see module docstring); best first.
+
+    ``position_scale_m`` replaces ``position_tolerance_m`` in the cost (not in
+    the fit test); :func:`assign` uses it to keep position as a tie-breaker
+    when the position tolerance is infinite.
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    scene = list(scene)
+    n = len(scene)
+    if n == 0 or not candidates:
+        return []
+    s_pos = np.array([o.pose[:3] for o in scene])
+    s_size = np.array([o.size for o in scene])
+    # One vectorised cost block for all stored objects of all candidates, then a slice per candidate.
+    stored = [obj for c in candidates for obj in c.objects]
+    o_pos = np.array([o.position for o in stored]).reshape(-1, 3)
+    o_size = np.array([o.size for o in stored]).reshape(-1, 3)
+    dsize = size_difference(o_size[:, None, :], s_size[None, :, :])
+    dpos = np.linalg.norm(o_pos[:, None, :] - s_pos[None, :, :], axis=-1)
+    fits = (dsize <= size_tolerance_m) & (dpos <= position_tolerance_m)
+    scale = position_tolerance_m if position_scale_m is None else position_scale_m
+    cost = 0.5 * dsize / size_tolerance_m + 0.5 * dpos / scale
+    penalised = cost + _INFEASIBLE * ~fits
+    out, row = [], 0
+    for cand in candidates:
+        k = len(cand.objects)
+        rows = slice(row, row + k)
+        row += k
+        if k == 0:
+            continue
+        r, c = linear_sum_assignment(penalised[rows])
+        ok = fits[rows][r, c]
+        matched = len(r) == k and bool(ok.all())
+        mean_cost = float(cost[rows][r, c].mean()) + (k - len(r))  # a missing object costs 1
+        assignment = {label: scene[j].name for i, j in zip(r, c) for label in cand.objects[i].labels}
+        diffs = []
+        if not matched:
+            diffs = _differences(cand, scene, r, c, dsize[rows], dpos[rows], fits[rows],
+                                 size_tolerance_m, position_tolerance_m)
+        score = max(0.0, 1.0 - mean_cost) * k / max(n, k) if matched else 0.0
+        out.append(CandidateScore(cand.name, cand.version, matched, score, mean_cost, assignment, tuple(diffs)))
+    out.sort(key=lambda s: (not s.matched, -s.score, s.cost, s.name, -s.version))
+    return out
+
+
+def _differences(cand: Candidate, scene: list[ObjectObservation], rows: np.ndarray, cols: np.ndarray,
+                 dsize: np.ndarray, dpos: np.ndarray, fits: np.ndarray, size_tol: float, pos_tol: float) -> list[str]:
+    """What keeps each of the candidate's objects from fitting its assigned scene object."""
+    diffs = []
+    partner = dict(zip(rows.tolist(), cols.tolist()))
+    if len(cand.objects) > len(scene):
+        diffs.append(f"the task needs {len(cand.objects)} objects, the scene has {len(scene)}")
+    for i, obj in enumerate(cand.objects):
+        j = partner.get(i)
+        if j is None:
+            near = int(np.argmin(dsize[i]))
+            diffs.append(f"{_describe(obj)} is missing from the scene (closest in size: {scene[near].name!r}, "
+                         f"{dsize[i, near]:.3f} m off)")
+        elif not fits[i, j]:
+            what = []
+            if dsize[i, j] > size_tol:
+                what.append(f"size by {dsize[i, j]:.3f} m (size_tolerance_m={size_tol:g})")
+            if dpos[i, j] > pos_tol:
+                what.append(f"position by {dpos[i, j]:.3f} m (position_tolerance_m={pos_tol:g})")
+            diffs.append(f"{_describe(obj)} vs scene object {scene[j].name!r} differs in " + " and ".join(what))
+    return diffs
+
+
+def _scene_text(scene: Sequence[ObjectObservation]) -> str:
+    return ", ".join(f"{o.name} (size {'x'.join(f'{v:.3f}' for v in o.size)} m at "
+                     f"{np.round(o.pose[:3], 3).tolist()})" for o in scene) or "none"
+
+
+def best_match(candidates: Sequence[Candidate], scene: Sequence[ObjectObservation],
+               size_tolerance_m: float = SIZE_TOLERANCE_M, position_tolerance_m: float = POSITION_TOLERANCE_M,
+               n_nearest: int = 3, position_scale_m: float | None = None) -> MatchResult:
+    """The best matching candidate; :class:`NoMatchError` naming the nearest ones when none matches."""
+    scene = list(scene)
+    fix = ("Place the objects as in the demonstrations, widen the tolerances (library.match tolerances), "
+           "or teach this task (python -m lfd stage=learn).")
+    if not candidates:
+        raise NoMatchError(f"No task matches the scene: expected at least one task in the library, received an "
+                           f"empty library (scene: {_scene_text(scene)}). Teach a task first (python -m lfd).")
+    if not scene:
+        raise NoMatchError(f"No task matches the scene: expected perceived objects, received none. Check the "
+                           f"scene perception (scene.*) and that the objects are on the table. {fix}")
+    scores = score_candidates(candidates, scene, size_tolerance_m, position_tolerance_m, position_scale_m)
+    if not scores or not scores[0].matched:
+        near = sorted(scores, key=lambda s: s.cost)[:n_nearest]
+        lines = "; ".join(f"{s.name!r} v{s.version}: " + ", ".join(s.differences) for s in near)
+        raise NoMatchError(
+            f"No task in the library matches the scene: expected every object of a task within "
+            f"size_tolerance_m={size_tolerance_m:g} in size and position_tolerance_m={position_tolerance_m:g} "
+            f"in position of a scene object, received scene {_scene_text(scene)}. Nearest candidates: {lines}. {fix}"
+        )
+    best = scores[0]
+    return MatchResult(best.name, best.version, best.score, best.assignment, tuple(scores))
+
+
+def assign(task: Task, scene: Sequence[ObjectObservation], size_tolerance_m: float = SIZE_TOLERANCE_M,
+           position_tolerance_m: float = np.inf) -> dict[str, ObjectObservation]:
+    """The perceived object behind every label of ``task`` (for the executors).
+
+    Same assignment as matching, but by default without a position limit:
+    an executor follows objects wherever they stand. Raises
+    :class:`NoMatchError` when an object has no partner of its size.
+    """
+    cand = Candidate(task.name, task.version, distinct_objects(task))
+    scale = position_tolerance_m if np.isfinite(position_tolerance_m) else POSITION_TOLERANCE_M
+    result = best_match([cand], scene, size_tolerance_m, position_tolerance_m, position_scale_m=scale)
+    by_name = {o.name: o for o in scene}
+    return {label: by_name[name] for label, name in result.assignment.items()}

@@ -1,0 +1,137 @@
+"""Executor ``dryrun``: everything but moving.
+
+It builds the reproduction that an executor would play (adapted to the
+perceived objects, or plain replay with ``adapt=False``), then predicts the
+outcome kinematically, assuming a rigid grasp:
+
+- ``<arm>_grasps_<object>``: at the grasp point the gripper sits on the
+  perceived object as it sat on the demonstrated one, within
+  ``grasp_tolerance_m``;
+- ``<object>_<relation>_<place object>`` (e.g. ``A_on_C``, ``B_next_to_C``):
+  the object, carried rigidly from the grasp to the release point, ends up
+  relative to the place object as in the demonstration (same relation, pose
+  within ``place_tolerance_m``); it needs a successful grasp;
+- ``<arm>_retreated``: the arm's last pose keeps ``clearance_m`` from every object;
+- ``<arm>_within_workspace``: the reproduction strays at most ``max_shift_m``
+  from the learned trajectory (where the arm is known to reach);
+- ``<arm>_speed_ok``: no sample-to-sample speed above ``max_speed_m_s``.
+
+The arms act one after the other, in the task's order. ``preview`` and
+``execute`` give the same prediction (a dry run has nothing to execute), with
+end-effector and object tracks at ``fps`` for the run log; no frames.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from lfd import adapt as ad
+from lfd.matching import assign
+from lfd.params import Interval
+from lfd.stages import Executor
+from lfd.types import ExecutionReport, ObjectObservation, Task
+
+
+class DryRunExecutor(Executor):
+    """Predict a task's outcome on a scene without moving anything (see module docstring)."""
+
+    _parameter_constraints = {
+        "adapt": [bool],
+        "hold_fraction": [Interval(float, 0.0, 0.5)],
+        "size_tolerance_m": [Interval(float, 0.0, None, closed="neither")],
+        "grasp_tolerance_m": [Interval(float, 0.0, None, closed="neither")],
+        "place_tolerance_m": [Interval(float, 0.0, None, closed="neither")],
+        "clearance_m": [Interval(float, 0.0, None)],
+        "max_shift_m": [Interval(float, 0.0, None, closed="neither")],
+        "max_speed_m_s": [Interval(float, 0.0, None, closed="neither")],
+        "fps": [Interval(float, 0.0, None, closed="neither")],
+    }
+
+    def __init__(self, adapt: bool = True, hold_fraction: float = 0.3, size_tolerance_m: float = 0.01,
+                 grasp_tolerance_m: float = 0.01, place_tolerance_m: float = 0.02, clearance_m: float = 0.05,
+                 max_shift_m: float = 0.25, max_speed_m_s: float = 1.5, fps: float = 10.0) -> None:
+        self.adapt = adapt
+        self.hold_fraction = hold_fraction
+        self.size_tolerance_m = size_tolerance_m
+        self.grasp_tolerance_m = grasp_tolerance_m
+        self.place_tolerance_m = place_tolerance_m
+        self.clearance_m = clearance_m
+        self.max_shift_m = max_shift_m
+        self.max_speed_m_s = max_speed_m_s
+        self.fps = fps
+
+    def preview(self, task: Task, scene: Sequence[ObjectObservation]) -> ExecutionReport:
+        """Predict the outcome of ``task`` on ``scene``."""
+        return self._predict(task, scene)
+
+    def execute(self, task: Task, scene: Sequence[ObjectObservation]) -> ExecutionReport:
+        """The same prediction: a dry run moves nothing."""
+        return self._predict(task, scene)
+
+    # ------------------------------------------------------------------
+    def _predict(self, task: Task, scene: Sequence[ObjectObservation]) -> ExecutionReport:
+        self.validate_params()
+        assignment = assign(task, scene, self.size_tolerance_m)
+        rep = ad.reproduce(task, assignment, adapt=self.adapt, hold_fraction=self.hold_fraction)
+        checks: dict[str, bool] = {}
+        details: dict[str, float | str | bool | dict] = {
+            "adapted": self.adapt, "assignment": {k: v.name for k, v in assignment.items()}}
+        final = {o.name: o for o in scene}  # where every perceived object ends up
+        moves = []  # (arm, grasp, release, object name, pose in gripper frame) for the tracks
+        for p in ad.placements(task):
+            pose, learned = rep.pose[p.arm], task.arms[p.arm].trajectory.pose
+            picked, base = assignment[p.pick], assignment[p.place]
+            demo_pick = next(o for o in task.objects if o.name == p.pick)
+            want = ad.relative(learned[p.grasp], demo_pick.pose)[:3]
+            held = ad.relative(pose[p.grasp], picked.pose)
+            grasp_error = float(np.linalg.norm(held[:3] - want))
+            grasped = grasp_error <= self.grasp_tolerance_m
+            checks[f"{p.arm}_grasps_{picked.name}"] = grasped
+            end = ObjectObservation(picked.name, ad.compose(pose[p.release], held), picked.size)
+            place_error = float(np.linalg.norm(ad.relative(base.pose, end.pose)[:3] - p.offset[:3]))
+            rel = ad.relation(end, final.get(base.name, base))
+            checks[f"{picked.name}_{p.relation}_{base.name}"] = bool(
+                grasped and rel == p.relation and place_error <= self.place_tolerance_m)
+            details[f"{p.arm}_grasp_error_m"] = grasp_error
+            details[f"{picked.name}_place_error_m"] = place_error
+            if grasped:
+                final[picked.name] = end
+                moves.append((p.arm, p.grasp, p.release, picked.name, held))
+        for arm in rep.arm_order:
+            pose = rep.pose[arm]
+            last = pose[-1, :3]
+            gap = min(float(ad.point_box_distance(last, o)) for o in final.values()) if final else np.inf
+            checks[f"{arm}_retreated"] = bool(gap >= self.clearance_m)
+            shift = float(np.linalg.norm(pose[:, :3] - task.arms[arm].trajectory.pose[:, :3], axis=1).max())
+            checks[f"{arm}_within_workspace"] = shift <= self.max_shift_m
+            dt = np.diff(rep.t[arm])
+            speed = float((np.linalg.norm(np.diff(pose[:, :3], axis=0), axis=1) / np.maximum(dt, 1e-9)).max()) \
+                if len(dt) else 0.0
+            checks[f"{arm}_speed_ok"] = speed <= self.max_speed_m_s
+            details.update({f"{arm}_clearance_m": gap, f"{arm}_max_shift_m": shift, f"{arm}_max_speed_m_s": speed})
+        times, arm_tracks, object_tracks = self._tracks(rep, scene, moves)
+        return ExecutionReport(success=all(checks.values()), checks=checks, details=details,
+                               arm_tracks=arm_tracks, object_tracks=object_tracks, frame_times=times)
+
+    def _tracks(self, rep: ad.Reproduction, scene: Sequence[ObjectObservation], moves: list) -> tuple:
+        """End-effector and object poses at ``fps`` over the arms' sequential timeline."""
+        starts, offset = {}, 0.0
+        for arm in rep.arm_order:
+            starts[arm] = offset
+            offset += float(rep.t[arm][-1] - rep.t[arm][0])
+        times = np.arange(0.0, offset + 1e-9, 1.0 / self.fps)
+        arm_tracks = {}
+        for arm in rep.arm_order:
+            local = np.clip(times - starts[arm], 0.0, None) + rep.t[arm][0]
+            idx = np.clip(np.searchsorted(rep.t[arm], local), 0, len(rep.t[arm]) - 1)
+            arm_tracks[arm] = rep.pose[arm][idx]
+        object_tracks = {o.name: np.tile(o.pose, (len(times), 1)) for o in scene}
+        for arm, grasp, release, name, held in moves:
+            local = times - starts[arm] + rep.t[arm][0]
+            idx = np.searchsorted(rep.t[arm], local)
+            for f in np.flatnonzero(idx >= grasp):
+                i = min(int(idx[f]), release)
+                object_tracks[name][f] = ad.compose(rep.pose[arm][i], held)
+        return times, arm_tracks, object_tracks
