@@ -6,9 +6,10 @@ Register it with the plugin manager for a run, then :meth:`RunLog.close` it (or 
 
 Timeline convention
 -------------------
-The log's clock starts at the wall-clock second the log was opened and runs on
-a *cursor*, not on the wall clock, so that Foxglove can scrub through every
-trajectory at its own speed:
+The log's clock starts at 0 (the wall-clock start of the run is in the ``lfd.run``
+metadata record) and runs on a *cursor*, not on the wall clock, so that Foxglove
+can scrub through every trajectory at its own speed (and float seconds stay
+exact to the nanosecond):
 
 - events (``foxglove.Log`` on ``/lfd/log``) and results without a time axis
   (matrices, the selection, the GMM, the scene, the match, the decision) are
@@ -67,7 +68,7 @@ class RunLog:
         self.path = os.fspath(path)
         self._file = open(self.path, "wb")
         self._writer = mcapio.JsonMcapWriter(self._file)
-        self._base = float(int(time.time()))
+        self._writer.metadata("lfd.run", {"started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "timeline": "cursor"})
         self._cursor = 0.0
         self._started: dict[str, float] = {}
         self._sizes: dict[str, np.ndarray] = {}  # object name -> box size, for the preview tracks
@@ -88,7 +89,7 @@ class RunLog:
         self.close()
 
     def _now(self, dt: float = 0.0) -> float:
-        return self._base + self._cursor + dt
+        return self._cursor + dt
 
     def _advance(self, duration: float) -> None:
         self._cursor += max(0.0, float(duration)) + GAP_S

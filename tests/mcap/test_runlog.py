@@ -1,0 +1,200 @@
+"""The run log: written through a real pluggy manager from synthetic stage outputs, read back with mcap."""
+
+from __future__ import annotations
+
+import numpy as np
+import pluggy
+import pytest
+
+from lfd import hookspecs, mcapio
+from lfd.errors import DataError, LfdError
+from lfd.pipeline import run_stage
+from lfd.runlog import N_STD, RunLog
+from lfd.types import (Action, ArmModel, ExecutionReport, LearnedTrajectory, MixtureModel, ObjectObservation,
+                       Segmentation, Selection, Task)
+from tests.mcap.helpers import conforms, make_recording, read_messages, schema_of, unit_quaternions
+
+
+def _outputs(seed: int = 0) -> dict[str, dict]:
+    """One plausible output per stage, every number from ``seed``."""
+    rng = np.random.default_rng(seed)
+    recs = [make_recording(s, n=25, name=f"r{s}") for s in (1, 2, 3)]
+    d = rng.uniform(0, 1, (3, 3, 7))
+    d = (d + d.transpose(1, 0, 2)) / 2
+    d[np.arange(3), np.arange(3)] = 0
+    p = 30
+    path = np.column_stack([np.arange(p) * 25 // p, np.arange(p) * 25 // p])
+    aligned = np.stack([np.column_stack([rng.normal(size=(p, 3)), unit_quaternions(rng, p)]) for _ in range(2)])
+    sel = Selection(distances=d, similarity=d.sum(axis=(1, 2)), reference=2, partners=(0,), path=path,
+                    aligned=aligned, t=np.linspace(0, 3, p))
+    a = rng.normal(size=(3, 8, 8))
+    model = MixtureModel(priors=np.full(3, 1 / 3), means=rng.normal(size=(3, 8)),
+                         covariances=a @ a.transpose(0, 2, 1) + 0.1 * np.eye(8))
+    m = 50
+    traj = LearnedTrajectory(t=np.linspace(0, 3, m), pose=np.column_stack([rng.normal(size=(m, 3)),
+                             unit_quaternions(rng, m)]), covariance=np.broadcast_to(0.01 * np.eye(7), (m, 7, 7)))
+    objects = recs[0].objects
+    actions = (Action("grasp", "left", "left_pick_1", 0, 10), Action("release", "left", "left_place_1", 10, 50))
+    task = Task(name="assembly", objects=objects, arms={"left": ArmModel(model, traj)}, actions=actions,
+                provenance={"recordings": ["r1", "r2"], "config": {"seed": 0}})
+    f = 12
+    report = ExecutionReport(success=True, checks={"A_on_C": True}, details={"gap_m": 0.001},
+                             object_tracks={"A": np.tile(objects[0].pose, (f, 1))},
+                             arm_tracks={"left": np.column_stack([rng.normal(size=(f, 3)), unit_quaternions(rng, f)])},
+                             frame_times=np.linspace(10.0, 11.1, f))
+    return {
+        "load": {"recordings": recs},
+        "distances": {"distances": d},
+        "select": {"selection": sel, "recording_ids": (0, 1, 2)},
+        "gmm": {"model": model, "log_likelihood": -1.5},
+        "gmr": {"trajectory": traj},
+        "segment": {"segmentation": Segmentation(objects=objects, actions=actions, events={"left": [10]})},
+        "library": {"task": task, "version": 3, "path": "/tmp/library.sqlite"},
+        "scene": {"scene": objects},
+        "match": {"task": "assembly", "score": 0.93, "candidates": [{"task": "assembly", "score": 0.93}]},
+        "preview": {"report": report},
+        "confirm": {"decision": "yes"},
+        "execute": {"report": report},
+    }
+
+
+ARM_STAGES = {"distances", "select", "gmm", "gmr"}
+
+
+@pytest.fixture
+def written(tmp_path):
+    """A run log of every stage, an unknown stage and a failing stage, through a pluggy manager."""
+    outputs = _outputs()
+    pm = pluggy.PluginManager("lfd")
+    pm.add_hookspecs(hookspecs)
+    path = tmp_path / "run.mcap"
+    with RunLog(path) as log:
+        pm.register(log)
+        for stage, out in outputs.items():
+            run_stage(pm.hook, stage, {"arm": "left"} if stage in ARM_STAGES else {}, lambda out=out: out)
+        run_stage(pm.hook, "calibrate", {}, lambda: {"offset_m": 0.25, "ok": True, "matrix": np.eye(3)})
+        with pytest.raises(DataError):
+            run_stage(pm.hook, "select", {"arm": "right"}, lambda: (_ for _ in ()).throw(DataError("too few demos")))
+        pm.unregister(log)
+    return path, outputs, read_messages(path)
+
+
+def test_channels_and_schema_names(written):
+    path, outputs, msgs = written
+    expected = {
+        "/recordings/0/left/ee_pose": "foxglove.PoseInFrame", "/recordings/2/right/path": "foxglove.PosesInFrame",
+        "/recordings/1/objects": "foxglove.SceneUpdate", "/recordings/0/left/gripper": "lfd.Bool",
+        "/left/distances": "lfd.Json", "/left/selection": "lfd.Json", "/left/aligned": "lfd.Json",
+        "/left/aligned/reference/path": "foxglove.PosesInFrame", "/left/aligned/partner_1/ee_pose": "foxglove.PoseInFrame",
+        "/left/gmm": "lfd.Json", "/left/gmm/ellipsoids": "foxglove.SceneUpdate", "/left/gmr": "lfd.Json",
+        "/left/gmr/path": "foxglove.PosesInFrame", "/left/gmr/ee_pose": "foxglove.PoseInFrame",
+        "/left/gmr/covariance": "foxglove.SceneUpdate", "/segmentation": "lfd.Json",
+        "/segmentation/objects": "foxglove.SceneUpdate", "/library": "lfd.Json", "/scene": "lfd.Json",
+        "/scene/objects": "foxglove.SceneUpdate", "/match": "lfd.Json", "/preview/scene": "foxglove.SceneUpdate",
+        "/preview/report": "lfd.Json", "/preview/left/ee_pose": "foxglove.PoseInFrame",
+        "/execute/scene": "foxglove.SceneUpdate", "/confirm": "lfd.Json", "/calibrate": "lfd.Json",
+        "/lfd/log": "foxglove.Log",
+    }
+    for topic, schema in expected.items():
+        assert topic in msgs, topic
+        assert {m[0] for m in msgs[topic]} == {schema} and msgs[topic][0][1] == "jsonschema"
+    for topic, schema in expected.items():
+        if schema.startswith("foxglove."):
+            for message in [m[3] for m in msgs[topic][:3]]:
+                assert conforms(message, schema_of(path, schema)) == [], topic
+
+
+def test_message_counts_and_contents(written):
+    _, outputs, msgs = written
+    recs = outputs["load"]["recordings"]
+    for i, rec in enumerate(recs):
+        for arm, s in rec.arms.items():
+            assert len(msgs[f"/recordings/{i}/{arm}/ee_pose"]) == len(s)
+            assert [m[3]["data"] for m in msgs[f"/recordings/{i}/{arm}/gripper"]] == s.gripper.tolist()
+    assert len(msgs["/left/gmr/ee_pose"]) == 50 and len(msgs["/left/gmr/path"][0][3]["poses"]) == 50
+    assert len(msgs["/left/aligned/reference/ee_pose"]) == 30
+    assert len(msgs["/preview/scene"]) == 12 == len(msgs["/execute/scene"])
+    sel = msgs["/left/selection"][0][3]
+    assert (sel["reference"], sel["partners"], sel["reference_recording"]) == (2, [0], 2)
+    np.testing.assert_array_equal(msgs["/left/distances"][0][3]["distances"], outputs["distances"]["distances"])
+    np.testing.assert_array_equal(msgs["/left/gmr"][0][3]["covariance"], outputs["gmr"]["trajectory"].covariance)
+    assert msgs["/confirm"][0][3] == {"decision": "yes"}
+    assert msgs["/calibrate"][0][3] == {"outputs": {"offset_m": 0.25, "ok": True}, "other": {"matrix": "ndarray"}}
+    assert msgs["/library"][0][3]["version"] == 3 and msgs["/match"][0][3]["score"] == 0.93
+    # each frame's cube keeps the object's size, known from the scene
+    cube = msgs["/preview/scene"][0][3]["entities"][0]["cubes"][0]
+    assert [cube["size"][k] for k in "xyz"] == outputs["scene"]["scene"][0].size.tolist()
+
+
+def test_stage_events_are_foxglove_logs(written):
+    _, outputs, msgs = written
+    logs = [m[3] for m in msgs["/lfd/log"]]
+    assert len(logs) == 2 * (len(outputs) + 1) + 2  # start and end per stage; start and error of the failure
+    assert logs[0]["message"] == "load started" and logs[0]["level"] == 2 and logs[0]["name"] == "lfd.load"
+    assert logs[-1]["level"] == 4 and logs[-1]["message"] == "select (arm=right) failed: DataError: too few demos"
+    assert any(log["message"].startswith("gmm (arm=left) finished in ") for log in logs)
+    assert not [log for log in logs if log["level"] == 3]  # no handler failed
+
+
+def test_timeline_recordings_do_not_overlap(written):
+    _, outputs, msgs = written
+    windows = [(min(m[2] for m in msgs[f"/recordings/{i}/left/ee_pose"] + msgs[f"/recordings/{i}/right/ee_pose"]),
+                max(m[2] for m in msgs[f"/recordings/{i}/left/ee_pose"] + msgs[f"/recordings/{i}/right/ee_pose"]))
+               for i in range(3)]
+    assert all(end < nxt for (_, end), (nxt, _) in zip(windows, windows[1:]))
+    gmr = [m[2] for m in msgs["/left/gmr/ee_pose"]]
+    assert gmr[0] > windows[-1][1]
+    np.testing.assert_allclose(np.diff(gmr) / 1e9, np.diff(outputs["gmr"]["trajectory"].t), atol=1e-9)
+    ref, partner = msgs["/left/aligned/reference/ee_pose"], msgs["/left/aligned/partner_1/ee_pose"]
+    assert [m[2] for m in ref] == [m[2] for m in partner]  # aligned demos share their window
+    frames = [m[2] for m in msgs["/preview/scene"]]
+    np.testing.assert_allclose((np.array(frames) - frames[0]) / 1e9, np.linspace(0, 1.1, 12), atol=1e-9)
+
+
+def test_gmm_ellipsoids_match_the_position_covariance(written):
+    from scipy.spatial.transform import Rotation
+
+    _, outputs, msgs = written
+    model = outputs["gmm"]["model"]
+    entities = msgs["/left/gmm/ellipsoids"][0][3]["entities"]
+    assert len(entities) == model.n_components
+    for k, ent in enumerate(entities):
+        sphere = ent["spheres"][0]
+        pos, q = sphere["pose"]["position"], sphere["pose"]["orientation"]
+        np.testing.assert_allclose([pos["x"], pos["y"], pos["z"]], model.means[k, 1:4])
+        rot = Rotation.from_quat([q["x"], q["y"], q["z"], q["w"]]).as_matrix()
+        radii = np.array([sphere["size"][a] for a in "xyz"]) / (2 * N_STD)
+        np.testing.assert_allclose(rot @ np.diag(radii ** 2) @ rot.T, model.covariances[k, 1:4, 1:4], atol=1e-9)
+
+
+def test_broken_outputs_are_logged_as_a_warning_not_raised(tmp_path):
+    pm = pluggy.PluginManager("lfd")
+    pm.add_hookspecs(hookspecs)
+    with RunLog(tmp_path / "run.mcap") as log:
+        pm.register(log)
+        run_stage(pm.hook, "gmm", {"arm": "left"}, lambda: {"log_likelihood": 1.0})  # no "model"
+    logs = [m[3] for m in read_messages(tmp_path / "run.mcap")["/lfd/log"]]
+    assert [log["level"] for log in logs] == [2, 3, 2]
+    assert logs[1]["message"] == "could not log the outputs of gmm: KeyError: 'model'"
+
+
+def test_hooks_after_close_are_refused(tmp_path):
+    log = RunLog(tmp_path / "run.mcap")
+    log.close()
+    log.close()  # idempotent
+    with pytest.raises(LfdError, match=r"run\.mcap' is closed: .*stage 'load'.*Unregister the run log"):
+        log.lfd_stage_start(stage="load", inputs={})
+    assert read_messages(tmp_path / "run.mcap") == {}
+
+
+def test_acquire_writes_paths_and_the_new_recordings(tmp_path):
+    recs = [make_recording(4, n=10, name="new")]
+    with RunLog(tmp_path / "run.mcap") as log:
+        log.lfd_stage_start(stage="acquire", inputs={"source": "sim"})
+        log.lfd_stage_end(stage="acquire", inputs={"source": "sim"}, outputs={"recordings": recs,
+                                                                              "paths": ["/x/rec-000001-new.mcap"]})
+    msgs = read_messages(tmp_path / "run.mcap")
+    assert msgs["/acquire"][0][3] == {"paths": ["/x/rec-000001-new.mcap"]}
+    assert len(msgs["/acquire/recordings/0/left/ee_pose"]) == 10
+    assert msgs["/lfd/log"][0][3]["message"] == "acquire started {'source': 'sim'}"
+    assert "started" in mcapio.scan(tmp_path / "run.mcap").metadata["lfd.run"]
