@@ -59,12 +59,17 @@ def run(quick: bool = False) -> list[dict]:
     X, source = demo_data()
     repeats = 1 if quick else 3
     results: list[dict] = []
+    for backend in ("numpy", "sklearn"):  # warm-up: the first sklearn fit pays for importing sklearn
+        lfd.create("gmm", backend, n_components=2, max_iter=2).fit(X)
     for k in (3, 5) if quick else (3, 5, 8):
         for backend in ("numpy", "sklearn"):
             gmm = lfd.create("gmm", backend, n_components=k, random_state=0)
             seconds = best_of(lambda: gmm.fit(X), repeats)
-            results.append({"case": "gmm.fit", "backend": backend, "K": k, "n": X.shape[0], "seconds": seconds,
-                            "n_iter": gmm.n_iter_, "log_likelihood": gmm.log_likelihood_, "data": source})
+            row = {"case": "gmm.fit", "backend": backend, "K": k, "n": X.shape[0], "seconds": seconds,
+                   "n_iter": gmm.n_iter_, "log_likelihood": gmm.log_likelihood_, "data": source}
+            if backend == "sklearn":  # ratio to the numpy row of the same K, same run
+                row["time_vs_numpy"] = round(seconds / results[-1]["seconds"], 2)
+            results.append(row)
     model = lfd.create("gmm", "numpy", n_components=8).fit(X).model_
     for m in (1000, 10000) if quick else (1000, 100000):
         t = np.linspace(X[:, 0].min(), X[:, 0].max(), m)
