@@ -36,35 +36,50 @@ def box(name: str, xy=None, yaw_rad: float = 0.0) -> ObjectObservation:
     return ObjectObservation(name, np.array([x, y, TABLE_Z + size[2] / 2, *q]), size)
 
 
-def _waypoints(arm: str, objects: dict[str, ObjectObservation]) -> tuple[list, int, int]:
-    """Tool-tip waypoints (time, xyz) of one arm's part and the indices of the grasp and release waypoints."""
-    pick = objects["A" if arm == "left" else "B"]
+#: Default plan: which box each arm moves and where ("on" C, "beside" C on its -y side, "front" of C at +x).
+PLAN = {"left": (("A", "on"),), "right": (("B", "beside"),)}
+
+
+def _waypoints(plan: tuple, objects: dict[str, ObjectObservation], home: np.ndarray) -> tuple[list, list]:
+    """Tool-tip waypoints (time, xyz) of one arm's part and the (grasp, release) waypoint indices."""
     c = objects["C"]
     top = lambda o: o.pose[2] + o.size[2] / 2  # noqa: E731
-    if arm == "left":  # A centred on top of C
-        goal = np.array([c.pose[0], c.pose[1], top(c) + pick.size[2]])
-    else:  # B next to C on its -y side, 2 cm gap
-        goal = np.array([c.pose[0], c.pose[1] - (c.size[1] / 2 + 0.02 + pick.size[1] / 2), top(pick)])
-    grasp = np.array([pick.pose[0], pick.pose[1], top(pick)])
     up = np.array([0.0, 0.0, 0.15])
-    home = np.array(HOME[arm])
-    pts = [(0.0, home), (2.5, grasp + up), (3.5, grasp), (4.5, grasp + up), (6.5, goal + up), (7.5, goal),
-           (8.5, goal + up), (10.0, home)]
-    return pts, 2, 5
+    pts, events = [(0.0, home)], []
+    step = (HALF_S - 1.5) / (6 * len(plan))
+    for name, where in plan:
+        pick = objects[name]
+        if where == "on":
+            goal = np.array([c.pose[0], c.pose[1], top(c) + pick.size[2]])
+        elif where == "beside":  # 2 cm gap
+            goal = np.array([c.pose[0], c.pose[1] - (c.size[1] / 2 + 0.02 + pick.size[1] / 2), top(pick)])
+        else:
+            goal = np.array([c.pose[0] + (c.size[0] / 2 + 0.02 + pick.size[0] / 2), c.pose[1], top(pick)])
+        grasp = np.array([pick.pose[0], pick.pose[1], top(pick)])
+        t = pts[-1][0]
+        for k, xyz in enumerate((grasp + up, grasp, grasp + up, goal + up, goal, goal + up), start=1):
+            pts.append((t + (k + 0.5 * (k > 1)) * step, xyz))
+        events.append((len(pts) - 5, len(pts) - 2))
+    pts.append((HALF_S, home))
+    return pts, events
 
 
 def recording(seed: int, name: str | None = None, objects: dict[str, ObjectObservation] | None = None,
-              noise_m: float = 0.004, time_jitter: float = 0.05, skip_grasp: str | None = None) -> Recording:
+              noise_m: float = 0.004, time_jitter: float = 0.05, skip_grasp: str | None = None,
+              plan: dict | None = None, order: tuple[str, str] = ("left", "right")) -> Recording:
     """One demonstration of both arms with seeded teacher noise.
 
-    ``skip_grasp="left"`` makes that arm's gripper never close (for the error tests).
+    ``skip_grasp="left"`` makes that arm's gripper never close (for the error tests);
+    ``plan`` replaces :data:`PLAN` for some arms; ``order`` is which arm acts first.
     """
     rng = np.random.default_rng(seed)
     seen = objects or {n: box(n, np.array(CENTRES[n]) + rng.normal(0, 0.002, 2)) for n in SIZES}
+    plans = {**PLAN, **(plan or {})}
     t = np.arange(0.0, 2 * HALF_S + 1e-9, 1.0 / HZ)
     arms = {}
-    for k, arm in enumerate(("left", "right")):
-        pts, g, r = _waypoints(arm, seen)
+    for arm in ("left", "right"):
+        k = order.index(arm)
+        pts, events = _waypoints(plans[arm], seen, np.array(HOME[arm]))
         scale = 1.0 + rng.uniform(-time_jitter, time_jitter)
         times = np.array([p[0] for p in pts]) * scale
         times[-1] = HALF_S
@@ -72,7 +87,9 @@ def recording(seed: int, name: str | None = None, objects: dict[str, ObjectObser
         xyz[1:-1] += rng.normal(0, noise_m, (len(pts) - 2, 3)) * np.array([1, 1, 0.25])
         local = t - k * HALF_S
         pos = np.stack([np.interp(local, times, xyz[:, d]) for d in range(3)], axis=1)
-        grip = (local >= times[g] - 1e-9) & (local < times[r] - 1e-9)
+        grip = np.zeros(len(t), bool)
+        for g, r in events:
+            grip |= (local >= times[g] - 1e-9) & (local < times[r] - 1e-9)
         if skip_grasp == arm:
             grip[:] = False
         arms[arm] = ArmStream(t=t, pose=np.hstack([pos, np.tile(DOWN, (len(t), 1))]), gripper=grip)
