@@ -118,7 +118,7 @@ class World:
         if self.gui:
             p.configureDebugVisualizer(pybullet.COV_ENABLE_GUI, 0)
         p.setGravity(0, 0, -9.81)
-        p.setPhysicsEngineParameter(fixedTimeStep=self.timestep, numSolverIterations=50)
+        p.setPhysicsEngineParameter(fixedTimeStep=self.timestep, numSolverIterations=50, deterministicOverlappingPairs=1)
         lay = self.layout
         self._static_box((0, 0, -0.05), (10, 10, 0.1), (0.6, 0.6, 0.6, 1))  # floor
         table_half = (*lay.table_size / 2.0, lay.table_height / 2.0)
