@@ -1,0 +1,82 @@
+"""Getting LLVM's best vector code for this CPU from inside the plugin.
+
+Two settings turn the lane kernel (:mod:`lfd_numba._lanes`) from scalar code
+into one 512-bit vector instruction per DTW cell and 8 dimensions:
+
+- LLVM's SLP vectoriser, which numba switches off by default (numba issue
+  #8705). ``numba.config.SLP_VECTORIZE`` is read each time a pass manager is
+  built, so :func:`vectorising_compiler` switches it on only while *our*
+  kernels compile, whether or not the user imported numba before lfd.
+- 512-bit vectors. LLVM targets many AVX-512 CPUs with "prefer 256-bit
+  vectors". ``NUMBA_CPU_FEATURES=...,-prefer-256-bit`` would change that for
+  the whole process and only before numba builds its target machine; instead
+  :func:`prefer_wide_vectors` puts LLVM's per-function attribute
+  ``"prefer-vector-width"="512"`` on the kernel function, and only where the
+  target machine has AVX-512 (``+avx512f`` in the features numba compiles for,
+  i.e. ``llvmlite.binding.get_host_cpu_features()`` unless the user set
+  ``NUMBA_CPU_FEATURES``). Elsewhere the kernel uses the widest vectors the CPU has.
+
+Cached kernels (``cache=True``) are keyed by numba on the CPU name and feature
+string, so another CPU or another ``NUMBA_CPU_FEATURES`` compiles (and caches)
+its own copy instead of loading a wrong one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+import llvmlite.binding as llvm
+from numba.core import config, types
+from numba.extending import intrinsic
+
+WIDE_VECTORS = True
+"""Whether :func:`prefer_wide_vectors` asks for 512-bit vectors; the benchmark
+switches it off for uncached copies of the kernels to measure the difference."""
+
+SLP = True
+"""Whether :func:`vectorising_compiler` enables the SLP vectoriser (benchmark switch)."""
+
+
+def target_features(context=None) -> str:
+    """The LLVM feature string numba compiles for (``"+avx2,+avx512f,..."``)."""
+    features = getattr(context.codegen(), "_tm_features", None) if context is not None else None
+    if features is None:  # numba's own rule, in case its private attribute moves
+        features = config.CPU_FEATURES if config.CPU_FEATURES is not None else llvm.get_host_cpu_features().flatten()
+    return features
+
+
+def has_avx512(features: str) -> bool:
+    return "+avx512f" in features.split(",")
+
+
+@intrinsic
+def prefer_wide_vectors(typingctx):
+    """Mark the calling (compiled) function ``"prefer-vector-width"="512"`` on AVX-512 targets.
+
+    Call it at the top of the loop body whose code should use 512-bit vectors
+    (inside a ``prange`` body that is numba's outlined parallel function).
+    """
+
+    def codegen(context, builder, signature, args):
+        if WIDE_VECTORS and has_avx512(target_features(context)):
+            # llvmlite's attribute set only accepts flag attributes; a key="value"
+            # attribute is valid LLVM IR and is written out as-is.
+            set.add(builder.function.attributes, '"prefer-vector-width"="512"')
+        return context.get_dummy_value()
+
+    return types.none(), codegen
+
+
+@contextmanager
+def vectorising_compiler() -> Iterator[None]:
+    """Compile (or load from cache) our kernels with the SLP vectoriser on, then restore the setting."""
+    # Apply pending NUMBA_* environment changes now, so that the compiler's own
+    # reload_config() finds nothing new and keeps our value.
+    config.reload_config()
+    old = config.SLP_VECTORIZE
+    config.SLP_VECTORIZE = 1 if SLP else 0
+    try:
+        yield
+    finally:
+        config.SLP_VECTORIZE = old

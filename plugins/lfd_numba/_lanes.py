@@ -1,0 +1,164 @@
+"""The per-dimension DTW kernel: 8 dimensions as vector lanes, strips of 4 rows, pairs in parallel.
+
+For one pair of series ``a`` (n, 8) and ``b`` (m, 8) (the dimensions padded
+with zero columns to 8 lanes), the 8 one-dimensional DTWs run in one pass: a
+"cell" is a tuple of 8 floats, and the SLP vectoriser turns every tuple
+operation into one vector instruction (512-bit on AVX-512, two 256-bit ones
+on AVX2). A zero lane costs nothing: both series hold 0 there.
+
+The dynamic programme ``R[i, j] = c(a_i - b_j) + min(R[i-1, j-1], R[i-1, j], R[i, j-1])``
+is a chain of dependent min/add operations along each row. Four rows are
+swept together (a strip): cell (i+1, j) needs (i, j) but not (i+1, j+1), so
+the CPU works on four cells of a column at once while each waits for its
+left neighbour. One buffer row ``buf`` (m + 1, 8) carries the strip's last row
+to the next strip; everything else stays in registers.
+
+Distances are exact (float64, same operations as :mod:`lfd.dtw_reference`);
+the caller takes the square root for ``cost="squared"``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from lfd_numba._codegen import prefer_wide_vectors
+
+LANES = 8
+STRIP = 4
+INF = np.inf
+
+
+# ----------------------------------------------------------------- one cell, 8 lanes at a time
+@njit(inline="always")
+def _load(x, r):
+    return (x[r, 0], x[r, 1], x[r, 2], x[r, 3], x[r, 4], x[r, 5], x[r, 6], x[r, 7])
+
+
+@njit(inline="always")
+def _store(x, r, v):
+    x[r, 0] = v[0]
+    x[r, 1] = v[1]
+    x[r, 2] = v[2]
+    x[r, 3] = v[3]
+    x[r, 4] = v[4]
+    x[r, 5] = v[5]
+    x[r, 6] = v[6]
+    x[r, 7] = v[7]
+
+
+@njit(inline="always")
+def squared(x, y):
+    d = x - y
+    return d * d
+
+
+@njit(inline="always")
+def absolute(x, y):
+    return abs(x - y)
+
+
+@njit(inline="always")
+def _cell(cost, a, b, diag, up, left):
+    """``cost(a - b) + min(diag, up, left)`` lane by lane (min is one vminpd: no NaN can occur)."""
+    return (cost(a[0], b[0]) + min(min(diag[0], up[0]), left[0]),
+            cost(a[1], b[1]) + min(min(diag[1], up[1]), left[1]),
+            cost(a[2], b[2]) + min(min(diag[2], up[2]), left[2]),
+            cost(a[3], b[3]) + min(min(diag[3], up[3]), left[3]),
+            cost(a[4], b[4]) + min(min(diag[4], up[4]), left[4]),
+            cost(a[5], b[5]) + min(min(diag[5], up[5]), left[5]),
+            cost(a[6], b[6]) + min(min(diag[6], up[6]), left[6]),
+            cost(a[7], b[7]) + min(min(diag[7], up[7]), left[7]))
+
+
+# ----------------------------------------------------------------- one pair
+@njit(inline="always")
+def _pair(cost, a, b, buf):
+    """Accumulated cost ``R[n, m]`` of the 8 lanes; ``buf`` is scratch of shape (>= m + 1, 8)."""
+    n = a.shape[0]
+    m = b.shape[0]
+    inf8 = (INF, INF, INF, INF, INF, INF, INF, INF)
+    _store(buf, 0, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))  # R[-1, -1] = 0: the path starts at (0, 0)
+    for j in range(1, m + 1):
+        _store(buf, j, inf8)
+    i = 0
+    while i + STRIP <= n:
+        a0 = _load(a, i)
+        a1 = _load(a, i + 1)
+        a2 = _load(a, i + 2)
+        a3 = _load(a, i + 3)
+        l0 = inf8  # left neighbours: column -1 is the inf boundary
+        l1 = inf8
+        l2 = inf8
+        l3 = inf8
+        d0 = _load(buf, 0)
+        for j in range(1, m + 1):
+            bj = _load(b, j - 1)
+            up = _load(buf, j)
+            n0 = _cell(cost, a0, bj, d0, up, l0)
+            n1 = _cell(cost, a1, bj, l0, n0, l1)
+            n2 = _cell(cost, a2, bj, l1, n1, l2)
+            n3 = _cell(cost, a3, bj, l2, n2, l3)
+            _store(buf, j, n3)
+            d0 = up
+            l0 = n0
+            l1 = n1
+            l2 = n2
+            l3 = n3
+        _store(buf, 0, inf8)
+        i += STRIP
+    while i < n:  # the last n % 4 rows, one at a time
+        a0 = _load(a, i)
+        l0 = inf8
+        d0 = _load(buf, 0)
+        for j in range(1, m + 1):
+            up = _load(buf, j)
+            l0 = _cell(cost, a0, _load(b, j - 1), d0, up, l0)
+            _store(buf, j, l0)
+            d0 = up
+        _store(buf, 0, inf8)
+        i += 1
+    return _load(buf, m)
+
+
+@njit(inline="always")
+def _pairs(cost, X, starts, stops, pi, pj, groups, out):
+    n_items = pi.shape[0] * groups
+    longest = 0
+    for k in range(starts.shape[0]):
+        longest = max(longest, stops[k] - starts[k])
+    for q in prange(n_items):
+        prefer_wide_vectors()
+        p = q // groups
+        g = q % groups
+        buf = np.empty((longest + 1, LANES))
+        a = X[g, starts[pi[p]]:stops[pi[p]]]
+        b = X[g, starts[pj[p]]:stops[pj[p]]]
+        r = _pair(cost, a, b, buf)
+        for lane in range(LANES):
+            out[p, g * LANES + lane] = r[lane]
+
+
+# ----------------------------------------------------------------- the entry points (cached)
+@njit(parallel=True, cache=True)
+def pairs_squared(X, starts, stops, pi, pj, out):
+    """Sum of squared differences along the optimal path, per lane, for pairs ``(pi[p], pj[p])``.
+
+    Parameters
+    ----------
+    X : ndarray, shape (G, T, 8)
+        All series stacked along T, dimensions in G groups of 8 lanes.
+    starts, stops : ndarray, shape (N,), int64
+        Series ``k`` is ``X[:, starts[k]:stops[k]]``.
+    pi, pj : ndarray, shape (P,), int64
+        The pairs.
+    out : ndarray, shape (P, G * 8)
+        Filled with the accumulated costs (no square root).
+    """
+    _pairs(squared, X, starts, stops, pi, pj, X.shape[0], out)
+
+
+@njit(parallel=True, cache=True)
+def pairs_absolute(X, starts, stops, pi, pj, out):
+    """As :func:`pairs_squared` with the absolute difference as local cost."""
+    _pairs(absolute, X, starts, stops, pi, pj, X.shape[0], out)
