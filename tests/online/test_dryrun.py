@@ -1,0 +1,46 @@
+"""Executor ``dryrun``: kinematic prediction of the (adapted) reproduction."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import lfd
+from lfd.errors import NoMatchError
+
+
+def test_adapted_reproduction_succeeds_on_moved_and_turned_objects(synth, assembly):
+    report = lfd.create("executor", "dryrun").execute(assembly, synth.scene(0.05, 20.0, seed=1))
+    assert report.success, report.failed
+    assert {"left_grasps_A", "A_on_C", "right_grasps_B", "B_next_to_C", "left_retreated",
+            "right_retreated"} <= set(report.checks)
+
+
+def test_plain_replay_fails_on_moved_objects_and_names_the_checks(synth, assembly):
+    report = lfd.create("executor", "dryrun", adapt=False).execute(assembly, synth.scene(0.05, seed=1))
+    assert not report.success
+    assert {"left_grasps_A", "A_on_C"} <= set(report.failed)
+    assert report.details["left_grasp_error_m"] > 0.03
+
+
+def test_plain_replay_succeeds_where_the_objects_were_demonstrated(synth, assembly):
+    report = lfd.create("executor", "dryrun", adapt=False).preview(assembly, synth.scene(0.0))
+    assert report.success, report.failed
+
+
+def test_tracks_for_the_run_log(synth, assembly):
+    report = lfd.create("executor", "dryrun", fps=5.0).preview(assembly, synth.scene(0.03, seed=2))
+    n = len(report.frame_times)
+    duration = sum(float(assembly.arms[a].trajectory.t[-1] - assembly.arms[a].trajectory.t[0]) for a in assembly.arms)
+    assert n == int(duration * 5) + 1 and report.frames is None
+    assert set(report.arm_tracks) == {"left", "right"} and set(report.object_tracks) == {"A", "B", "C"}
+    assert all(v.shape == (n, 7) for v in [*report.arm_tracks.values(), *report.object_tracks.values()])
+    a = report.object_tracks["A"]
+    assert np.linalg.norm(a[-1, :3] - a[0, :3]) > 0.2  # A travelled onto C
+    assert np.allclose(report.object_tracks["C"], report.object_tracks["C"][0])
+
+
+def test_a_scene_without_a_task_object(synth, assembly):
+    scene = [o for o in synth.scene(0.0) if o.name != "B"]
+    with pytest.raises(NoMatchError, match=r"right_pick_1 \(B, .*\) is missing from the scene"):
+        lfd.create("executor", "dryrun").execute(assembly, scene)
