@@ -8,9 +8,11 @@ from lfd import hookimpl
 
 @hookimpl
 def lfd_register(registry):
-    """Register ``source=files`` and ``source=synthetic``."""
+    """Register ``source=files``, ``source=synthetic`` and ``scene=file``."""
+    from lfd_files.scene import FileScene
     from lfd_files.source import FilesSource
     from lfd_files.synthetic import SyntheticSource
 
     registry.add("source", "files", FilesSource)
     registry.add("source", "synthetic", SyntheticSource)
+    registry.add("scene", "file", FileScene)

@@ -1,0 +1,85 @@
+"""``scene=file``: the perceived scene of the online phase, read from a file.
+
+Two layouts:
+
+- JSON: ``{"objects": [{"name": "A", "pose": [x, y, z, qx, qy, qz, qw], "size": [sx, sy, sz]}, ...]}``
+  (or the bare list), metres and a scalar-last quaternion;
+- MCAP: an lfd recording file; its objects as perceived at the start of the recording.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lfd.errors import DataError
+from lfd.stages import ScenePerception
+from lfd.types import ObjectObservation
+
+EXAMPLE = '{"objects": [{"name": "A", "pose": [0.65, 0.3, 0.78, 0, 0, 0, 1], "size": [0.06, 0.06, 0.06]}]}'
+
+
+def _object(path: Path, index: int, item: Any) -> ObjectObservation:
+    if not isinstance(item, dict) or not {"name", "pose", "size"} <= set(item):
+        raise DataError(
+            f"Scene file {path.name}: object {index} is not understood: expected a mapping with keys "
+            f"name, pose (7 numbers) and size (3 numbers), received {item!r}. Example: {EXAMPLE}"
+        )
+    pose = np.asarray(item["pose"], dtype=float)
+    if pose.shape != (7,) or not np.isfinite(pose).all() or abs(np.linalg.norm(pose[3:]) - 1.0) > 0.05:
+        raise DataError(
+            f"Scene file {path.name}: object {item['name']!r} has a broken pose: expected 7 finite numbers "
+            f"(x, y, z, qx, qy, qz, qw) with a unit quaternion, received {item['pose']!r}. Fix the pose."
+        )
+    pose[3:] /= np.linalg.norm(pose[3:])
+    return ObjectObservation(str(item["name"]), pose, np.asarray(item["size"], dtype=float))
+
+
+def read_scene_json(path: Path) -> tuple[ObjectObservation, ...]:
+    """Objects of a JSON scene file (see the module docstring)."""
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise DataError(
+            f"Scene file {path} cannot be read as JSON: {exc}. Expected a file like {EXAMPLE}."
+        ) from exc
+    items = data.get("objects") if isinstance(data, dict) else data
+    if not isinstance(items, list) or not items:
+        raise DataError(
+            f"Scene file {path.name} lists no objects: expected a non-empty list under 'objects', "
+            f"received {type(items).__name__}. Example: {EXAMPLE}"
+        )
+    return tuple(_object(path, i, item) for i, item in enumerate(items))
+
+
+class FileScene(ScenePerception):
+    """The scene as stored in a JSON file or an lfd recording (MCAP).
+
+    Parameters
+    ----------
+    path : str
+        The file.
+    """
+
+    def __init__(self, path: str = "???") -> None:
+        self.path = path
+
+    def perceive(self, *, seed: int = 0) -> tuple[ObjectObservation, ...]:
+        path = Path(self.path)
+        if not path.is_file():
+            raise DataError(
+                f"Scene file {path} does not exist: expected a JSON or MCAP file of perceived objects. "
+                "Set scene.path=<file>."
+            )
+        if path.suffix.lower() == ".mcap":
+            from lfd.recordings import read_recording
+
+            objects = read_recording(path).objects
+            if not objects:
+                raise DataError(f"Recording {path.name} holds no perceived objects: expected at least one. "
+                                "Use a recording made with perception, or a JSON scene file.")
+            return tuple(objects)
+        return read_scene_json(path)

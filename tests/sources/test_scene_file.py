@@ -1,0 +1,49 @@
+"""scene=file: perceived objects from JSON or an lfd recording."""
+
+import json
+
+import numpy as np
+import pytest
+
+import lfd
+from lfd.errors import DataError
+from lfd.types import ArmStream, ObjectObservation, Recording
+
+
+def _write(tmp_path, data):
+    path = tmp_path / "scene.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+def test_json_scene(tmp_path):
+    path = _write(tmp_path, {"objects": [{"name": "A", "pose": [0.6, 0.3, 0.78, 0, 0, 0, 2.0], "size": [0.06] * 3}]})
+    with pytest.raises(DataError, match="object 'A' has a broken pose"):
+        lfd.create("scene", "file", path=str(path)).perceive()
+    path = _write(tmp_path, [{"name": "A", "pose": [0.6, 0.3, 0.78, 0, 0, 0, 1.0], "size": [0.06] * 3}])
+    (obj,) = lfd.create("scene", "file", path=str(path)).perceive()
+    assert obj.name == "A" and np.allclose(obj.size, 0.06)
+
+
+def test_json_scene_errors(tmp_path):
+    with pytest.raises(DataError, match="does not exist: expected a JSON or MCAP file"):
+        lfd.create("scene", "file", path=str(tmp_path / "missing.json")).perceive()
+    with pytest.raises(DataError, match="lists no objects"):
+        lfd.create("scene", "file", path=str(_write(tmp_path, {"objects": []}))).perceive()
+    with pytest.raises(DataError, match="object 0 is not understood"):
+        lfd.create("scene", "file", path=str(_write(tmp_path, [{"name": "A"}]))).perceive()
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    with pytest.raises(DataError, match="cannot be read as JSON"):
+        lfd.create("scene", "file", path=str(bad)).perceive()
+
+
+def test_mcap_scene_from_a_recording(tmp_path):
+    from lfd.recordings import save_recording
+
+    pose = np.tile([0.0, 0, 0, 0, 0, 0, 1], (5, 1))
+    obj = ObjectObservation("C", [0.75, 0, 0.78, 0, 0, 0, 1], [0.12, 0.12, 0.06])
+    rec = Recording(arms={"left": ArmStream(np.arange(5.0), pose)}, objects=(obj,), name="r")
+    path = save_recording(rec, tmp_path / "r.mcap")
+    (got,) = lfd.create("scene", "file", path=str(path)).perceive()
+    assert got.name == "C" and np.array_equal(got.pose, obj.pose)
