@@ -6,7 +6,7 @@ defaults:
   - dtw: numba          # DTW backend: numba | dtaidistance | tslearn
   - compute: local      # where the distance matrices are computed: local | dask
   - selector: paper     # demonstration selection (paper eq. 1-2)
-  - gmm: sklearn        # EM backend: sklearn | numpy
+  - gmm: numpy          # EM backend: numpy (own EM, time-sliced init) | sklearn
   - segmenter: gripper  # high-level learning (paper section 3.2)
   - scene: sim          # perception of the scene in the online phase: sim | file
   - executor: pybullet  # preview and execution: pybullet | dryrun
