@@ -119,6 +119,13 @@ def poses_in_frame(t: float, poses: np.ndarray, frame: str = FRAME) -> dict[str,
     return {"timestamp": stamp(t), "frame_id": frame, "poses": [pose_msg(p) for p in np.asarray(poses)]}
 
 
+def frame_transform(t: float, pose: Sequence[float], child: str, parent: str = FRAME) -> dict[str, Any]:
+    """Foxglove ``FrameTransform`` placing frame ``child`` at ``pose`` in ``parent``."""
+    msg = pose_msg(pose)
+    return {"timestamp": stamp(t), "parent_frame_id": parent, "child_frame_id": child,
+            "translation": msg["position"], "rotation": msg["orientation"]}
+
+
 def color(r: float, g: float, b: float, a: float = 1.0) -> dict[str, float]:
     return {"r": float(r), "g": float(g), "b": float(b), "a": float(a)}
 

@@ -108,10 +108,11 @@ def save_recording(rec: Recording, path: str | os.PathLike[str]) -> Path:
 def read_recording(path: str | os.PathLike[str]) -> Recording:
     """Read an lfd recording file exactly (see the module docstring)."""
     path = Path(path)
-    return _decode(path, mcapio.check_readable(path))
+    return decode_recording(path, mcapio.check_readable(path))
 
 
-def _decode(path: Path, contents: mcapio.McapContents) -> Recording:
+def decode_recording(path: Path, contents: mcapio.McapContents) -> Recording:
+    """The recording in the already scanned lfd recording file ``path``."""
     if MANIFEST not in contents.attachments:
         raise DataError(
             f"MCAP file {str(path)!r} is not an lfd recording: expected the attachment {MANIFEST!r}, received "
@@ -156,7 +157,7 @@ def read_mcap(path: str | os.PathLike[str]) -> list[Recording]:
         from lfd import plugins
 
         return plugins.create("source", "mcap", path=str(path)).load()
-    return [_decode(path, contents)]
+    return [decode_recording(path, contents)]
 
 
 # --------------------------------------------------------------------- store
@@ -164,7 +165,8 @@ def _slug(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name).strip("._")[:60] or "recording"
 
 
-def _store_key(p: Path) -> tuple[int, int, str]:
+def store_order(p: Path) -> tuple[int, int, str]:
+    """Sort key: store files (``rec-000007-...``) by index first, then any other file by name."""
     m = _STORE_FILE.match(p.name)
     return (0, int(m.group(1)), p.name) if m else (1, 0, p.name)
 
@@ -194,7 +196,7 @@ class RecordingStore:
         """The store's recording files, in the order they were appended."""
         if not self._path.is_dir():
             return []
-        return sorted((p for p in self._path.iterdir() if _STORE_FILE.match(p.name)), key=_store_key)
+        return sorted((p for p in self._path.iterdir() if _STORE_FILE.match(p.name)), key=store_order)
 
     def __len__(self) -> int:
         return len(self.files())
@@ -206,7 +208,7 @@ class RecordingStore:
         claims = self._path / ".claims"
         claims.mkdir(parents=True, exist_ok=True)
         taken = [int(p.name) for p in claims.iterdir() if p.name.isdigit()]
-        taken += [_store_key(p)[1] for p in self.files()]
+        taken += [store_order(p)[1] for p in self.files()]
         index = max(taken, default=0) + 1
         while True:
             try:
@@ -269,7 +271,7 @@ def load_recordings(path: str | os.PathLike[str]) -> list[Recording]:
             "that does not exist. Check the path (source.path / paths.recordings)."
         )
     if path.is_dir():
-        mcaps = sorted((p for p in path.iterdir() if p.suffix == ".mcap" and not p.name.startswith(".")), key=_store_key)
+        mcaps = sorted((p for p in path.iterdir() if p.suffix == ".mcap" and not p.name.startswith(".")), key=store_order)
         recs = [r for p in mcaps for r in read_mcap(p)] if mcaps else _files_source(path)
     elif path.suffix == ".mcap":
         recs = read_mcap(path)

@@ -27,7 +27,7 @@ Channels (``<i>`` = index in load order, ``<arm>`` = left/right)
 ``/<arm>/aligned/<role>/{path,ee_pose}``, ``/<arm>/aligned``, ``/<arm>/gmm``, ``/<arm>/gmm/ellipsoids``
 (2-sigma ellipsoids of the position part), ``/<arm>/gmr/{path,ee_pose,covariance}``, ``/<arm>/gmr``,
 ``/segmentation``, ``/segmentation/objects``, ``/library``, ``/scene``, ``/scene/objects``, ``/match``,
-``/<preview|execute>/{scene,report}``, ``/<preview|execute>/<arm>/{ee_pose,path}``, ``/confirm``,
+``/<preview|execute>/{scene,report,tf}``, ``/<preview|execute>/<arm>/{ee_pose,path}``, ``/confirm``,
 and ``/<stage>`` (scalar outputs) for a stage this module does not know.
 """
 
@@ -113,7 +113,8 @@ class RunLog:
     # --------------------------------------------------------------- hooks
     @hookimpl
     def lfd_stage_start(self, stage: str, inputs: dict[str, Any]) -> None:
-        self._log(stage, "info", f"{self._label(stage, inputs)} started {_scalars(inputs) or ''}".rstrip())
+        extra = {k: v for k, v in _scalars(inputs).items() if k != "arm"}
+        self._log(stage, "info", f"{self._label(stage, inputs)} started {extra or ''}".rstrip())
         self._started[stage] = time.perf_counter()
 
     @hookimpl
@@ -262,6 +263,9 @@ class RunLog:
             self._writer.write(f"/{stage}/scene", "foxglove.SceneUpdate", self._now(rel[f]), mcapio.scene_update(ents))
         for name, track in rep.arm_tracks.items():
             self._series(f"/{stage}/{name}", ft, np.asarray(track)[:n])
+            for f in range(n):  # the end effector as a frame, for Foxglove's transform tree
+                self._writer.write(f"/{stage}/tf", "foxglove.FrameTransform", self._now(rel[f]),
+                                   mcapio.frame_transform(self._now(rel[f]), track[f], f"{name}_ee"))
         self._advance(float(rel[-1]) if n else 0.0)
 
     def _on_execute(self, arm: str, out: dict[str, Any]) -> None:

@@ -75,7 +75,7 @@ class McapSource(Source):
 
     def files(self) -> list[Path]:
         """The ``.mcap`` files this source reads, in order."""
-        from lfd.recordings import _store_key
+        from lfd.recordings import store_order
 
         if not self.path:
             raise DataError(
@@ -85,7 +85,7 @@ class McapSource(Source):
         path = Path(self.path)
         if path.is_dir():
             found = sorted((p for p in path.iterdir() if p.suffix == ".mcap" and not p.name.startswith(".")),
-                           key=_store_key)
+                           key=store_order)
         else:
             found = [path] if path.is_file() else []
         if not found:

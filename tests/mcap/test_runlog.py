@@ -92,7 +92,7 @@ def test_channels_and_schema_names(written):
         "/segmentation/objects": "foxglove.SceneUpdate", "/library": "lfd.Json", "/scene": "lfd.Json",
         "/scene/objects": "foxglove.SceneUpdate", "/match": "lfd.Json", "/preview/scene": "foxglove.SceneUpdate",
         "/preview/report": "lfd.Json", "/preview/left/ee_pose": "foxglove.PoseInFrame",
-        "/execute/scene": "foxglove.SceneUpdate", "/confirm": "lfd.Json", "/calibrate": "lfd.Json",
+        "/execute/scene": "foxglove.SceneUpdate", "/preview/tf": "foxglove.FrameTransform", "/confirm": "lfd.Json", "/calibrate": "lfd.Json",
         "/lfd/log": "foxglove.Log",
     }
     for topic, schema in expected.items():
@@ -113,7 +113,10 @@ def test_message_counts_and_contents(written):
             assert [m[3]["data"] for m in msgs[f"/recordings/{i}/{arm}/gripper"]] == s.gripper.tolist()
     assert len(msgs["/left/gmr/ee_pose"]) == 50 and len(msgs["/left/gmr/path"][0][3]["poses"]) == 50
     assert len(msgs["/left/aligned/reference/ee_pose"]) == 30
-    assert len(msgs["/preview/scene"]) == 12 == len(msgs["/execute/scene"])
+    assert len(msgs["/preview/scene"]) == 12 == len(msgs["/execute/scene"]) == len(msgs["/preview/tf"])
+    tf = msgs["/preview/tf"][3][3]
+    arm = outputs["preview"]["report"].arm_tracks["left"][3]
+    assert tf["child_frame_id"] == "left_ee" and [tf["rotation"][k] for k in "xyzw"] == arm[3:].tolist()
     sel = msgs["/left/selection"][0][3]
     assert (sel["reference"], sel["partners"], sel["reference_recording"]) == (2, [0], 2)
     np.testing.assert_array_equal(msgs["/left/distances"][0][3]["distances"], outputs["distances"]["distances"])

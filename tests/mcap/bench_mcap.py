@@ -1,0 +1,65 @@
+"""Benchmark of recording files and the run log (not part of the test run).
+
+Run: ``/work/venv/bin/python -m tests.mcap.bench_mcap`` from the repository root.
+Prints seconds per operation for a simulator-sized recording (2 arms x 4000 samples,
+7 joints, 3 objects) and compares with an ``np.savez`` baseline that stores the
+same exact arrays but nothing Foxglove can show.
+"""
+
+from __future__ import annotations
+
+import io
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from lfd.recordings import RecordingStore, read_recording, save_recording
+from lfd.runlog import RunLog
+from tests.mcap.helpers import make_recording
+
+
+def best_of(fn, repeat: int = 3) -> float:
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def main() -> None:
+    rec = make_recording(0, n=4000)
+    folder = Path(tempfile.mkdtemp(prefix="lfd-bench-"))
+    counter = iter(range(10**6))
+
+    def savez() -> None:
+        arrays = {f"{a}_{f}": getattr(s, f) for a, s in rec.arms.items() for f in ("t", "pose", "gripper")}
+        np.savez(folder / f"b{next(counter)}.npz", **arrays)
+
+    path = save_recording(rec, folder / "one.mcap")
+    t_write = best_of(lambda: save_recording(rec, folder / f"w{next(counter)}.mcap"))
+    t_read = best_of(lambda: read_recording(path))
+    t_savez = best_of(savez)
+    base = next(folder.glob("b*.npz"))
+    t_loadz = best_of(lambda: dict(np.load(base, allow_pickle=False)))
+    store = RecordingStore(folder / "store")
+    t_append = best_of(lambda: store.append([rec]))
+
+    def runlog() -> None:
+        with RunLog(folder / f"run{next(counter)}.mcap") as log:
+            log.lfd_stage_start(stage="load", inputs={})
+            log.lfd_stage_end(stage="load", inputs={}, outputs={"recordings": [rec] * 5})
+
+    t_runlog = best_of(runlog, repeat=2)
+    size = path.stat().st_size
+    print(f"recording file: {size / 1e6:.2f} MB for {sum(len(s) for s in rec.arms.values())} samples")
+    print(f"write_recording   {t_write * 1e3:8.1f} ms   np.savez {t_savez * 1e3:6.1f} ms   ratio {t_write / t_savez:6.1f}x")
+    print(f"read_recording    {t_read * 1e3:8.1f} ms   np.load  {t_loadz * 1e3:6.1f} ms   ratio {t_read / t_loadz:6.1f}x")
+    print(f"store.append      {t_append * 1e3:8.1f} ms")
+    print(f"run log, 'load' of 5 such recordings: {t_runlog * 1e3:8.1f} ms")
+
+
+if __name__ == "__main__":
+    main()
