@@ -1,0 +1,6 @@
+# DTW with dtaidistance's C library (pip install 'lfd[dtaidistance]').
+name: dtaidistance
+# local cost: squared (distances square-rooted) | absolute
+cost: squared
+# dtaidistance's OpenMP loop over pairs
+parallel: true
