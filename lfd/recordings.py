@@ -229,7 +229,12 @@ class RecordingStore:
                     write_recording(rec, f)
                     f.flush()
                     os.fsync(f.fileno())
-                os.link(tmp, final)  # fails instead of overwriting, should a claim ever be lost
+                try:
+                    os.link(tmp, final)  # fails instead of overwriting, should a claim ever be lost
+                except FileExistsError:
+                    raise
+                except OSError:  # no hard links on this file system: the claim alone keeps names unique
+                    os.replace(tmp, final)
             finally:
                 tmp.unlink(missing_ok=True)
             written.append(final)

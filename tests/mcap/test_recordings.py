@@ -241,3 +241,16 @@ def test_real_files_go_through_the_files_source_and_into_the_store(tmp_path):
     store = RecordingStore(tmp_path / "store")
     store.append(recs)
     assert recordings_equal(load_recordings(store.path), recs)
+
+
+def test_store_works_without_hard_links(tmp_path, monkeypatch):
+    import os
+
+    def no_links(src, dst):
+        raise PermissionError("hard links are not supported here")
+
+    monkeypatch.setattr(os, "link", no_links)
+    store = RecordingStore(tmp_path)
+    store.append([make_recording(30, name="a"), make_recording(31, name="b")])
+    assert [r.teacher for r in store.load()] == ["teacher-30", "teacher-31"]
+    assert not list(tmp_path.glob(".tmp-*"))

@@ -199,5 +199,6 @@ def test_acquire_writes_paths_and_the_new_recordings(tmp_path):
     msgs = read_messages(tmp_path / "run.mcap")
     assert msgs["/acquire"][0][3] == {"paths": ["/x/rec-000001-new.mcap"]}
     assert len(msgs["/acquire/recordings/0/left/ee_pose"]) == 10
-    assert msgs["/lfd/log"][0][3]["message"] == "acquire started {'source': 'sim'}"
+    logs = [(topic, m["message"]) for topic, _, m in mcapio.iter_json(tmp_path / "run.mcap", ["/lfd/log"])]
+    assert logs[0] == ("/lfd/log", "acquire started {'source': 'sim'}") and len(logs) == 2
     assert "started" in mcapio.scan(tmp_path / "run.mcap").metadata["lfd.run"]
