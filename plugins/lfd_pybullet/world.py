@@ -35,21 +35,19 @@ import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
 from lfd.errors import StageUnavailableError
-from lfd.quaternion import conjugate, from_axis_angle, rotate
+from lfd.quaternion import from_axis_angle
 from lfd.types import ObjectObservation
+from lfd_pybullet.bodies import box_body, place_boxes
 from lfd_pybullet.layout import (DEFAULT_OBJECTS, TOOL_DOWN, BoxSpec, WorldLayout, goal_poses,
                                  layout_from_params, task_checks)
 from lfd_pybullet.robots import ROBOTS, RobotModel, robot_model
+from lfd_pybullet.vacuum import GRASP_DISTANCE_M, VacuumGripper
 
 __all__ = ["World", "WorldLayout", "BoxSpec", "DEFAULT_OBJECTS", "TOOL_DOWN", "ARMS", "GRASP_DISTANCE_M",
            "layout_from_params", "goal_poses", "task_checks", "display_available", "ROBOTS"]
 
 ARMS = ("left", "right")
-#: The vacuum holds a box when its suction face is at most this far from a box face.
-GRASP_DISTANCE_M = 0.006
-_FOOTPRINT_MARGIN_M = 0.005
 _HOLD_FORCE_N = 400.0
-_COLORS = {"A": (0.85, 0.25, 0.2, 1), "B": (0.2, 0.45, 0.85, 1), "C": (0.95, 0.75, 0.2, 1)}
 
 
 def display_available() -> bool:
@@ -101,11 +99,8 @@ class World:
         self._arms: dict[str, int] = {}
         self._joints: dict[str, list[int]] = {}
         self._tip: dict[str, int] = {}
-        self._cup: dict[str, int] = {}
         self._home_q: dict[str, np.ndarray] = {}
-        self._on = dict.fromkeys(ARMS, False)
-        self._held: dict[str, str | None] = dict.fromkeys(ARMS)
-        self._constraint: dict[str, int | None] = dict.fromkeys(ARMS)
+        self._vacuum: dict[str, VacuumGripper] = {}
         self._boxes: dict[str, int] = {}
         self._saved_boxes: dict[str, int] = {}
         self._sizes: dict[str, np.ndarray] = {}
@@ -134,7 +129,8 @@ class World:
             info = [p.getJointInfo(body, j) for j in range(p.getNumJoints(body))]
             self._joints[arm] = [i[0] for i in info if i[2] != pybullet.JOINT_FIXED]
             self._tip[arm] = next(i[0] for i in info if i[12].decode() == self.robot.tip_link)
-            self._cup[arm] = next(i[0] for i in info if i[12].decode() == "vacuum_gripper")
+            cup = next(i[0] for i in info if i[12].decode() == "vacuum_gripper")
+            self._vacuum[arm] = VacuumGripper(p, body, self._tip[arm], cup, _HOLD_FORCE_N)
             self._limits = np.array([[i[8], i[9]] for i in info if i[2] != pybullet.JOINT_FIXED])
             self._forces = [max(float(i[10]), 50.0) for i in info if i[2] != pybullet.JOINT_FIXED]
             self._home_q[arm] = self._solve_home(arm)
@@ -146,11 +142,7 @@ class World:
         self.reset()
 
     def _static_box(self, center: Sequence[float], size: Sequence[float], rgba: Sequence[float]) -> int:
-        p = self._client
-        half = [s / 2.0 for s in size]
-        col = p.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
-        vis = p.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=list(rgba))
-        return p.createMultiBody(0.0, col, vis, list(center))
+        return box_body(self._client, size, 0.0, rgba, center)
 
     def _solve_home(self, arm: str) -> np.ndarray:
         """Joint angles of the home pose, by IK from the model's seed (same branch every run)."""
@@ -162,37 +154,8 @@ class World:
             q = np.array(self._ik(arm, self.layout.home[arm]))
         return q
 
-    def _box_mass(self, name: str, size: np.ndarray) -> float:
-        for spec in self.layout.objects:
-            if spec.name == name:
-                return spec.mass
-        return float(np.prod(size) * 500.0)  # unknown box: light wood
-
     def _place_boxes(self, objects: Sequence[ObjectObservation], rest_on_table: bool) -> None:
-        p = self._client
-        wanted = {o.name for o in objects}
-        for name in [n for n in self._boxes if n not in wanted]:
-            p.removeBody(self._boxes.pop(name))
-            self._sizes.pop(name)
-        for obj in objects:
-            size = np.asarray(obj.size, float)
-            pos, q = np.array(obj.pose[:3], float), np.array(obj.pose[3:], float)
-            if rest_on_table:  # keep x, y and yaw; stand flat on the table top
-                x_axis = rotate(q, [1.0, 0.0, 0.0])
-                q = from_axis_angle([0, 0, 1], np.arctan2(x_axis[1], x_axis[0]))
-                pos[2] = self.layout.table_height + size[2] / 2.0
-            if obj.name in self._boxes and not np.allclose(self._sizes[obj.name], size, atol=1e-6):
-                p.removeBody(self._boxes.pop(obj.name))
-            if obj.name not in self._boxes:
-                half = (size / 2.0).tolist()
-                col = p.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
-                vis = p.createVisualShape(pybullet.GEOM_BOX, halfExtents=half,
-                                          rgbaColor=list(_COLORS.get(obj.name, (0.5, 0.7, 0.4, 1))))
-                body = p.createMultiBody(self._box_mass(obj.name, size), col, vis, pos.tolist(), q.tolist())
-                p.changeDynamics(body, -1, lateralFriction=0.8, spinningFriction=0.001, restitution=0.0)
-                self._boxes[obj.name], self._sizes[obj.name] = body, size
-            p.resetBasePositionAndOrientation(self._boxes[obj.name], pos.tolist(), q.tolist())
-            p.resetBaseVelocity(self._boxes[obj.name], [0, 0, 0], [0, 0, 0])
+        place_boxes(self._client, self._boxes, self._sizes, objects, self.layout, rest_on_table)
 
     # ---- the run ------------------------------------------------------------------
     def reset(self, objects: Sequence[ObjectObservation] | None = None, rest_on_table: bool = True,
@@ -212,8 +175,7 @@ class World:
         """
         p = self._client
         for arm in ARMS:
-            self._release(arm)
-            self._on[arm] = False
+            self.set_gripper(arm, False)
         restore = objects is None and self._initial_state is not None and self._saved_boxes == self._boxes
         if restore:
             p.restoreState(self._initial_state)
@@ -270,8 +232,8 @@ class World:
             p.stepSimulation()
         self.time += n * self.timestep
         for arm in ARMS:
-            if self._on[arm] and self._held[arm] is None:
-                self._attach(arm)
+            if self._vacuum[arm].on and self._vacuum[arm].held is None:
+                self._seal(arm)
         if self.gui:  # pace the window like the real robot
             ahead = self.time - (time.perf_counter() - self._wall)
             if ahead > 0:
@@ -305,11 +267,11 @@ class World:
     # ---- vacuum grippers ----------------------------------------------------------
     def gripper(self, arm: str) -> bool:
         """True while ``arm``'s vacuum is switched on."""
-        return self._on[arm]
+        return self._vacuum[arm].on
 
     def held(self, arm: str) -> str | None:
         """Name of the box ``arm`` holds, or None."""
-        return self._held[arm]
+        return self._vacuum[arm].held
 
     def set_gripper(self, arm: str, on: bool) -> bool:
         """Switch ``arm``'s vacuum on or off; return True when it now holds a box.
@@ -317,51 +279,17 @@ class World:
         Switched on away from any box, the vacuum stays armed and seals as soon as its
         suction face comes within :data:`GRASP_DISTANCE_M` of a box face.
         """
-        self._on[arm] = bool(on)
+        vacuum = self._vacuum[arm]
+        vacuum.on = bool(on)
         if not on:
-            self._release(arm)
+            vacuum.release(box_alive=vacuum.held in self._boxes)
             return False
-        return self._held[arm] is not None or self._attach(arm)
+        return vacuum.held is not None or self._seal(arm)
 
-    def _box_under_tip(self, arm: str) -> str | None:
-        tip = self.ee_pose(arm)
-        approach = rotate(tip[3:], [0.0, 0.0, 1.0])  # the suction face looks along tool z
-        for name, pose in self.object_poses().items():
-            if name in self._held.values():
-                continue
-            local = rotate(conjugate(pose[3:]), tip[:3] - pose[:3])
-            direction = rotate(conjugate(pose[3:]), approach)
-            axis = int(np.argmax(np.abs(direction)))
-            half = self._sizes[name] / 2.0
-            gap = -np.sign(direction[axis]) * local[axis] - half[axis]  # tip height over that face
-            others = [i for i in range(3) if i != axis]
-            if -0.01 <= gap <= GRASP_DISTANCE_M and np.all(np.abs(local[others]) <= half[others] + _FOOTPRINT_MARGIN_M):
-                return name
-        return None
-
-    def _attach(self, arm: str) -> bool:
-        name = self._box_under_tip(arm)
-        if name is None:
-            return False
-        p, body, tip, box = self._client, self._arms[arm], self._tip[arm], self._boxes[name]
-        state = p.getLinkState(body, tip, computeForwardKinematics=1)
-        box_pos, box_q = p.getBasePositionAndOrientation(box)
-        inv_pos, inv_q = p.invertTransform(state[4], state[5])
-        rel_pos, rel_q = p.multiplyTransforms(inv_pos, inv_q, box_pos, box_q)
-        cid = p.createConstraint(body, tip, box, -1, pybullet.JOINT_FIXED, [0, 0, 0], rel_pos, [0, 0, 0],
-                                 rel_q, [0, 0, 0, 1])
-        p.changeConstraint(cid, maxForce=_HOLD_FORCE_N)
-        p.setCollisionFilterPair(body, box, self._cup[arm], -1, 0)  # the sealed cup does not push its box
-        self._constraint[arm], self._held[arm] = cid, name
-        return True
-
-    def _release(self, arm: str) -> None:
-        cid, name = self._constraint[arm], self._held[arm]
-        if cid is not None:
-            self._client.removeConstraint(cid)
-            if name in self._boxes:
-                self._client.setCollisionFilterPair(self._arms[arm], self._boxes[name], self._cup[arm], -1, 1)
-        self._constraint[arm], self._held[arm] = None, None
+    def _seal(self, arm: str) -> bool:
+        poses = self.object_poses()
+        boxes = {n: (self._boxes[n], poses[n], self._sizes[n]) for n in poses}
+        return self._vacuum[arm].seal(self.ee_pose(arm), boxes, skip=[v.held for v in self._vacuum.values()])
 
     # ---- pictures and shutdown ----------------------------------------------------
     def render(self, width: int = 320, height: int = 240, eye: Sequence[float] = (2.0, -1.2, 1.9),

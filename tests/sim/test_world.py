@@ -160,3 +160,21 @@ def test_example_robot_data_ships_the_ur10():
     model = robots.robot_model("ur10")
     assert "package://" not in model.urdf_text and "vacuum_tip" in model.urdf_text
     assert (share / "robots/ur_description/meshes/ur10/collision/forearm.stl").is_file()
+
+
+def test_vacuum_geometry_finds_the_face_that_looks_at_the_cup():
+    from lfd.quaternion import from_axis_angle
+
+    from lfd_pybullet.vacuum import box_under_tip, gap_to_face
+
+    size = np.array([0.2, 0.1, 0.06])
+    flat = np.r_[0.0, 0.0, 0.0, 0, 0, 0, 1]
+    down = np.r_[0.05, 0.0, 0.034, TOOL_DOWN]  # 4 mm above the top face, off-centre
+    assert gap_to_face(down, flat, size) == pytest.approx((0.004, True))
+    on_side = np.r_[0.0, 0.0, 0.0, from_axis_angle([1, 0, 0], np.pi / 2)]  # the 0.1 m edge now points up
+    gap, over = gap_to_face(np.r_[0.05, 0.0, 0.052, TOOL_DOWN], on_side, size)
+    assert gap == pytest.approx(0.002) and over
+    assert box_under_tip(down, {"X": (flat, size)}) == "X"
+    assert box_under_tip(down, {"X": (flat, size)}, skip=["X"]) is None  # already held by the other arm
+    assert box_under_tip(np.r_[0.2, 0.0, 0.034, TOOL_DOWN], {"X": (flat, size)}) is None  # beside the box
+    assert box_under_tip(np.r_[0.0, 0.0, 0.04, TOOL_DOWN], {"X": (flat, size)}) is None  # 1 cm above
