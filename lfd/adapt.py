@@ -23,6 +23,12 @@ centimetres of a descent onto an object are straight. An object's rotation
 turns the trajectory only near the object (``rotation_radius_m``): farther
 points are translated, so that a turned box does not swing the home pose.
 
+Where the segmenter recorded how the gripper sat on the objects at the
+gripper events (``grasp_offset``, ``release_offset``), the action points are
+also *pinned*: moved exactly to that offset from the perceived object, with
+the correction blended like the motions. This makes the reproduction
+independent of how closely the GMR trajectory passes the action points.
+
 Everything here is numpy maths on :mod:`lfd.types`; no simulator.
 """
 
@@ -65,6 +71,11 @@ def relative(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Pose (7,) of ``b`` in the frame of ``a``: ``a^-1 * b``."""
     inv = quat.conjugate(a[3:])
     return np.concatenate([quat.rotate(inv, b[:3] - a[:3]), quat.normalize(quat.multiply(inv, b[3:]))])
+
+
+def flat_pose(pose: np.ndarray) -> np.ndarray:
+    """The pose (7,) with its orientation reduced to the rotation about world z (a box's table frame)."""
+    return np.concatenate([pose[:3], quat.from_axis_angle(np.array([0.0, 0.0, 1.0]), float(yaw(pose[3:])))])
 
 
 def box_yaw_delta(demo: ObjectObservation, seen: ObjectObservation) -> float:
@@ -142,28 +153,73 @@ def arm_actions(task: Task, arm: str, kind: str) -> list[Action]:
     return [a for a in task.actions if a.arm == arm and a.kind == kind]
 
 
-def keyframes(task: Task, arm: str, assignment: Mapping[str, ObjectObservation] | None) -> list[tuple[int, PlanarMotion, bool]]:
-    """Action points of ``arm`` with the motion of their object: ``(index, motion, is_action_point)``.
+def action_points(task: Task, arm: str) -> list[dict]:
+    """The segmenter's record of the arm's grasp-release pairs (``provenance["action_points"]``), or []."""
+    points = (task.provenance.get("action_points") or {}).get(arm) or []
+    return list(points) if len(points) == len(arm_actions(task, arm, "grasp")) else []
+
+
+def pinned_pose(demo: ObjectObservation, seen: ObjectObservation, offset: np.ndarray) -> np.ndarray:
+    """Gripper pose (7,) at ``offset`` (demonstrated, in ``demo``'s table frame) from the perceived ``seen``."""
+    frame = np.concatenate([seen.pose[:3], quat.from_axis_angle(
+        np.array([0.0, 0.0, 1.0]), float(yaw(demo.pose[3:])) + box_yaw_delta(demo, seen))])
+    return compose(frame, np.asarray(offset, float))
+
+
+@dataclass(frozen=True)
+class Keyframe:
+    """An index of the trajectory with the motion of its object and, optionally, a pinned pose (7,)."""
+
+    index: int
+    motion: PlanarMotion
+    action: bool
+    pin: np.ndarray | None = None
+
+
+def keyframes(task: Task, arm: str, assignment: Mapping[str, ObjectObservation] | None,
+              pin: bool = True) -> list[Keyframe]:
+    """The start, every action point of ``arm`` and the end, with their objects' motions.
 
     ``assignment`` maps the task's labels to perceived objects; None (or a
-    label missing from it) means "no motion" (plain replay).
+    label missing from it) means "no motion" (plain replay). With ``pin``, an
+    action point whose demonstrated gripper offset is known (the segmenter's
+    ``grasp_offset`` / ``release_offset``) is pinned to that offset from the
+    perceived object, whatever the learned trajectory's error there.
     """
     m = len(task.arms[arm].trajectory.t)
     demo = {o.name: o for o in task.objects}
-    keys: list[tuple[int, PlanarMotion, bool]] = [(0, PlanarMotion.identity(), False)]
+    offsets = {}
+    for rec, g, r in zip(action_points(task, arm), arm_actions(task, arm, "grasp"), arm_actions(task, arm, "release")):
+        offsets[g.start], offsets[r.start] = rec.get("grasp_offset"), rec.get("release_offset")
+    keys = [Keyframe(0, PlanarMotion.identity(), False)]
     points = sorted(arm_actions(task, arm, "grasp") + arm_actions(task, arm, "release"), key=lambda a: a.start)
     for action in points:
-        if assignment is not None and action.object_id in assignment and action.object_id in demo:
-            motion = PlanarMotion.between(demo[action.object_id], assignment[action.object_id])
-        else:
-            motion = PlanarMotion.identity()
-        keys.append((action.start, motion, True))
-    keys.append((m - 1, PlanarMotion.identity(), False))
+        seen = None if assignment is None else assignment.get(action.object_id)
+        if seen is None or action.object_id not in demo:
+            keys.append(Keyframe(action.start, PlanarMotion.identity(), True))
+            continue
+        offset = offsets.get(action.start) if pin else None
+        target = None if offset is None else pinned_pose(demo[action.object_id], seen, offset)
+        keys.append(Keyframe(action.start, PlanarMotion.between(demo[action.object_id], seen), True, target))
+    keys.append(Keyframe(m - 1, PlanarMotion.identity(), False))
     return keys
 
 
+def _segments(keys: list[Keyframe], hold_fraction: float):
+    """Per pair of consecutive keyframes: the sample slice and the blend weight (0 at the first, 1 at the second)."""
+    for k0, k1 in zip(keys[:-1], keys[1:]):
+        if k1.index < k0.index:
+            continue
+        span = max(k1.index - k0.index, 1)
+        lo = k0.index + (hold_fraction * span if k0.action else 0.0)
+        hi = k1.index - (hold_fraction * span if k1.action else 0.0)
+        index = np.arange(k0.index, k1.index + 1, dtype=float)
+        yield k0, k1, slice(k0.index, k1.index + 1), smoothstep((index - lo) / max(hi - lo, 1e-9))
+
+
 def adapt_trajectory(task: Task, arm: str, assignment: Mapping[str, ObjectObservation] | None,
-                     hold_fraction: float = 0.3, rotation_radius_m: float = ROTATION_RADIUS_M) -> np.ndarray:
+                     hold_fraction: float = 0.3, rotation_radius_m: float = ROTATION_RADIUS_M,
+                     pin: bool = True) -> np.ndarray:
     """The arm's learned poses moved with the perceived objects (see module docstring).
 
     Parameters
@@ -172,37 +228,48 @@ def adapt_trajectory(task: Task, arm: str, assignment: Mapping[str, ObjectObserv
     arm : str
     assignment : mapping of label to ObjectObservation, or None
         The perceived object behind each task label (:func:`lfd.matching.assign`).
+        None: plain replay of the learned trajectory.
     hold_fraction : float in [0, 0.5]
         Share of each segment, next to an action point, that stays rigidly attached to it.
     rotation_radius_m : float
         An object's rotation turns the trajectory rigidly within this distance of
         the object, fading out at twice the distance (far points translate
         only: a turned box must not swing the arm's home around).
+    pin : bool
+        Pin the action points to the demonstrated gripper offsets (see :func:`keyframes`);
+        the correction is blended in with the same weights as the motions.
 
     Returns
     -------
     ndarray, shape (m, 7)
     """
     pose = np.array(task.arms[arm].trajectory.pose, dtype=float)
-    m = len(pose)
-    keys = keyframes(task, arm, assignment)
+    keys = keyframes(task, arm, assignment, pin)
     out = pose.copy()
-    index = np.arange(m, dtype=float)
-    for (i0, f0, hold0), (i1, f1, hold1) in zip(keys[:-1], keys[1:]):
-        if i1 < i0:
-            continue
-        span = max(i1 - i0, 1)
-        lo = i0 + (hold_fraction * span if hold0 else 0.0)
-        hi = i1 - (hold_fraction * span if hold1 else 0.0)
-        sl = slice(i0, i1 + 1)
+    z = np.array([0.0, 0.0, 1.0])
+    for k0, k1, sl, w in _segments(keys, hold_fraction):
         p = pose[sl, :3]
-        w = smoothstep((index[sl] - lo) / max(hi - lo, 1e-9))
-        g0, g1 = f0.turn_share(p, rotation_radius_m), f1.turn_share(p, rotation_radius_m)
-        out[sl, :3] = (1.0 - w)[:, None] * f0.apply(p, g0) + w[:, None] * f1.apply(p, g1)
-        angle = (1.0 - w) * g0 * f0.angle + w * g1 * f1.angle
-        turn = quat.from_axis_angle(np.array([0.0, 0.0, 1.0]), angle)
-        out[sl, 3:] = quat.normalize(quat.multiply(turn, pose[sl, 3:]))
-    return out
+        g0, g1 = k0.motion.turn_share(p, rotation_radius_m), k1.motion.turn_share(p, rotation_radius_m)
+        out[sl, :3] = (1.0 - w)[:, None] * k0.motion.apply(p, g0) + w[:, None] * k1.motion.apply(p, g1)
+        angle = (1.0 - w) * g0 * k0.motion.angle + w * g1 * k1.motion.angle
+        out[sl, 3:] = quat.normalize(quat.multiply(quat.from_axis_angle(z, angle), pose[sl, 3:]))
+    # Corrections that put each pinned action point exactly on its target, blended like the motions.
+    shift, turn = np.zeros((len(keys), 3)), np.tile([0.0, 0.0, 0.0, 1.0], (len(keys), 1))
+    for k, key in enumerate(keys):
+        if key.pin is not None:
+            shift[k] = key.pin[:3] - out[key.index, :3]
+            dq = quat.multiply(key.pin[3:], quat.conjugate(out[key.index, 3:]))
+            turn[k] = dq if dq[3] >= 0 else -dq
+    if not np.any(shift) and np.allclose(turn[:, 3], 1.0):
+        return out
+    where = {id(key): k for k, key in enumerate(keys)}
+    fixed = out.copy()
+    for k0, k1, sl, w in _segments(keys, hold_fraction):
+        a, b = where[id(k0)], where[id(k1)]
+        fixed[sl, :3] = out[sl, :3] + (1.0 - w)[:, None] * shift[a] + w[:, None] * shift[b]
+        dq = quat.normalize((1.0 - w)[:, None] * turn[a] + w[:, None] * turn[b])
+        fixed[sl, 3:] = quat.normalize(quat.multiply(dq, out[sl, 3:]))
+    return fixed
 
 
 def gripper_command(task: Task, arm: str) -> np.ndarray:
@@ -239,11 +306,11 @@ class Reproduction:
 
 
 def reproduce(task: Task, assignment: Mapping[str, ObjectObservation], adapt: bool = True,
-              hold_fraction: float = 0.3) -> Reproduction:
-    """Build the reproduction of every arm of ``task`` on the perceived objects."""
+              hold_fraction: float = 0.3, pin: bool = True) -> Reproduction:
+    """Build the reproduction of every arm of ``task`` on the perceived objects (``adapt=False``: plain replay)."""
     order = tuple(dict.fromkeys(a.arm for a in task.actions if a.arm in task.arms))
     order += tuple(arm for arm in task.arms if arm not in order)
-    poses = {arm: adapt_trajectory(task, arm, assignment if adapt else None, hold_fraction) for arm in order}
+    poses = {arm: adapt_trajectory(task, arm, assignment if adapt else None, hold_fraction, pin=pin) for arm in order}
     return Reproduction(
         t={arm: np.asarray(task.arms[arm].trajectory.t, float) for arm in order},
         pose=poses,
@@ -287,14 +354,25 @@ def released_pose(pose: np.ndarray, grasp: int, release: int, picked: np.ndarray
 
 
 def placements(task: Task, height_tolerance_m: float = 0.015, gap_m: float = 0.05) -> list[Placement]:
-    """The demonstrated placements of ``task``, in action order (from the learned trajectory and objects)."""
+    """The demonstrated placements of ``task``, in action order.
+
+    Relation and offset come from the recordings when the segmenter recorded
+    them (``provenance["action_points"]``: ``relation``, ``placed_offset``);
+    otherwise they are predicted from the learned trajectory and objects.
+    """
     demo = {o.name: o for o in task.objects}
     out = []
     for arm in dict.fromkeys(a.arm for a in task.actions):
         pose = task.arms[arm].trajectory.pose
-        for grasp, release in zip(arm_actions(task, arm, "grasp"), arm_actions(task, arm, "release")):
+        grasps, releases = arm_actions(task, arm, "grasp"), arm_actions(task, arm, "release")
+        records = action_points(task, arm) or [{}] * len(grasps)
+        for grasp, release, rec in zip(grasps, releases, records):
             pick, place = demo[grasp.object_id], demo[release.object_id]
-            final = ObjectObservation(pick.name, released_pose(pose, grasp.start, release.start, pick.pose), pick.size)
-            out.append(Placement(arm, pick.name, place.name, grasp.start, release.start,
-                                 relation(final, place, height_tolerance_m, gap_m), relative(place.pose, final.pose)))
+            if "relation" in rec and "placed_offset" in rec:
+                rel, offset = str(rec["relation"]), np.asarray(rec["placed_offset"], float)
+            else:
+                end = released_pose(pose, grasp.start, release.start, pick.pose)
+                rel = relation(ObjectObservation(pick.name, end, pick.size), place, height_tolerance_m, gap_m)
+                offset = relative(flat_pose(place.pose), end)
+            out.append(Placement(arm, pick.name, place.name, grasp.start, release.start, rel, offset))
     return out

@@ -5,9 +5,10 @@ name: dryrun
 # auto = ask on a terminal, accept in a non-interactive run; ask | yes | no.
 confirm: auto
 adapt: true               # follow the perceived objects (false: plain replay)
+pin_action_points: true   # with adapt: put the grasp/release points at the demonstrated gripper offsets
 hold_fraction: 0.3        # share of a segment rigidly attached to its action point's object
 size_tolerance_m: 0.01    # which perceived object is which task object (by size)
-grasp_tolerance_m: 0.01   # predicted grasp offset vs the demonstrated one
+grasp_tolerance_m: 0.01   # gripper to the picked box at the grasp point
 place_tolerance_m: 0.02   # predicted placement vs the demonstrated one
 clearance_m: 0.05         # distance from every object after the retreat
 max_shift_m: 0.25         # largest deviation from the learned trajectory

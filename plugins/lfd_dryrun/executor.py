@@ -4,13 +4,13 @@ It builds the reproduction that an executor would play (adapted to the
 perceived objects, or plain replay with ``adapt=False``), then predicts the
 outcome kinematically, assuming a rigid grasp:
 
-- ``<arm>_grasps_<object>``: at the grasp point the gripper sits on the
-  perceived object as it sat on the demonstrated one, within
-  ``grasp_tolerance_m``;
+- ``<arm>_grasps_<object>``: at the grasp point the gripper is within
+  ``grasp_tolerance_m`` of the perceived object's box (on or in it);
 - ``<object>_<relation>_<place object>`` (e.g. ``A_on_C``, ``B_next_to_C``):
-  the object, carried rigidly from the grasp to the release point, ends up
-  relative to the place object as in the demonstration (same relation, pose
-  within ``place_tolerance_m``); it needs a successful grasp;
+  the object, carried rigidly from the grasp to the release point, stands in
+  the demonstrated relation to the place object (:func:`lfd.adapt.relation`)
+  and within ``place_tolerance_m`` of its demonstrated placement; it needs a
+  successful grasp;
 - ``<arm>_retreated``: the arm's last pose keeps ``clearance_m`` from every object;
 - ``<arm>_within_workspace``: the reproduction strays at most ``max_shift_m``
   from the learned trajectory (where the arm is known to reach);
@@ -39,6 +39,7 @@ class DryRunExecutor(Executor):
 
     _parameter_constraints = {
         "adapt": [bool],
+        "pin_action_points": [bool],
         "hold_fraction": [Interval(float, 0.0, 0.5)],
         "size_tolerance_m": [Interval(float, 0.0, None, closed="neither")],
         "grasp_tolerance_m": [Interval(float, 0.0, None, closed="neither")],
@@ -49,10 +50,12 @@ class DryRunExecutor(Executor):
         "fps": [Interval(float, 0.0, None, closed="neither")],
     }
 
-    def __init__(self, adapt: bool = True, hold_fraction: float = 0.3, size_tolerance_m: float = 0.01,
+    def __init__(self, adapt: bool = True, pin_action_points: bool = True, hold_fraction: float = 0.3,
+                 size_tolerance_m: float = 0.01,
                  grasp_tolerance_m: float = 0.01, place_tolerance_m: float = 0.02, clearance_m: float = 0.05,
                  max_shift_m: float = 0.25, max_speed_m_s: float = 1.5, fps: float = 10.0) -> None:
         self.adapt = adapt
+        self.pin_action_points = pin_action_points
         self.hold_fraction = hold_fraction
         self.size_tolerance_m = size_tolerance_m
         self.grasp_tolerance_m = grasp_tolerance_m
@@ -74,27 +77,26 @@ class DryRunExecutor(Executor):
     def _predict(self, task: Task, scene: Sequence[ObjectObservation]) -> ExecutionReport:
         self.validate_params()
         assignment = assign(task, scene, self.size_tolerance_m)
-        rep = ad.reproduce(task, assignment, adapt=self.adapt, hold_fraction=self.hold_fraction)
+        rep = ad.reproduce(task, assignment, adapt=self.adapt, hold_fraction=self.hold_fraction,
+                           pin=self.pin_action_points)
         checks: dict[str, bool] = {}
         details: dict[str, float | str | bool | dict] = {
-            "adapted": self.adapt, "assignment": {k: v.name for k, v in assignment.items()}}
+            "adapted": self.adapt, "pinned": self.adapt and self.pin_action_points,
+            "assignment": {k: v.name for k, v in assignment.items()}}
         final = {o.name: o for o in scene}  # where every perceived object ends up
         moves = []  # (arm, grasp, release, object name, pose in gripper frame) for the tracks
         for p in ad.placements(task):
-            pose, learned = rep.pose[p.arm], task.arms[p.arm].trajectory.pose
-            picked, base = assignment[p.pick], assignment[p.place]
-            demo_pick = next(o for o in task.objects if o.name == p.pick)
-            want = ad.relative(learned[p.grasp], demo_pick.pose)[:3]
-            held = ad.relative(pose[p.grasp], picked.pose)
-            grasp_error = float(np.linalg.norm(held[:3] - want))
-            grasped = grasp_error <= self.grasp_tolerance_m
+            pose = rep.pose[p.arm]
+            picked, base = assignment[p.pick], final.get(assignment[p.place].name, assignment[p.place])
+            grasp_gap = float(ad.point_box_distance(pose[p.grasp, :3], picked))
+            grasped = grasp_gap <= self.grasp_tolerance_m
             checks[f"{p.arm}_grasps_{picked.name}"] = grasped
+            held = ad.relative(pose[p.grasp], picked.pose)
             end = ObjectObservation(picked.name, ad.compose(pose[p.release], held), picked.size)
-            place_error = float(np.linalg.norm(ad.relative(base.pose, end.pose)[:3] - p.offset[:3]))
-            rel = ad.relation(end, final.get(base.name, base))
+            place_error = float(np.linalg.norm(ad.relative(ad.flat_pose(base.pose), end.pose)[:3] - p.offset[:3]))
             checks[f"{picked.name}_{p.relation}_{base.name}"] = bool(
-                grasped and rel == p.relation and place_error <= self.place_tolerance_m)
-            details[f"{p.arm}_grasp_error_m"] = grasp_error
+                grasped and ad.relation(end, base) == p.relation and place_error <= self.place_tolerance_m)
+            details[f"{p.arm}_grasp_gap_m"] = grasp_gap
             details[f"{picked.name}_place_error_m"] = place_error
             if grasped:
                 final[picked.name] = end

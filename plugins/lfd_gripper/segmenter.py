@@ -20,7 +20,11 @@ Three steps, per arm, on the recordings the selector chose for that arm:
    (position distance plus ``orientation_weight_m`` metres per radian of
    orientation difference, searched forward from the previous event so that
    the points stay in order) is that recording's action point. The grasp and
-   release points are the rounded mean over the selected recordings.
+   release points are the rounded mean over the selected recordings. Beyond
+   the paper, the gripper's pose relative to the objects at each event is
+   recorded too (``grasp_offset``, ``release_offset``, ``placed_offset``,
+   ``relation``; see :meth:`GripperSegmenter._offsets`): the executors pin the
+   action points to the perceived objects with them.
 3. **Splitting into actions.** Per arm and grasp k, in trajectory order:
    ``approach`` (from the previous action's end to the grasp point, object
    = pick), ``grasp`` (the single sample where the gripper closes),
@@ -39,7 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lfd import quaternion as quat
-from lfd.adapt import point_box_distance
+from lfd.adapt import compose, flat_pose, point_box_distance, relation, relative
 from lfd.errors import DataError
 from lfd.params import Interval
 from lfd.stages import Segmenter
@@ -156,13 +160,40 @@ class GripperSegmenter(Segmenter):
             actions.extend(Action(kind, arm, obj, a, b) for kind, obj, a, b in steps if b > a)
             points.append({"grasp": on, "release": off, "pick": pick, "place": place,
                            "per_recording": {"grasp": [int(p[k - 1][0]) for p in per_rec],
-                                             "release": [int(p[k - 1][1]) for p in per_rec]}})
+                                             "release": [int(p[k - 1][1]) for p in per_rec]},
+                           **self._offsets(recs, arm, [found[k - 1] for found in grasps])})
             start = off + 1
         if start < m:
             actions.append(Action("retreat", arm, f"{arm}_place_{len(ref_grasps)}", start, m))
         first = [float(rec.arms[arm].t[g[0].on] - rec.arms[arm].t[0]) for rec, g in zip(recs, grasps)]
         return {"objects": objects, "actions": actions, "points": points, "labels": labels,
                 "first_grasp_s": float(np.mean(first)), "names": [rec.name for rec in recs]}
+
+    @staticmethod
+    def _offsets(recs: list[Recording], arm: str, grasps: list[_Grasp]) -> dict:
+        """How the gripper sat on the objects at one grasp and its release, averaged over the recordings.
+
+        Poses are in the objects' table frames (:func:`lfd.adapt.flat_pose`):
+        ``grasp_offset`` (gripper at the close, from the picked object),
+        ``release_offset`` (gripper at the open, from the place object),
+        ``placed_offset`` (the released object, carried rigidly, from the place
+        object) and the reference recording's ``relation`` ("on", "next_to").
+        """
+        rows, rel = [], None
+        for rec, g in zip(recs, grasps):
+            stream, objs = rec.arms[arm], {o.name: o for o in rec.objects}
+            pick, place = objs[g.pick], objs[g.place]
+            base, held = flat_pose(place.pose), relative(stream.pose[g.on], flat_pose(pick.pose))
+            placed = compose(stream.pose[g.off], held)
+            rows.append([relative(flat_pose(pick.pose), stream.pose[g.on]), relative(base, stream.pose[g.off]),
+                         relative(base, placed)])
+            rel = rel or relation(ObjectObservation(pick.name, placed, pick.size), place)
+        mean = []
+        for poses in zip(*rows):
+            poses = np.array(poses)
+            q = poses[:, 3:] * np.sign(poses[:, 3:] @ poses[0, 3:])[:, None]  # one hemisphere
+            mean.append([float(v) for v in (*poses[:, :3].mean(axis=0), *quat.normalize(q.mean(axis=0)))])
+        return {"grasp_offset": mean[0], "release_offset": mean[1], "placed_offset": mean[2], "relation": rel}
 
     def _grasps(self, rec: Recording, arm: str) -> list[_Grasp]:
         """The grasp-release pairs of one recording with their picked and place objects."""

@@ -16,25 +16,37 @@ def test_plain_replay_is_the_learned_trajectory(assembly):
                                    atol=1e-12)
 
 
-def test_unmoved_objects_leave_the_trajectory_alone(assembly):
+def test_unmoved_objects_leave_the_trajectory_alone_unless_pinned(assembly):
     scene = {o.name: o for o in assembly.objects}  # the demonstrated objects themselves
     for arm in assembly.arms:
-        np.testing.assert_allclose(ad.adapt_trajectory(assembly, arm, scene), assembly.arms[arm].trajectory.pose,
-                                   atol=1e-12)
+        learned = assembly.arms[arm].trajectory.pose
+        np.testing.assert_allclose(ad.adapt_trajectory(assembly, arm, scene, pin=False), learned, atol=1e-12)
+        pinned = ad.adapt_trajectory(assembly, arm, scene)
+        # Pinning only corrects the neighbourhood of the action points, by the learned trajectory's error there.
+        assert 0.0 < np.abs(pinned - learned).max() < 0.02
+        np.testing.assert_allclose(pinned[[0, -1]], learned[[0, -1]], atol=1e-12)
 
 
 @pytest.mark.parametrize("shift, turn", [(0.05, 0.0), (0.08, 20.0), (0.0, 30.0)])
-def test_action_points_keep_their_pose_relative_to_the_moved_objects(synth, assembly, shift, turn):
+@pytest.mark.parametrize("pin", [False, True])
+def test_action_points_keep_their_pose_relative_to_the_moved_objects(synth, assembly, shift, turn, pin):
     assignment = assign(assembly, synth.scene(shift, turn, seed=4))
     demo = {o.name: o for o in assembly.objects}
     for arm in assembly.arms:
         learned = assembly.arms[arm].trajectory.pose
-        out = ad.adapt_trajectory(assembly, arm, assignment)
+        out = ad.adapt_trajectory(assembly, arm, assignment, pin=pin)
+        points = assembly.provenance["action_points"][arm][0]
         for a in assembly.actions:
             if a.arm != arm or a.kind not in ("grasp", "release"):
                 continue
+            seen = assignment[a.object_id]
+            if pin:  # exactly the demonstrated gripper offset from the perceived object
+                want = ad.pinned_pose(demo[a.object_id], seen, points[f"{a.kind}_offset"])
+                np.testing.assert_allclose(out[a.start, :3], want[:3], atol=1e-9)
+                assert quat.angle_deg(out[a.start, 3:], want[3:]) < 1e-6
+                continue
             want = ad.relative(demo[a.object_id].pose, learned[a.start])
-            got = ad.relative(assignment[a.object_id].pose, out[a.start])
+            got = ad.relative(seen.pose, out[a.start])
             np.testing.assert_allclose(got[:3], want[:3], atol=1e-9)
             assert quat.angle_deg(got[3:], want[3:]) < 1e-6
         # The arm starts and ends where it was taught (home), and moves smoothly in between.

@@ -20,7 +20,7 @@ def test_plain_replay_fails_on_moved_objects_and_names_the_checks(synth, assembl
     report = lfd.create("executor", "dryrun", adapt=False).execute(assembly, synth.scene(0.05, seed=1))
     assert not report.success
     assert {"left_grasps_A", "A_on_C"} <= set(report.failed)
-    assert report.details["left_grasp_error_m"] > 0.03
+    assert report.details["left_grasp_gap_m"] > 0.01
 
 
 def test_plain_replay_succeeds_where_the_objects_were_demonstrated(synth, assembly):

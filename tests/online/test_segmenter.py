@@ -151,3 +151,14 @@ def test_release_with_no_other_object(synth):
     with pytest.raises(DataError, match=r"release at sample \d+: expected another object besides 'A' to place it "
                                         r"with, received only \['A'\]"):
         _segment(synth, recs)
+
+
+def test_gripper_offsets_and_relations_are_recorded(synth):
+    recs = [synth.recording(i) for i in range(3)]
+    seg, _ = _segment(synth, recs)
+    left, right = seg.events["action_points"]["left"][0], seg.events["action_points"]["right"][0]
+    assert (left["relation"], right["relation"]) == ("on", "next_to")
+    # The tool tip touches the top face's centre (teacher noise of a few millimetres).
+    np.testing.assert_allclose(left["grasp_offset"][:3], [0.0, 0.0, 0.03], atol=0.008)
+    np.testing.assert_allclose(left["placed_offset"][:3], [0.0, 0.0, 0.06], atol=0.01)  # A on top of C
+    assert abs(right["placed_offset"][1] + 0.12) < 0.01  # B beside C, 2 cm gap
