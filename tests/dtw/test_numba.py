@@ -1,0 +1,161 @@
+"""The numba backend: exactness of the lane kernel, bounded-memory paths, codegen and the disk cache."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import lfd
+from lfd import dtw_reference as ref
+from tests.conftest import REPO
+
+
+def walks(seed: int, lengths, n_dims: int = 7) -> list[np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return [np.cumsum(rng.normal(size=(int(k), n_dims)), axis=0) for k in lengths]
+
+
+def run_python(code: str, **env: str) -> dict:
+    """Run ``code`` in a fresh interpreter (cwd = repository) and return the JSON it prints last."""
+    import os
+
+    proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True,
+                          timeout=300, env={**os.environ, **env})
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("n_dims", [1, 8, 9, 16, 17])
+@pytest.mark.parametrize("cost", ["squared", "absolute"])
+def test_lane_groups_are_exact(n_dims, cost):
+    """D > 8 runs in several groups of 8 lanes; results equal the reference to 1e-12."""
+    series = walks(n_dims, [13, 8, 21], n_dims)
+    D = lfd.create("dtw", "numba", cost=cost).pairwise(series)
+    np.testing.assert_allclose(D, ref.pairwise_block(series, series, cost), rtol=1e-12, atol=1e-12)
+
+
+def test_long_path_is_optimal_against_dtaidistance():
+    """A path too long for the Python reference, checked against dtaidistance's optimal C cost."""
+    from dtaidistance import dtw as dtai
+
+    a, b = walks(3, [1500, 1300])
+    p = lfd.create("dtw", "numba").path(a, b)
+    assert ref.is_warping_path(p, len(a), len(b))
+    _, distance = dtai.warping_path_fast(a, b, use_ndim=True, include_distance=True)
+    assert ref.path_cost(a, b, p) == pytest.approx(distance**2, rel=1e-9)
+
+
+def test_path_memory_is_bounded():
+    """8000 x 8000 samples: the float64 cost matrix would be 512 MB; the 2-bit directions are 16 MB."""
+    code = (
+        "import json, resource, numpy as np, lfd\n"
+        "rss = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024\n"
+        "rng = np.random.default_rng(0)\n"
+        "a, b = (np.cumsum(rng.normal(size=(8000, 7)), axis=0) for _ in range(2))\n"
+        "dtw = lfd.create('dtw', 'numba')\n"
+        "dtw.path(a[:20], b[:20])\n"
+        "before = rss(); p = dtw.path(a, b)\n"
+        "print(json.dumps({'added_mb': rss() - before, 'length': len(p), 'end': p[-1].tolist()}))\n"
+    )
+    report = run_python(code)
+    assert report["end"] == [7999, 7999] and report["length"] >= 8000
+    assert report["added_mb"] < 64, f"path(8000, 8000) added {report['added_mb']:.0f} MB of peak memory"
+
+
+def test_numba_config_is_restored_after_use():
+    from numba.core import config
+
+    before = config.SLP_VECTORIZE
+    lfd.create("dtw", "numba").pairwise(walks(0, [5, 6]))
+    assert config.SLP_VECTORIZE == before
+
+
+def test_creating_the_stage_does_not_import_numba():
+    code = ("import json, sys, lfd\n"
+            "dtw = lfd.create('dtw', 'numba'); lfd.create('dtw', 'dtaidistance'); lfd.create('dtw', 'tslearn')\n"
+            "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in "
+            "('numba', 'llvmlite', 'dtaidistance', 'tslearn'))))")
+    assert run_python(code) == []
+
+
+def kernel_stats(costs=("squared", "absolute"), paths: bool = True) -> str:
+    """Code for a fresh process: results, then how many kernels came from the disk cache."""
+    return (
+        "import json, numpy as np, lfd\n"
+        "rng = np.random.default_rng(1)\n"
+        "s = [rng.normal(size=(n, 7)) for n in (9, 14, 5)]\n"
+        "out = {}\n"
+        f"for cost in {tuple(costs)!r}:\n"
+        "    dtw = lfd.create('dtw', 'numba', cost=cost)\n"
+        f"    out[cost] = [dtw.pairwise(s).tolist(), dtw.path(s[0], s[1]).tolist() if {paths} else None]\n"
+        "from lfd_numba import _lanes, _path\n"
+        "kernels = [_lanes.pairs_squared, _lanes.pairs_absolute, _path.path_squared, _path.path_absolute]\n"
+        "out['hits'] = sum(sum(k.stats.cache_hits.values()) for k in kernels)\n"
+        "out['misses'] = sum(sum(k.stats.cache_misses.values()) for k in kernels)\n"
+        "print(json.dumps(out))\n"
+    )
+
+
+def _check_results(report: dict) -> None:
+    rng = np.random.default_rng(1)
+    s = [rng.normal(size=(n, 7)) for n in (9, 14, 5)]
+    for cost in ("squared", "absolute"):
+        if cost not in report:
+            continue
+        D, p = report[cost]
+        np.testing.assert_allclose(np.array(D), ref.pairwise_block(s, s, cost), rtol=1e-12, atol=1e-12)
+        if p is not None:
+            assert ref.path_cost(s[0], s[1], np.array(p), cost) == pytest.approx(ref.optimal_cost(s[0], s[1], cost),
+                                                                                 rel=1e-12)
+
+
+@pytest.mark.slow
+def test_second_process_loads_every_kernel_from_the_cache():
+    run_python(kernel_stats())  # fills the cache if this checkout has none yet
+    report = run_python(kernel_stats())
+    assert report["misses"] == 0 and report["hits"] == 4
+    _check_results(report)
+
+
+@pytest.mark.slow
+def test_other_cpu_features_compile_their_own_cache_entry(tmp_path):
+    """A changed NUMBA_CPU_FEATURES (here: no AVX-512) must not load code built for other features."""
+    import llvmlite.binding as llvm
+
+    features = llvm.get_host_cpu_features()
+    for name in list(features):
+        if name.startswith(("avx512", "amx", "avx10")):
+            features[name] = False
+    host = {"NUMBA_CACHE_DIR": str(tmp_path)}
+    other = {**host, "NUMBA_CPU_FEATURES": features.flatten()}
+    code = kernel_stats(costs=("squared",), paths=False)  # one kernel: each compilation costs seconds
+    assert run_python(code, **host)["misses"] == 1  # a cache built with the host's features
+    first = run_python(code, **other)
+    assert first["misses"] == 1 and first["hits"] == 0  # compiled anew, not loaded
+    _check_results(first)
+    again = run_python(code, **other)
+    assert again["misses"] == 0 and again["hits"] == 1  # and cached under its own key,
+    _check_results(again)
+    assert run_python(code, **host)["hits"] == 1  # next to the host's entry
+
+
+@pytest.mark.slow
+def test_lane_kernel_uses_512_bit_vectors_where_the_cpu_has_them():
+    import llvmlite.binding as llvm
+    from numba import njit
+
+    from lfd_numba import _codegen, _lanes
+    from lfd_numba.stage import pack_lanes
+
+    if not llvm.get_host_cpu_features().get("avx512f"):
+        pytest.skip("this CPU has no AVX-512: the kernel uses the widest vectors it has")
+    kernel = njit(parallel=True)(_lanes.pairs_squared.py_func)  # an uncached copy, so that it can be inspected
+    X, starts, stops = pack_lanes(walks(0, [5, 6]))
+    with _codegen.vectorising_compiler():
+        kernel(X, starts, stops, np.array([0]), np.array([1]), np.empty((1, 8)))
+    asm = "\n".join(kernel.inspect_asm().values())
+    assert "vminpd\t%zmm" in asm and "vaddpd\t%zmm" in asm
