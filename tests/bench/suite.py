@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import Any
 
 REPO = Path(__file__).resolve().parents[2]
-OTHER_MODULES = ("bench_dtw", "bench_gmm", "bench_sim", "bench_online")
+OTHER_MODULES = ("bench_dtw", "bench_gmm", "bench_sim", "bench_online")  # then any other bench_*.py
 FAST_DTW = ("numba", "dtaidistance", "tslearn")  # the first one registered is used
 POURING = REPO.parent / "shared" / "data" / "robottasks9" / "pouring.npy"
 Row = dict[str, Any]
@@ -177,10 +177,14 @@ def help_rows() -> list[Row]:
 
 
 # ---------------------------------------------------------------- the other modules and the report
-def module_rows(quick: bool) -> tuple[list[Row], list[str]]:
+def module_rows(quick: bool, wanted: set[str] | None = None) -> tuple[list[Row], list[str]]:
+    """Rows of the other ``tests/bench/bench_<section>.py`` modules (all, or the ``wanted`` sections)."""
     rows: list[Row] = []
     notes: list[str] = []
-    for name in OTHER_MODULES:
+    found = sorted(p.stem for p in Path(__file__).parent.glob("bench_*.py"))
+    for name in [*OTHER_MODULES, *(n for n in found if n not in OTHER_MODULES)]:
+        if wanted is not None and name.removeprefix("bench_") not in wanted:
+            continue
         try:
             module = importlib.import_module(f"tests.bench.{name}")
         except ModuleNotFoundError as exc:
@@ -220,6 +224,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="small sizes (a minute), for checking the suite")
     parser.add_argument("--large", action="store_true", help="also N=1000, L=1000 distance matrices (minutes)")
     parser.add_argument("--out", type=Path, default=None, help="output folder (default outputs/bench/<timestamp>)")
+    parser.add_argument("--only", default="", help="comma-separated sections, e.g. distances,learn,startup,dtw")
     parser.add_argument("--case", nargs=4, metavar=("MODE", "N", "L", "DTW"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.case:
@@ -227,12 +232,16 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(run_case(mode, int(n), int(length), dtw_name)))
         return 0
     started = time.perf_counter()
-    rows, notes = module_rows(args.quick)
-    rows += distance_rows(args.quick, args.large) + learn_rows() + help_rows()
+    wanted = set(args.only.split(",")) if args.only else None
+    rows, notes = module_rows(args.quick, wanted)
+    own = {"distances": lambda: distance_rows(args.quick, args.large), "learn": learn_rows, "startup": help_rows}
+    for section, make_rows in own.items():
+        if wanted is None or section in wanted:
+            rows += make_rows()
     out = args.out or REPO / "outputs" / "bench" / datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
     out.mkdir(parents=True, exist_ok=True)
     text = markdown(rows, notes)
-    meta = {"command": " ".join([Path(sys.executable).name, "-m", "tests.bench", *(argv or sys.argv[1:])]),
+    meta = {"command": " ".join(["python", "-m", "tests.bench", *(sys.argv[1:] if argv is None else argv)]),
             "python": platform.python_version(), "machine": platform.machine(), "cpus": os.cpu_count(),
             "quick": args.quick, "large": args.large, "suite_seconds": round(time.perf_counter() - started, 1)}
     (out / "bench.md").write_text(f"# lfd benchmarks\n\n`{meta['command']}` ({meta['cpus']} CPUs)\n\n{text}")
