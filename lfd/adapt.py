@@ -46,6 +46,8 @@ from lfd.types import Action, ObjectObservation, Task
 SQUARE_TOLERANCE_M = 1e-3
 #: An object's rotation turns the trajectory within this distance (m), fading out at twice it.
 ROTATION_RADIUS_M = 0.15
+#: The correction that pins an action point fades out over this horizontal distance (m).
+PIN_RADIUS_M = 0.05
 
 
 # --------------------------------------------------------------------------- geometry
@@ -180,18 +182,21 @@ def keyframes(task: Task, arm: str, assignment: Mapping[str, ObjectObservation] 
               pin: bool = True) -> list[Keyframe]:
     """The start, every action point of ``arm`` and the end, with their objects' motions.
 
+    Start and end are the bounds of the learned trajectory's :func:`active_window`.
+
     ``assignment`` maps the task's labels to perceived objects; None (or a
     label missing from it) means "no motion" (plain replay). With ``pin``, an
     action point whose demonstrated gripper offset is known (the segmenter's
     ``grasp_offset`` / ``release_offset``) is pinned to that offset from the
     perceived object, whatever the learned trajectory's error there.
     """
-    m = len(task.arms[arm].trajectory.t)
+    # The start and end keyframes bound the learned trajectory's active part: the waiting at home stays put.
+    start, stop = active_window(task.arms[arm].trajectory.pose)
     demo = {o.name: o for o in task.objects}
     offsets = {}
     for rec, g, r in zip(action_points(task, arm), arm_actions(task, arm, "grasp"), arm_actions(task, arm, "release")):
         offsets[g.start], offsets[r.start] = rec.get("grasp_offset"), rec.get("release_offset")
-    keys = [Keyframe(0, PlanarMotion.identity(), False)]
+    keys = [Keyframe(start, PlanarMotion.identity(), False)]
     points = sorted(arm_actions(task, arm, "grasp") + arm_actions(task, arm, "release"), key=lambda a: a.start)
     for action in points:
         seen = None if assignment is None else assignment.get(action.object_id)
@@ -201,7 +206,7 @@ def keyframes(task: Task, arm: str, assignment: Mapping[str, ObjectObservation] 
         offset = offsets.get(action.start) if pin else None
         target = None if offset is None else pinned_pose(demo[action.object_id], seen, offset)
         keys.append(Keyframe(action.start, PlanarMotion.between(demo[action.object_id], seen), True, target))
-    keys.append(Keyframe(m - 1, PlanarMotion.identity(), False))
+    keys.append(Keyframe(stop - 1, PlanarMotion.identity(), False))
     return keys
 
 
@@ -219,7 +224,7 @@ def _segments(keys: list[Keyframe], hold_fraction: float):
 
 def adapt_trajectory(task: Task, arm: str, assignment: Mapping[str, ObjectObservation] | None,
                      hold_fraction: float = 0.3, rotation_radius_m: float = ROTATION_RADIUS_M,
-                     pin: bool = True) -> np.ndarray:
+                     pin: bool = True, pin_radius_m: float = PIN_RADIUS_M) -> np.ndarray:
     """The arm's learned poses moved with the perceived objects (see module docstring).
 
     Parameters
@@ -236,8 +241,9 @@ def adapt_trajectory(task: Task, arm: str, assignment: Mapping[str, ObjectObserv
         the object, fading out at twice the distance (far points translate
         only: a turned box must not swing the arm's home around).
     pin : bool
-        Pin the action points to the demonstrated gripper offsets (see :func:`keyframes`);
-        the correction is blended in with the same weights as the motions.
+        Pin the action points to the demonstrated gripper offsets (see :func:`keyframes`).
+    pin_radius_m : float
+        The pinning correction fades out over this horizontal distance from the action point.
 
     Returns
     -------
@@ -253,22 +259,23 @@ def adapt_trajectory(task: Task, arm: str, assignment: Mapping[str, ObjectObserv
         out[sl, :3] = (1.0 - w)[:, None] * k0.motion.apply(p, g0) + w[:, None] * k1.motion.apply(p, g1)
         angle = (1.0 - w) * g0 * k0.motion.angle + w * g1 * k1.motion.angle
         out[sl, 3:] = quat.normalize(quat.multiply(quat.from_axis_angle(z, angle), pose[sl, 3:]))
-    # Corrections that put each pinned action point exactly on its target, blended like the motions.
-    shift, turn = np.zeros((len(keys), 3)), np.tile([0.0, 0.0, 0.0, 1.0], (len(keys), 1))
-    for k, key in enumerate(keys):
-        if key.pin is not None:
-            shift[k] = key.pin[:3] - out[key.index, :3]
-            dq = quat.multiply(key.pin[3:], quat.conjugate(out[key.index, 3:]))
-            turn[k] = dq if dq[3] >= 0 else -dq
-    if not np.any(shift) and np.allclose(turn[:, 3], 1.0):
-        return out
-    where = {id(key): k for k, key in enumerate(keys)}
+    # Each pinned action point gets the correction that puts it exactly on its target. It fades out with
+    # the horizontal distance from the point (within its two segments), so that it bends the final
+    # descent onto an object, not the sideways moves before it (a uniform shift would drag a carried
+    # box across the place box).
     fixed = out.copy()
-    for k0, k1, sl, w in _segments(keys, hold_fraction):
-        a, b = where[id(k0)], where[id(k1)]
-        fixed[sl, :3] = out[sl, :3] + (1.0 - w)[:, None] * shift[a] + w[:, None] * shift[b]
-        dq = quat.normalize((1.0 - w)[:, None] * turn[a] + w[:, None] * turn[b])
-        fixed[sl, 3:] = quat.normalize(quat.multiply(dq, out[sl, 3:]))
+    for k, key in enumerate(keys):
+        if key.pin is None:
+            continue
+        lo, hi = keys[max(k - 1, 0)].index, keys[min(k + 1, len(keys) - 1)].index
+        sl = slice(lo, hi + 1)
+        d = np.linalg.norm(out[sl, :2] - out[key.index, :2], axis=1)
+        v = smoothstep(1.0 - d / pin_radius_m)[:, None]
+        fixed[sl, :3] += v * (key.pin[:3] - out[key.index, :3])
+        dq = quat.multiply(key.pin[3:], quat.conjugate(out[key.index, 3:]))
+        dq = dq if dq[3] >= 0 else -dq
+        blend = quat.normalize((1.0 - v) * np.array([0.0, 0.0, 0.0, 1.0]) + v * dq)
+        fixed[sl, 3:] = quat.normalize(quat.multiply(blend, fixed[sl, 3:]))
     return fixed
 
 
@@ -295,6 +302,9 @@ class Reproduction:
     assignment : dict of str to ObjectObservation
         The perceived object behind each task label.
     adapted : bool
+    window : dict of str to (int, int)
+        The arm's active samples ``[start, stop)`` (:func:`active_window`): the arms
+        act one after the other, so the waiting at home is not played.
     """
 
     t: dict[str, np.ndarray]
@@ -303,6 +313,22 @@ class Reproduction:
     arm_order: tuple[str, ...]
     assignment: dict[str, ObjectObservation]
     adapted: bool
+    window: dict[str, tuple[int, int]]
+
+
+def active_window(pose: np.ndarray, still_m: float = 0.005, margin: int = 2) -> tuple[int, int]:
+    """Samples ``[start, stop)`` of a trajectory (m, 7) between leaving its first and reaching its last position.
+
+    Each arm's learned trajectory spans the whole demonstration session,
+    including the time it waited while the other arm worked.
+    """
+    moved = np.linalg.norm(pose[:, :3] - pose[0, :3], axis=1) > still_m
+    unsettled = np.linalg.norm(pose[:, :3] - pose[-1, :3], axis=1) > still_m
+    if not moved.any() or not unsettled.any():
+        return 0, len(pose)
+    start = max(int(np.argmax(moved)) - margin, 0)
+    stop = min(len(pose) - int(np.argmax(unsettled[::-1])) + margin, len(pose))
+    return start, max(stop, start + 1)
 
 
 def reproduce(task: Task, assignment: Mapping[str, ObjectObservation], adapt: bool = True,
@@ -318,6 +344,7 @@ def reproduce(task: Task, assignment: Mapping[str, ObjectObservation], adapt: bo
         arm_order=order,
         assignment=dict(assignment),
         adapted=adapt,
+        window={arm: active_window(poses[arm]) for arm in order},
     )
 
 

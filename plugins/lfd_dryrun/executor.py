@@ -118,22 +118,21 @@ class DryRunExecutor(Executor):
                                arm_tracks=arm_tracks, object_tracks=object_tracks, frame_times=times)
 
     def _tracks(self, rep: ad.Reproduction, scene: Sequence[ObjectObservation], moves: list) -> tuple:
-        """End-effector and object poses at ``fps`` over the arms' sequential timeline."""
+        """End-effector and object poses at ``fps`` over the arms' sequential timeline (active windows)."""
         starts, offset = {}, 0.0
         for arm in rep.arm_order:
-            starts[arm] = offset
-            offset += float(rep.t[arm][-1] - rep.t[arm][0])
+            lo, hi = rep.window[arm]
+            starts[arm] = offset - float(rep.t[arm][lo])  # timeline time = arm time + starts[arm]
+            offset += float(rep.t[arm][hi - 1] - rep.t[arm][lo])
         times = np.arange(0.0, offset + 1e-9, 1.0 / self.fps)
-        arm_tracks = {}
+        arm_tracks, index = {}, {}
         for arm in rep.arm_order:
-            local = np.clip(times - starts[arm], 0.0, None) + rep.t[arm][0]
-            idx = np.clip(np.searchsorted(rep.t[arm], local), 0, len(rep.t[arm]) - 1)
-            arm_tracks[arm] = rep.pose[arm][idx]
+            lo, hi = rep.window[arm]
+            idx = np.searchsorted(rep.t[arm], times - starts[arm])
+            index[arm] = np.clip(idx, lo, hi - 1)
+            arm_tracks[arm] = rep.pose[arm][index[arm]]
         object_tracks = {o.name: np.tile(o.pose, (len(times), 1)) for o in scene}
         for arm, grasp, release, name, held in moves:
-            local = times - starts[arm] + rep.t[arm][0]
-            idx = np.searchsorted(rep.t[arm], local)
-            for f in np.flatnonzero(idx >= grasp):
-                i = min(int(idx[f]), release)
-                object_tracks[name][f] = ad.compose(rep.pose[arm][i], held)
+            for f in np.flatnonzero(index[arm] >= grasp):
+                object_tracks[name][f] = ad.compose(rep.pose[arm][min(int(index[arm][f]), release)], held)
         return times, arm_tracks, object_tracks

@@ -20,3 +20,4 @@ def lfd_register(registry):
     registry.add("source", "sim", SimSource)
     registry.add("scene", "sim", SimScene)
     # --- executor: registered here by the executor's author (lfd_pybullet/executor.py) ---
+    from lfd_pybullet.executor import PybulletExecutor; registry.add("executor", "pybullet", PybulletExecutor)  # noqa: E702

@@ -1,0 +1,238 @@
+"""Executor ``pybullet``: the learned task played on the simulated dual-arm cell.
+
+The cell (:class:`lfd_pybullet.world.World`) is reset with the boxes where the
+scene perception saw them (stood flat on the table). The reproduction is the
+one of :func:`lfd.adapt.reproduce`: each arm's learned trajectory, adapted to
+the perceived objects (``adapt=True``; ``False`` is plain replay, the paper's
+behaviour). The arms act one after the other in the task's order, each
+playing the active part of its trajectory at the controller rate (tool-tip
+targets through inverse kinematics to the joint motors, ``physics_substeps``
+physics steps per target). At each action point the arm first dwells for
+``dwell_s`` so that it catches up with its target, then switches its vacuum.
+
+Success checks (``ExecutionReport.checks``), on the simulated outcome:
+
+- ``<arm>_grasps_<box>``: the arm still held the box when it released it;
+- ``<box>_<relation>_<place box>`` (``A_on_C``, ``B_next_to_C``): the box ended
+  in the demonstrated relation to its place box (:func:`lfd.adapt.relation`);
+- ``<box>_in_place`` for every box no arm picks (C): moved less than 2 cm;
+- ``<arm>_retreated``: holds nothing and keeps ``clearance_m`` from every box;
+- ``nothing_dropped``: no box was lost between a grasp and its release, and
+  every box stands upright on the table or on another box.
+
+``preview`` runs the same simulation in its own pybullet client (DIRECT) and,
+with ``render``, returns frames (F, H, W, 3) at ``fps``; ``execute`` runs in a
+second client, shown in the pybullet GUI when ``gui`` is true.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from lfd import adapt as ad
+from lfd import quaternion as quat
+from lfd.matching import assign
+from lfd.params import Interval, Options
+from lfd.stages import Executor
+from lfd.types import ExecutionReport, ObjectObservation, Task
+from lfd_pybullet.robots import ROBOTS
+
+IN_PLACE_M = 0.02
+UPRIGHT_DEG = 15.0
+
+
+class PybulletExecutor(Executor):
+    """Preview and execute a task on the simulated cell (see module docstring)."""
+
+    _parameter_constraints = {
+        "adapt": [bool],
+        "pin_action_points": [bool],
+        "hold_fraction": [Interval(float, 0.0, 0.5)],
+        "size_tolerance_m": [Interval(float, 0.0, None, closed="neither")],
+        "robot": [Options(ROBOTS)],
+        "gui": [bool],
+        "render": [bool],
+        "fps": [Interval(float, 0.0, None, closed="neither")],
+        "width": [Interval(int, 16, 4096)],
+        "height": [Interval(int, 16, 4096)],
+        "physics_substeps": [Interval(int, 1, 20)],
+        "dwell_s": [Interval(float, 0.0, None)],
+        "settle_s": [Interval(float, 0.0, None)],
+        "clearance_m": [Interval(float, 0.0, None)],
+        "table_height": [Interval(float, 0.3, 1.5)],
+    }
+
+    def __init__(self, adapt: bool = True, pin_action_points: bool = True, hold_fraction: float = 0.3,
+                 size_tolerance_m: float = 0.01, robot: str = "ur10", gui: bool = False, render: bool = True,
+                 fps: float = 5.0, width: int = 240, height: int = 180, physics_substeps: int = 2,
+                 dwell_s: float = 0.4, settle_s: float = 0.5, clearance_m: float = 0.05,
+                 table_height: float = 0.75) -> None:
+        self.adapt = adapt
+        self.pin_action_points = pin_action_points
+        self.hold_fraction = hold_fraction
+        self.size_tolerance_m = size_tolerance_m
+        self.robot = robot
+        self.gui = gui
+        self.render = render
+        self.fps = fps
+        self.width = width
+        self.height = height
+        self.physics_substeps = physics_substeps
+        self.dwell_s = dwell_s
+        self.settle_s = settle_s
+        self.clearance_m = clearance_m
+        self.table_height = table_height
+
+    # ------------------------------------------------------------------ contract
+    def preview(self, task: Task, scene: Sequence[ObjectObservation]) -> ExecutionReport:
+        """Simulate the task on ``scene`` in the preview client; frames when ``render``."""
+        return self._run(self._world("preview"), task, scene, render=self.render)
+
+    def execute(self, task: Task, scene: Sequence[ObjectObservation]) -> ExecutionReport:
+        """Perform the task on the execution client (the GUI when ``gui``) and check its success."""
+        return self._run(self._world("execute"), task, scene, render=False)
+
+    def close(self) -> None:
+        """Disconnect the simulation clients (they are built on first use and reused)."""
+        for world in getattr(self, "_worlds", {}).values():
+            world.close()
+        self._worlds = {}
+
+    def _world(self, mode: str) -> Any:
+        from lfd_pybullet.world import World, layout_from_params
+
+        self.validate_params()
+        worlds = self.__dict__.setdefault("_worlds", {})
+        if mode not in worlds:
+            layout = layout_from_params(None, self.table_height, owner=type(self).__name__)
+            worlds[mode] = World(layout, robot=self.robot, gui=self.gui and mode == "execute",
+                                 timestep=1.0 / (125.0 * self.physics_substeps))
+        return worlds[mode]
+
+    # ------------------------------------------------------------------ the run
+    def _run(self, world: Any, task: Task, scene: Sequence[ObjectObservation], render: bool) -> ExecutionReport:
+        assignment = assign(task, scene, self.size_tolerance_m)
+        rep = ad.reproduce(task, assignment, adapt=self.adapt, hold_fraction=self.hold_fraction,
+                           pin=self.pin_action_points)
+        world.reset(objects=list(scene))
+        start = world.object_poses()
+        rec = _Recorder(world, self, render)
+        held_at_release: dict[int, str | None] = {}
+        lost: list[str] = []
+        for arm in rep.arm_order:
+            self._play(world, rep, arm, rec, held_at_release, lost)
+        for _ in range(int(round(self.settle_s / self._dt(world)))):
+            world.step(self.physics_substeps)
+            rec.tick()
+        checks, details = self._checks(world, task, rep, assignment, start, held_at_release, lost)
+        details.update({"adapted": self.adapt, "pinned": self.adapt and self.pin_action_points,
+                        "sim_time_s": float(world.time), "robot": world.robot.name,
+                        "assignment": {k: v.name for k, v in assignment.items()}})
+        return ExecutionReport(success=all(checks.values()), checks=checks, details=details, **rec.result())
+
+    def _dt(self, world: Any) -> float:
+        return self.physics_substeps * world.timestep
+
+    def _play(self, world: Any, rep: ad.Reproduction, arm: str, rec: _Recorder,
+              held_at_release: dict[int, str | None], lost: list[str]) -> None:
+        """Drive ``arm`` along its active window at the controller rate, switching the vacuum on the way."""
+        lo, hi = rep.window[arm]
+        t, pose, grip = rep.t[arm], rep.pose[arm], rep.gripper[arm]
+        ticks = np.arange(t[lo], t[hi - 1] + 1e-9, self._dt(world))
+        i = np.clip(np.searchsorted(t, ticks, side="right") - 1, lo, hi - 1)
+        j = np.minimum(i + 1, hi - 1)
+        s = np.clip((ticks - t[i]) / np.maximum(t[j] - t[i], 1e-12), 0.0, 1.0)[:, None]
+        q1 = pose[j, 3:] * np.sign(np.sum(pose[i, 3:] * pose[j, 3:], axis=1))[:, None]
+        targets = np.hstack([(1 - s) * pose[i, :3] + s * pose[j, :3], quat.normalize((1 - s) * pose[i, 3:] + s * q1)])
+        dwell = int(round(self.dwell_s / self._dt(world)))
+        # Glide from home onto the trajectory's first pose (they differ by the teachers' scatter).
+        for _ in range(dwell):
+            world.move_ee(arm, targets[0], steps=self.physics_substeps)
+            rec.tick()
+        state, holding = False, None
+        for k, target in enumerate(targets):
+            want = bool(grip[i[k]])
+            if want != state:
+                for _ in range(dwell):
+                    world.move_ee(arm, target, steps=self.physics_substeps)
+                    rec.tick()
+                if not want:
+                    held_at_release[int(i[k])] = world.held(arm)
+                world.set_gripper(arm, want)
+                state = want
+            world.move_ee(arm, target, steps=self.physics_substeps)
+            rec.tick()
+            now = world.held(arm)
+            if state and holding is not None and now is None:
+                lost.append(holding)  # the box came off between grasp and release
+            holding = now if state else None
+        for _ in range(dwell):
+            world.move_ee(arm, targets[-1], steps=self.physics_substeps)
+            rec.tick()
+
+    def _checks(self, world: Any, task: Task, rep: ad.Reproduction, assignment: dict, start: dict,
+                held_at_release: dict, lost: list[str]) -> tuple[dict[str, bool], dict[str, Any]]:
+        final = {o.name: o for o in world.objects()}
+        checks: dict[str, bool] = {}
+        details: dict[str, Any] = {}
+        picked = set()
+        for p in ad.placements(task):
+            box, base = assignment[p.pick].name, assignment[p.place].name
+            picked.add(box)
+            checks[f"{p.arm}_grasps_{box}"] = held_at_release.get(p.release) == box
+            rel = ad.relation(final[box], final[base])
+            checks[f"{box}_{p.relation}_{base}"] = rel == p.relation
+            err = ad.relative(ad.flat_pose(final[base].pose), final[box].pose)[:3] - p.offset[:3]
+            details[f"{box}_relation"] = rel
+            details[f"{box}_place_error_m"] = float(np.linalg.norm(err))
+        for name in final:
+            if name not in picked:
+                shift = float(np.linalg.norm(final[name].pose[:2] - start[name][:2]))
+                checks[f"{name}_in_place"] = shift < IN_PLACE_M
+                details[f"{name}_shift_m"] = shift
+        for arm in rep.arm_order:
+            tip = world.ee_pose(arm)[:3]
+            gap = min(float(ad.point_box_distance(tip, o)) for o in final.values())
+            checks[f"{arm}_retreated"] = world.held(arm) is None and gap >= self.clearance_m
+            details[f"{arm}_clearance_m"] = gap
+        z = np.array([0.0, 0.0, 1.0])
+        tilt = {n: float(np.degrees(np.arccos(np.clip(quat.rotate(o.pose[3:], z)[2], -1, 1)))) for n, o in final.items()}
+        low = {n: float(o.pose[2] - o.size[2] / 2 - self.table_height) for n, o in final.items()}
+        fallen = [n for n in final if tilt[n] > UPRIGHT_DEG or low[n] < -0.01]
+        checks["nothing_dropped"] = not lost and not fallen
+        details.update({"lost": sorted(set(lost)), "fallen": fallen, "tilt_deg": tilt})
+        return checks, details
+
+
+class _Recorder:
+    """Frames, end-effector and box tracks at ``fps`` during one run."""
+
+    def __init__(self, world: Any, ex: PybulletExecutor, render: bool) -> None:
+        self.world, self.render, self.size = world, render, (ex.width, ex.height)
+        self.every = max(1, int(round(1.0 / (ex.fps * ex.physics_substeps * world.timestep))))
+        self.count = 0
+        self.times: list[float] = []
+        self.frames: list[np.ndarray] = []
+        self.arms: dict[str, list[np.ndarray]] = {}
+        self.boxes: dict[str, list[np.ndarray]] = {}
+
+    def tick(self) -> None:
+        if self.count % self.every == 0:
+            w = self.world
+            self.times.append(float(w.time))
+            for arm in ("left", "right"):
+                self.arms.setdefault(arm, []).append(w.ee_pose(arm))
+            for name, pose in w.object_poses().items():
+                self.boxes.setdefault(name, []).append(pose)
+            if self.render:
+                self.frames.append(w.render(*self.size))
+        self.count += 1
+
+    def result(self) -> dict[str, Any]:
+        return {"frames": np.stack(self.frames) if self.frames else None,
+                "frame_times": np.array(self.times),
+                "arm_tracks": {k: np.array(v) for k, v in self.arms.items()},
+                "object_tracks": {k: np.array(v) for k, v in self.boxes.items()}}
