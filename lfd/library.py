@@ -296,12 +296,15 @@ class TaskLibrary:
         rows = self._conn.execute(
             "SELECT t.name, t.version, s.task_id, s.perceived, s.labels, s.x, s.y, s.z, s.sx, s.sy, s.sz "
             "FROM shapes s JOIN tasks t ON t.id = s.task_id "
-            "WHERE t.version = (SELECT MAX(version) FROM tasks u WHERE u.name = t.name) "
-            "ORDER BY s.task_id, s.position").fetchall()
+            "JOIN (SELECT name, MAX(version) AS latest FROM tasks GROUP BY name) l "
+            "ON l.name = t.name AND l.latest = t.version ORDER BY s.task_id, s.position").fetchall()
+        if not rows:
+            return []
+        nums = np.array([r[5:] for r in rows], dtype=float)  # one array; the objects hold views of it
         grouped: dict[int, tuple[str, int, list]] = {}
-        for name, version, tid, perceived, labels, *nums in rows:
-            entry = grouped.setdefault(tid, (name, version, []))
-            entry[2].append(StoredObject(tuple(labels.split("\n")), perceived, np.array(nums[:3]), np.array(nums[3:])))
+        for i, (name, version, tid, perceived, labels, *_) in enumerate(rows):
+            grouped.setdefault(tid, (name, version, []))[2].append(
+                StoredObject(tuple(labels.split("\n")), perceived, nums[i, :3], nums[i, 3:]))
         return [Candidate(name, version, tuple(objs)) for name, version, objs in grouped.values()]
 
     def match(self, scene: Sequence[ObjectObservation], size_tolerance_m: float | None = None,

@@ -151,22 +151,24 @@ def _describe(obj: StoredObject) -> str:
 def score_candidates(candidates: Sequence[Candidate], scene: Sequence[ObjectObservation],
                      size_tolerance_m: float = SIZE_TOLERANCE_M,
                      position_tolerance_m: float = POSITION_TOLERANCE_M,
-                     position_scale_m: float | None = None) -> list[CandidateScore]:
+                     position_scale_m: float | None = None, explain: bool = True) -> list[CandidateScore]:
     """Score every candidate against the scene (see module docstring); best first.
 
     ``position_scale_m`` replaces ``position_tolerance_m`` in the cost (not in
     the fit test); :func:`assign` uses it to keep position as a tie-breaker
-    when the position tolerance is infinite.
+    when the position tolerance is infinite. ``explain=False`` skips the
+    text of the differences (the library explains only the nearest candidates).
     """
     from scipy.optimize import linear_sum_assignment
 
     scene = list(scene)
     n = len(scene)
+    candidates = [c for c in candidates if c.objects]
     if n == 0 or not candidates:
         return []
     s_pos = np.array([o.pose[:3] for o in scene])
     s_size = np.array([o.size for o in scene])
-    # One vectorised cost block for all stored objects of all candidates, then a slice per candidate.
+    # One vectorised cost block for all stored objects of all candidates, then one assignment per candidate.
     stored = [obj for c in candidates for obj in c.objects]
     o_pos = np.array([o.position for o in stored]).reshape(-1, 3)
     o_size = np.array([o.size for o in stored]).reshape(-1, 3)
@@ -176,24 +178,29 @@ def score_candidates(candidates: Sequence[Candidate], scene: Sequence[ObjectObse
     scale = position_tolerance_m if position_scale_m is None else position_scale_m
     cost = 0.5 * dsize / size_tolerance_m + 0.5 * dpos / scale
     penalised = cost + _INFEASIBLE * ~fits
-    out, row = [], 0
-    for cand in candidates:
-        k = len(cand.objects)
-        rows = slice(row, row + k)
-        row += k
-        if k == 0:
-            continue
-        r, c = linear_sum_assignment(penalised[rows])
-        ok = fits[rows][r, c]
-        matched = len(r) == k and bool(ok.all())
-        mean_cost = float(cost[rows][r, c].mean()) + (k - len(r))  # a missing object costs 1
-        assignment = {label: scene[j].name for i, j in zip(r, c) for label in cand.objects[i].labels}
+    counts = np.array([len(c.objects) for c in candidates])
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    pairs = [linear_sum_assignment(penalised[f:f + k]) for f, k in zip(first, counts)]
+    owner = np.concatenate([np.full(len(r), i) for i, (r, _) in enumerate(pairs)])
+    rows = np.concatenate([f + r for f, (r, _) in zip(first, pairs)])
+    cols = np.concatenate([c for _, c in pairs])
+    # Per candidate: do all its objects fit, and the mean cost (a missing object costs 1).
+    misfits = np.bincount(owner, weights=~fits[rows, cols], minlength=len(candidates))
+    assigned = np.bincount(owner, minlength=len(candidates))
+    mean_cost = (np.bincount(owner, weights=cost[rows, cols], minlength=len(candidates)) + counts - assigned) / counts
+    matched = (misfits == 0) & (assigned == counts)
+    scores = np.where(matched, np.clip(1.0 - mean_cost, 0.0, None) * counts / np.maximum(n, counts), 0.0)
+    out = []
+    for i, cand in enumerate(candidates):
+        r, c = pairs[i]
+        assignment = {label: scene[j].name for a, j in zip(r, c) for label in cand.objects[a].labels}
         diffs = []
-        if not matched:
-            diffs = _differences(cand, scene, r, c, dsize[rows], dpos[rows], fits[rows],
+        if explain and not matched[i]:
+            block = slice(first[i], first[i] + counts[i])
+            diffs = _differences(cand, scene, r, c, dsize[block], dpos[block], fits[block],
                                  size_tolerance_m, position_tolerance_m)
-        score = max(0.0, 1.0 - mean_cost) * k / max(n, k) if matched else 0.0
-        out.append(CandidateScore(cand.name, cand.version, matched, score, mean_cost, assignment, tuple(diffs)))
+        out.append(CandidateScore(cand.name, cand.version, bool(matched[i]), float(scores[i]),
+                                  float(mean_cost[i]), assignment, tuple(diffs)))
     out.sort(key=lambda s: (not s.matched, -s.score, s.cost, s.name, -s.version))
     return out
 
@@ -239,9 +246,13 @@ def best_match(candidates: Sequence[Candidate], scene: Sequence[ObjectObservatio
     if not scene:
         raise NoMatchError(f"No task matches the scene: expected perceived objects, received none. Check the "
                            f"scene perception (scene.*) and that the objects are on the table. {fix}")
-    scores = score_candidates(candidates, scene, size_tolerance_m, position_tolerance_m, position_scale_m)
+    scores = score_candidates(candidates, scene, size_tolerance_m, position_tolerance_m, position_scale_m,
+                              explain=False)
     if not scores or not scores[0].matched:
-        near = sorted(scores, key=lambda s: s.cost)[:n_nearest]
+        nearest = {(s.name, s.version) for s in sorted(scores, key=lambda s: s.cost)[:n_nearest]}
+        near = score_candidates([c for c in candidates if (c.name, c.version) in nearest], scene,
+                                size_tolerance_m, position_tolerance_m, position_scale_m)
+        near.sort(key=lambda s: s.cost)
         lines = "; ".join(f"{s.name!r} v{s.version}: " + ", ".join(s.differences) for s in near)
         raise NoMatchError(
             f"No task in the library matches the scene: expected every object of a task within "

@@ -7,7 +7,8 @@ outcome kinematically, assuming a rigid grasp:
 - ``<arm>_grasps_<object>``: at the grasp point the gripper is within
   ``grasp_tolerance_m`` of the perceived object's box (on or in it);
 - ``<object>_<relation>_<place object>`` (e.g. ``A_on_C``, ``B_next_to_C``):
-  the object, carried rigidly from the grasp to the release point, stands in
+  the object, carried rigidly from the grasp to the release point and then
+  dropped straight down onto the table or the box beneath it, stands in
   the demonstrated relation to the place object (:func:`lfd.adapt.relation`)
   and within ``place_tolerance_m`` of its demonstrated placement; it needs a
   successful grasp;
@@ -84,6 +85,7 @@ class DryRunExecutor(Executor):
             "adapted": self.adapt, "pinned": self.adapt and self.pin_action_points,
             "assignment": {k: v.name for k, v in assignment.items()}}
         final = {o.name: o for o in scene}  # where every perceived object ends up
+        table_z = min(float(o.pose[2] - o.size[2] / 2) for o in scene)  # the boxes stand on the table
         moves = []  # (arm, grasp, release, object name, pose in gripper frame) for the tracks
         for p in ad.placements(task):
             pose = rep.pose[p.arm]
@@ -92,7 +94,8 @@ class DryRunExecutor(Executor):
             grasped = grasp_gap <= self.grasp_tolerance_m
             checks[f"{p.arm}_grasps_{picked.name}"] = grasped
             held = ad.relative(pose[p.grasp], picked.pose)
-            end = ObjectObservation(picked.name, ad.compose(pose[p.release], held), picked.size)
+            end = _settle(ObjectObservation(picked.name, ad.compose(pose[p.release], held), picked.size),
+                          [o for n, o in final.items() if n != picked.name], table_z)
             place_error = float(np.linalg.norm(ad.relative(ad.flat_pose(base.pose), end.pose)[:3] - p.offset[:3]))
             checks[f"{picked.name}_{p.relation}_{base.name}"] = bool(
                 grasped and ad.relation(end, base) == p.relation and place_error <= self.place_tolerance_m)
@@ -136,3 +139,22 @@ class DryRunExecutor(Executor):
             for f in np.flatnonzero(index[arm] >= grasp):
                 object_tracks[name][f] = ad.compose(rep.pose[arm][min(int(index[arm][f]), release)], held)
         return times, arm_tracks, object_tracks
+
+
+def _settle(obj: ObjectObservation, others: list[ObjectObservation], table_z: float,
+            tolerance_m: float = 0.015) -> ObjectObservation:
+    """A released upright box falls straight down onto the table or the highest box beneath it.
+
+    A box released more than ``tolerance_m`` below that surface (pushed into it) is left where it is.
+    """
+    bottom = float(obj.pose[2] - obj.size[2] / 2)
+    rest = table_z
+    for other in others:
+        top = float(other.pose[2] + other.size[2] / 2)
+        if top <= bottom + tolerance_m and ad.footprint_gap(obj, other) == 0.0:
+            rest = max(rest, top)
+    if bottom < rest - tolerance_m:
+        return obj
+    pose = obj.pose.copy()
+    pose[2] = rest + obj.size[2] / 2
+    return ObjectObservation(obj.name, pose, obj.size)
