@@ -157,7 +157,7 @@ def arm_path(style: TeacherStyle, arm: str, home: np.ndarray, box: np.ndarray, b
     events : list of (tick, on)
         Where the vacuum switches.
     noisy : list of (start_tick, stop_tick)
-        The stretch a ``jerky`` mistake shakes.
+        The stretch (lift and carry) a ``jerky`` mistake shakes and yanks.
     """
     mistake = style.mistake if style.mistake_arm == arm else None
     top = np.array([0.0, 0.0, box_size[2] / 2.0 + _CLEARANCE_M])
@@ -184,15 +184,17 @@ def arm_path(style: TeacherStyle, arm: str, home: np.ndarray, box: np.ndarray, b
     maybe_pause()
     path.move(grasp, duration=0.5 + style.approach_height / 0.12)
     path.grip(True)
-    if mistake == "regrasp":  # lifts, loses the box, goes back down and grasps again
-        bump = grasp.copy(); bump[:3] += up * 0.02
-        path.move(bump, duration=0.4)
+    if mistake == "regrasp":  # starts lifting, the box slips off and drops; back down, grasps again
+        slip = rng.uniform(0.06, 0.12)  # a visible part of the lift, not a twitch
+        bump = grasp.copy(); bump[:3] += up * slip
+        path.move(bump, duration=0.4 + slip / 0.15)
         path.grip(False, dwell=0.3)
-        path.move(grasp, duration=0.5)
+        path.hold(rng.uniform(0.2, 0.5))  # the teacher reacts
+        path.move(grasp, duration=0.5 + slip / 0.12)
         path.grip(True)
+    start = path.ticks  # a jerky teacher yanks from the lift on
     path.move(lift, duration=0.5 + style.lift_height / 0.15)
     maybe_pause()
-    start = path.ticks
     carry = [via, pre_place]
     if mistake == "detour":  # swings far out to the side and back
         side = np.cross(up, pre_place[:3] - lift[:3]); side /= np.linalg.norm(side) + 1e-12
@@ -200,7 +202,7 @@ def arm_path(style: TeacherStyle, arm: str, home: np.ndarray, box: np.ndarray, b
         carry = [swing, via, pre_place]
     if mistake == "overshoot":  # carries past the goal and comes back
         ahead = pre_place[:3] - lift[:3]; ahead[2] = 0.0; ahead /= np.linalg.norm(ahead) + 1e-12
-        beyond = pre_place.copy(); beyond[:3] += ahead * rng.uniform(0.06, 0.1)
+        beyond = pre_place.copy(); beyond[:3] += ahead * rng.uniform(0.08, 0.15)
         beyond[2] = max(beyond[2], lift[2])  # overshoots at carrying height, above the other boxes
         carry = [via, beyond]
     path.move(*carry)
@@ -241,14 +243,47 @@ def retime(path: np.ndarray, events: list[tuple[int, bool]], noisy: list[tuple[i
     ticks = np.arange(m)
     pose = np.stack([np.interp(s, ticks, path[:, d]) for d in range(7)], axis=1)
     pose[:, :3] += _band_noise(rng, n, rate_hz, 6.0, 12.0, style.tremor_mm * 1e-3)
-    for lo, hi in noisy:  # a jerky stretch: strong low-frequency shaking
+    for lo, hi in noisy:  # a jerky stretch: strong shaking and a few yanks off the path
         mask = (s >= lo) & (s < hi)
         pose[mask, :3] += _band_noise(rng, n, rate_hz, 1.5, 4.0, rng.uniform(0.006, 0.01))[mask]
+        pose[mask] = _yanks(pose[mask], rng, rate_hz)
     pose[:, 3:] = normalize(pose[:, 3:])
     grip = np.zeros(n, bool)
     for tick, on in events:
         grip[int(np.searchsorted(s, tick)):] = on
     return pose, grip
+
+
+def _yanks(pose: np.ndarray, rng: np.random.Generator, rate_hz: float) -> np.ndarray:
+    """``pose`` (k, 7) with 3-5 yanks: the hand jerks the tool 3-6 cm off its path, twisting the
+    wrist by 4-8 degrees, in a fraction of a second, then corrects back more slowly."""
+    out = pose.copy()
+    k = len(pose)
+    n_yanks = min(int(rng.integers(3, 6)), int(k / (0.7 * rate_hz)))  # each fits in its share
+    for i in range(n_yanks):
+        rise, back = rng.uniform(0.1, 0.2) * rate_hz, rng.uniform(0.25, 0.45) * rate_hz
+        width = int(rise + back)
+        slot = k / n_yanks  # one yank per equal share of the stretch
+        begin = int(i * slot + rng.uniform(0, slot - width))
+        u = np.arange(width) / rise
+        profile = np.where(u < 1, _smoothstep(u), 1 - _smoothstep((np.arange(width) - rise) / back))
+        direction = np.array([*_unit_circle(rng), rng.uniform(0.0, 0.6)])  # never down, into the table
+        direction /= np.linalg.norm(direction)
+        out[begin:begin + width, :3] += np.outer(profile, direction) * rng.uniform(0.03, 0.06)
+        twist = from_axis_angle([*_unit_circle(rng), 0.0], np.radians(rng.uniform(4, 8)) * profile)
+        out[begin:begin + width, 3:] = multiply(twist, out[begin:begin + width, 3:])
+    return out
+
+
+def _smoothstep(u: np.ndarray) -> np.ndarray:
+    """Minimum-jerk profile from 0 to 1 on ``u`` in [0, 1] (clipped outside)."""
+    u = np.clip(u, 0.0, 1.0)
+    return 10 * u**3 - 15 * u**4 + 6 * u**5
+
+
+def _unit_circle(rng: np.random.Generator) -> np.ndarray:
+    angle = rng.uniform(0, 2 * np.pi)
+    return np.array([np.cos(angle), np.sin(angle)])
 
 
 def _band_noise(rng: np.random.Generator, n: int, rate_hz: float, lo: float, hi: float, rms: float) -> np.ndarray:
