@@ -23,8 +23,10 @@ its own copy instead of loading a wrong one.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+import threading
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from typing import Any
 
 import llvmlite.binding as llvm
 from numba.core import config, types
@@ -80,3 +82,24 @@ def vectorising_compiler() -> Iterator[None]:
         yield
     finally:
         config.SLP_VECTORIZE = old
+
+
+_LOCK = threading.Lock()
+_READY: set[Any] = set()
+
+
+def call(kernel: Callable[..., Any], *args: Any) -> Any:
+    """Call a cached kernel; its first call (compilation or cache load) runs with the SLP vectoriser on.
+
+    The first call holds a lock, so that another thread's first call cannot
+    restore numba's setting while this one compiles (the setting is global and
+    not part of numba's cache key: a kernel compiled without it would stay slow
+    on disk). The stage always passes the same argument types, so each kernel
+    has one signature and compiles at most once per process.
+    """
+    if kernel in _READY:
+        return kernel(*args)
+    with _LOCK, vectorising_compiler():
+        out = kernel(*args)
+        _READY.add(kernel)
+    return out

@@ -49,21 +49,23 @@ def test_long_path_is_optimal_against_dtaidistance():
     assert ref.path_cost(a, b, p) == pytest.approx(distance**2, rel=1e-9)
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/statm")
 def test_path_memory_is_bounded():
     """8000 x 8000 samples: the float64 cost matrix would be 512 MB; the 2-bit directions are 16 MB."""
     code = (
         "import json, resource, numpy as np, lfd\n"
-        "rss = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024\n"
+        "peak = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024\n"
+        "now = lambda: int(open('/proc/self/statm').read().split()[1]) * resource.getpagesize() / 2**20\n"
         "rng = np.random.default_rng(0)\n"
         "a, b = (np.cumsum(rng.normal(size=(8000, 7)), axis=0) for _ in range(2))\n"
         "dtw = lfd.create('dtw', 'numba')\n"
         "dtw.path(a[:20], b[:20])\n"
-        "before = rss(); p = dtw.path(a, b)\n"
-        "print(json.dumps({'added_mb': rss() - before, 'length': len(p), 'end': p[-1].tolist()}))\n"
+        "before = now(); p = dtw.path(a, b)\n"
+        "print(json.dumps({'added_mb': peak() - before, 'length': len(p), 'end': p[-1].tolist()}))\n"
     )
     report = run_python(code)
     assert report["end"] == [7999, 7999] and report["length"] >= 8000
-    assert report["added_mb"] < 64, f"path(8000, 8000) added {report['added_mb']:.0f} MB of peak memory"
+    assert 8 < report["added_mb"] < 64, f"path(8000, 8000) added {report['added_mb']:.0f} MB of peak memory"
 
 
 def test_numba_config_is_restored_after_use():
@@ -153,9 +155,15 @@ def test_lane_kernel_uses_512_bit_vectors_where_the_cpu_has_them():
 
     if not llvm.get_host_cpu_features().get("avx512f"):
         pytest.skip("this CPU has no AVX-512: the kernel uses the widest vectors it has")
+    from numba.core import config
+
+    # numba already imported and used before the kernel compiles, as in a notebook
+    assert njit(lambda x: x + 1)(1) == 2
+    before = config.SLP_VECTORIZE
     kernel = njit(parallel=True)(_lanes.pairs_squared.py_func)  # an uncached copy, so that it can be inspected
     X, starts, stops = pack_lanes(walks(0, [5, 6]))
     with _codegen.vectorising_compiler():
         kernel(X, starts, stops, np.array([0]), np.array([1]), np.empty((1, 8)))
     asm = "\n".join(kernel.inspect_asm().values())
     assert "vminpd\t%zmm" in asm and "vaddpd\t%zmm" in asm
+    assert config.SLP_VECTORIZE == before  # the user's setting is back for the user's code
