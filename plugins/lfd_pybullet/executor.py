@@ -1,7 +1,8 @@
 """Executor ``pybullet``: the learned task played on the simulated dual-arm cell.
 
 The cell (:class:`lfd_pybullet.world.World`) is reset with the boxes where the
-scene perception saw them (stood flat on the table). The reproduction is the
+scene perception saw them, stood flat on the table; the reproduction adapts to
+the boxes so placed (perceived x, y, yaw and size; height from the table). It is the
 one of :func:`lfd.adapt.reproduce`: each arm's learned trajectory, adapted to
 the perceived objects (``adapt=True``; ``False`` is plain replay, the paper's
 behaviour). The arms act one after the other in the task's order, each
@@ -114,10 +115,13 @@ class PybulletExecutor(Executor):
 
     # ------------------------------------------------------------------ the run
     def _run(self, world: Any, task: Task, scene: Sequence[ObjectObservation], render: bool) -> ExecutionReport:
-        assignment = assign(task, scene, self.size_tolerance_m)
+        world.reset(objects=list(scene))
+        # The boxes stand on the table: their height comes from the table and their perceived size,
+        # not from the camera's noisy z (the cell placed them so). x, y and yaw are the perceived ones.
+        placed = world.objects()
+        assignment = assign(task, placed, self.size_tolerance_m)
         rep = ad.reproduce(task, assignment, adapt=self.adapt, hold_fraction=self.hold_fraction,
                            pin=self.pin_action_points)
-        world.reset(objects=list(scene))
         start = world.object_poses()
         rec = _Recorder(world, self, render)
         held_at_release: dict[int, str | None] = {}
