@@ -19,7 +19,7 @@ same run. Fast cases are best of 3. Rows:
 - ``tslearn``: ``cdist_dtw`` per dimension (N = 9 only: too slow beyond).
 
 Path rows: ``path(a, b)`` for L = 1000 and L = 20000, in a fresh process each,
-with the peak resident memory it added (``ru_maxrss`` after minus resident memory before).
+with the peak resident memory it added (Linux ``VmHWM``, reset just before the call).
 JIT rows: the first ``pairwise`` + ``path`` call in a process with an empty
 numba cache, then in a second process with the cache it left.
 """
@@ -29,7 +29,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import subprocess
 import sys
 import tempfile
@@ -160,16 +159,16 @@ def pairwise_rows(n: int, low: int, high: int, full: bool) -> list[Row]:
 
 
 # ----------------------------------------------------------------- path and JIT: one fresh process each
-def _maxrss_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: KiB
+def _peak_mb(reset: bool = False) -> float:
+    """Peak resident memory of this process (Linux VmHWM); ``reset=True`` restarts it from now.
 
-
-def _rss_mb() -> float:
-    """Resident memory now (Linux /proc), else the peak so far."""
-    try:
-        return int(Path("/proc/self/statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
-    except (OSError, ValueError):
-        return _maxrss_mb()
+    ``ru_maxrss`` cannot be used: a child process starts with its parent's high-water mark.
+    """
+    status = Path("/proc/self/status")
+    if reset:
+        Path("/proc/self/clear_refs").write_text("5")  # Linux >= 4.0: VmHWM := current RSS
+    line = next(x for x in status.read_text().splitlines() if x.startswith("VmHWM:"))
+    return int(line.split()[1]) / 1024
 
 
 def path_case(length: int, backend: str) -> Row:
@@ -177,13 +176,13 @@ def path_case(length: int, backend: str) -> Row:
     a, b = walks(2, length, length, seed=1)
     dtw = lfd.create("dtw", backend)
     dtw.path(a[:50], b[:60])  # imports and JIT
-    before = _rss_mb()  # resident now, not the peak: a compilation peak must not hide the call's memory
+    before = _peak_mb(reset=True)  # resident now: a compilation peak must not hide the call's memory
     start = time.perf_counter()
     p = dtw.path(a, b)
     seconds = time.perf_counter() - start
     return {"case": f"path L={length}", "backend": backend, "seconds": round(seconds, 4),
             "Mcells_per_s": round(length * length / seconds / 1e6, 1),
-            "peak_MB": round(_maxrss_mb() - before, 1), "note": f"P={len(p)}; a float64 matrix would be "
+            "peak_MB": round(_peak_mb() - before, 1), "note": f"P={len(p)}; a float64 matrix would be "
             f"{(length + 1) ** 2 * 8 / 2**20:.0f} MB; {_load()}"}
 
 

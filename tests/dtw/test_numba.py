@@ -49,18 +49,21 @@ def test_long_path_is_optimal_against_dtaidistance():
     assert ref.path_cost(a, b, p) == pytest.approx(distance**2, rel=1e-9)
 
 
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/statm")
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/status")
 def test_path_memory_is_bounded():
     """8000 x 8000 samples: the float64 cost matrix would be 512 MB; the 2-bit directions are 16 MB."""
     code = (
-        "import json, resource, numpy as np, lfd\n"
-        "peak = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024\n"
-        "now = lambda: int(open('/proc/self/statm').read().split()[1]) * resource.getpagesize() / 2**20\n"
+        "import json, numpy as np, lfd\n"
+        "def peak(reset=False):  # VmHWM; ru_maxrss would start at the parent's peak\n"
+        "    if reset:\n"
+        "        open('/proc/self/clear_refs', 'w').write('5')\n"
+        "    line = [x for x in open('/proc/self/status') if x.startswith('VmHWM:')][0]\n"
+        "    return int(line.split()[1]) / 1024\n"
         "rng = np.random.default_rng(0)\n"
         "a, b = (np.cumsum(rng.normal(size=(8000, 7)), axis=0) for _ in range(2))\n"
         "dtw = lfd.create('dtw', 'numba')\n"
         "dtw.path(a[:20], b[:20])\n"
-        "before = now(); p = dtw.path(a, b)\n"
+        "before = peak(reset=True); p = dtw.path(a, b)\n"
         "print(json.dumps({'added_mb': peak() - before, 'length': len(p), 'end': p[-1].tolist()}))\n"
     )
     report = run_python(code)
