@@ -120,8 +120,11 @@ def log_gaussian(X: np.ndarray, means: np.ndarray, covariances: np.ndarray, owne
     prec = precision_cholesky(covariances, owner)  # (K, D, D)
     # log|Sigma|^(-1/2) = sum log diag(U)
     half_logdet = np.log(np.diagonal(prec, axis1=-2, axis2=-1)).sum(axis=-1)  # (K,)
-    y = np.matmul(X[None, :, :] - means[:, None, :], prec)  # (K, n, D) whitened residuals
-    maha = np.square(y).sum(axis=-1).T  # (n, K)
+    # one BLAS product per component: numpy's stacked matmul is several times slower for small D
+    maha = np.empty((X.shape[0], means.shape[0]))
+    for k in range(means.shape[0]):
+        y = (X - means[k]) @ prec[k]  # (n, D) whitened residuals
+        maha[:, k] = np.einsum("ij,ij->i", y, y)
     return -0.5 * (X.shape[1] * LOG_2PI + maha) + half_logdet[None, :]
 
 
@@ -254,7 +257,12 @@ class MixtureEstimator(GMM):
         else:
             candidates = [int(self.n_components)]
         X = check_data(X, type(self).__name__, max(candidates))
-        fits = {k: self._fit_k(X, k) for k in candidates}
+        from threadpoolctl import threadpool_limits
+
+        # EM multiplies (n, D) by (D, D) matrices with D = 8: threaded BLAS only adds
+        # synchronisation (10x slower on 2 cores next to numba's worker threads)
+        with threadpool_limits(limits=1, user_api="blas"):
+            fits = {k: self._fit_k(X, k) for k in candidates}
         scores = {k: log_likelihood(f.model, X) for k, f in fits.items()}
         if self.n_components == "bic":
             self.bic_ = {k: bic(scores[k], X.shape[0], k, X.shape[1]) for k in candidates}

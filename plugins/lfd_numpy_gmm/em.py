@@ -88,8 +88,10 @@ class NumpyGMM(MixtureEstimator):
         # the tiny floor keeps an emptied component finite (it then sits at the data origin with reg_covar)
         nk = resp.sum(axis=0) + 10.0 * np.finfo(float).eps
         means = resp.T @ X / nk[:, None]
-        diff = X[None, :, :] - means[:, None, :]  # (K, n, D)
-        covs = np.matmul(np.swapaxes(diff * resp.T[:, :, None], 1, 2), diff) / nk[:, None, None]
+        covs = np.empty((means.shape[0], X.shape[1], X.shape[1]))
+        for k in range(means.shape[0]):  # one BLAS product per component (faster than stacked matmul)
+            diff = X - means[k]
+            covs[k] = (diff * resp[:, k:k + 1]).T @ diff / nk[k]
         # eigenvalue floor, not "+ reg_covar * I": the floor keeps EM monotone (see lfd.gmm_common)
         return MixtureModel(nk / n, means, floor_eigenvalues(covs, self.reg_covar))
 
