@@ -168,6 +168,7 @@ class TaskLibrary:
     @contextmanager
     def _write(self) -> Iterator[sqlite3.Cursor]:
         """One transaction holding the write lock from its start (no lock upgrade deadlocks)."""
+        self._writes = getattr(self, "_writes", 0) + 1
         cur = self._conn.cursor()
         cur.execute("BEGIN IMMEDIATE")
         try:
@@ -290,7 +291,17 @@ class TaskLibrary:
                     provenance=json.loads(provenance), version=int(stored_version))
 
     def candidates(self) -> list:
-        """The latest version of every task as :class:`lfd.matching.Candidate` (no trajectory read)."""
+        """The latest version of every task as :class:`lfd.matching.Candidate` (no trajectory read).
+
+        Kept between calls until this or another connection changes the file
+        (SQLite's ``data_version`` and this object's own writes tell).
+        """
+        key = (self._conn.execute("PRAGMA data_version").fetchone()[0], self._writes)
+        if getattr(self, "_cached", (None,))[0] != key:
+            self._cached = (key, self._read_candidates())
+        return list(self._cached[1])
+
+    def _read_candidates(self) -> list:
         from lfd.matching import Candidate, StoredObject
 
         rows = self._conn.execute(

@@ -111,7 +111,12 @@ def match_timing(task, n_tasks: int = 1000, repeats: int = 20) -> None:
                 lib.add(dataclasses.replace(task, name=f"task-{i:04d}", objects=objs))
             fill = time.perf_counter() - start
             seen = scene(0.02, 0.0, seed=7)
-            lib.match(seen)  # warm-up
+        import scipy.optimize  # noqa: F401  (imported once per process; not the library's cost)
+
+        with TaskLibrary(path) as lib:  # a fresh connection: the first match reads the object summary
+            t0 = time.perf_counter()
+            lib.match(seen)
+            cold = time.perf_counter() - t0
             fast = []
             for _ in range(repeats):
                 t0 = time.perf_counter()
@@ -122,7 +127,8 @@ def match_timing(task, n_tasks: int = 1000, repeats: int = 20) -> None:
             naive_result = best_match([Candidate(t.name, t.version, distinct_objects(t)) for t in tasks], seen)
             naive = time.perf_counter() - t0
     fast_ms = statistics.median(fast) * 1000
-    print(f"\nTaskLibrary.match among {n_tasks} tasks: median {fast_ms:.1f} ms over {repeats} calls "
+    print(f"\nTaskLibrary.match among {n_tasks} tasks: first call {cold * 1000:.1f} ms, then median {fast_ms:.1f} ms "
+          f"over {repeats} calls "
           f"(best: {result.task!r} score {result.score:.3f}); naive load-all match {naive * 1000:.0f} ms "
           f"(same answer: {naive_result.task == result.task}) -> {naive * 1000 / fast_ms:.0f}x faster; "
           f"filling the library took {fill:.1f} s ({fill / n_tasks * 1000:.1f} ms per add)")

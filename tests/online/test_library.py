@@ -159,3 +159,14 @@ def test_cli_text(tmp_path, assembly):
     assert "left_place_1 (C)" in text and "right_pick_1 (B)" in text
     assert "1. left approach left_pick_1 [0," in text
     assert text.count("Gaussians") == 2
+
+
+def test_matching_sees_tasks_added_by_another_connection(tmp_path, synth, assembly):
+    path = tmp_path / "lib.sqlite"
+    with TaskLibrary(path) as reader, TaskLibrary(path) as writer:
+        writer.add(synth.simple_task("tower", [synth.box("A"), synth.box("C")]))
+        assert reader.match(synth.scene(0.0)).task == "tower"  # the summary is now cached
+        writer.add(assembly)  # explains the whole scene: must win once the reader notices the change
+        assert reader.match(synth.scene(0.0)).task == "assembly"
+        reader.delete("assembly")
+        assert reader.match(synth.scene(0.0)).task == "tower"
