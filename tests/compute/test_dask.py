@@ -118,13 +118,15 @@ class socket_free_port:
         return None
 
 
-def test_registered_backends_run_on_the_workers_as_installed(cluster, series_factory):
-    """No pickling by value: the workers import each backend's plugin package themselves."""
-    names = lfd.available("dtw")
+def test_a_registered_backend_runs_on_the_workers_as_installed(cluster, series_factory):
+    """No pickling by value: the workers import the backend's plugin package themselves.
+
+    One backend that needs no JIT compilation keeps this fast (numba would compile in every worker).
+    """
+    names = [n for n in ("dtaidistance", "banded", *lfd.available("dtw")) if n in lfd.available("dtw")]
     if not names:
         pytest.skip("no DTW backend is registered yet (plugins lfd_numba, lfd_dtaidistance, lfd_tslearn)")
     series = series_factory(9, seed=5, lengths=(20, 40))
-    for name in names:
-        dtw = lfd.create("dtw", name)
-        got = DaskCompute(address=cluster.scheduler_address, block_size=4).pairwise(dtw, series)
-        np.testing.assert_allclose(got, dtw.pairwise(series), rtol=1e-9, atol=1e-12, err_msg=f"dtw={name}")
+    dtw = lfd.create("dtw", names[0])
+    got = DaskCompute(address=cluster.scheduler_address, block_size=4).pairwise(dtw, series)
+    np.testing.assert_allclose(got, dtw.pairwise(series), rtol=1e-9, atol=1e-12, err_msg=f"dtw={names[0]}")
