@@ -13,8 +13,8 @@ Three steps, per arm, on the recordings the selector chose for that arm:
    are the ones perceived at the start of the arm's *reference* recording.
    Only the carried object is excluded from the place search (an object moved
    earlier is still seen where it stood at the start of the recording). A
-   release at the picked object itself followed by a new grasp of it (a box
-   lost and regrasped) counts as one grasp, from the last close.
+   release over the picked object's own footprint followed by a new grasp of
+   it (a box lost and regrasped) counts as one grasp, from the last close.
 2. **Mapping the gripper status onto the learned trajectory.** Each event's
    end-effector pose is compared with the GMR trajectory; the closest point
    (position distance plus ``orientation_weight_m`` metres per radian of
@@ -228,16 +228,20 @@ class GripperSegmenter(Segmenter):
         by_name = {o.name: o for o in rec.objects}
         k = 0
         while k < len(ons):
-            # A release at the picked box itself, followed by a new grasp of it, is a lost and
-            # regrasped box: one grasp (from the last close), not a placement.
-            while (k + 1 < len(ons) and picks[k + 1] == picks[k]
-                   and float(point_box_distance(stream.pose[offs[k], :3], by_name[picks[k]])) <= self.grasp_tolerance_m):
+            # A release over the picked box's own place, followed by a new grasp of it, is a lost
+            # (dropped) and regrasped box: one grasp (from the last close), not a placement.
+            while k + 1 < len(ons) and picks[k + 1] == picks[k] and self._above(stream.pose[offs[k], :3], by_name[picks[k]]):
                 k += 1
             place = self._nearest(rec, where, stream.pose[offs[k], :3], exclude=picks[k], kind="release",
                                   sample=int(offs[k]), tolerance=self.place_tolerance_m, key="place_tolerance_m")
             found.append(_Grasp(int(ons[k]), int(offs[k]), picks[k], place))
             k += 1
         return found
+
+    def _above(self, point: np.ndarray, box: ObjectObservation) -> bool:
+        """True when ``point`` is over ``box``'s footprint (within ``grasp_tolerance_m``), at any height."""
+        level = np.array([point[0], point[1], box.pose[2]])
+        return float(point_box_distance(level, box)) <= self.grasp_tolerance_m
 
     def _nearest(self, rec: Recording, where: str, point: np.ndarray, exclude: str | None, kind: str,
                  sample: int, tolerance: float, key: str) -> str:

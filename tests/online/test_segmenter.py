@@ -162,3 +162,16 @@ def test_gripper_offsets_and_relations_are_recorded(synth):
     np.testing.assert_allclose(left["grasp_offset"][:3], [0.0, 0.0, 0.03], atol=0.008)
     np.testing.assert_allclose(left["placed_offset"][:3], [0.0, 0.0, 0.06], atol=0.01)  # A on top of C
     assert abs(right["placed_offset"][1] + 0.12) < 0.01  # B beside C, 2 cm gap
+
+
+def test_a_box_dropped_from_high_above_its_place_and_regrasped_is_one_grasp(synth):
+    rec = synth.recording(0)
+    left = rec.arms["left"]
+    grip = left.gripper.copy()
+    on = int(np.flatnonzero(np.diff(grip.astype(int)) == 1)[0]) + 1
+    pose = left.pose.copy()
+    pose[on + 1:on + 4, 2] += 0.10  # lifted 10 cm, the box drops, the teacher goes back down for it
+    grip[on + 2:on + 4] = False
+    broken = dataclasses.replace(rec, arms={**rec.arms, "left": ArmStream(left.t, pose, grip)})
+    seg, _ = _segment(synth, [broken, synth.recording(1)])
+    assert [a.kind for a in seg.actions if a.arm == "left"].count("grasp") == 1
