@@ -16,7 +16,7 @@ from lfd.config import stage_params
 from lfd.errors import DataError, StageUnavailableError
 from lfd.pipeline import LearningStages, learn, run_stage, trajectory_summary
 from lfd.plugins import create
-from lfd.types import ArmModel, Recording, Task
+from lfd.types import Recording, Task
 
 
 def build(cfg: Any, slot: str) -> Any:
@@ -107,10 +107,10 @@ def learn_stage(ctx: Context, recordings: list[Recording]) -> Task | None:
     if why is None:
         segmenter = build(cfg, "segmenter")
         seg = run_stage(ctx.hook, "segment", {}, lambda: {"segmentation": segmenter.segment(recordings, results)})
-        segmentation = seg["segmentation"]
-        task = Task(name=str(cfg.task), objects=segmentation.objects,
-                    arms={a: ArmModel(model=r.model, trajectory=r.trajectory) for a, r in results.items()},
-                    actions=segmentation.actions, provenance=_provenance(cfg, recordings, results))
+        from lfd.library import task_from_segmentation
+
+        task = task_from_segmentation(str(cfg.task), seg["segmentation"], results,
+                                      _provenance(cfg, recordings, results))
         task = _store(ctx, task)
         ctx.summary["task"] = {"name": task.name, "version": task.version,
                                "actions": [f"{a.kind} {a.arm} {a.object_id}" for a in task.actions]}

@@ -54,7 +54,8 @@ def online_stage(ctx: Context) -> int:
     with TaskLibrary(ctx.library_path) as lib:
         result = run_stage(ctx.hook, "match", {"scene": scene}, lambda: _match(lib, scene))
         task = lib.get(result["task"], result.get("version"))
-    online: dict[str, Any] = {"task": task.name, "version": task.version, "score": result["score"]}
+    online: dict[str, Any] = {"task": task.name, "version": task.version, "score": result["score"],
+                              "assignment": result["assignment"]}
     ctx.summary["online"] = online
     executor = build(cfg, "executor")
     preview = ctx.timed("preview", lambda: run_stage(
@@ -86,6 +87,9 @@ def online_stage(ctx: Context) -> int:
 
 
 def _match(lib: Any, scene: Any) -> dict[str, Any]:
+    import dataclasses
+
     match = lib.match(scene)
-    return {"task": match.task, "version": getattr(match, "version", None), "score": float(match.score),
-            "candidates": [dict(c) if isinstance(c, dict) else c for c in getattr(match, "candidates", [])]}
+    return {"task": match.task, "version": match.version, "score": float(match.score),
+            "assignment": dict(match.assignment),
+            "candidates": [dataclasses.asdict(c) if dataclasses.is_dataclass(c) else c for c in match.candidates]}
