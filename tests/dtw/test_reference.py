@@ -124,8 +124,8 @@ def test_unknown_cost():
         ref.path_cost(np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 2), int), "l2")
 
 
-def test_itertools_free_enumeration_agrees_with_product_filter():
-    # an independent enumeration: all monotone index sequences, filtered by the step rule
+def test_enumeration_agrees_with_a_brute_force_filter():
+    # independently: every increasing sequence of cells, kept when it obeys the step rule
     n, m = 3, 3
     found = {p.tobytes() for p in all_warping_paths(n, m)}
     brute = set()
