@@ -61,7 +61,8 @@ def acquire(ctx: Context) -> list[Recording]:
         )
     store = RecordingStore(ctx.recordings_path)
     start = len(store)
-    out = run_stage(ctx.hook, "acquire", {"source": ctx.cfg.source.name}, lambda: _acquire(source, store, ctx, start))
+    out = ctx.timed("acquire", lambda: run_stage(ctx.hook, "acquire", {"source": ctx.cfg.source.name},
+                                                 lambda: _acquire(source, store, ctx, start)))
     ctx.summary["acquire"] = {"new_recordings": len(out["recordings"]), "total_recordings": len(store),
                               "mistakes": [r.meta.get("mistake") for r in out["recordings"]]}
     return out["recordings"]
@@ -89,7 +90,8 @@ def load_for_learning(ctx: Context) -> list[Recording]:
         loader = store.load
     else:
         loader = lambda: source.load(seed=int(ctx.cfg.seed))  # noqa: E731
-    return run_stage(ctx.hook, "load", {"source": ctx.cfg.source.name}, lambda: {"recordings": loader()})["recordings"]
+    return ctx.timed("load", lambda: run_stage(ctx.hook, "load", {"source": ctx.cfg.source.name},
+                                               lambda: {"recordings": loader()}))["recordings"]
 
 
 def learn_stage(ctx: Context, recordings: list[Recording]) -> Task | None:

@@ -23,7 +23,7 @@ exact to the nanosecond):
 Channels (``<i>`` = index in load order, ``<arm>`` = left/right)
 ----------------------------------------------------------------
 ``/recordings/<i>/<arm>/{ee_pose,path,gripper}``, ``/recordings/<i>/{objects,info}`` (stage ``load``;
-``/acquire/recordings/...`` and ``/acquire`` for ``acquire``), ``/<arm>/distances``, ``/<arm>/selection``,
+``/acquire`` for ``acquire``: the new files and what they hold, since each is an MCAP file of its own), ``/<arm>/distances``, ``/<arm>/selection``,
 ``/<arm>/aligned/<role>/{path,ee_pose}``, ``/<arm>/aligned``, ``/<arm>/gmm``, ``/<arm>/gmm/ellipsoids``
 (2-sigma ellipsoids of the position part), ``/<arm>/gmr/{path,ee_pose,covariance}``, ``/<arm>/gmr``,
 ``/segmentation``, ``/segmentation/objects``, ``/library``, ``/scene``, ``/scene/objects``, ``/match``,
@@ -46,11 +46,22 @@ from lfd.hookspecs import hookimpl
 from lfd.types import POSE_DIMS, ObjectObservation, Recording
 
 GAP_S = 1.0
+VIEW_RATE_HZ = 30.0  # time series in the log are thinned to this rate (the exact data is elsewhere)
 N_STD = 2.0  # ellipsoids and tubes show +-2 standard deviations
 DEFAULT_SIZE = (0.05, 0.05, 0.05)
 _ARM_COLOR = {"left": mcapio.color(0.2, 0.5, 1.0), "right": mcapio.color(1.0, 0.3, 0.3)}
 _OBJECT_COLOR = mcapio.color(0.9, 0.6, 0.1, 0.8)
 _WHITE = mcapio.color(1, 1, 1)
+
+
+def _thin(rel_t: np.ndarray, always: np.ndarray | None = None) -> np.ndarray:
+    """Indices of samples at most VIEW_RATE_HZ apart, plus the last one and ``always`` (e.g. gripper changes)."""
+    if len(rel_t) == 0:
+        return np.zeros(0, dtype=np.int64)
+    slot = np.floor(rel_t * VIEW_RATE_HZ).astype(np.int64)
+    first = np.flatnonzero(np.r_[True, slot[1:] != slot[:-1]])
+    extra = [len(rel_t) - 1] if always is None else [len(rel_t) - 1, *always.tolist()]
+    return np.unique(np.r_[first, extra].astype(np.int64))
 
 
 def _color(arm: str, alpha: float = 1.0) -> dict[str, float]:
@@ -139,10 +150,15 @@ class RunLog:
 
     # ------------------------------------------------------ time series
     def _series(self, topic: str, t: np.ndarray, pose: np.ndarray) -> float:
-        """A path (PosesInFrame) and one PoseInFrame per sample from the cursor; returns the duration."""
+        """A path (PosesInFrame) and PoseInFrame messages at up to VIEW_RATE_HZ; returns the duration.
+
+        The log is for viewing: the exact samples are in the recording files and
+        the arrays; thinning a 125 Hz stream keeps the log small and fast to write.
+        """
         rel = np.asarray(t, float) - float(t[0]) if len(t) else np.zeros(0)
         self._writer.write(f"{topic}/path", "foxglove.PosesInFrame", self._now(), mcapio.poses_in_frame(self._now(), pose))
-        for dt, p in zip(rel, pose):
+        keep = _thin(rel)
+        for dt, p in zip(rel[keep], pose[keep]):
             self._writer.write(f"{topic}/ee_pose", "foxglove.PoseInFrame", self._now(dt),
                                mcapio.pose_in_frame(self._now(dt), p))
         return float(rel[-1]) if len(rel) else 0.0
@@ -162,14 +178,18 @@ class RunLog:
                                               "arms": {a: len(s) for a, s in rec.arms.items()}})
             for arm, s in rec.arms.items():
                 longest = max(longest, self._series(f"{prefix}/{i}/{arm}", s.t, s.pose))
-                for dt, g in zip(s.t - s.t[0], s.gripper):
+                keep = _thin(s.t - s.t[0], always=np.flatnonzero(np.diff(s.gripper.astype(np.int8))) + 1)
+                for dt, g in zip((s.t - s.t[0])[keep], s.gripper[keep]):
                     self._writer.write(f"{prefix}/{i}/{arm}/gripper", "lfd.Bool", self._now(dt), {"data": bool(g)})
             self._advance(longest)
 
     # ------------------------------------------------------------ stages
     def _on_acquire(self, arm: str, out: dict[str, Any]) -> None:
-        self._json("/acquire", {"paths": out.get("paths", [])})
-        self._recordings("/acquire/recordings", out["recordings"])
+        # each new recording is an MCAP file of its own in the store: log where, and what, not every sample again
+        self._json("/acquire", {"paths": out.get("paths", []),
+                                "recordings": [{"name": r.name, "teacher": r.teacher, "meta": r.meta,
+                                                "arms": {a: len(st) for a, st in r.arms.items()}}
+                                               for r in out["recordings"]]})
 
     def _on_load(self, arm: str, out: dict[str, Any]) -> None:
         self._recordings("/recordings", out["recordings"])

@@ -6,7 +6,7 @@ import numpy as np
 import pluggy
 import pytest
 
-from lfd import hookspecs, mcapio
+from lfd import hookspecs, mcapio, runlog
 from lfd.errors import DataError, LfdError
 from lfd.pipeline import run_stage
 from lfd.runlog import N_STD, RunLog
@@ -109,8 +109,12 @@ def test_message_counts_and_contents(written):
     recs = outputs["load"]["recordings"]
     for i, rec in enumerate(recs):
         for arm, s in rec.arms.items():
-            assert len(msgs[f"/recordings/{i}/{arm}/ee_pose"]) == len(s)
-            assert [m[3]["data"] for m in msgs[f"/recordings/{i}/{arm}/gripper"]] == s.gripper.tolist()
+            # thinned to VIEW_RATE_HZ for viewing; the last sample and every gripper change are kept
+            keep = runlog._thin(s.t - s.t[0], np.flatnonzero(np.diff(s.gripper.astype(np.int8))) + 1)
+            assert len(msgs[f"/recordings/{i}/{arm}/ee_pose"]) == len(runlog._thin(s.t - s.t[0])) <= len(s)
+            assert [m[3]["data"] for m in msgs[f"/recordings/{i}/{arm}/gripper"]] == s.gripper[keep].tolist()
+            gaps = np.diff([m[2] for m in msgs[f"/recordings/{i}/{arm}/ee_pose"]][:-1])
+            assert (gaps >= 1e9 / runlog.VIEW_RATE_HZ * 0.5).all()
     assert len(msgs["/left/gmr/ee_pose"]) == 50 and len(msgs["/left/gmr/path"][0][3]["poses"]) == 50
     assert len(msgs["/left/aligned/reference/ee_pose"]) == 30
     assert len(msgs["/preview/scene"]) == 12 == len(msgs["/execute/scene"]) == len(msgs["/preview/tf"])
@@ -197,8 +201,9 @@ def test_acquire_writes_paths_and_the_new_recordings(tmp_path):
         log.lfd_stage_end(stage="acquire", inputs={"source": "sim"}, outputs={"recordings": recs,
                                                                               "paths": ["/x/rec-000001-new.mcap"]})
     msgs = read_messages(tmp_path / "run.mcap")
-    assert msgs["/acquire"][0][3] == {"paths": ["/x/rec-000001-new.mcap"]}
-    assert len(msgs["/acquire/recordings/0/left/ee_pose"]) == 10
+    assert msgs["/acquire"][0][3]["paths"] == ["/x/rec-000001-new.mcap"]
+    assert msgs["/acquire"][0][3]["recordings"][0]["name"] == recs[0].name
+    assert not any(topic.startswith("/acquire/recordings") for topic in msgs)  # the files hold the samples
     logs = [(topic, m["message"]) for topic, _, m in mcapio.iter_json(tmp_path / "run.mcap", ["/lfd/log"])]
     assert logs[0] == ("/lfd/log", "acquire started {'source': 'sim'}") and len(logs) == 2
     assert "started" in mcapio.scan(tmp_path / "run.mcap").metadata["lfd.run"]
