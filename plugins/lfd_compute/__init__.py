@@ -4,7 +4,9 @@
   memory-bounded blocks over the upper triangle on this machine.
 - ``compute=dask`` (:class:`~lfd_compute.cluster.DaskCompute`, ``pip install lfd[dask]``):
   the same blocks as tasks on a Dask distributed cluster.
-- :class:`~lfd_compute.progress.ProgressBar`: an ``lfd_progress`` observer for terminals.
+- :class:`~lfd_compute.progress.ProgressBar`: an ``lfd_progress`` observer for terminals;
+  this module registers one, so long block computations draw a bar on a terminal
+  (and stay silent in logs and pipes).
 - :func:`~lfd_compute.blocks.iter_blocks`, :func:`~lfd_compute.blocks.partial_similarity`,
   :func:`~lfd_compute.blocks.blockwise_similarity`: blockwise computation and reduction.
 
@@ -17,6 +19,8 @@ from lfd_compute.progress import ProgressBar
 
 __all__ = ["ProgressBar", "iter_blocks", "partial_similarity", "blockwise_similarity"]
 
+_BAR = ProgressBar()
+
 
 @hookimpl
 def lfd_register(registry):
@@ -26,3 +30,9 @@ def lfd_register(registry):
 
     registry.add("compute", "local", LocalCompute)
     registry.add("compute", "dask", DaskCompute)
+
+
+@hookimpl
+def lfd_progress(task: str, done: int, total: int) -> None:
+    """Draw the progress of a blockwise computation on stderr when it is a terminal."""
+    _BAR.lfd_progress(task=task, done=done, total=total)

@@ -54,3 +54,12 @@ def test_follows_a_real_blockwise_computation(toy_dtw, series):
     LocalCompute(block_size=5).pairwise(
         toy_dtw, series, progress=lambda done, total: pm.hook.lfd_progress(task="dtw right", done=done, total=total))
     assert term.getvalue().split("\r")[-1] == "dtw right [######] 6/6 100%\n"
+
+
+def test_the_installed_plugin_draws_the_runs_progress_on_a_terminal(monkeypatch):
+    from lfd.plugins import get_plugin_manager
+
+    term = FakeTerminal()
+    monkeypatch.setattr("sys.stderr", term)
+    get_plugin_manager().hook.lfd_progress(task="dtw", done=2, total=2)
+    assert term.getvalue().endswith("dtw [" + "#" * 30 + "] 2/2 100%\n")
