@@ -179,8 +179,8 @@ def test_data_errors(name, data):
     with pytest.raises(DataError, match=r"at least as many samples as components: expected n_samples >= 3, "
                                         r"received 2\. Lower n_components"):
         gmm.fit(np.eye(2))
-    with pytest.raises(DataError, match=r"expected n_samples >= 10, received 8"):
-        lfd.create("gmm", name, n_components="bic").fit(np.random.default_rng(0).standard_normal((8, 2)))
+    with pytest.raises(DataError, match=r"expected n_samples >= 10, received 8"):  # the top of the range
+        lfd.create("gmm", name, n_components="bic", n_components_range=(2, 10)).fit(np.random.default_rng(0).standard_normal((8, 2)))
 
 
 @pytest.mark.parametrize("name", BACKENDS)
