@@ -100,7 +100,7 @@ def stamp(t: float) -> dict[str, int]:
 
 def pose_msg(pose: Sequence[float]) -> dict[str, Any]:
     """Foxglove ``Pose`` from lfd's ``(x, y, z, qx, qy, qz, qw)``."""
-    x, y, z, qx, qy, qz, qw = (float(v) for v in pose)
+    x, y, z, qx, qy, qz, qw = map(float, pose.tolist() if isinstance(pose, np.ndarray) else pose)
     return {"position": {"x": x, "y": y, "z": z}, "orientation": {"x": qx, "y": qy, "z": qz, "w": qw}}
 
 
@@ -116,7 +116,7 @@ def pose_in_frame(t: float, pose: Sequence[float], frame: str = FRAME) -> dict[s
 
 def poses_in_frame(t: float, poses: np.ndarray, frame: str = FRAME) -> dict[str, Any]:
     """One ``PosesInFrame`` holding a whole path, poses of shape (n, 7)."""
-    return {"timestamp": stamp(t), "frame_id": frame, "poses": [pose_msg(p) for p in np.asarray(poses)]}
+    return {"timestamp": stamp(t), "frame_id": frame, "poses": [pose_msg(p) for p in np.asarray(poses, float).tolist()]}
 
 
 def frame_transform(t: float, pose: Sequence[float], child: str, parent: str = FRAME) -> dict[str, Any]:
@@ -137,7 +137,7 @@ def shape(pose: Sequence[float], size: Sequence[float], rgba: dict[str, float]) 
 
 def line_strip(points: np.ndarray, rgba: dict[str, float], thickness: float = 0.005) -> dict[str, Any]:
     """A line through ``points`` (n, 3), in world coordinates."""
-    pts = [{"x": float(x), "y": float(y), "z": float(z)} for x, y, z in np.asarray(points)[:, :3]]
+    pts = [{"x": x, "y": y, "z": z} for x, y, z in np.asarray(points, float)[:, :3].tolist()]
     return {"type": 0, "pose": pose_msg((0, 0, 0, 0, 0, 0, 1)), "thickness": thickness, "scale_invariant": False,
             "points": pts, "color": rgba, "colors": [], "indices": []}
 
@@ -172,6 +172,8 @@ def jsonable(value: Any) -> Any:
     if isinstance(value, (list, tuple)):
         return [jsonable(v) for v in value]
     if isinstance(value, np.ndarray):
+        if value.dtype.kind in "biu" or (value.dtype.kind == "f" and np.isfinite(value).all()):
+            return value.tolist()  # already plain JSON numbers, no need to walk them
         return jsonable(value.tolist())
     if isinstance(value, (bool, np.bool_)):
         return bool(value)

@@ -88,3 +88,28 @@ def from_axis_angle(axis: np.ndarray, angle_rad: float | np.ndarray) -> np.ndarr
     axis = np.asarray(axis, float) / np.linalg.norm(axis)
     half = 0.5 * np.asarray(angle_rad, float)[..., None]
     return np.concatenate([axis * np.sin(half), np.cos(half)], axis=-1)
+
+
+def from_matrix(R: np.ndarray) -> np.ndarray:
+    """Unit scalar-last quaternion (4,) of a rotation matrix (3, 3), with w >= 0.
+
+    Shepperd's method: divide by the largest of the four candidate magnitudes,
+    so that the result stays accurate near 180-degree rotations.
+    """
+    R = np.asarray(R, float)
+    trace = np.trace(R)
+    candidates = np.array([R[0, 0], R[1, 1], R[2, 2], trace])
+    k = int(np.argmax(candidates))
+    if k == 3:
+        w = 0.5 * np.sqrt(1.0 + trace)
+        q = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1], 4 * w * w]) / (4 * w)
+    else:
+        i, j, m = k, (k + 1) % 3, (k + 2) % 3
+        r = np.sqrt(1.0 + R[i, i] - R[j, j] - R[m, m])
+        q = np.empty(4)
+        q[i] = 0.5 * r
+        q[j] = (R[j, i] + R[i, j]) / (2 * r)
+        q[m] = (R[m, i] + R[i, m]) / (2 * r)
+        q[3] = (R[m, j] - R[j, m]) / (2 * r)
+    q /= np.linalg.norm(q)
+    return -q if q[3] < 0 else q

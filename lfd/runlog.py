@@ -40,7 +40,7 @@ from typing import Any
 
 import numpy as np
 
-from lfd import mcapio
+from lfd import mcapio, quaternion
 from lfd.errors import LfdError
 from lfd.hookspecs import hookimpl
 from lfd.types import POSE_DIMS, ObjectObservation, Recording
@@ -62,6 +62,14 @@ def _thin(rel_t: np.ndarray, always: np.ndarray | None = None) -> np.ndarray:
     first = np.flatnonzero(np.r_[True, slot[1:] != slot[:-1]])
     extra = [len(rel_t) - 1] if always is None else [len(rel_t) - 1, *always.tolist()]
     return np.unique(np.r_[first, extra].astype(np.int64))
+
+
+def _steps(values: np.ndarray) -> np.ndarray:
+    """Indices that draw a step signal exactly: the first and last samples, and both sides of each change."""
+    if len(values) == 0:
+        return np.zeros(0, dtype=np.int64)
+    change = np.flatnonzero(values[1:] != values[:-1])
+    return np.unique(np.r_[0, change, change + 1, len(values) - 1].astype(np.int64))
 
 
 def _color(arm: str, alpha: float = 1.0) -> dict[str, float]:
@@ -158,7 +166,7 @@ class RunLog:
         rel = np.asarray(t, float) - float(t[0]) if len(t) else np.zeros(0)
         self._writer.write(f"{topic}/path", "foxglove.PosesInFrame", self._now(), mcapio.poses_in_frame(self._now(), pose))
         keep = _thin(rel)
-        for dt, p in zip(rel[keep], pose[keep]):
+        for dt, p in zip(rel[keep].tolist(), np.asarray(pose)[keep].tolist()):
             self._writer.write(f"{topic}/ee_pose", "foxglove.PoseInFrame", self._now(dt),
                                mcapio.pose_in_frame(self._now(dt), p))
         return float(rel[-1]) if len(rel) else 0.0
@@ -178,8 +186,8 @@ class RunLog:
                                               "arms": {a: len(s) for a, s in rec.arms.items()}})
             for arm, s in rec.arms.items():
                 longest = max(longest, self._series(f"{prefix}/{i}/{arm}", s.t, s.pose))
-                keep = _thin(s.t - s.t[0], always=np.flatnonzero(np.diff(s.gripper.astype(np.int8))) + 1)
-                for dt, g in zip((s.t - s.t[0])[keep], s.gripper[keep]):
+                keep = _steps(s.gripper)  # a step signal: its changes say everything
+                for dt, g in zip((s.t - s.t[0])[keep].tolist(), s.gripper[keep].tolist()):
                     self._writer.write(f"{prefix}/{i}/{arm}/gripper", "lfd.Bool", self._now(dt), {"data": bool(g)})
             self._advance(longest)
 
@@ -213,8 +221,6 @@ class RunLog:
         self._advance(duration)
 
     def _on_gmm(self, arm: str, out: dict[str, Any]) -> None:
-        from scipy.spatial.transform import Rotation
-
         model = out["model"]
         self._json(f"/{arm}/gmm", {"priors": model.priors, "means": model.means, "covariances": model.covariances,
                                    "log_likelihood": out.get("log_likelihood")})
@@ -226,7 +232,7 @@ class RunLog:
             vals, vecs = np.linalg.eigh(model.covariances[k, first:first + 3, first:first + 3])
             if np.linalg.det(vecs) < 0:  # a rotation, not a reflection
                 vecs[:, 0] = -vecs[:, 0]
-            pose = np.concatenate([model.means[k, first:first + 3], Rotation.from_matrix(vecs).as_quat()])
+            pose = np.concatenate([model.means[k, first:first + 3], quaternion.from_matrix(vecs)])
             size = 2 * N_STD * np.sqrt(np.clip(vals, 0, None))
             ents.append(mcapio.entity(self._now(), f"{arm}/gmm/{k}", spheres=[mcapio.shape(pose, size, _color(arm, 0.3))]))
         self._writer.write(f"/{arm}/gmm/ellipsoids", "foxglove.SceneUpdate", self._now(), mcapio.scene_update(ents))

@@ -2,8 +2,8 @@
 
 Run from the repository root::
 
-    /work/venv/bin/python -m tests.bench.bench_dtw            # N = 9 and N = 50, codegen variants, JIT cost
-    /work/venv/bin/python -m tests.bench.bench_dtw --quick    # N = 9 and the L = 1000 path only
+    python -m tests.bench.bench_dtw            # N = 9 and N = 50, codegen variants, JIT cost
+    python -m tests.bench.bench_dtw --quick    # N = 9 and the L = 1000 path only
 
 Pairwise distances (cost="squared"): N random walks of 7 dimensions, L = 1000
 (N = 9) or L drawn in 800..1200 (N = 50), seed 0. ``cells`` = sum over pairs

@@ -2,8 +2,8 @@
 
 Run from the repository root::
 
-    /work/venv/bin/python -m tests.bench.bench_gmm            # full
-    /work/venv/bin/python -m tests.bench.bench_gmm --quick    # smaller, for a smoke run
+    python -m tests.bench.bench_gmm            # full
+    python -m tests.bench.bench_gmm --quick    # smaller, for a smoke run
 
 Data: two aligned demonstrations stacked as [t, x, y, z, qx, qy, qz, qw], about
 2000 x 8: the RoboTasks9 "pouring" demos when ../shared/data is present,

@@ -2,9 +2,9 @@
 
 Run from the repository root::
 
-    /work/venv/bin/python -m tests.bench.bench_online            # 50 scenes per condition, pybullet
-    /work/venv/bin/python -m tests.bench.bench_online --quick    # 10 scenes per condition
-    /work/venv/bin/python -m tests.bench.bench_online --executor dryrun --n-components 6
+    python -m tests.bench.bench_online            # 50 scenes per condition, pybullet
+    python -m tests.bench.bench_online --quick    # 10 scenes per condition
+    python -m tests.bench.bench_online --executor dryrun --n-components 6
 
 1. A task is learned the way the pipeline learns it: simulated teachers
    (``source=sim``, 5 teachers, seed 0), ``dtw=numba``, ``compute=local``,

@@ -2,9 +2,9 @@
 
 Run from the repository root::
 
-    /work/venv/bin/python -m tests.bench.bench_selection            # seeds 0..99
-    /work/venv/bin/python -m tests.bench.bench_selection --quick    # seeds 0..9
-    /work/venv/bin/python -m tests.bench.bench_selection --seeds 30 # seeds 0..29
+    python -m tests.bench.bench_selection            # seeds 0..99
+    python -m tests.bench.bench_selection --quick    # seeds 0..9
+    python -m tests.bench.bench_selection --seeds 30 # seeds 0..29
 
 For each seed, the ``sim`` source (its defaults from ``conf/source/sim.yaml``:
 5 teachers, ``mistake_probability`` 0.3, ur10) records one demonstration per

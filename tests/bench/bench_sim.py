@@ -2,8 +2,8 @@
 
 Run from the repository root::
 
-    /work/venv/bin/python -m tests.bench.bench_sim            # 5 teachers; 250 vs 500 Hz physics; ur10 vs kuka
-    /work/venv/bin/python -m tests.bench.bench_sim --quick    # 2 teachers, default settings only
+    python -m tests.bench.bench_sim            # 5 teachers; 250 vs 500 Hz physics; ur10 vs kuka
+    python -m tests.bench.bench_sim --quick    # 2 teachers, default settings only
 
 Each case builds a fresh DIRECT-mode world (URDF loading included in ``seconds``)
 and records ``n_teachers`` whole tasks (both arms, 125 Hz). Figures are

@@ -1,6 +1,6 @@
 """The benchmark suite: one command, one Markdown table.
 
-    /work/venv/bin/python -m tests.bench [--quick] [--large] [--out DIR]
+    python -m tests.bench [--quick] [--large] [--out DIR]
 
 (run from the repository root). It gathers the rows of the other benchmark
 modules (``tests/bench/bench_*.py``, each with ``run(quick) -> list[dict]``;

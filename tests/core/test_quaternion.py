@@ -30,3 +30,17 @@ def test_rotate_and_multiply_agree():
 
 def test_wxyz_conversion():
     assert np.allclose(quat.wxyz_to_xyzw(np.array([1.0, 0, 0, 0])), [0, 0, 0, 1])
+
+
+def test_from_matrix_matches_scipy_including_half_turns():
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(3)
+    rotations = list(Rotation.random(200, random_state=4))
+    rotations += [Rotation.from_rotvec(np.pi * a / np.linalg.norm(a)) for a in rng.normal(size=(20, 3))]
+    rotations += [Rotation.from_rotvec(np.pi * np.eye(3)[i]) for i in range(3)] + [Rotation.identity()]
+    for r in rotations:
+        q = quat.from_matrix(r.as_matrix())
+        assert np.isclose(np.linalg.norm(q), 1.0) and q[3] >= 0
+        expected = r.as_quat()
+        np.testing.assert_allclose(q, expected if expected[3] >= 0 else -expected, atol=1e-12)

@@ -1,6 +1,6 @@
 """Benchmark of recording files and the run log (not part of the test run).
 
-Run: ``/work/venv/bin/python -m tests.mcap.bench_mcap`` from the repository root.
+Run: ``python -m tests.mcap.bench_mcap`` from the repository root.
 Prints seconds per operation for a simulator-sized recording (2 arms x 4000 samples,
 7 joints, 3 objects) and compares with an ``np.savez`` baseline that stores the
 same exact arrays but nothing Foxglove can show.

@@ -109,10 +109,13 @@ def test_message_counts_and_contents(written):
     recs = outputs["load"]["recordings"]
     for i, rec in enumerate(recs):
         for arm, s in rec.arms.items():
-            # thinned to VIEW_RATE_HZ for viewing; the last sample and every gripper change are kept
-            keep = runlog._thin(s.t - s.t[0], np.flatnonzero(np.diff(s.gripper.astype(np.int8))) + 1)
+            # poses thinned to VIEW_RATE_HZ for viewing, with the last sample; the gripper as an exact step signal
             assert len(msgs[f"/recordings/{i}/{arm}/ee_pose"]) == len(runlog._thin(s.t - s.t[0])) <= len(s)
-            assert [m[3]["data"] for m in msgs[f"/recordings/{i}/{arm}/gripper"]] == s.gripper[keep].tolist()
+            gripper = msgs[f"/recordings/{i}/{arm}/gripper"]
+            changes = np.flatnonzero(np.diff(s.gripper.astype(np.int8)))
+            assert len(gripper) == 2 + 2 * len(changes) and len(changes) > 0
+            held = np.searchsorted([m[2] for m in gripper], (s.t - s.t[0]) * 1e9 + gripper[0][2] + 1, side="right") - 1
+            assert [gripper[k][3]["data"] for k in held] == s.gripper.tolist()  # the step drawn = every sample
             gaps = np.diff([m[2] for m in msgs[f"/recordings/{i}/{arm}/ee_pose"]][:-1])
             assert (gaps >= 1e9 / runlog.VIEW_RATE_HZ * 0.5).all()
     assert len(msgs["/left/gmr/ee_pose"]) == 50 and len(msgs["/left/gmr/path"][0][3]["poses"]) == 50
