@@ -52,6 +52,16 @@ class TeacherStyle:
         return asdict(self)
 
 
+# How much teachers differ in where they move the arm (metres, degrees). Timing
+# varies widely (speed, re-timing, pauses: DTW absorbs it); the spatial habits
+# are those of people shown the same task, a few centimetres and degrees apart,
+# so that a mistake stands out against them as it does in a real session.
+STYLE = {
+    "approach_height": (0.05, 0.10), "lift_height": (0.12, 0.18), "via_std": (0.025, 0.025, 0.015),
+    "carry_yaw_deg": 8.0, "carry_tilt_deg": 4.0, "retreat_m": 0.01,
+}
+
+
 def sample_style(rng: np.random.Generator, mistake_probability: float) -> TeacherStyle:
     """Draw a teacher's style; with ``mistake_probability`` it will make one mistake."""
     u = rng.uniform
@@ -59,9 +69,10 @@ def sample_style(rng: np.random.Generator, mistake_probability: float) -> Teache
     style = dict(
         speed=u(0.75, 1.3), retime_amplitude=u(0.1, 0.35),
         retime_hz=u(0.08, 0.4, 3).tolist(), retime_phase=u(0, 2 * np.pi, 3).tolist(),
-        approach_height=u(0.05, 0.12), lift_height=u(0.12, 0.22),
-        via_offset=(rng.normal(0, 1, 3) * [0.04, 0.04, 0.025]).tolist(),
-        carry_yaw_deg=u(-20, 20), carry_tilt_deg=u(0, 6), tremor_mm=u(0.2, 0.8),
+        approach_height=u(*STYLE["approach_height"]), lift_height=u(*STYLE["lift_height"]),
+        via_offset=(rng.normal(0, 1, 3) * STYLE["via_std"]).tolist(),
+        carry_yaw_deg=u(-STYLE["carry_yaw_deg"], STYLE["carry_yaw_deg"]), carry_tilt_deg=u(0, STYLE["carry_tilt_deg"]),
+        tremor_mm=u(0.2, 0.8),
         hesitations=u(0.3, 1.0, n_pauses).tolist(), idle_s=u(0.3, 0.8),
         grasp_offset={a: u(-0.008, 0.008, 2).tolist() for a in ("left", "right")},
         place_error={a: rng.normal(0, 0.003, 2).tolist() for a in ("left", "right")},
@@ -214,7 +225,7 @@ def arm_path(style: TeacherStyle, arm: str, home: np.ndarray, box: np.ndarray, b
     path.grip(False)
     above = place.copy(); above[:3] += up * rng.uniform(0.08, 0.15)
     path.move(above, duration=0.7)
-    retreat = home.copy(); retreat[:3] += rng.uniform(-0.02, 0.02, 3)
+    retreat = home.copy(); retreat[:3] += rng.uniform(-STYLE["retreat_m"], STYLE["retreat_m"], 3)
     path.move(retreat)
     path.hold(0.3)
     return path.array(), path.events, noisy
