@@ -92,6 +92,26 @@ def check_same_dims(d_first: int, d_second: int, first: str, second: str) -> Non
                         "Pass the same pose columns on both sides.")
 
 
+def check_block(rows: Sequence[np.ndarray],
+                cols: Sequence[np.ndarray]) -> tuple[list[np.ndarray], list[np.ndarray], bool, int]:
+    """Check the inputs of ``DTW.pairwise_block(rows, cols)``.
+
+    Returns
+    -------
+    rows, cols : list of ndarray, shape (n_k, D)
+        C-contiguous float64; ``cols is rows`` when the block is symmetric.
+    symmetric : bool
+        ``cols is rows`` on input: only pairs i < j need computing.
+    n_dims : int
+        ``D``, the same on both sides.
+    """
+    symmetric = cols is rows
+    rows = check_series(rows, "rows")
+    cols = rows if symmetric else check_series(cols, "cols")
+    check_same_dims(rows[0].shape[1], cols[0].shape[1], "rows", "cols")
+    return rows, cols, symmetric, rows[0].shape[1]
+
+
 def check_cost(cost: str) -> None:
     """Raise :class:`DataError` for a cost name outside :data:`COSTS`."""
     if cost not in COSTS:

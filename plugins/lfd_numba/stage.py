@@ -7,7 +7,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from lfd.dtw_reference import check_pair, check_same_dims, check_series
+from lfd.dtw_reference import check_block, check_pair
 from lfd.params import Options
 from lfd.stages import DTW
 
@@ -74,11 +74,7 @@ class NumbaDTW(DTW):
         ndarray, shape (R, C, D)
         """
         self.validate_params()
-        symmetric = cols is rows
-        rows = check_series(rows, "rows")
-        cols = rows if symmetric else check_series(cols, "cols")
-        n_dims = rows[0].shape[1]
-        check_same_dims(n_dims, cols[0].shape[1], "rows", "cols")
+        rows, cols, symmetric, n_dims = check_block(rows, cols)
         R, C = len(rows), len(cols)
         if symmetric:
             pi, pj = (k.astype(np.int64) for k in np.triu_indices(R, 1))

@@ -20,7 +20,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from lfd.dtw_reference import check_pair, check_same_dims, check_series
+from lfd.dtw_reference import check_block, check_pair
 from lfd.errors import StageUnavailableError
 from lfd.params import Options
 from lfd.stages import DTW
@@ -57,11 +57,7 @@ class TslearnDTW(DTW):
     def pairwise_block(self, rows: Sequence[np.ndarray], cols: Sequence[np.ndarray]) -> np.ndarray:
         """Per-dimension distances, shape (R, C, D); pairs i < j only when ``cols is rows``."""
         self.validate_params()
-        symmetric = cols is rows
-        rows = check_series(rows, "rows")
-        cols = rows if symmetric else check_series(cols, "cols")
-        n_dims = rows[0].shape[1]
-        check_same_dims(n_dims, cols[0].shape[1], "rows", "cols")
+        rows, cols, symmetric, n_dims = check_block(rows, cols)
         metrics = _metrics()
         if self.cost == "squared":
             return self._squared(metrics, rows, None if symmetric else cols, n_dims)

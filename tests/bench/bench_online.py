@@ -8,14 +8,18 @@ Run from the repository root::
 
 1. A task is learned the way the pipeline learns it: simulated teachers
    (``source=sim``, 5 teachers, seed 0), ``dtw=numba``, ``compute=local``,
-   ``selector=paper``, ``gmm=sklearn`` (``--n-components``), GMR, then
-   ``segmenter=gripper``.
+   ``selector=paper``, ``gmm=numpy`` (``--n-components``, default 15 as in
+   ``conf/gmm/numpy.yaml``), GMR, then ``segmenter=gripper``.
 2. Success rate of the executor over seeded scenes in which every box is moved
    by exactly 0, 2, 5 and 10 cm (random direction) and turned by 0 or ±20
    degrees, with the simulated camera's noise (2 mm, 1 degree): plain replay
    (``adapt=false``, the paper) next to the adapted reproduction.
 3. ``TaskLibrary.match`` among 1000 stored tasks (median of 20 calls) next to a
    naive match that loads every task (ratio printed).
+
+In the suite (``python -m tests.bench``), :func:`run` takes 10 scenes per
+condition (3 with ``--quick``); the figures for the issue come from this
+module's own 50 scenes.
 """
 
 from __future__ import annotations
@@ -44,7 +48,7 @@ def learned_task(n_components: int, seed: int = 0):
     recordings = lfd.create("source", "sim", n_teachers=5, seed=seed).load(seed=seed)
     stages = LearningStages(dtw=lfd.create("dtw", "numba"), compute=lfd.create("compute", "local"),
                             selector=lfd.create("selector", "paper"),
-                            gmm=lfd.create("gmm", "sklearn", n_components=n_components, random_state=seed))
+                            gmm=lfd.create("gmm", "numpy", n_components=n_components, random_state=seed))
     results, _ = learn(recordings, stages, 400)
     seg = lfd.create("segmenter", "gripper").segment(recordings, results)
     return task_from_segmentation("assembly", seg, results, {"recordings": [r.name for r in recordings]})
@@ -69,10 +73,11 @@ def scene(displacement_m: float, rotation_deg: float, seed: int) -> tuple[Object
             return perceive(boxes, rng, 0.002, 1.0)
 
 
-def success_rates(task, executor_name: str, n_scenes: int) -> None:
+def success_rates(task, executor_name: str, n_scenes: int) -> list[dict]:
     executors = {mode: lfd.create("executor", executor_name, adapt=(mode == "adapted"),
                                   **({"render": False} if executor_name == "pybullet" else {}))
                  for mode in ("replay", "adapted")}
+    rows = []
     print(f"\nsuccess rate of executor={executor_name} over {n_scenes} scenes per condition")
     print(f"{'displacement':>12} {'rotation':>8} {'plain replay':>13} {'adapted':>8} {'s/run':>6}   "
           "most failed checks (replay | adapted)")
@@ -93,11 +98,16 @@ def success_rates(task, executor_name: str, n_scenes: int) -> None:
                                for f in failed.values())
             print(f"{d * 100:>10.0f}cm {r:>7.0f}° {wins['replay'] / n_scenes:>12.0%} {wins['adapted'] / n_scenes:>8.0%}"
                   f" {per_run:>6.2f}   {worst}")
+            rows.append({"case": f"success {d * 100:.0f} cm {r:.0f} deg", "executor": executor_name, "scenes": n_scenes,
+                         "replay_pct": round(100 * wins["replay"] / n_scenes, 1),
+                         "adapted_pct": round(100 * wins["adapted"] / n_scenes, 1),
+                         "seconds_per_run": round(per_run, 2), "note": worst})
     for ex in executors.values():
         getattr(ex, "close", lambda: None)()
+    return rows
 
 
-def match_timing(task, n_tasks: int = 1000, repeats: int = 20) -> None:
+def match_timing(task, n_tasks: int = 1000, repeats: int = 20) -> dict:
     rng = np.random.default_rng(0)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "library.sqlite"
@@ -132,6 +142,15 @@ def match_timing(task, n_tasks: int = 1000, repeats: int = 20) -> None:
           f"(best: {result.task!r} score {result.score:.3f}); naive load-all match {naive * 1000:.0f} ms "
           f"(same answer: {naive_result.task == result.task}) -> {naive * 1000 / fast_ms:.0f}x faster; "
           f"filling the library took {fill:.1f} s ({fill / n_tasks * 1000:.1f} ms per add)")
+    return {"case": f"match among {n_tasks} tasks", "seconds": round(fast_ms / 1000, 4),
+            "first_call_s": round(cold, 4), "naive_s": round(naive, 3), "time_vs_naive": round(fast_ms / 1000 / naive, 4),
+            "note": f"median of {repeats}; best {result.task!r} score {result.score:.3f}"}
+
+
+def run(quick: bool) -> list[dict]:
+    """Suite rows: success rates over 10 scenes per condition (3 when quick), and the 1000-task match."""
+    task = learned_task(15)
+    return [*success_rates(task, "pybullet", 3 if quick else 10), match_timing(task)]
 
 
 def main() -> None:
@@ -144,7 +163,7 @@ def main() -> None:
     n_scenes = args.scenes or (10 if args.quick else 50)
     start = time.perf_counter()
     task = learned_task(args.n_components)
-    print(f"learned the task from 5 simulated teachers (gmm=sklearn, n_components={args.n_components}) "
+    print(f"learned the task from 5 simulated teachers (gmm=numpy, n_components={args.n_components}) "
           f"in {time.perf_counter() - start:.1f} s: " + ", ".join(f"{a.arm} {a.kind} {a.object_id}"
                                                              for a in task.actions if a.kind in ("grasp", "release")))
     success_rates(task, args.executor, n_scenes)
