@@ -1,6 +1,6 @@
 """Benchmark of recording files and the run log (not part of the test run).
 
-Run: ``python -m tests.mcap.bench_mcap`` from the repository root.
+Run: ``python -m tests.bench.bench_mcap`` from the repository root.
 Prints seconds per operation for a simulator-sized recording (2 arms x 4000 samples,
 7 joints, 3 objects) and compares with an ``np.savez`` baseline that stores the
 same exact arrays but nothing Foxglove can show.
@@ -29,8 +29,9 @@ def best_of(fn, repeat: int = 3) -> float:
     return min(times)
 
 
-def main() -> None:
-    rec = make_recording(0, n=4000)
+def run(quick: bool = False) -> list[dict]:
+    """Rows: writing and reading one recording file beside ``np.savez``/``np.load`` of the same arrays."""
+    rec = make_recording(0, n=1000 if quick else 4000)
     folder = Path(tempfile.mkdtemp(prefix="lfd-bench-"))
     counter = iter(range(10**6))
 
@@ -53,12 +54,19 @@ def main() -> None:
             log.lfd_stage_end(stage="load", inputs={}, outputs={"recordings": [rec] * 5})
 
     t_runlog = best_of(runlog, repeat=2)
-    size = path.stat().st_size
-    print(f"recording file: {size / 1e6:.2f} MB for {sum(len(s) for s in rec.arms.values())} samples")
-    print(f"write_recording   {t_write * 1e3:8.1f} ms   np.savez {t_savez * 1e3:6.1f} ms   ratio {t_write / t_savez:6.1f}x")
-    print(f"read_recording    {t_read * 1e3:8.1f} ms   np.load  {t_loadz * 1e3:6.1f} ms   ratio {t_read / t_loadz:6.1f}x")
-    print(f"store.append      {t_append * 1e3:8.1f} ms")
-    print(f"run log, 'load' of 5 such recordings: {t_runlog * 1e3:8.1f} ms")
+    samples = sum(len(s) for s in rec.arms.values())
+    what = f"{len(rec.arms)} arms x {samples // len(rec.arms)} samples, {path.stat().st_size / 1e6:.2f} MB file"
+    return [
+        {"case": "save_recording", "seconds": round(t_write, 4), "time_vs_savez": round(t_write / t_savez, 1), "note": what},
+        {"case": "read_recording", "seconds": round(t_read, 4), "time_vs_load": round(t_read / t_loadz, 1), "note": what},
+        {"case": "RecordingStore.append", "seconds": round(t_append, 4), "note": what},
+        {"case": "run log of the load stage, 5 recordings", "seconds": round(t_runlog, 4), "note": what},
+    ]
+
+
+def main() -> None:
+    for row in run():
+        print(row)
 
 
 if __name__ == "__main__":
