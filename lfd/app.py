@@ -11,6 +11,7 @@ run with a non-zero exit status.
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -138,3 +139,29 @@ def main() -> None:
 
     register_configs()
     hydra.main(version_base="1.3", config_path="pkg://lfd.conf", config_name="config")(_hydra_task)()
+
+
+def cli() -> None:
+    """``python -m lfd`` and the ``lfd`` script: :func:`main`, then a quick exit.
+
+    Exit handlers run and the streams are flushed as usual; only the teardown
+    of every imported module is skipped, because numba's and LLVM's finalizers
+    alone take about 0.25 s (a sixth of a warm learn stage). Every file the run
+    wrote is closed by then. Call :func:`main` instead to stay in the process.
+    """
+    import atexit
+
+    try:
+        main()
+        code = 0
+    except SystemExit as exc:
+        if exc.code is None or isinstance(exc.code, int):
+            code = exc.code or 0
+        else:  # SystemExit("message"): Python prints it and exits with 1
+            print(exc.code, file=sys.stderr)
+            code = 1
+    atexit._run_exitfuncs()  # noqa: SLF001  (logging.shutdown, loky, Dask: what a normal exit would run)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+

@@ -4,3 +4,5 @@ name: dtaidistance
 cost: squared
 # dtaidistance's OpenMP loop over pairs
 parallel: true
+# exact pruning by the Euclidean upper bound (same distances, fewer cells)
+use_pruning: true

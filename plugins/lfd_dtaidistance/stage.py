@@ -9,6 +9,11 @@ Conventions checked against :mod:`lfd.dtw_reference` (tests/dtw):
   returns the plain sum (no root): our ``cost="absolute"``.
   ``parallel=True`` is its OpenMP loop over pairs. For blocks, rows and columns
   are given as one list with ``block=((0, R), (R, R + C))``.
+  ``use_pruning=True`` (its option, on by default here) abandons cells whose
+  cost already exceeds the pair's Euclidean upper bound: the distances stay
+  exact, and on similar demonstrations about half the cells are skipped (twice
+  as fast on RoboTasks9 pouring). A pair the bound could not hold (never seen)
+  would come back infinite and is recomputed without pruning.
 - path, ``cost="squared"``: ``dtw.warping_path_fast(a, b, use_ndim=True)``
   (C; local cost ``sum_d (a_d - b_d)**2``). It holds the full (n+1, m+1) float64
   matrix: 3.2 GB for 20000 x 20000 samples.
@@ -61,14 +66,17 @@ class DtaidistanceDTW(DTW):
         Local cost, see :class:`lfd.stages.DTW`.
     parallel : bool
         dtaidistance's OpenMP parallel loop over pairs.
+    use_pruning : bool
+        dtaidistance's exact pruning by the Euclidean upper bound (see the module docstring).
     """
 
     _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
-        "cost": [Options(("squared", "absolute"))], "parallel": [bool]}
+        "cost": [Options(("squared", "absolute"))], "parallel": [bool], "use_pruning": [bool]}
 
-    def __init__(self, cost: str = "squared", parallel: bool = True) -> None:
+    def __init__(self, cost: str = "squared", parallel: bool = True, use_pruning: bool = True) -> None:
         self.cost = cost
         self.parallel = parallel
+        self.use_pruning = use_pruning
 
     def pairwise_block(self, rows: Sequence[np.ndarray], cols: Sequence[np.ndarray]) -> np.ndarray:
         """Per-dimension distances, shape (R, C, D); pairs i < j only when ``cols is rows``."""
@@ -84,8 +92,11 @@ class DtaidistanceDTW(DTW):
             if len(columns) == 1:  # dtaidistance wants at least two series
                 out[:, :, d] = 0.0
                 continue
-            full = dtw.distance_matrix_fast(columns, block=block, parallel=self.parallel,
-                                            inner_dist=INNER_DIST[self.cost])
+            options = {"block": block, "parallel": self.parallel, "inner_dist": INNER_DIST[self.cost]}
+            full = dtw.distance_matrix_fast(columns, use_pruning=self.use_pruning, **options)
+            if self.use_pruning and not np.isfinite(full[np.triu_indices_from(full, 1)] if symmetric
+                                                    else full[:R, R:]).all():
+                full = dtw.distance_matrix_fast(columns, use_pruning=False, **options)
             out[:, :, d] = full if symmetric else full[:R, R:]
         return out
 

@@ -41,6 +41,7 @@ import numpy as np
 from numba import njit, prange
 
 import lfd
+from tests.bench.memory import peak_mb
 
 REPO = Path(__file__).resolve().parents[2]
 Row = dict[str, Any]
@@ -159,30 +160,18 @@ def pairwise_rows(n: int, low: int, high: int, full: bool) -> list[Row]:
 
 
 # ----------------------------------------------------------------- path and JIT: one fresh process each
-def _peak_mb(reset: bool = False) -> float:
-    """Peak resident memory of this process (Linux VmHWM); ``reset=True`` restarts it from now.
-
-    ``ru_maxrss`` cannot be used: a child process starts with its parent's high-water mark.
-    """
-    status = Path("/proc/self/status")
-    if reset:
-        Path("/proc/self/clear_refs").write_text("5")  # Linux >= 4.0: VmHWM := current RSS
-    line = next(x for x in status.read_text().splitlines() if x.startswith("VmHWM:"))
-    return int(line.split()[1]) / 1024
-
-
 def path_case(length: int, backend: str) -> Row:
     """Time and added peak memory of one ``path`` call (meant for a fresh process)."""
     a, b = walks(2, length, length, seed=1)
     dtw = lfd.create("dtw", backend)
     dtw.path(a[:50], b[:60])  # imports and JIT
-    before = _peak_mb(reset=True)  # resident now: a compilation peak must not hide the call's memory
+    before = peak_mb(reset=True)  # resident now: a compilation peak must not hide the call's memory
     start = time.perf_counter()
     p = dtw.path(a, b)
     seconds = time.perf_counter() - start
     return {"case": f"path L={length}", "backend": backend, "seconds": round(seconds, 4),
             "Mcells_per_s": round(length * length / seconds / 1e6, 1),
-            "peak_MB": round(_peak_mb() - before, 1), "note": f"P={len(p)}; a float64 matrix would be "
+            "peak_MB": round(peak_mb() - before, 1), "note": f"P={len(p)}; a float64 matrix would be "
             f"{(length + 1) ** 2 * 8 / 2**20:.0f} MB; {_load()}"}
 
 

@@ -24,7 +24,7 @@ import json
 import os
 import platform
 import re
-import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -42,10 +42,6 @@ Row = dict[str, Any]
 
 
 # ---------------------------------------------------------------- distance matrices, one case per process
-def _rss_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux reports KiB
-
-
 def run_case(mode: str, n: int, length: int, dtw_name: str) -> Row:
     """Time and peak memory of the (n, n, 7) matrices of n random walks of ``length`` samples.
 
@@ -55,6 +51,7 @@ def run_case(mode: str, n: int, length: int, dtw_name: str) -> Row:
     import numpy as np
 
     import lfd
+    from tests.bench.memory import peak_mb
 
     rng = np.random.default_rng(0)
     series = [np.cumsum(rng.normal(scale=0.01, size=(length, 7)), axis=0) for _ in range(n)]
@@ -71,7 +68,7 @@ def run_case(mode: str, n: int, length: int, dtw_name: str) -> Row:
         compute = lfd.create("compute", mode, **({"address": cluster.scheduler_address} if cluster else {}))
         compute.pairwise(dtw, series[:3])
         call = lambda: compute.pairwise(dtw, series)  # noqa: E731
-    rss_before = _rss_mb()
+    rss_before = peak_mb(reset=True)  # resident memory now: imports, inputs, warm-up
     tracemalloc.start()
     start = time.perf_counter()
     out = call()
@@ -84,7 +81,8 @@ def run_case(mode: str, n: int, length: int, dtw_name: str) -> Row:
     return {"bench": "distances", "case": f"{mode} dtw={dtw_name} N={n} L={length}", "seconds": round(seconds, 3),
             "Gcells_per_s": round(cells / seconds / 1e9, 3), "inputs_MB": round(n * length * 7 * 8 / 2**20, 1),
             "output_MB": round(out.nbytes / 2**20, 1), "traced_peak_MB": round(traced_peak, 1),
-            "rss_before_MB": round(rss_before, 1), "rss_peak_MB": round(_rss_mb(), 1),
+            "rss_before_MB": round(rss_before, 1), "rss_peak_MB": round(peak_mb(), 1),
+            "added_MB": round(peak_mb() - rss_before, 1),
             "note": "client process only" if mode == "dask" else ""}
 
 
@@ -132,31 +130,48 @@ def _app_missing() -> bool:
     return importlib.util.find_spec("lfd.app") is None
 
 
+LEARN_DTW = ("numba", "dtaidistance", "tslearn")
+
+
 def learn_rows() -> list[Row]:
-    """``python -m lfd stage=learn`` on RoboTasks9 pouring: a warm (second) process, timed whole."""
-    case = "python -m lfd stage=learn source=files (pouring.npy)"
+    """``python -m lfd stage=learn`` on RoboTasks9 pouring per DTW backend: warm processes timed whole.
+
+    One warm-up process (imports cached, numba kernels on disk), then the median
+    of 3 measured processes, each with ``figures=false``.
+    """
+    case = "python -m lfd stage=learn source=files (pouring.npy) figures=false"
     if _app_missing():
         return [{"bench": "learn", "case": case, "note": "skipped: lfd/app.py does not exist yet"}]
     if not POURING.exists():
         return [{"bench": "learn", "case": case, "note": f"skipped: {POURING} not found"}]
+    import lfd
+
+    rows: list[Row] = []
+    for dtw in (name for name in LEARN_DTW if name in lfd.available("dtw")):
+        rows.append(_learn_row(case, dtw))
+    return rows
+
+
+def _learn_row(case: str, dtw: str) -> Row:
+    walls, in_process = [], []
     with tempfile.TemporaryDirectory() as tmp:
         env = {**os.environ, "LFD_HOME": str(Path(tmp) / "home")}
-        for attempt in ("warm-up", "measured"):
-            run_dir = Path(tmp) / attempt
+        for attempt in range(4):  # 0 is the warm-up
+            run_dir = Path(tmp) / f"run{attempt}"
             cmd = [sys.executable, "-m", "lfd", "stage=learn", "source=files", f"source.path={POURING}",
-                   "figures=false", f"hydra.run.dir={run_dir}"]
+                   f"dtw={dtw}", "figures=false", f"hydra.run.dir={run_dir}"]
             start = time.perf_counter()
             proc = subprocess.run(cmd, cwd=tmp, env=env, capture_output=True, text=True)
             seconds = time.perf_counter() - start
-        if proc.returncode != 0:
-            return [{"bench": "learn", "case": case, "note": f"failed (exit {proc.returncode}): {_error_line(proc)}"}]
-        row: Row = {"bench": "learn", "case": case, "seconds": round(seconds, 3), "note": "whole warm process"}
-        summary_path = run_dir / "summary.json"
-        if summary_path.exists():
-            stage_seconds = json.loads(summary_path.read_text()).get("seconds", {})
-            row["in_process_s"] = stage_seconds.get("learn")
-            row["note"] += "; in_process_s = summary.json seconds.learn"
-    return [row]
+            if proc.returncode != 0:
+                return {"bench": "learn", "case": case, "backend": dtw,
+                        "note": f"failed (exit {proc.returncode}): {_error_line(proc)}"}
+            if attempt:
+                walls.append(seconds)
+                in_process.append(json.loads((run_dir / "summary.json").read_text())["seconds"]["learn"])
+    return {"bench": "learn", "case": case, "backend": dtw, "seconds": round(statistics.median(walls), 3),
+            "seconds_max": round(max(walls), 3), "in_process_s": round(statistics.median(in_process), 3),
+            "note": "whole warm process, median of 3; in_process_s = summary.json seconds.learn"}
 
 
 def help_rows() -> list[Row]:

@@ -150,3 +150,19 @@ def test_dtaidistance_parallel_parameter():
     series = walks(rng, [30, 40, 25])
     serial = lfd.create("dtw", "dtaidistance", parallel=False).pairwise(series)
     np.testing.assert_array_equal(serial, lfd.create("dtw", "dtaidistance", parallel=True).pairwise(series))
+
+
+@pytest.mark.parametrize("cost", COSTS)
+def test_dtaidistance_pruning_keeps_the_distances_exact(cost):
+    """use_pruning skips cells above the Euclidean bound; real and random series, unequal lengths, blocks."""
+    demos = np.load(shared_data("robottasks9", "pouring.npy"), allow_pickle=False)
+    real = [d[: 600 - 70 * k] for k, d in enumerate(demos[:4])]
+    rng = np.random.default_rng(8)
+    for series in (real, walks(rng, [30, 45, 25, 60])):
+        pruned = lfd.create("dtw", "dtaidistance", cost=cost, use_pruning=True)
+        plain = lfd.create("dtw", "dtaidistance", cost=cost, use_pruning=False)
+        np.testing.assert_array_equal(pruned.pairwise(series), plain.pairwise(series))
+        np.testing.assert_array_equal(pruned.pairwise_block(series[:2], series[2:]),
+                                      plain.pairwise_block(series[:2], series[2:]))
+    with pytest.raises(ParameterError, match=r"The 'use_pruning' parameter of DtaidistanceDTW must be a bool"):
+        lfd.create("dtw", "dtaidistance", use_pruning=1.5)
