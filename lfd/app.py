@@ -147,9 +147,13 @@ def cli() -> None:
     Exit handlers run and the streams are flushed as usual; only the teardown
     of every imported module is skipped, because numba's and LLVM's finalizers
     alone take about 0.25 s (a sixth of a warm learn stage). Every file the run
-    wrote is closed by then. Call :func:`main` instead to stay in the process.
+    wrote is closed by then. While other threads or child processes live (a
+    sweep's joblib launcher, a local Dask cluster), the exit is the normal one.
+    Call :func:`main` instead to stay in the process.
     """
     import atexit
+    import multiprocessing
+    import threading
 
     try:
         main()
@@ -160,7 +164,11 @@ def cli() -> None:
         else:  # SystemExit("message"): Python prints it and exits with 1
             print(exc.code, file=sys.stderr)
             code = 1
-    atexit._run_exitfuncs()  # noqa: SLF001  (logging.shutdown, loky, Dask: what a normal exit would run)
+    if threading.active_count() > 1 or multiprocessing.active_children():
+        # a sweep's launcher (joblib's loky workers) or a Dask cluster is still winding down: the
+        # interpreter's own shutdown joins its threads before the exit handlers, so leave it to that
+        raise SystemExit(code)
+    atexit._run_exitfuncs()  # noqa: SLF001  (logging.shutdown and the like: what a normal exit would run)
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(code)
