@@ -198,6 +198,48 @@ def time_sliced_init(X: np.ndarray, n_components: int, reg_covar: float) -> Mixt
     return MixtureModel(np.full(n_components, 1.0 / n_components), means, floor_eigenvalues(covs, reg_covar))
 
 
+def motion_sliced_init(X: np.ndarray, n_components: int, reg_covar: float) -> MixtureModel:
+    """Like :func:`time_sliced_init`, with slices of equal *progress* instead of equal duration.
+
+    Progress is half elapsed time, half distance travelled by the mean path
+    (columns 1:, averaged over the samples that share a time stamp, as the
+    aligned demonstrations do). Each slice is still a contiguous stretch of
+    time, but a stretch where the arm waits gets fewer components and a grasp
+    or a turn gets more: with an arm that holds still while the other one
+    works, plain time slices spend half of ``K`` on the wait.
+
+    Parameters
+    ----------
+    X : ndarray, shape (n, D)
+        Column 0 is time.
+    n_components : int
+
+    Returns
+    -------
+    MixtureModel
+        As :func:`time_sliced_init`; falls back to it where a slice would hold fewer than 2 samples.
+    """
+    order = np.argsort(X[:, 0], kind="stable")
+    Xs = X[order]
+    stamps, group = np.unique(Xs[:, 0], return_inverse=True)
+    if X.shape[1] < 2 or len(stamps) < 2:
+        return time_sliced_init(X, n_components, reg_covar)
+    mean_path = np.zeros((len(stamps), X.shape[1] - 1))
+    np.add.at(mean_path, group, Xs[:, 1:])
+    mean_path /= np.bincount(group)[:, None]
+    travelled = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(mean_path, axis=0), axis=1))])
+    elapsed = stamps - stamps[0]
+    progress = 0.5 * elapsed / elapsed[-1] + (0.5 * travelled / travelled[-1] if travelled[-1] > 0 else 0.5 * elapsed / elapsed[-1])
+    bounds = np.searchsorted(progress[group], np.linspace(0.0, 1.0, n_components + 1)[1:-1], side="right")
+    slices = np.split(Xs, bounds)
+    if min(len(piece) for piece in slices) < 2:
+        return time_sliced_init(X, n_components, reg_covar)
+    d = X.shape[1]
+    means = np.stack([piece.mean(axis=0) for piece in slices])
+    covs = np.stack([np.cov(piece, rowvar=False, bias=True).reshape(d, d) for piece in slices])
+    return MixtureModel(np.full(n_components, 1.0 / n_components), means, floor_eigenvalues(covs, reg_covar))
+
+
 # ------------------------------------------------------------- fit template
 
 

@@ -8,6 +8,7 @@ reg_covar: 1.0e-06
 max_iter: 200
 # stop when the mean log-likelihood per sample changes by less than this
 tol: 1.0e-04
+# motion (K consecutive slices of equal progress: half time, half distance travelled) |
 # time (K equal slices along t, as pbdlib) | random (random samples as initial means)
-init: time
+init: motion
 random_state: ${seed}

@@ -2,9 +2,12 @@
 
 Vectorised over samples and components; log-densities through the Cholesky
 factor of each covariance; responsibilities normalised in log space. The
-initial mixture is either time-sliced (pbdlib's habit: ``K`` equal slices
-along column 0, which for a trajectory means ``K`` consecutive segments) or
-``K`` distinct random samples as means with the data covariance.
+initial mixture is sliced along time: ``K`` consecutive segments of the
+trajectory, either of equal progress (``init="motion"``, the default: half
+elapsed time, half distance travelled, so that waiting stretches get fewer
+components; see :func:`lfd.gmm_common.motion_sliced_init`) or of equal duration
+(``init="time"``, pbdlib's habit); or ``K`` distinct random samples as means
+with the data covariance (``init="random"``).
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from lfd.gmm_common import (DEFAULT_REG_COVAR, FitResult, MixtureEstimator, floor_eigenvalues, logsumexp,
-                            time_sliced_init, weighted_log_prob)
+                            motion_sliced_init, time_sliced_init, weighted_log_prob)
 from lfd.params import Options
 from lfd.stages import check_is_fitted
 from lfd.types import MixtureModel
@@ -37,10 +40,10 @@ class NumpyGMM(MixtureEstimator):
         EM iterations at most.
     tol : float
         Stop when the mean log-likelihood per sample changes by less than this.
-    init : {"time", "random"}
-        Time-sliced initialisation, or random samples as initial means.
+    init : {"motion", "time", "random"}
+        Slices of equal progress, slices of equal duration, or random samples as initial means.
     random_state : int or None
-        Seed of the ``"random"`` initialisation (the time-sliced one is deterministic).
+        Seed of the ``"random"`` initialisation (the sliced ones are deterministic).
 
     Attributes
     ----------
@@ -50,12 +53,12 @@ class NumpyGMM(MixtureEstimator):
 
     _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
         **MixtureEstimator._parameter_constraints,
-        "init": [Options(("time", "random"))],
+        "init": [Options(("time", "motion", "random"))],
     }
 
     def __init__(self, n_components: int | str = 15, n_components_range: list[int] | tuple[int, int] = (4, 20),
                  reg_covar: float = DEFAULT_REG_COVAR, max_iter: int = 200, tol: float = 1e-4,
-                 init: str = "time", random_state: int | None = 0) -> None:
+                 init: str = "motion", random_state: int | None = 0) -> None:
         self.n_components = n_components
         self.n_components_range = n_components_range
         self.reg_covar = reg_covar
@@ -72,6 +75,8 @@ class NumpyGMM(MixtureEstimator):
     def _initial(self, X: np.ndarray, k: int) -> MixtureModel:
         if self.init == "time":
             return time_sliced_init(X, k, self.reg_covar)
+        if self.init == "motion":
+            return motion_sliced_init(X, k, self.reg_covar)
         rng = np.random.default_rng(self.random_state)
         means = X[rng.choice(X.shape[0], size=k, replace=False)]
         cov = np.atleast_2d(np.cov(X, rowvar=False, bias=True))[None]

@@ -80,13 +80,27 @@ def test_numpy_without_regularisation_on_constant_dimensions_says_how_to_fix(dat
         gmm.fit(data.two_demos(seed=3))
 
 
-def test_time_sliced_initialisation_is_deterministic_and_follows_time(data):
+@pytest.mark.parametrize("init", ["time", "motion"])
+def test_sliced_initialisations_are_deterministic_and_follow_time(data, init):
     X = data.two_demos(seed=4)
-    a = lfd.create("gmm", "numpy", n_components=5, random_state=1).fit(X)
-    b = lfd.create("gmm", "numpy", n_components=5, random_state=2).fit(X)
+    a = lfd.create("gmm", "numpy", n_components=5, init=init, random_state=1).fit(X)
+    b = lfd.create("gmm", "numpy", n_components=5, init=init, random_state=2).fit(X)
     np.testing.assert_array_equal(a.model_.means, b.model_.means)
     # components stay ordered along the trajectory, one per time segment
     assert (np.diff(a.model_.means[:, 0]) > 0).all()
+
+
+def test_motion_slices_spend_few_components_on_a_wait():
+    from lfd.gmm_common import motion_sliced_init, time_sliced_init
+
+    # two aligned demos: 10 s of motion along x, then 10 s holding still
+    t = np.linspace(0.0, 20.0, 401)
+    x = np.minimum(t, 10.0) / 10.0
+    X = np.vstack([np.column_stack([t, x + dx, np.zeros_like(t)]) for dx in (0.0, 0.01)])
+    n_waiting = {name: int((init(X, 8, 1e-6).means[:, 0] > 10.0).sum())
+                 for name, init in (("time", time_sliced_init), ("motion", motion_sliced_init))}
+    assert n_waiting == {"time": 4, "motion": 2}  # half the progress is time: a quarter of it is the wait
+    np.testing.assert_array_equal(motion_sliced_init(X[:, :1], 3, 1e-6).means, time_sliced_init(X[:, :1], 3, 1e-6).means)
 
 
 def test_numpy_random_initialisation_uses_the_seed(data):
