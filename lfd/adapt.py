@@ -161,9 +161,17 @@ def action_points(task: Task, arm: str) -> list[dict]:
     return list(points) if len(points) == len(arm_actions(task, arm, "grasp")) else []
 
 
-def pinned_pose(demo: ObjectObservation, seen: ObjectObservation, offset: np.ndarray) -> np.ndarray:
-    """Gripper pose (7,) at ``offset`` (demonstrated, in ``demo``'s table frame) from the perceived ``seen``."""
-    frame = np.concatenate([seen.pose[:3], quat.from_axis_angle(
+def pinned_pose(demo: ObjectObservation, seen: ObjectObservation, offset: np.ndarray,
+                lift: float = 0.0) -> np.ndarray:
+    """Gripper pose (7,) at ``offset`` (demonstrated, in ``demo``'s table frame) from the perceived ``seen``.
+
+    Heights count from the object's top face, where a suction gripper touches
+    (or a carried box is set down): a box perceived 5 mm lower than in the
+    demonstrations is gripped 5 mm lower. ``lift`` adds the height by which a
+    carried box is taller than in the demonstrations (for a release on top of ``seen``).
+    """
+    top_shift = (float(seen.size[2]) - float(demo.size[2])) / 2.0 + lift
+    frame = np.concatenate([seen.pose[:3] + [0.0, 0.0, top_shift], quat.from_axis_angle(
         np.array([0.0, 0.0, 1.0]), float(yaw(demo.pose[3:])) + box_yaw_delta(demo, seen))])
     return compose(frame, np.asarray(offset, float))
 
@@ -198,13 +206,18 @@ def keyframes(task: Task, arm: str, assignment: Mapping[str, ObjectObservation] 
         offsets[g.start], offsets[r.start] = rec.get("grasp_offset"), rec.get("release_offset")
     keys = [Keyframe(start, PlanarMotion.identity(), False)]
     points = sorted(arm_actions(task, arm, "grasp") + arm_actions(task, arm, "release"), key=lambda a: a.start)
+    carried = None  # the box the arm holds when it releases
     for action in points:
         seen = None if assignment is None else assignment.get(action.object_id)
+        held, carried = carried, (action.object_id if action.kind == "grasp" else None)
         if seen is None or action.object_id not in demo:
             keys.append(Keyframe(action.start, PlanarMotion.identity(), True))
             continue
         offset = offsets.get(action.start) if pin else None
-        target = None if offset is None else pinned_pose(demo[action.object_id], seen, offset)
+        lift = 0.0
+        if action.kind == "release" and held in demo and held in assignment:
+            lift = float(assignment[held].size[2] - demo[held].size[2])
+        target = None if offset is None else pinned_pose(demo[action.object_id], seen, offset, lift)
         keys.append(Keyframe(action.start, PlanarMotion.between(demo[action.object_id], seen), True, target))
     keys.append(Keyframe(stop - 1, PlanarMotion.identity(), False))
     return keys

@@ -97,3 +97,23 @@ def test_relation_and_distance(synth):
 def test_placements_describe_the_demonstration(assembly):
     got = [(p.arm, p.pick, p.place, p.relation) for p in ad.placements(assembly)]
     assert got == [("left", "left_pick_1", "left_place_1", "on"), ("right", "right_pick_1", "right_place_1", "next_to")]
+
+
+def test_pinned_heights_follow_the_perceived_top_faces(assembly):
+    """A box seen shorter is gripped lower; a taller carried box is released higher, by the same amount."""
+    import dataclasses
+
+    demo = {o.name: o for o in assembly.objects}
+    # perceived height minus demonstrated height, per labelled object (left_pick_1, left_place_1, ...)
+    taller = {name: {"pick": 0.004, "place": -0.003}[name.split("_")[1]] * (1 if "left" in name else -1.5)
+              for name in demo}
+    scene = {name: dataclasses.replace(o, size=o.size + [0.0, 0.0, taller[name]]) for name, o in demo.items()}
+    for arm in assembly.arms:
+        same = ad.adapt_trajectory(assembly, arm, demo)
+        seen = ad.adapt_trajectory(assembly, arm, scene)
+        held = None
+        for a in sorted((a for a in assembly.actions if a.arm == arm and a.kind in ("grasp", "release")),
+                        key=lambda a: a.start):
+            want = taller[a.object_id] / 2 if a.kind == "grasp" else taller[a.object_id] / 2 + taller[held]
+            assert seen[a.start, 2] - same[a.start, 2] == pytest.approx(want, abs=1e-9), (arm, a.kind)
+            held = a.object_id if a.kind == "grasp" else None
