@@ -15,7 +15,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from lfd.errors import ParameterError
-from lfd.params import Interval, Options
+from lfd.params import Interval
 from lfd.quaternion import from_axis_angle, make_continuous, multiply, normalize
 from lfd.stages import Source
 from lfd.types import ARMS, ArmStream, ObjectObservation, Recording

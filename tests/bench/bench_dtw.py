@@ -41,7 +41,7 @@ import numpy as np
 from numba import njit, prange
 
 import lfd
-from tests.bench.memory import peak_mb
+from tests.bench.measure import peak_mb
 
 REPO = Path(__file__).resolve().parents[2]
 Row = dict[str, Any]

@@ -14,14 +14,13 @@ best of ``repeats``; one process, so the backends share the same machine state.
 from __future__ import annotations
 
 import argparse
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 import lfd
 from lfd.gmr import gmr
+from tests.bench.measure import best_of
 
 DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "robottasks9" / "pouring.npy"
 
@@ -43,15 +42,6 @@ def demo_data(seed: int = 0, n: int = 1000) -> tuple[np.ndarray, str]:
     quat = np.column_stack([np.zeros(n), np.zeros(n), np.sin(angle / 2), np.cos(angle / 2)])
     rows = [np.column_stack([t, pos + 0.003 * rng.standard_normal(pos.shape), quat]) for _ in range(2)]
     return np.vstack(rows), "synthetic (no ../shared/data)"
-
-
-def best_of(fn: Callable[[], object], repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def run(quick: bool = False) -> list[dict]:

@@ -8,25 +8,15 @@ same exact arrays but nothing Foxglove can show.
 
 from __future__ import annotations
 
-import io
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
 from lfd.recordings import RecordingStore, read_recording, save_recording
 from lfd.runlog import RunLog
+from tests.bench.measure import best_of
 from tests.mcap.helpers import make_recording
-
-
-def best_of(fn, repeat: int = 3) -> float:
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def run(quick: bool = False) -> list[dict]:
@@ -53,7 +43,7 @@ def run(quick: bool = False) -> list[dict]:
             log.lfd_stage_start(stage="load", inputs={})
             log.lfd_stage_end(stage="load", inputs={}, outputs={"recordings": [rec] * 5})
 
-    t_runlog = best_of(runlog, repeat=2)
+    t_runlog = best_of(runlog, repeats=2)
     samples = sum(len(s) for s in rec.arms.values())
     what = f"{len(rec.arms)} arms x {samples // len(rec.arms)} samples, {path.stat().st_size / 1e6:.2f} MB file"
     return [

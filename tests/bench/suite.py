@@ -51,7 +51,7 @@ def run_case(mode: str, n: int, length: int, dtw_name: str) -> Row:
     import numpy as np
 
     import lfd
-    from tests.bench.memory import peak_mb
+    from tests.bench.measure import peak_mb
 
     rng = np.random.default_rng(0)
     series = [np.cumsum(rng.normal(scale=0.01, size=(length, 7)), axis=0) for _ in range(n)]

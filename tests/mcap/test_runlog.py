@@ -10,8 +10,7 @@ from lfd import hookspecs, mcapio, runlog
 from lfd.errors import DataError, LfdError
 from lfd.pipeline import run_stage
 from lfd.runlog import N_STD, RunLog
-from lfd.types import (Action, ArmModel, ExecutionReport, LearnedTrajectory, MixtureModel, ObjectObservation,
-                       Segmentation, Selection, Task)
+from lfd.types import (Action, ArmModel, ExecutionReport, LearnedTrajectory, MixtureModel, Segmentation, Selection, Task)
 from tests.mcap.helpers import conforms, make_recording, read_messages, schema_of, unit_quaternions
 
 

@@ -1,8 +1,20 @@
-"""Peak resident memory of the current process, measurable from a chosen moment on (Linux)."""
+"""What the benchmarks measure with: best-of timing, and peak resident memory from a chosen moment (Linux)."""
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from pathlib import Path
+
+
+def best_of(fn: Callable[[], object], repeats: int = 3) -> float:
+    """The shortest of ``repeats`` timed calls of ``fn``, in seconds (the least disturbed by the machine)."""
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return min(times)
 
 
 def peak_mb(reset: bool = False) -> float:
