@@ -1,8 +1,8 @@
 # gmm=numpy: lfd's own EM in numpy (full covariances, time-sliced initialisation)
 name: numpy
 # K, or "bic" to choose K in n_components_range by the Bayesian information criterion
-n_components: 15
-n_components_range: [4, 20]
+n_components: 20
+n_components_range: [4, 30]
 # smallest variance in any direction of a covariance (eigenvalue floor; keeps EM monotone)
 reg_covar: 1.0e-06
 max_iter: 200

@@ -1,8 +1,8 @@
 # gmm=sklearn: sklearn.mixture.GaussianMixture, covariance_type="full"
 name: sklearn
 # K, or "bic" to choose K in n_components_range by the Bayesian information criterion
-n_components: 15
-n_components_range: [4, 20]
+n_components: 20
+n_components_range: [4, 30]
 # added to the diagonal of every covariance after each M-step (keeps them positive definite)
 reg_covar: 1.0e-06
 max_iter: 200

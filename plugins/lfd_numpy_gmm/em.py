@@ -56,7 +56,7 @@ class NumpyGMM(MixtureEstimator):
         "init": [Options(("time", "motion", "random"))],
     }
 
-    def __init__(self, n_components: int | str = 15, n_components_range: list[int] | tuple[int, int] = (4, 20),
+    def __init__(self, n_components: int | str = 20, n_components_range: list[int] | tuple[int, int] = (4, 30),
                  reg_covar: float = DEFAULT_REG_COVAR, max_iter: int = 200, tol: float = 1e-4,
                  init: str = "motion", random_state: int | None = 0) -> None:
         self.n_components = n_components

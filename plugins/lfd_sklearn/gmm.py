@@ -48,7 +48,7 @@ class SklearnGMM(MixtureEstimator):
         "init": [Options((*SKLEARN_INITS, "time"))],
     }
 
-    def __init__(self, n_components: int | str = 15, n_components_range: list[int] | tuple[int, int] = (4, 20),
+    def __init__(self, n_components: int | str = 20, n_components_range: list[int] | tuple[int, int] = (4, 30),
                  reg_covar: float = DEFAULT_REG_COVAR, max_iter: int = 200, tol: float = 1e-4,
                  n_init: int = 1, init: str = "kmeans", random_state: int | None = 0) -> None:
         self.n_components = n_components

@@ -8,8 +8,8 @@ Run from the repository root::
 
 1. A task is learned the way the pipeline learns it: simulated teachers
    (``source=sim``, 5 teachers, seed 0), ``dtw=numba``, ``compute=local``,
-   ``selector=paper``, ``gmm=numpy`` (``--n-components``, default 15 as in
-   ``conf/gmm/numpy.yaml``), GMR, then ``segmenter=gripper``.
+   ``selector=paper``, ``gmm=numpy`` (``--n-components``, default
+   ``n_components`` of ``conf/gmm/numpy.yaml``), GMR, then ``segmenter=gripper``.
 2. Success rate of the executor over seeded scenes in which every box is moved
    by exactly 0, 2, 5 and 10 cm (random direction) and turned by 0 or ±20
    degrees, with the simulated camera's noise (2 mm, 1 degree): plain replay
@@ -42,6 +42,13 @@ from lfd_pybullet.layout import layout_from_params, perceive
 
 DISPLACEMENTS_M = (0.0, 0.02, 0.05, 0.10)
 ROTATIONS_DEG = (0.0, 20.0)
+
+
+def default_n_components() -> int:
+    """``n_components`` as shipped in ``conf/gmm/numpy.yaml`` (what ``python -m lfd`` uses)."""
+    from omegaconf import OmegaConf
+
+    return int(OmegaConf.load(Path(__file__).resolve().parents[2] / "conf" / "gmm" / "numpy.yaml").n_components)
 
 
 def learned_task(n_components: int, seed: int = 0):
@@ -149,7 +156,7 @@ def match_timing(task, n_tasks: int = 1000, repeats: int = 20) -> dict:
 
 def run(quick: bool) -> list[dict]:
     """Suite rows: success rates over 10 scenes per condition (3 when quick), and the 1000-task match."""
-    task = learned_task(15)
+    task = learned_task(default_n_components())
     return [*success_rates(task, "pybullet", 3 if quick else 10), match_timing(task)]
 
 
@@ -158,7 +165,8 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="10 scenes per condition instead of 50")
     parser.add_argument("--scenes", type=int, default=None, help="scenes per condition")
     parser.add_argument("--executor", default="pybullet", choices=("pybullet", "dryrun"))
-    parser.add_argument("--n-components", type=int, default=15, help="GMM components of the learned task")
+    parser.add_argument("--n-components", type=int, default=default_n_components(),
+                        help="GMM components of the learned task (default: conf/gmm/numpy.yaml)")
     args = parser.parse_args()
     n_scenes = args.scenes or (10 if args.quick else 50)
     start = time.perf_counter()
