@@ -191,11 +191,15 @@ def time_sliced_init(X: np.ndarray, n_components: int, reg_covar: float) -> Mixt
         Equal priors; each slice's mean and (biased) covariance, eigenvalues floored at ``reg_covar``.
     """
     order = np.argsort(X[:, 0], kind="stable")
-    slices = np.array_split(X[order], n_components)
-    d = X.shape[1]
-    means = np.stack([s.mean(axis=0) for s in slices])
-    covs = np.stack([np.cov(s, rowvar=False, bias=True).reshape(d, d) for s in slices])
-    return MixtureModel(np.full(n_components, 1.0 / n_components), means, floor_eigenvalues(covs, reg_covar))
+    return _mixture_of_slices(np.array_split(X[order], n_components), reg_covar)
+
+
+def _mixture_of_slices(slices: list[np.ndarray], reg_covar: float) -> MixtureModel:
+    """Equal priors, and each slice's mean and (biased) covariance with eigenvalues floored at ``reg_covar``."""
+    d = slices[0].shape[1]
+    means = np.stack([piece.mean(axis=0) for piece in slices])
+    covs = np.stack([np.cov(piece, rowvar=False, bias=True).reshape(d, d) for piece in slices])
+    return MixtureModel(np.full(len(slices), 1.0 / len(slices)), means, floor_eigenvalues(covs, reg_covar))
 
 
 def motion_sliced_init(X: np.ndarray, n_components: int, reg_covar: float) -> MixtureModel:
@@ -228,16 +232,14 @@ def motion_sliced_init(X: np.ndarray, n_components: int, reg_covar: float) -> Mi
     np.add.at(mean_path, group, Xs[:, 1:])
     mean_path /= np.bincount(group)[:, None]
     travelled = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(mean_path, axis=0), axis=1))])
-    elapsed = stamps - stamps[0]
-    progress = 0.5 * elapsed / elapsed[-1] + (0.5 * travelled / travelled[-1] if travelled[-1] > 0 else 0.5 * elapsed / elapsed[-1])
+    elapsed = (stamps - stamps[0]) / (stamps[-1] - stamps[0])
+    moved = travelled / travelled[-1] if travelled[-1] > 0 else elapsed  # nothing moves: plain time slices
+    progress = 0.5 * elapsed + 0.5 * moved
     bounds = np.searchsorted(progress[group], np.linspace(0.0, 1.0, n_components + 1)[1:-1], side="right")
     slices = np.split(Xs, bounds)
     if min(len(piece) for piece in slices) < 2:
         return time_sliced_init(X, n_components, reg_covar)
-    d = X.shape[1]
-    means = np.stack([piece.mean(axis=0) for piece in slices])
-    covs = np.stack([np.cov(piece, rowvar=False, bias=True).reshape(d, d) for piece in slices])
-    return MixtureModel(np.full(n_components, 1.0 / n_components), means, floor_eigenvalues(covs, reg_covar))
+    return _mixture_of_slices(slices, reg_covar)
 
 
 # ------------------------------------------------------------- fit template
