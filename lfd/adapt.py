@@ -166,8 +166,8 @@ def pinned_pose(demo: ObjectObservation, seen: ObjectObservation, offset: np.nda
     """Gripper pose (7,) at ``offset`` (demonstrated, in ``demo``'s table frame) from the perceived ``seen``.
 
     Heights count from the object's top face, where a suction gripper touches
-    (or a carried box is set down): a box perceived 5 mm lower than in the
-    demonstrations is gripped 5 mm lower. ``lift`` adds the height by which a
+    (or a carried box is set down): a box whose top is perceived 5 mm lower
+    than in the demonstrations is gripped 5 mm lower. ``lift`` adds the height by which a
     carried box is taller than in the demonstrations (for a release on top of ``seen``).
     """
     top_shift = (float(seen.size[2]) - float(demo.size[2])) / 2.0 + lift

@@ -54,14 +54,13 @@ _OBJECT_COLOR = mcapio.color(0.9, 0.6, 0.1, 0.8)
 _WHITE = mcapio.color(1, 1, 1)
 
 
-def _thin(rel_t: np.ndarray, always: np.ndarray | None = None) -> np.ndarray:
-    """Indices of samples at most VIEW_RATE_HZ apart, plus the last one and ``always`` (e.g. gripper changes)."""
+def _thin(rel_t: np.ndarray) -> np.ndarray:
+    """Indices of samples at most VIEW_RATE_HZ apart, plus the last one."""
     if len(rel_t) == 0:
         return np.zeros(0, dtype=np.int64)
     slot = np.floor(rel_t * VIEW_RATE_HZ).astype(np.int64)
     first = np.flatnonzero(np.r_[True, slot[1:] != slot[:-1]])
-    extra = [len(rel_t) - 1] if always is None else [len(rel_t) - 1, *always.tolist()]
-    return np.unique(np.r_[first, extra].astype(np.int64))
+    return np.unique(np.r_[first, len(rel_t) - 1].astype(np.int64))
 
 
 def _steps(values: np.ndarray) -> np.ndarray:
