@@ -6,10 +6,11 @@ defaults:
   - dtw: numba          # DTW backend: numba | dtaidistance | tslearn
   - compute: local      # where the distance matrices are computed: local | dask
   - selector: paper     # demonstration selection (paper eq. 1-2)
-  - gmm: numpy          # EM backend: numpy (own EM, time-sliced init) | sklearn
+  - gmm: numpy          # EM backend: numpy (own EM, motion-sliced init) | sklearn
   - segmenter: gripper  # high-level learning (paper section 3.2)
   - scene: sim          # perception of the scene in the online phase: sim | file
   - executor: pybullet  # preview and execution: pybullet | dryrun
+  - confirm: auto       # the human's green light: auto | ask | yes | no
   - _self_
 
 # acquire | learn | online | all (the default: the whole flow) | library
@@ -28,6 +29,15 @@ paths:
   root: ${oc.env:LFD_HOME,outputs/store}
   recordings: ${paths.root}/recordings
   library: ${paths.root}/library.sqlite
+
+# The simulated teaching cell, said once: source=sim, scene=sim and executor=pybullet interpolate it.
+cell:
+  robot: ur10               # ur10 | ur5 | kuka_iiwa
+  table_height: 0.75        # metres, the table top in the world frame
+  objects:                  # world frame: x from the torso to the table, y to the robot's left
+    A: {size: [0.06, 0.06, 0.06], position: [0.65, 0.30], yaw_deg: 0.0, mass: 0.2}
+    B: {size: [0.08, 0.08, 0.06], position: [0.65, -0.30], yaw_deg: 0.0, mass: 0.3}
+    C: {size: [0.12, 0.12, 0.06], position: [0.75, 0.0], yaw_deg: 0.0, mass: 1.0}
 
 # stage=library: list | show | delete, with library.task and library.version
 library:

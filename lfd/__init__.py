@@ -3,15 +3,26 @@
 The public names are stable: ``create``, ``available``, ``load_recordings``,
 ``TaskLibrary``, ``hookimpl``. ``import lfd`` is cheap: plugins and their heavy
 dependencies load only when a stage needs them.
+
+Layout: the top-level modules are the plugin-author API (``types``, ``stages``,
+``errors``, ``params``, ``hookspecs``, ``plugins``, ``checks``, ``quaternion``,
+``geometry``); below them ``maths/`` (pure numpy), ``learning/``, ``online/``,
+``io/`` (files) and ``app/`` (the Hydra application: ``python -m lfd``).
 """
 
 from __future__ import annotations
 
-from typing import Any
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
+from lfd._version import __version__
 from lfd.hookspecs import hookimpl
 
-__version__ = "0.1.0"
+if TYPE_CHECKING:
+    from lfd.io.library import TaskLibrary
+    from lfd.types import Recording
+
 __all__ = ["create", "available", "load_recordings", "TaskLibrary", "hookimpl", "__version__"]
 
 
@@ -29,16 +40,43 @@ def available(slot: str) -> list[str]:
     return _available(slot)
 
 
-def load_recordings(path: Any) -> list[Any]:
-    """The recordings in a file or folder, whatever source wrote them (MCAP, npy, csv, mat)."""
-    from lfd.recordings import load_recordings as _load
+def load_recordings(path: str | os.PathLike[str]) -> list[Recording]:
+    """The recordings in a file or folder, whatever wrote them.
 
-    return _load(path)
+    ``.mcap`` files (lfd recordings or ROS 2 bags), or a folder holding some, are
+    read by the ``mcap`` source with its default topics, in the store's order
+    (``rec-000001-...`` first, then by name). Anything else (npy, csv, mat files or
+    folders) goes to the ``files`` source.
+    """
+    from lfd.errors import DataError
+
+    path = Path(path)
+    if not path.exists():
+        raise DataError(
+            f"Cannot load recordings from {str(path)!r}: expected an existing file or folder, received a path "
+            "that does not exist. Check the path (source.path / paths.recordings)."
+        )
+    has_mcap = path.suffix == ".mcap" if path.is_file() else any(
+        p.suffix == ".mcap" and not p.name.startswith(".") for p in path.iterdir())
+    return _source_for(path, "mcap" if has_mcap else "files").load()
+
+
+def _source_for(path: Path, name: str) -> Any:
+    from lfd.errors import PluginError
+
+    sources = available("source")
+    if name not in sources:
+        what = "MCAP files (lfd recordings, ROS 2 bags)" if name == "mcap" else "npy/csv/mat files"
+        raise PluginError(
+            f"Cannot read {str(path)!r}: the {name!r} source that reads {what} is not available (expected {name!r} "
+            f"among the sources, received {sources}). Install lfd with its built-in plugins (pip install lfd)."
+        )
+    return create("source", name, path=str(path))
 
 
 def __getattr__(name: str) -> Any:
     if name == "TaskLibrary":
-        from lfd.library import TaskLibrary
+        from lfd.io.library import TaskLibrary
 
         return TaskLibrary
     raise AttributeError(f"module 'lfd' has no attribute {name!r}")

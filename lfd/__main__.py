@@ -1,6 +1,6 @@
-"""``python -m lfd``: the Hydra application (see :mod:`lfd.app`)."""
+"""``python -m lfd``: the Hydra application (see :mod:`lfd.app.cli`)."""
 
-from lfd.app import cli
+from lfd.app.cli import cli
 
 if __name__ == "__main__":
     cli()

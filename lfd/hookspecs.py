@@ -1,18 +1,72 @@
-"""The hook specifications of lfd (pluggy project name ``lfd``).
+"""The hook specifications of lfd (pluggy project name ``lfd``), and the steps that observers see.
 
 A plugin is a module (or object) with functions marked ``@lfd.hookimpl`` whose
 names match the specifications below. Plugins arrive through the ``lfd``
 entry-point group; see :func:`lfd.plugins.get_plugin_manager`.
+
+Two kinds of hooks:
+
+- the provider hook :func:`lfd_register`, where a plugin adds stage implementations;
+- observer hooks around every *step* of a run (:data:`STEPS`): the MCAP run log,
+  the timing of ``summary.json`` and the progress display are such observers.
+  An observer sees what a step received and produced; it cannot change either.
+
+The words: a *stage* is a slot's implementation (``dtw=numba``) and a part of the
+flow chosen with ``stage=...``; a *step* is one call in the flow, such as
+``distances`` for one arm.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import pluggy
 
+__all__ = ["hookspec", "hookimpl", "StepSpec", "STEPS", "lfd_register", "lfd_step_start", "lfd_step_end",
+           "lfd_step_error", "lfd_progress", "lfd_stage_start", "lfd_stage_end", "lfd_stage_error"]
+
 hookspec = pluggy.HookspecMarker("lfd")
 hookimpl = pluggy.HookimplMarker("lfd")
+
+
+@dataclass(frozen=True)
+class StepSpec:
+    """The keys one step hands its observers: ``inputs`` and ``outputs`` (in this order), and what it does."""
+
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    doc: str
+
+
+#: Every step of a run, in flow order. Steps of one arm carry ``arm`` among their inputs.
+STEPS: dict[str, StepSpec] = {
+    "acquire": StepSpec(("source",), ("recordings", "paths"),
+                        "A live source records new demonstrations; they are appended to the recordings store "
+                        "(``paths``: the new files)."),
+    "load": StepSpec(("source",), ("recordings",), "The recordings to learn from, in load order."),
+    "learn": StepSpec(("recordings",), ("results",),
+                      "Low-level learning of every arm (the per-arm steps below run inside it): "
+                      "``results`` maps arm -> ArmResult."),
+    "distances": StepSpec(("arm", "series"), ("distances",),
+                          "Per-dimension DTW distances (N, N, 7) between the arm's prepared pose series."),
+    "select": StepSpec(("arm", "series", "times"), ("selection", "recording_ids"),
+                       "Paper eq. 1-2: the reference and its most similar partner(s), aligned by DTW; "
+                       "``recording_ids`` maps selection indices to load order."),
+    "gmm": StepSpec(("arm", "X"), ("model", "log_likelihood"), "EM on X = [t, pose] of the aligned demonstrations."),
+    "gmr": StepSpec(("arm", "model"), ("trajectory", "rmse_position_m", "rmse_orientation_deg"),
+                    "Paper eq. 4: the learned trajectory with its covariance, and its error against the demos."),
+    "segment": StepSpec(("recordings",), ("segmentation",),
+                        "High-level learning: labelled objects, gripper mapping, the ordered actions."),
+    "store": StepSpec(("task",), ("task", "version", "path"), "The task stored as a new version in the library."),
+    "figures": StepSpec(("run_dir",), ("files",), "The paper's figures written into the run directory."),
+    "perceive": StepSpec(("seed",), ("scene",), "The objects perceived on the table for the online phase."),
+    "match": StepSpec(("scene",), ("task", "version", "score", "assignment", "candidates"),
+                      "The stored task whose objects match the scene, and every candidate's score."),
+    "preview": StepSpec(("task",), ("report",), "The task played in the virtual environment: predicted checks."),
+    "confirm": StepSpec(("choice",), ("decision",), "The human's green light: accepted or rejected."),
+    "execute": StepSpec(("task",), ("report",), "The task performed, with its success checks."),
+}
 
 
 @hookspec
@@ -27,20 +81,36 @@ def lfd_register(registry: Any) -> None:
 
 
 @hookspec
-def lfd_stage_start(stage: str, inputs: dict[str, Any]) -> None:
-    """Called before a pipeline stage runs, with the data it receives."""
+def lfd_step_start(step: str, inputs: dict[str, Any]) -> None:
+    """Called before step ``step`` (a key of :data:`STEPS`) runs, with what it receives."""
 
 
 @hookspec
-def lfd_stage_end(stage: str, inputs: dict[str, Any], outputs: dict[str, Any]) -> None:
-    """Called after a pipeline stage returned, with what it received and produced."""
+def lfd_step_end(step: str, inputs: dict[str, Any], outputs: dict[str, Any]) -> None:
+    """Called after step ``step`` returned, with what it received and produced (the keys of :data:`STEPS`)."""
 
 
 @hookspec
-def lfd_stage_error(stage: str, inputs: dict[str, Any], error: BaseException) -> None:
-    """Called when a pipeline stage raised ``error``; the error propagates afterwards."""
+def lfd_step_error(step: str, inputs: dict[str, Any], error: BaseException) -> None:
+    """Called when step ``step`` raised ``error``; the error propagates afterwards."""
 
 
 @hookspec
 def lfd_progress(task: str, done: int, total: int) -> None:
     """Called by long computations (blocks of the DTW matrices) to report progress."""
+
+
+# The names of lfd 0.1 for the step hooks: still called with every step, for observers written against them.
+@hookspec
+def lfd_stage_start(stage: str, inputs: dict[str, Any]) -> None:
+    """Deprecated name of :func:`lfd_step_start` (``stage`` is the step's name)."""
+
+
+@hookspec
+def lfd_stage_end(stage: str, inputs: dict[str, Any], outputs: dict[str, Any]) -> None:
+    """Deprecated name of :func:`lfd_step_end`."""
+
+
+@hookspec
+def lfd_stage_error(stage: str, inputs: dict[str, Any], error: BaseException) -> None:
+    """Deprecated name of :func:`lfd_step_error`."""

@@ -88,7 +88,7 @@ class Source(Stage):
 
     @abstractmethod
     def load(self, *, seed: int = 0, start: int = 0) -> list[Recording]:
-        """Return the recordings, checked with :func:`lfd.validation.check_recordings`.
+        """Return the recordings, checked with :func:`lfd.checks.check_recordings`.
 
         ``seed`` seeds every random part; ``start`` is how many recordings the
         store already holds, so that a live source numbers new teachers after them.

@@ -5,7 +5,7 @@ unit quaternion with the scalar LAST (the paper's, pybullet's and ROS's order).
 Shapes are checked on construction; a wrong one raises
 :class:`lfd.errors.DataError` naming the field, the expected and the received
 shape. Content checks (NaN, time order, quaternion norm) live in
-:mod:`lfd.validation`, because they need the recording's name to be useful.
+:mod:`lfd.checks`, because they need the recording's name to be useful.
 """
 
 from __future__ import annotations
@@ -16,6 +16,10 @@ from typing import Any
 import numpy as np
 
 from lfd.errors import DataError
+
+__all__ = ["POSE_DIMS", "ARMS", "ArmStream", "ObjectObservation", "Recording", "Selection", "MixtureModel",
+           "LearnedTrajectory", "Action", "ArmModel", "ActionPoint", "Task", "ArmResult", "Segmentation",
+           "ExecutionReport", "StoredObject", "Candidate", "CandidateScore", "MatchResult", "Reproduction", "Placement"]
 
 POSE_DIMS = ("x", "y", "z", "qx", "qy", "qz", "qw")
 ARMS = ("left", "right")
@@ -252,6 +256,73 @@ class ArmModel:
 
 
 @dataclass(frozen=True)
+class ActionPoint:
+    """One grasp of an arm and its release, as indices of the arm's learned trajectory.
+
+    Beyond the paper, the gripper's pose relative to the boxes at both events
+    (poses (7,) in the boxes' table frames, :func:`lfd.geometry.flat_pose`):
+    the executors pin the action points to the perceived boxes with them.
+
+    Attributes
+    ----------
+    grasp, release : int
+        The trajectory samples where the gripper closes and opens.
+    pick, place : str
+        The labels of the picked object and of the object it is placed on or next to.
+    grasp_offset : ndarray, shape (7,), optional
+        The gripper at the close, in the picked object's frame.
+    release_offset : ndarray, shape (7,), optional
+        The gripper at the open, in the place object's frame.
+    placed_offset : ndarray, shape (7,), optional
+        The released object (carried rigidly), in the place object's frame.
+    relation : str
+        ``"on"``, ``"next_to"`` or ``"apart"`` (:func:`lfd.geometry.relation`); ``""`` when unknown.
+    grasp_per_recording, release_per_recording : tuple of int
+        The action point found in each selected recording (their rounded mean is ``grasp`` / ``release``).
+    """
+
+    grasp: int
+    release: int
+    pick: str
+    place: str
+    grasp_offset: np.ndarray | None = None
+    release_offset: np.ndarray | None = None
+    placed_offset: np.ndarray | None = None
+    relation: str = ""
+    grasp_per_recording: tuple[int, ...] = ()
+    release_per_recording: tuple[int, ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "grasp", int(self.grasp))
+        object.__setattr__(self, "release", int(self.release))
+        for name in ("grasp_offset", "release_offset", "placed_offset"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, _array("ActionPoint", name, getattr(self, name), (7,)))
+        object.__setattr__(self, "grasp_per_recording", tuple(int(i) for i in self.grasp_per_recording))
+        object.__setattr__(self, "release_per_recording", tuple(int(i) for i in self.release_per_recording))
+
+    def to_json(self) -> dict[str, Any]:
+        """Plain JSON data (the task library stores it so)."""
+        out: dict[str, Any] = {"grasp": self.grasp, "release": self.release, "pick": self.pick, "place": self.place,
+                               "relation": self.relation, "grasp_per_recording": list(self.grasp_per_recording),
+                               "release_per_recording": list(self.release_per_recording)}
+        for name in ("grasp_offset", "release_offset", "placed_offset"):
+            value = getattr(self, name)
+            out[name] = None if value is None else value.tolist()
+        return out
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> ActionPoint:
+        """Inverse of :meth:`to_json`; also reads the library's schema-1 records (``per_recording``)."""
+        per = data.get("per_recording") or {}
+        return cls(grasp=data["grasp"], release=data["release"], pick=data["pick"], place=data["place"],
+                   grasp_offset=data.get("grasp_offset"), release_offset=data.get("release_offset"),
+                   placed_offset=data.get("placed_offset"), relation=data.get("relation") or "",
+                   grasp_per_recording=data.get("grasp_per_recording", per.get("grasp", ())),
+                   release_per_recording=data.get("release_per_recording", per.get("release", ())))
+
+
+@dataclass(frozen=True)
 class Task:
     """A learned task, as stored in the Task Robot Library.
 
@@ -265,9 +336,14 @@ class Task:
     actions : tuple of Action
         The ordered sequence over both arms.
     provenance : dict
-        Recordings used and selected, the composed config, lfd's version.
+        Recordings used and selected, the composed config, lfd's version (JSON data).
     version : int
         Set by the library; 0 before it is stored.
+    labels : dict of str to str
+        Label -> the perceived object's name (``{"left_place_1": "C", "right_place_1": "C"}``):
+        which labels are one object, for matching.
+    action_points : dict of str to tuple of ActionPoint
+        Per arm, its grasp-release pairs in trajectory order.
     """
 
     name: str
@@ -276,6 +352,8 @@ class Task:
     actions: tuple[Action, ...]
     provenance: dict[str, Any] = field(default_factory=dict)
     version: int = 0
+    labels: dict[str, str] = field(default_factory=dict)
+    action_points: dict[str, tuple[ActionPoint, ...]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -293,6 +371,8 @@ class ArmResult:
     trajectory : LearnedTrajectory
     log_likelihood : float
         Mean log-likelihood per training sample of the fitted GMM.
+    rmse_position_m, rmse_orientation_deg : float
+        The learned trajectory's error against the aligned demonstrations (NaN when not measured).
     """
 
     arm: str
@@ -301,6 +381,8 @@ class ArmResult:
     model: MixtureModel
     trajectory: LearnedTrajectory
     log_likelihood: float
+    rmse_position_m: float = float("nan")
+    rmse_orientation_deg: float = float("nan")
 
     def recording_of(self, selection_index: int) -> int:
         """Index in load order of the recording at ``selection_index``."""
@@ -309,11 +391,33 @@ class ArmResult:
 
 @dataclass(frozen=True)
 class Segmentation:
-    """High-level learning output: labelled objects and the ordered actions."""
+    """High-level learning output (paper section 3.2).
+
+    Attributes
+    ----------
+    objects : tuple of ObjectObservation
+        The labelled objects (``left_pick_1``, ...), as perceived in each arm's reference recording.
+    actions : tuple of Action
+        The ordered actions over both arms.
+    labels : dict of str to str
+        Label -> perceived object name.
+    arm_order : tuple of str
+        The arms in the order they act.
+    first_grasp_s : dict of str to float
+        Per arm, the mean time of its first grasp in the selected recordings (orders the arms).
+    action_points : dict of str to tuple of ActionPoint
+        Per arm, its grasp-release pairs.
+    recordings : dict of str to tuple of str
+        Per arm, the names of the recordings the action points were found in.
+    """
 
     objects: tuple[ObjectObservation, ...]
     actions: tuple[Action, ...]
-    events: dict[str, Any] = field(default_factory=dict)
+    labels: dict[str, str] = field(default_factory=dict)
+    arm_order: tuple[str, ...] = ()
+    first_grasp_s: dict[str, float] = field(default_factory=dict)
+    action_points: dict[str, tuple[ActionPoint, ...]] = field(default_factory=dict)
+    recordings: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -348,3 +452,121 @@ class ExecutionReport:
     @property
     def failed(self) -> list[str]:
         return [name for name, ok in self.checks.items() if not ok]
+
+
+# --------------------------------------------------------------------------- matching
+@dataclass(frozen=True)
+class StoredObject:
+    """One distinct object of a task: its labels, perceived name, centre (3,) and size (3,)."""
+
+    labels: tuple[str, ...]
+    perceived: str
+    position: np.ndarray
+    size: np.ndarray
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A task as matching sees it: name, version and distinct objects."""
+
+    name: str
+    version: int
+    objects: tuple[StoredObject, ...]
+
+
+@dataclass(frozen=True)
+class CandidateScore:
+    """How one candidate compares with the scene.
+
+    ``assignment`` maps each label to a scene object's name; ``differences``
+    lists, per distinct object, what differed (empty when it matches).
+    """
+
+    name: str
+    version: int
+    matched: bool
+    score: float
+    cost: float
+    assignment: dict[str, str]
+    differences: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class MatchResult:
+    """The best matching task and how well it matches.
+
+    Attributes
+    ----------
+    task : str
+        The task's name (``library.get(result.task, result.version)``).
+    version : int
+    score : float in [0, 1]
+    assignment : dict of str to str
+        Task label -> scene object name.
+    candidates : tuple of CandidateScore
+        Every candidate scored, best first.
+    loaded : Task or None
+        The stored task, filled by :func:`lfd.online.matching.match`.
+    """
+
+    task: str
+    version: int
+    score: float
+    assignment: dict[str, str]
+    candidates: tuple[CandidateScore, ...]
+    loaded: Task | None = field(default=None, compare=False)
+
+
+# --------------------------------------------------------------------------- reproduction
+@dataclass(frozen=True)
+class Reproduction:
+    """What an executor plays: per arm, poses and gripper commands on the learned time base.
+
+    Attributes
+    ----------
+    t : dict of str to ndarray, shape (m,)
+    pose : dict of str to ndarray, shape (m, 7)
+    gripper : dict of str to ndarray of bool, shape (m,)
+    arm_order : tuple of str
+        The arms in the order they act (from the task's action sequence).
+    assignment : dict of str to ObjectObservation
+        The perceived object behind each task label.
+    adapted : bool
+    window : dict of str to (int, int)
+        The arm's active samples ``[start, stop)`` (:func:`active_window`): the arms
+        act one after the other, so the waiting at home is not played.
+    """
+
+    t: dict[str, np.ndarray]
+    pose: dict[str, np.ndarray]
+    gripper: dict[str, np.ndarray]
+    arm_order: tuple[str, ...]
+    assignment: dict[str, ObjectObservation]
+    adapted: bool
+    window: dict[str, tuple[int, int]]
+
+
+@dataclass(frozen=True)
+class Placement:
+    """One grasp-release of a task and what it did in the demonstration.
+
+    Attributes
+    ----------
+    arm, pick, place : str
+        The arm and the labels of the picked and the place object.
+    grasp, release : int
+        Indices of the action points on the arm's learned trajectory.
+    relation : str
+        ``"on"``, ``"next_to"`` or ``"apart"`` (:func:`relation`): how the
+        picked object stood relative to the place object once released.
+    offset : ndarray, shape (7,)
+        The released object's pose in the place object's frame.
+    """
+
+    arm: str
+    pick: str
+    place: str
+    grasp: int
+    release: int
+    relation: str
+    offset: np.ndarray

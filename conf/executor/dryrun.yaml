@@ -1,9 +1,8 @@
 # Everything but moving: builds the (adapted) reproduction and predicts the
 # outcome kinematically (grasp offsets, placements, retreat, workspace, speed).
 name: dryrun
-# The human's green light, read by the online flow (not by the executor):
-# auto = ask on a terminal, accept in a non-interactive run; ask | yes | no.
-confirm: auto
+# lfd 0.1's place of the green light; use the top-level confirm=auto|ask|yes|no (null: that one decides)
+confirm: null
 adapt: true               # follow the perceived objects (false: plain replay)
 pin_action_points: true   # with adapt: put the grasp/release points at the demonstrated gripper offsets
 hold_fraction: 0.3        # share of a segment rigidly attached to its action point's object

@@ -1,15 +1,13 @@
 # The learned task played on the simulated dual-arm cell (pybullet): preview in its
 # own DIRECT client (frames for the animation), execution in a second client.
 name: pybullet
-# The human's green light, read by the online flow (not by the executor):
-# auto = ask on a terminal, accept in a non-interactive run (so `python -m lfd`
-# completes in CI); ask = insist on a terminal; yes | no = decided in advance.
-confirm: auto
+# lfd 0.1's place of the green light; use the top-level confirm=auto|ask|yes|no (null: that one decides)
+confirm: null
 adapt: true               # follow the perceived objects (false: plain replay, the paper)
 pin_action_points: true   # with adapt: put grasp/release points at the demonstrated gripper offsets
 hold_fraction: 0.3        # share of a segment rigidly attached to its action point's object
 size_tolerance_m: 0.01    # which perceived box is which task object (by size)
-robot: ur10               # ur10 | ur5 | kuka_iiwa (must match the teaching cell)
+robot: ${cell.robot}      # the teaching cell's arm model (cell.robot)
 gui: false                # true shows the execution in the pybullet GUI (needs a display)
 render: true              # preview frames for the animation
 fps: 5.0                  # frames and tracks per simulated second
@@ -19,4 +17,4 @@ physics_substeps: 2       # physics steps per 125 Hz controller tick
 dwell_s: 0.4              # wait at each action point before switching the vacuum
 settle_s: 0.5             # simulated seconds after the last arm, before the checks
 clearance_m: 0.05         # an arm has retreated when this far from every box
-table_height: 0.75
+table_height: ${cell.table_height}

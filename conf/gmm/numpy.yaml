@@ -1,4 +1,4 @@
-# gmm=numpy: lfd's own EM in numpy (full covariances, time-sliced initialisation)
+# gmm=numpy: lfd's own EM in numpy (full covariances; initial mixture from slices of equal progress, see init)
 name: numpy
 # K, or "bic" to choose K in n_components_range by the Bayesian information criterion
 n_components: 20

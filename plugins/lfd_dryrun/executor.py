@@ -9,7 +9,7 @@ outcome kinematically, assuming a rigid grasp:
 - ``<object>_<relation>_<place object>`` (e.g. ``A_on_C``, ``B_next_to_C``):
   the object, carried rigidly from the grasp to the release point and then
   dropped straight down onto the table or the box beneath it, stands in
-  the demonstrated relation to the place object (:func:`lfd.adapt.relation`)
+  the demonstrated relation to the place object (:func:`lfd.geometry.relation`)
   and within ``place_tolerance_m`` of its demonstrated placement; it needs a
   successful grasp;
 - ``<arm>_retreated``: the arm's last pose keeps ``clearance_m`` from every object;
@@ -28,11 +28,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from lfd import adapt as ad
-from lfd.matching import assign
+from lfd import geometry as geo
+from lfd.online.placements import placements
+from lfd.online.reproduction import reproduce
+from lfd.online.matching import assign
 from lfd.params import Interval
 from lfd.stages import Executor
-from lfd.types import ExecutionReport, ObjectObservation, Task
+from lfd.types import ExecutionReport, ObjectObservation, Reproduction, Task
 
 
 class DryRunExecutor(Executor):
@@ -78,7 +80,7 @@ class DryRunExecutor(Executor):
     def _predict(self, task: Task, scene: Sequence[ObjectObservation]) -> ExecutionReport:
         self.validate_params()
         assignment = assign(task, scene, self.size_tolerance_m)
-        rep = ad.reproduce(task, assignment, adapt=self.adapt, hold_fraction=self.hold_fraction,
+        rep = reproduce(task, assignment, adapt=self.adapt, hold_fraction=self.hold_fraction,
                            pin=self.pin_action_points)
         checks: dict[str, bool] = {}
         details: dict[str, float | str | bool | dict] = {
@@ -87,18 +89,18 @@ class DryRunExecutor(Executor):
         final = {o.name: o for o in scene}  # where every perceived object ends up
         table_z = min(float(o.pose[2] - o.size[2] / 2) for o in scene)  # the boxes stand on the table
         moves = []  # (arm, grasp, release, object name, pose in gripper frame) for the tracks
-        for p in ad.placements(task):
+        for p in placements(task):
             pose = rep.pose[p.arm]
             picked, base = assignment[p.pick], final.get(assignment[p.place].name, assignment[p.place])
-            grasp_gap = float(ad.point_box_distance(pose[p.grasp, :3], picked))
+            grasp_gap = float(geo.point_box_distance(pose[p.grasp, :3], picked))
             grasped = grasp_gap <= self.grasp_tolerance_m
             checks[f"{p.arm}_grasps_{picked.name}"] = grasped
-            held = ad.relative(pose[p.grasp], picked.pose)
-            end = _settle(ObjectObservation(picked.name, ad.compose(pose[p.release], held), picked.size),
+            held = geo.relative(pose[p.grasp], picked.pose)
+            end = _settle(ObjectObservation(picked.name, geo.compose(pose[p.release], held), picked.size),
                           [o for n, o in final.items() if n != picked.name], table_z)
-            place_error = float(np.linalg.norm(ad.relative(ad.flat_pose(base.pose), end.pose)[:3] - p.offset[:3]))
+            place_error = float(np.linalg.norm(geo.relative(geo.flat_pose(base.pose), end.pose)[:3] - p.offset[:3]))
             checks[f"{picked.name}_{p.relation}_{base.name}"] = bool(
-                grasped and ad.relation(end, base) == p.relation and place_error <= self.place_tolerance_m)
+                grasped and geo.relation(end, base) == p.relation and place_error <= self.place_tolerance_m)
             details[f"{p.arm}_grasp_gap_m"] = grasp_gap
             details[f"{picked.name}_place_error_m"] = place_error
             if grasped:
@@ -107,7 +109,7 @@ class DryRunExecutor(Executor):
         for arm in rep.arm_order:
             pose = rep.pose[arm]
             last = pose[-1, :3]
-            gap = min(float(ad.point_box_distance(last, o)) for o in final.values()) if final else np.inf
+            gap = min(float(geo.point_box_distance(last, o)) for o in final.values()) if final else np.inf
             checks[f"{arm}_retreated"] = bool(gap >= self.clearance_m)
             shift = float(np.linalg.norm(pose[:, :3] - task.arms[arm].trajectory.pose[:, :3], axis=1).max())
             checks[f"{arm}_within_workspace"] = shift <= self.max_shift_m
@@ -120,7 +122,7 @@ class DryRunExecutor(Executor):
         return ExecutionReport(success=all(checks.values()), checks=checks, details=details,
                                arm_tracks=arm_tracks, object_tracks=object_tracks, frame_times=times)
 
-    def _tracks(self, rep: ad.Reproduction, scene: Sequence[ObjectObservation], moves: list) -> tuple:
+    def _tracks(self, rep: Reproduction, scene: Sequence[ObjectObservation], moves: list) -> tuple:
         """End-effector and object poses at ``fps`` over the arms' sequential timeline (active windows)."""
         starts, offset = {}, 0.0
         for arm in rep.arm_order:
@@ -137,7 +139,7 @@ class DryRunExecutor(Executor):
         object_tracks = {o.name: np.tile(o.pose, (len(times), 1)) for o in scene}
         for arm, grasp, release, name, held in moves:
             for f in np.flatnonzero(index[arm] >= grasp):
-                object_tracks[name][f] = ad.compose(rep.pose[arm][min(int(index[arm][f]), release)], held)
+                object_tracks[name][f] = geo.compose(rep.pose[arm][min(int(index[arm][f]), release)], held)
         return times, arm_tracks, object_tracks
 
 
@@ -151,7 +153,7 @@ def _settle(obj: ObjectObservation, others: list[ObjectObservation], table_z: fl
     rest = table_z
     for other in others:
         top = float(other.pose[2] + other.size[2] / 2)
-        if top <= bottom + tolerance_m and ad.footprint_gap(obj, other) == 0.0:
+        if top <= bottom + tolerance_m and geo.footprint_gap(obj, other) == 0.0:
             rest = max(rest, top)
     if bottom < rest - tolerance_m:
         return obj

@@ -1,6 +1,6 @@
 """DtaidistanceDTW: the DTW slot on top of dtaidistance's C library.
 
-Conventions checked against :mod:`lfd.dtw_reference` (tests/dtw):
+Conventions checked against :mod:`lfd.maths.dtw` (tests/dtw):
 
 - per-dimension distances: ``dtw.distance_matrix_fast`` on the 1-D columns,
   one call per dimension. ``inner_dist="squared euclidean"`` (its default)
@@ -31,7 +31,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from lfd.dtw_reference import check_block, check_pair
+from lfd.checks import check_block, check_pair
 from lfd.errors import StageUnavailableError
 from lfd.params import Options
 from lfd.stages import DTW

@@ -75,7 +75,7 @@ class FileScene(ScenePerception):
                 "Set scene.path=<file>."
             )
         if path.suffix.lower() == ".mcap":
-            from lfd.recordings import read_recording
+            from lfd.io.recordings import read_recording
 
             objects = read_recording(path).objects
             if not objects:

@@ -19,7 +19,7 @@ from lfd.params import Interval
 from lfd.quaternion import from_axis_angle, make_continuous, multiply, normalize
 from lfd.stages import Source
 from lfd.types import ARMS, ArmStream, ObjectObservation, Recording
-from lfd.validation import check_recordings
+from lfd.checks import check_recordings
 
 GRASP_PHASE = 0.35
 RELEASE_PHASE = 0.70

@@ -32,7 +32,7 @@ import numpy as np
 from lfd.errors import DataError
 from lfd.quaternion import make_continuous
 from lfd.types import ArmStream
-from lfd.validation import QUATERNION_NORM_TOLERANCE
+from lfd.checks import QUATERNION_NORM_TOLERANCE
 
 POSITION = ("x", "y", "z")
 QUATERNION = ("qx", "qy", "qz", "qw")
@@ -165,7 +165,7 @@ def to_streams(table: Table, columns: Sequence[str], *, scale: float, rate_hz: f
     -------
     dict of str to ArmStream
         Quaternions normalised where they are within the validation tolerance of unit
-        norm (far-off ones are left for :func:`lfd.validation.check_recordings` to report)
+        norm (far-off ones are left for :func:`lfd.checks.check_recordings` to report)
         and made sign-continuous.
     """
     _check_columns(table, columns)

@@ -43,11 +43,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from lfd import quaternion as quat
-from lfd.adapt import compose, flat_pose, point_box_distance, relation, relative
+from lfd.geometry import compose, flat_pose, point_box_distance, relation, relative
 from lfd.errors import DataError
 from lfd.params import Interval
 from lfd.stages import Segmenter
-from lfd.types import Action, ArmResult, ArmStream, ObjectObservation, Recording, Segmentation
+from lfd.types import Action, ActionPoint, ArmResult, ArmStream, ObjectObservation, Recording, Segmentation
 
 
 @dataclass(frozen=True)
@@ -94,9 +94,8 @@ class GripperSegmenter(Segmenter):
         -------
         Segmentation
             ``objects`` labelled ``<arm>_pick_<k>`` / ``<arm>_place_<k>``;
-            ``actions`` over both arms; ``events`` (JSON-serialisable):
-            ``labels`` (label -> perceived name), ``arm_order``,
-            ``first_grasp_s``, ``action_points`` and ``recordings`` per arm.
+            ``actions`` over both arms; ``labels`` (label -> perceived name),
+            ``arm_order``, and per arm ``first_grasp_s``, ``action_points`` and ``recordings``.
         """
         self.validate_params()
         per_arm = {arm: self._arm(recordings, arm, result) for arm, result in arms.items()}
@@ -109,14 +108,11 @@ class GripperSegmenter(Segmenter):
             objects.extend(info["objects"])
             actions.extend(info["actions"])
             labels.update(info["labels"])
-        events = {
-            "labels": labels,
-            "arm_order": order,
-            "first_grasp_s": {arm: per_arm[arm]["first_grasp_s"] for arm in order},
-            "action_points": {arm: per_arm[arm]["points"] for arm in order},
-            "recordings": {arm: per_arm[arm]["names"] for arm in order},
-        }
-        return Segmentation(objects=tuple(objects), actions=tuple(actions), events=events)
+        return Segmentation(
+            objects=tuple(objects), actions=tuple(actions), labels=labels, arm_order=tuple(order),
+            first_grasp_s={arm: per_arm[arm]["first_grasp_s"] for arm in order},
+            action_points={arm: tuple(per_arm[arm]["points"]) for arm in order},
+            recordings={arm: tuple(per_arm[arm]["names"]) for arm in order})
 
     # ------------------------------------------------------------------ per arm
     def _arm(self, recordings: Sequence[Recording], arm: str, result: ArmResult) -> dict:
@@ -158,10 +154,10 @@ class GripperSegmenter(Segmenter):
             steps = [("approach", pick, start, on), ("grasp", pick, on, on + 1),
                      ("carry", place, on + 1, off), ("release", place, off, off + 1)]
             actions.extend(Action(kind, arm, obj, a, b) for kind, obj, a, b in steps if b > a)
-            points.append({"grasp": on, "release": off, "pick": pick, "place": place,
-                           "per_recording": {"grasp": [int(p[k - 1][0]) for p in per_rec],
-                                             "release": [int(p[k - 1][1]) for p in per_rec]},
-                           **self._offsets(recs, arm, [found[k - 1] for found in grasps])})
+            points.append(ActionPoint(on, off, pick, place,
+                                      grasp_per_recording=tuple(int(p[k - 1][0]) for p in per_rec),
+                                      release_per_recording=tuple(int(p[k - 1][1]) for p in per_rec),
+                                      **self._offsets(recs, arm, [found[k - 1] for found in grasps])))
             start = off + 1
         if start < m:
             actions.append(Action("retreat", arm, f"{arm}_place_{len(ref_grasps)}", start, m))
@@ -173,7 +169,7 @@ class GripperSegmenter(Segmenter):
     def _offsets(recs: list[Recording], arm: str, grasps: list[_Grasp]) -> dict:
         """How the gripper sat on the objects at one grasp and its release, averaged over the recordings.
 
-        Poses are in the objects' table frames (:func:`lfd.adapt.flat_pose`):
+        Poses are in the objects' table frames (:func:`lfd.geometry.flat_pose`):
         ``grasp_offset`` (gripper at the close, from the picked object),
         ``release_offset`` (gripper at the open, from the place object),
         ``placed_offset`` (the released object, carried rigidly, from the place

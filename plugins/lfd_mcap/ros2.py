@@ -70,13 +70,13 @@ def _hold(times: np.ndarray, at: np.ndarray) -> np.ndarray:
 
 def read_bag(path: Path, contents: Any, source: Any) -> Recording:
     """One recording from the ROS 2 bag ``path`` as configured by ``source`` (an McapSource)."""
-    from lfd import mcapio
+    from lfd.io import mcap
 
     factory = _decoder_factory()
     wanted = _wanted(source)
     _check_topics(path, contents.topics, wanted)
     messages: dict[str, list[tuple[int, Any]]] = {topic: [] for topic, _, _ in wanted}
-    for topic, log_ns, msg in mcapio.iter_decoded(path, [factory], topics=list(messages)):
+    for topic, log_ns, msg in mcap.iter_decoded(path, [factory], topics=list(messages)):
         messages[topic].append((log_ns, msg))
 
     arms = {arm: getattr(source, f"{arm}_pose_topic") for arm in ("left", "right")}

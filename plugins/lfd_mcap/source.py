@@ -1,7 +1,7 @@
 """The ``mcap`` source: lfd recording files and ROS 2 bags, one file or a folder of them.
 
 An ``.mcap`` file holding lfd's ``lfd/recording.json`` attachment is read
-exactly (:mod:`lfd.recordings`). Any other ``.mcap`` file must be a ROS 2 bag
+exactly (:mod:`lfd.io.recordings`). Any other ``.mcap`` file must be a ROS 2 bag
 (profile ``ros2`` or ``ros2msg`` schemas), read as one recording per bag from:
 
 - ``left_pose_topic`` / ``right_pose_topic``: ``geometry_msgs/msg/PoseStamped``, the
@@ -75,7 +75,7 @@ class McapSource(Source):
 
     def files(self) -> list[Path]:
         """The ``.mcap`` files this source reads, in order."""
-        from lfd.recordings import store_order
+        from lfd.io.store import store_order
 
         if not self.path:
             raise DataError(
@@ -98,14 +98,14 @@ class McapSource(Source):
 
     def load(self, *, seed: int = 0, start: int = 0) -> list[Recording]:
         """Read every file (``seed`` and ``start`` are unused: nothing is random or numbered here)."""
-        from lfd import mcapio
-        from lfd.recordings import MANIFEST, decode_recording
-        from lfd.validation import check_recordings
+        from lfd.io import mcap
+        from lfd.io.recordings import decode_recording, is_lfd_recording
+        from lfd.checks import check_recordings
 
         recordings = []
         for path in self.files():
-            contents = mcapio.check_readable(path)
-            if MANIFEST in contents.attachments or not contents.is_ros2:
+            contents = mcap.check_readable(path)
+            if is_lfd_recording(contents) or not contents.is_ros2:
                 recordings.append(decode_recording(path, contents))  # explains what a non-lfd file holds
             else:
                 from lfd_mcap.ros2 import read_bag

@@ -7,7 +7,7 @@ How it is fast (details in the modules):
 - :mod:`lfd_numba._lanes`: the per-dimension distances of a pair in one pass,
   the 7 pose dimensions as the lanes of one 8-wide vector, strips of 4 rows
   to break the dependency chain of the dynamic programme, pairs in parallel
-  (``prange``). Same float64 operations as :mod:`lfd.dtw_reference`, so the
+  (``prange``). Same float64 operations as :mod:`lfd.maths.dtw`, so the
   results are identical.
 - :mod:`lfd_numba._codegen`: the kernels compile with LLVM's SLP vectoriser
   and, on AVX-512 CPUs, 512-bit vectors, however the user runs lfd (``python -m lfd``,

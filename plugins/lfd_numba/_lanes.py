@@ -13,7 +13,7 @@ the CPU works on four cells of a column at once while each waits for its
 left neighbour. One buffer row ``buf`` (m + 1, 8) carries the strip's last row
 to the next strip; everything else stays in registers.
 
-Distances are exact (float64, same operations as :mod:`lfd.dtw_reference`);
+Distances are exact (float64, same operations as :mod:`lfd.maths.dtw`);
 the caller takes the square root for ``cost="squared"``.
 """
 

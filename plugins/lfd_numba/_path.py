@@ -7,7 +7,7 @@ Backtracking from (n-1, m-1) then needs nothing else. Memory is
 float64 cost matrix would take 3.2 GB.
 
 Ties prefer the diagonal, then up (a step in ``a`` only), then left, like
-:func:`lfd.dtw_reference.path`.
+:func:`lfd.maths.dtw.path`.
 """
 
 from __future__ import annotations

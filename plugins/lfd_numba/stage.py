@@ -7,7 +7,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from lfd.dtw_reference import check_block, check_pair
+from lfd.checks import check_block, check_pair
 from lfd.params import Options
 from lfd.stages import DTW
 

@@ -5,7 +5,7 @@ factor of each covariance; responsibilities normalised in log space. The
 initial mixture is sliced along time: ``K`` consecutive segments of the
 trajectory, either of equal progress (``init="motion"``, the default: half
 elapsed time, half distance travelled, so that waiting stretches get fewer
-components; see :func:`lfd.gmm_common.motion_sliced_init`) or of equal duration
+components; see :func:`lfd.maths.gaussian.motion_sliced_init`) or of equal duration
 (``init="time"``, pbdlib's habit); or ``K`` distinct random samples as means
 with the data covariance (``init="random"``).
 """
@@ -16,8 +16,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from lfd.gmm_common import (DEFAULT_REG_COVAR, FitResult, MixtureEstimator, floor_eigenvalues, logsumexp,
-                            motion_sliced_init, time_sliced_init, weighted_log_prob)
+from lfd.learning.mixture import DEFAULT_REG_COVAR, FitResult, MixtureEstimator
+from lfd.maths.gaussian import floor_eigenvalues, logsumexp, motion_sliced_init, time_sliced_init, weighted_log_prob
 from lfd.params import Options
 from lfd.stages import check_is_fitted
 from lfd.types import MixtureModel
@@ -35,7 +35,7 @@ class NumpyGMM(MixtureEstimator):
     reg_covar : float
         Smallest variance in any direction: after each M-step every covariance eigenvalue below it
         is raised to it, which keeps covariances positive definite and EM monotone
-        (see :mod:`lfd.gmm_common`).
+        (see :mod:`lfd.learning.mixture`).
     max_iter : int
         EM iterations at most.
     tol : float
@@ -97,7 +97,7 @@ class NumpyGMM(MixtureEstimator):
         for k in range(means.shape[0]):  # one BLAS product per component (faster than stacked matmul)
             diff = X - means[k]
             covs[k] = (diff * resp[:, k:k + 1]).T @ diff / nk[k]
-        # eigenvalue floor, not "+ reg_covar * I": the floor keeps EM monotone (see lfd.gmm_common)
+        # eigenvalue floor, not "+ reg_covar * I": the floor keeps EM monotone (see lfd.learning.mixture)
         return MixtureModel(nk / n, means, floor_eigenvalues(covs, self.reg_covar))
 
     def _fit_k(self, X: np.ndarray, n_components: int) -> FitResult:

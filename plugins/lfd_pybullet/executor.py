@@ -3,7 +3,7 @@
 The cell (:class:`lfd_pybullet.world.World`) is reset with the boxes where the
 scene perception saw them, stood flat on the table; the reproduction adapts to
 the boxes so placed (perceived x, y, yaw and size; height from the table). It is the
-one of :func:`lfd.adapt.reproduce`: each arm's learned trajectory, adapted to
+one of :func:`lfd.online.reproduction.reproduce`: each arm's learned trajectory, adapted to
 the perceived objects (``adapt=True``; ``False`` is plain replay, the paper's
 behaviour). The arms act one after the other in the task's order, each
 playing the active part of its trajectory at the controller rate (tool-tip
@@ -15,7 +15,7 @@ Success checks (``ExecutionReport.checks``), on the simulated outcome:
 
 - ``<arm>_grasps_<box>``: the arm still held the box when it released it;
 - ``<box>_<relation>_<place box>`` (``A_on_C``, ``B_next_to_C``): the box ended
-  in the demonstrated relation to its place box (:func:`lfd.adapt.relation`);
+  in the demonstrated relation to its place box (:func:`lfd.geometry.relation`);
 - ``<box>_in_place`` for every box no arm picks (C): moved less than 2 cm;
 - ``<arm>_retreated``: holds nothing and keeps ``clearance_m`` from every box;
 - ``nothing_dropped``: no box was lost between a grasp and its release, and
@@ -33,12 +33,14 @@ from typing import Any
 
 import numpy as np
 
-from lfd import adapt as ad
+from lfd import geometry as geo
+from lfd.online.placements import placements
+from lfd.online.reproduction import reproduce
 from lfd import quaternion as quat
-from lfd.matching import assign
+from lfd.online.matching import assign
 from lfd.params import Interval, Options
 from lfd.stages import Executor
-from lfd.types import ExecutionReport, ObjectObservation, Task
+from lfd.types import ExecutionReport, ObjectObservation, Reproduction, Task
 from lfd_pybullet.robots import ROBOTS
 
 IN_PLACE_M = 0.02
@@ -120,7 +122,7 @@ class PybulletExecutor(Executor):
         # not from the camera's noisy z (the cell placed them so). x, y and yaw are the perceived ones.
         placed = world.objects()
         assignment = assign(task, placed, self.size_tolerance_m)
-        rep = ad.reproduce(task, assignment, adapt=self.adapt, hold_fraction=self.hold_fraction,
+        rep = reproduce(task, assignment, adapt=self.adapt, hold_fraction=self.hold_fraction,
                            pin=self.pin_action_points)
         start = world.object_poses()
         rec = _Recorder(world, self, render)
@@ -140,7 +142,7 @@ class PybulletExecutor(Executor):
     def _dt(self, world: Any) -> float:
         return self.physics_substeps * world.timestep
 
-    def _play(self, world: Any, rep: ad.Reproduction, arm: str, rec: _Recorder,
+    def _play(self, world: Any, rep: Reproduction, arm: str, rec: _Recorder,
               held_at_release: dict[int, str | None], lost: list[str]) -> None:
         """Drive ``arm`` along its active window at the controller rate, switching the vacuum on the way."""
         lo, hi = rep.window[arm]
@@ -177,19 +179,19 @@ class PybulletExecutor(Executor):
             world.move_ee(arm, targets[-1], steps=self.physics_substeps)
             rec.tick()
 
-    def _checks(self, world: Any, task: Task, rep: ad.Reproduction, assignment: dict, start: dict,
+    def _checks(self, world: Any, task: Task, rep: Reproduction, assignment: dict, start: dict,
                 held_at_release: dict, lost: list[str]) -> tuple[dict[str, bool], dict[str, Any]]:
         final = {o.name: o for o in world.objects()}
         checks: dict[str, bool] = {}
         details: dict[str, Any] = {}
         picked = set()
-        for p in ad.placements(task):
+        for p in placements(task):
             box, base = assignment[p.pick].name, assignment[p.place].name
             picked.add(box)
             checks[f"{p.arm}_grasps_{box}"] = held_at_release.get(p.release) == box
-            rel = ad.relation(final[box], final[base])
+            rel = geo.relation(final[box], final[base])
             checks[f"{box}_{p.relation}_{base}"] = rel == p.relation
-            err = ad.relative(ad.flat_pose(final[base].pose), final[box].pose)[:3] - p.offset[:3]
+            err = geo.relative(geo.flat_pose(final[base].pose), final[box].pose)[:3] - p.offset[:3]
             details[f"{box}_relation"] = rel
             details[f"{box}_place_error_m"] = float(np.linalg.norm(err))
         for name in final:
@@ -199,7 +201,7 @@ class PybulletExecutor(Executor):
                 details[f"{name}_shift_m"] = shift
         for arm in rep.arm_order:
             tip = world.ee_pose(arm)[:3]
-            gap = min(float(ad.point_box_distance(tip, o)) for o in final.values())
+            gap = min(float(geo.point_box_distance(tip, o)) for o in final.values())
             checks[f"{arm}_retreated"] = world.held(arm) is None and gap >= self.clearance_m
             details[f"{arm}_clearance_m"] = gap
         z = np.array([0.0, 0.0, 1.0])

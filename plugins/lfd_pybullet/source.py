@@ -21,7 +21,7 @@ from lfd.params import Interval, Options
 from lfd.quaternion import make_continuous, to_hemisphere
 from lfd.stages import Source
 from lfd.types import ARMS, ArmStream, Recording
-from lfd.validation import check_recordings
+from lfd.checks import check_recordings
 from lfd_pybullet.layout import DEFAULT_TABLE_HEIGHT, goal_poses, layout_from_params, perceive
 from lfd_pybullet.robots import ROBOTS
 

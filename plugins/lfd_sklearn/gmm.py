@@ -10,7 +10,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from lfd.gmm_common import DEFAULT_REG_COVAR, FitResult, MixtureEstimator, time_sliced_init
+from lfd.learning.mixture import DEFAULT_REG_COVAR, FitResult, MixtureEstimator
+from lfd.maths.gaussian import time_sliced_init
 from lfd.params import Interval, Options
 from lfd.types import MixtureModel
 
@@ -28,7 +29,7 @@ class SklearnGMM(MixtureEstimator):
         ``[min, max]`` (inclusive) for ``"bic"``.
     reg_covar : float
         Added to the diagonal of every covariance after each M-step (scikit-learn's rule,
-        see :mod:`lfd.gmm_common`).
+        see :mod:`lfd.learning.mixture`).
     max_iter : int
         EM iterations at most, per initialisation.
     tol : float

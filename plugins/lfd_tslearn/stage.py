@@ -1,6 +1,6 @@
 """TslearnDTW: the DTW slot on top of ``tslearn.metrics``.
 
-Conventions checked against :mod:`lfd.dtw_reference` (tests/dtw):
+Conventions checked against :mod:`lfd.maths.dtw` (tests/dtw):
 
 - per-dimension distances, ``cost="squared"``: ``cdist_dtw`` on the 1-D columns
   (variable lengths via ``to_time_series_dataset``'s NaN padding), which returns
@@ -20,7 +20,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from lfd.dtw_reference import check_block, check_pair
+from lfd.checks import check_block, check_pair
 from lfd.errors import StageUnavailableError
 from lfd.params import Options
 from lfd.stages import DTW

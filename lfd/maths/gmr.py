@@ -24,7 +24,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from lfd.errors import DataError
-from lfd.gmm_common import log_gaussian, logsumexp
+from lfd.maths.gaussian import log_gaussian, logsumexp
 from lfd.types import POSE_DIMS, LearnedTrajectory, MixtureModel
 
 QUATERNION_NORM_FLOOR = 1e-6

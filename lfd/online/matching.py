@@ -3,7 +3,7 @@
 A task remembers its objects as perceived during the demonstrations. Several
 labels may name one perceived object (C is ``left_place_1`` and
 ``right_place_1``); matching works on the *distinct* objects
-(:func:`distinct_objects`).
+(:func:`lfd.geometry.distinct_objects`).
 
 For one candidate task, every distinct object is paired with one scene object
 by an optimal assignment (``scipy.optimize.linear_sum_assignment``) on the cost
@@ -29,110 +29,23 @@ scene wins over one that explains part of it).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from lfd.errors import NoMatchError
-from lfd.types import ObjectObservation, Task
+from lfd.geometry import distinct_objects
+from lfd.types import Candidate, CandidateScore, MatchResult, ObjectObservation, StoredObject, Task
+
+if TYPE_CHECKING:
+    from lfd.io.library import TaskLibrary
+
+__all__ = ["SIZE_TOLERANCE_M", "POSITION_TOLERANCE_M", "size_difference", "score_candidates", "best_match",
+           "match", "assign"]
 
 SIZE_TOLERANCE_M = 0.01
 POSITION_TOLERANCE_M = 0.10
-#: Labels without a perceived name count as one object when their sizes agree within this (m)...
-SAME_SIZE_M = 1e-3
-#: ...and their centres are closer than this share of the smallest side (two distinct boxes cannot be).
-SAME_PLACE_SHARE = 0.5
 _INFEASIBLE = 1e3  # added to a pair's cost so that the assignment prefers fitting pairs
-
-
-@dataclass(frozen=True)
-class StoredObject:
-    """One distinct object of a task: its labels, perceived name, centre (3,) and size (3,)."""
-
-    labels: tuple[str, ...]
-    perceived: str
-    position: np.ndarray
-    size: np.ndarray
-
-
-@dataclass(frozen=True)
-class Candidate:
-    """A task as matching sees it: name, version and distinct objects."""
-
-    name: str
-    version: int
-    objects: tuple[StoredObject, ...]
-
-
-@dataclass(frozen=True)
-class CandidateScore:
-    """How one candidate compares with the scene.
-
-    ``assignment`` maps each label to a scene object's name; ``differences``
-    lists, per distinct object, what differed (empty when it matches).
-    """
-
-    name: str
-    version: int
-    matched: bool
-    score: float
-    cost: float
-    assignment: dict[str, str]
-    differences: tuple[str, ...] = ()
-
-
-@dataclass(frozen=True)
-class MatchResult:
-    """The best matching task and how well it matches.
-
-    Attributes
-    ----------
-    task : str
-        The task's name (``library.get(result.task, result.version)``).
-    version : int
-    score : float in [0, 1]
-    assignment : dict of str to str
-        Task label -> scene object name.
-    candidates : tuple of CandidateScore
-        Every candidate scored, best first.
-    loaded : Task or None
-        The stored task, filled by :meth:`lfd.library.TaskLibrary.match`.
-    """
-
-    task: str
-    version: int
-    score: float
-    assignment: dict[str, str]
-    candidates: tuple[CandidateScore, ...]
-    loaded: Task | None = field(default=None, compare=False)
-
-
-def distinct_objects(task: Task) -> tuple[StoredObject, ...]:
-    """The task's distinct perceived objects.
-
-    Labels are grouped by ``task.provenance["labels"]`` (label -> perceived
-    name, written by the segmenter). A label missing from it joins an object
-    of the same size (within ``SAME_SIZE_M``) whose centre is closer than
-    ``SAME_PLACE_SHARE`` times the smallest side: two distinct boxes cannot
-    be that close, while the same box seen in two recordings can.
-    """
-    names = dict(task.provenance.get("labels", {}) or {})
-    groups: list[tuple[str, list[ObjectObservation]]] = []
-    for obj in task.objects:
-        key = names.get(obj.name)
-        for gkey, members in groups:
-            first = members[0]
-            same_name = key is not None and gkey == key
-            same_box = key is None and names.get(first.name) is None and \
-                np.abs(first.size - obj.size).max() <= SAME_SIZE_M and \
-                np.linalg.norm(first.pose[:3] - obj.pose[:3]) < SAME_PLACE_SHARE * obj.size.min()
-            if same_name or same_box:
-                members.append(obj)
-                break
-        else:
-            groups.append((key if key is not None else obj.name, [obj]))
-    return tuple(StoredObject(tuple(o.name for o in members), gkey, members[0].pose[:3].copy(),
-                              members[0].size.copy()) for gkey, members in groups)
 
 
 def size_difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -263,6 +176,18 @@ def best_match(candidates: Sequence[Candidate], scene: Sequence[ObjectObservatio
     return MatchResult(best.name, best.version, best.score, best.assignment, tuple(scores))
 
 
+def match(library: TaskLibrary, scene: Sequence[ObjectObservation], size_tolerance_m: float = SIZE_TOLERANCE_M,
+          position_tolerance_m: float = POSITION_TOLERANCE_M) -> MatchResult:
+    """The stored task of ``library`` whose objects match ``scene``, with its Task loaded (``loaded``).
+
+    Raises :class:`lfd.errors.NoMatchError` naming the nearest candidates when none matches.
+    """
+    from dataclasses import replace
+
+    result = best_match(library.candidates(), scene, size_tolerance_m, position_tolerance_m)
+    return replace(result, loaded=library.get(result.task, result.version))
+
+
 def assign(task: Task, scene: Sequence[ObjectObservation], size_tolerance_m: float = SIZE_TOLERANCE_M,
            position_tolerance_m: float = np.inf) -> dict[str, ObjectObservation]:
     """The perceived object behind every label of ``task`` (for the executors).
@@ -271,7 +196,7 @@ def assign(task: Task, scene: Sequence[ObjectObservation], size_tolerance_m: flo
     an executor follows objects wherever they stand. Raises
     :class:`NoMatchError` when an object has no partner of its size.
     """
-    cand = Candidate(task.name, task.version, distinct_objects(task))
+    cand = Candidate(task.name, task.version, distinct_objects(task.objects, task.labels))
     scale = position_tolerance_m if np.isfinite(position_tolerance_m) else POSITION_TOLERANCE_M
     result = best_match([cand], scene, size_tolerance_m, position_tolerance_m, position_scale_m=scale)
     by_name = {o.name: o for o in scene}

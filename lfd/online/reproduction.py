@@ -34,130 +34,31 @@ Everything here is numpy maths on :mod:`lfd.types`; no simulator.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from lfd import quaternion as quat
-from lfd.types import Action, ObjectObservation, Task
+from lfd.geometry import PlanarMotion, box_yaw_delta, compose, smoothstep, yaw
+from lfd.types import Action, ActionPoint, ObjectObservation, Reproduction, Task
 
-#: A box counts as square in xy (quarter-turn symmetric) below this side difference (m).
-SQUARE_TOLERANCE_M = 1e-3
+__all__ = ["ROTATION_RADIUS_M", "PIN_RADIUS_M", "arm_actions", "action_points", "pinned_pose", "Keyframe",
+           "keyframes", "adapt_trajectory", "gripper_command", "active_window", "reproduce"]
+
 #: An object's rotation turns the trajectory within this distance (m), fading out at twice it.
 ROTATION_RADIUS_M = 0.15
 #: The correction that pins an action point fades out over this horizontal distance (m).
 PIN_RADIUS_M = 0.05
-
-
-# --------------------------------------------------------------------------- geometry
-def yaw(q: np.ndarray) -> np.ndarray:
-    """Rotation about world z of scalar-last quaternions (..., 4), radians."""
-    x, y, z, w = np.moveaxis(np.asarray(q, float), -1, 0)
-    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-
-
-def point_box_distance(points: np.ndarray, box: ObjectObservation) -> np.ndarray:
-    """Euclidean distance from points (..., 3) to an oriented box's surface; 0 inside."""
-    local = quat.rotate(quat.conjugate(box.pose[3:]), np.asarray(points, float) - box.pose[:3])
-    outside = np.maximum(np.abs(local) - 0.5 * box.size, 0.0)
-    return np.linalg.norm(outside, axis=-1)
-
-
-def compose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Pose ``a * b`` (7,) of pose ``b`` given in the frame of pose ``a``."""
-    return np.concatenate([a[:3] + quat.rotate(a[3:], b[:3]), quat.normalize(quat.multiply(a[3:], b[3:]))])
-
-
-def relative(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Pose (7,) of ``b`` in the frame of ``a``: ``a^-1 * b``."""
-    inv = quat.conjugate(a[3:])
-    return np.concatenate([quat.rotate(inv, b[:3] - a[:3]), quat.normalize(quat.multiply(inv, b[3:]))])
-
-
-def flat_pose(pose: np.ndarray) -> np.ndarray:
-    """The pose (7,) with its orientation reduced to the rotation about world z (a box's table frame)."""
-    return np.concatenate([pose[:3], quat.from_axis_angle(np.array([0.0, 0.0, 1.0]), float(yaw(pose[3:])))])
-
-
-def box_yaw_delta(demo: ObjectObservation, seen: ObjectObservation) -> float:
-    """Smallest rotation about z (rad) taking the demonstrated box onto the perceived one."""
-    period = np.pi / 2 if abs(demo.size[0] - demo.size[1]) < SQUARE_TOLERANCE_M else np.pi
-    delta = float(yaw(seen.pose[3:]) - yaw(demo.pose[3:]))
-    return (delta + period / 2) % period - period / 2
-
-
-@dataclass(frozen=True)
-class PlanarMotion:
-    """Rotate by ``angle`` (rad) about the vertical through ``pivot`` (3,), then move ``pivot`` to ``target`` (3,)."""
-
-    pivot: np.ndarray
-    target: np.ndarray
-    angle: float
-
-    @classmethod
-    def identity(cls) -> PlanarMotion:
-        return cls(np.zeros(3), np.zeros(3), 0.0)
-
-    @classmethod
-    def between(cls, demo: ObjectObservation, seen: ObjectObservation) -> PlanarMotion:
-        """The motion of an object from its demonstrated to its perceived pose."""
-        return cls(demo.pose[:3].copy(), seen.pose[:3].copy(), box_yaw_delta(demo, seen))
-
-    def apply(self, positions: np.ndarray, turn: np.ndarray | float = 1.0) -> np.ndarray:
-        """Moved positions (..., 3); ``turn`` (...,) scales the rotation per point (1 = rigid)."""
-        rot = quat.from_axis_angle(np.array([0.0, 0.0, 1.0]), self.angle * np.asarray(turn, float))
-        return self.target + quat.rotate(rot, np.asarray(positions, float) - self.pivot)
-
-    def turn_share(self, positions: np.ndarray, radius_m: float) -> np.ndarray:
-        """How much of the rotation a point (..., 3) follows: 1 within ``radius_m`` of the pivot, 0 beyond twice that."""
-        d = np.linalg.norm(np.asarray(positions, float) - self.pivot, axis=-1)
-        return smoothstep((2.0 * radius_m - d) / radius_m)
-
-
-def relation(obj: ObjectObservation, base: ObjectObservation, height_tolerance_m: float = 0.015,
-             gap_m: float = 0.05) -> str:
-    """How an upright box ``obj`` stands relative to the upright box ``base``.
-
-    Returns ``"on"`` when ``obj``'s bottom is within ``height_tolerance_m`` of
-    ``base``'s top and its centre is over ``base``'s footprint; ``"next_to"`` when
-    both bottoms are level (same tolerance) and the footprints are at most
-    ``gap_m`` apart; ``"apart"`` otherwise.
-    """
-    bottom, top = obj.pose[2] - obj.size[2] / 2, base.pose[2] + base.size[2] / 2
-    base_bottom = base.pose[2] - base.size[2] / 2
-    centre = quat.rotate(quat.conjugate(base.pose[3:]), obj.pose[:3] - base.pose[:3])
-    if abs(bottom - top) <= height_tolerance_m and np.all(np.abs(centre[:2]) <= base.size[:2] / 2):
-        return "on"
-    if abs(bottom - base_bottom) <= height_tolerance_m and footprint_gap(obj, base) <= gap_m:
-        return "next_to"
-    return "apart"
-
-
-def footprint_gap(obj: ObjectObservation, base: ObjectObservation) -> float:
-    """Approximate horizontal gap (m) between two upright boxes' footprints (0 when they touch)."""
-    # Sample obj's footprint outline (corners, edge midpoints) at base's mid-height: only xy counts.
-    u = np.array([[sx, sy, 0.0] for sx in (-0.5, 0.0, 0.5) for sy in (-0.5, 0.0, 0.5)]) * obj.size
-    points = obj.pose[:3] + quat.rotate(obj.pose[3:], u)
-    points[:, 2] = base.pose[2]
-    return float(point_box_distance(points, base).min())
-
-
-# --------------------------------------------------------------------------- adaptation
-def smoothstep(s: np.ndarray) -> np.ndarray:
-    """``3 s^2 - 2 s^3`` on [0, 1], clipped outside; zero slope at both ends."""
-    s = np.clip(s, 0.0, 1.0)
-    return s * s * (3.0 - 2.0 * s)
-
 
 def arm_actions(task: Task, arm: str, kind: str) -> list[Action]:
     """The ``kind`` actions of ``arm`` in task order."""
     return [a for a in task.actions if a.arm == arm and a.kind == kind]
 
 
-def action_points(task: Task, arm: str) -> list[dict]:
-    """The segmenter's record of the arm's grasp-release pairs (``provenance["action_points"]``), or []."""
-    points = (task.provenance.get("action_points") or {}).get(arm) or []
+def action_points(task: Task, arm: str) -> list[ActionPoint]:
+    """The segmenter's record of the arm's grasp-release pairs (``task.action_points``), or [] if they disagree."""
+    points = task.action_points.get(arm, ())
     return list(points) if len(points) == len(arm_actions(task, arm, "grasp")) else []
 
 
@@ -201,9 +102,9 @@ def keyframes(task: Task, arm: str, assignment: Mapping[str, ObjectObservation] 
     # The start and end keyframes bound the learned trajectory's active part: the waiting at home stays put.
     start, stop = active_window(task.arms[arm].trajectory.pose)
     demo = {o.name: o for o in task.objects}
-    offsets = {}
+    offsets: dict[int, np.ndarray | None] = {}
     for rec, g, r in zip(action_points(task, arm), arm_actions(task, arm, "grasp"), arm_actions(task, arm, "release")):
-        offsets[g.start], offsets[r.start] = rec.get("grasp_offset"), rec.get("release_offset")
+        offsets[g.start], offsets[r.start] = rec.grasp_offset, rec.release_offset
     keys = [Keyframe(start, PlanarMotion.identity(), False)]
     points = sorted(arm_actions(task, arm, "grasp") + arm_actions(task, arm, "release"), key=lambda a: a.start)
     carried = None  # the box the arm holds when it releases
@@ -245,7 +146,7 @@ def adapt_trajectory(task: Task, arm: str, assignment: Mapping[str, ObjectObserv
     task : Task
     arm : str
     assignment : mapping of label to ObjectObservation, or None
-        The perceived object behind each task label (:func:`lfd.matching.assign`).
+        The perceived object behind each task label (:func:`lfd.online.matching.assign`).
         None: plain replay of the learned trajectory.
     hold_fraction : float in [0, 0.5]
         Share of each segment, next to an action point, that stays rigidly attached to it.
@@ -301,34 +202,6 @@ def gripper_command(task: Task, arm: str) -> np.ndarray:
     return closed
 
 
-@dataclass(frozen=True)
-class Reproduction:
-    """What an executor plays: per arm, poses and gripper commands on the learned time base.
-
-    Attributes
-    ----------
-    t : dict of str to ndarray, shape (m,)
-    pose : dict of str to ndarray, shape (m, 7)
-    gripper : dict of str to ndarray of bool, shape (m,)
-    arm_order : tuple of str
-        The arms in the order they act (from the task's action sequence).
-    assignment : dict of str to ObjectObservation
-        The perceived object behind each task label.
-    adapted : bool
-    window : dict of str to (int, int)
-        The arm's active samples ``[start, stop)`` (:func:`active_window`): the arms
-        act one after the other, so the waiting at home is not played.
-    """
-
-    t: dict[str, np.ndarray]
-    pose: dict[str, np.ndarray]
-    gripper: dict[str, np.ndarray]
-    arm_order: tuple[str, ...]
-    assignment: dict[str, ObjectObservation]
-    adapted: bool
-    window: dict[str, tuple[int, int]]
-
-
 def active_window(pose: np.ndarray, still_m: float = 0.005, margin: int = 2) -> tuple[int, int]:
     """Samples ``[start, stop)`` of a trajectory (m, 7) between leaving its first and reaching its last position.
 
@@ -360,59 +233,3 @@ def reproduce(task: Task, assignment: Mapping[str, ObjectObservation], adapt: bo
         window={arm: active_window(poses[arm]) for arm in order},
     )
 
-
-# --------------------------------------------------------------------------- outcome
-@dataclass(frozen=True)
-class Placement:
-    """One grasp-release of a task and what it did in the demonstration.
-
-    Attributes
-    ----------
-    arm, pick, place : str
-        The arm and the labels of the picked and the place object.
-    grasp, release : int
-        Indices of the action points on the arm's learned trajectory.
-    relation : str
-        ``"on"``, ``"next_to"`` or ``"apart"`` (:func:`relation`): how the
-        picked object stood relative to the place object once released.
-    offset : ndarray, shape (7,)
-        The released object's pose in the place object's frame.
-    """
-
-    arm: str
-    pick: str
-    place: str
-    grasp: int
-    release: int
-    relation: str
-    offset: np.ndarray
-
-
-def released_pose(pose: np.ndarray, grasp: int, release: int, picked: np.ndarray) -> np.ndarray:
-    """Where a rigidly held object is at ``release``, given the gripper poses (m, 7) and its pose at ``grasp`` (7,)."""
-    return compose(pose[release], relative(pose[grasp], picked))
-
-
-def placements(task: Task, height_tolerance_m: float = 0.015, gap_m: float = 0.05) -> list[Placement]:
-    """The demonstrated placements of ``task``, in action order.
-
-    Relation and offset come from the recordings when the segmenter recorded
-    them (``provenance["action_points"]``: ``relation``, ``placed_offset``);
-    otherwise they are predicted from the learned trajectory and objects.
-    """
-    demo = {o.name: o for o in task.objects}
-    out = []
-    for arm in dict.fromkeys(a.arm for a in task.actions):
-        pose = task.arms[arm].trajectory.pose
-        grasps, releases = arm_actions(task, arm, "grasp"), arm_actions(task, arm, "release")
-        records = action_points(task, arm) or [{}] * len(grasps)
-        for grasp, release, rec in zip(grasps, releases, records):
-            pick, place = demo[grasp.object_id], demo[release.object_id]
-            if "relation" in rec and "placed_offset" in rec:
-                rel, offset = str(rec["relation"]), np.asarray(rec["placed_offset"], float)
-            else:
-                end = released_pose(pose, grasp.start, release.start, pick.pose)
-                rel = relation(ObjectObservation(pick.name, end, pick.size), place, height_tolerance_m, gap_m)
-                offset = relative(flat_pose(place.pose), end)
-            out.append(Placement(arm, pick.name, place.name, grasp.start, release.start, rel, offset))
-    return out

@@ -9,12 +9,12 @@ before anything runs.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, make_dataclass
 from enum import Enum
 from importlib import resources
 from typing import Any, Optional
 
-from lfd.stages import SLOTS
+from lfd.stages import SLOTS, Stage
 
 
 class StageName(str, Enum):
@@ -31,6 +31,22 @@ class LibraryAction(str, Enum):
     list = "list"
     show = "show"
     delete = "delete"
+
+
+class ConfirmMode(str, Enum):
+    """How the green light is given: ``auto`` asks on a terminal and accepts without one; ``ask`` insists."""
+
+    auto = "auto"
+    ask = "ask"
+    yes = "yes"
+    no = "no"
+
+
+@dataclass
+class ConfirmConfig:
+    """``confirm=auto|ask|yes|no`` (a config group: ``conf/confirm/``)."""
+
+    mode: ConfirmMode = ConfirmMode.auto
 
 
 @dataclass
@@ -58,6 +74,8 @@ class LfdConfig:
     n_points: int = 400
     paths: PathsConfig = field(default_factory=PathsConfig)
     library: LibraryConfig = field(default_factory=LibraryConfig)
+    confirm: ConfirmConfig = field(default_factory=ConfirmConfig)
+    cell: Any = None  # the simulated cell (table, boxes, robot), interpolated into source, scene and executor
     source: Any = None
     dtw: Any = None
     compute: Any = None
@@ -95,12 +113,28 @@ def register_configs() -> None:
             if name in shipped:
                 continue
             impl = registry.get(slot, name)
-            node = {"name": name, **{k: v for k, v in impl.cls.default_params().items() if _plain_default(v)}}
-            store.store(group=slot, name=name, node=node, provider=impl.plugin)
+            store.store(group=slot, name=name, node=options_schema(slot, name, impl.cls), provider=impl.plugin)
 
 
-def _plain_default(value: Any) -> bool:
-    return value is None or isinstance(value, (bool, int, float, str, list, dict))
+def options_schema(slot: str, name: str, cls: type[Stage]) -> Any:
+    """A structured config of ``cls``'s constructor defaults, typed from the defaults' types.
+
+    So that ``dtw.step_penalty=abc`` is refused by Hydra at start-up when the
+    default is a float. A default of None (or of another type) is typed Any.
+    """
+    fields: list[tuple[str, Any, Any]] = [("name", str, field(default=name))]
+    for key, value in cls.default_params().items():
+        if isinstance(value, bool):
+            fields.append((key, bool, field(default=value)))
+        elif isinstance(value, (int, float, str)):
+            fields.append((key, type(value), field(default=value)))
+        elif isinstance(value, (list, tuple)):
+            fields.append((key, list[Any], field(default_factory=lambda v=list(value): list(v))))
+        elif isinstance(value, dict):
+            fields.append((key, dict[str, Any], field(default_factory=lambda v=dict(value): dict(v))))
+        elif value is None:
+            fields.append((key, Optional[Any], field(default=None)))
+    return make_dataclass(f"{cls.__name__}Options_{slot}_{name}", fields)
 
 
 def stage_params(node: Any) -> tuple[str, dict[str, Any]]:

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from lfd.adapt import gripper_command
+from lfd.online.reproduction import gripper_command
 from lfd.types import Task
 
 _KIND_COLOURS = {"approach": "#9ecae1", "grasp": "#31a354", "carry": "#fdae6b", "release": "#de2d26",

@@ -1,6 +1,6 @@
 """The run log: one MCAP file of what every stage received and produced, viewable in Foxglove.
 
-:class:`RunLog` is a pluggy observer (``lfd_stage_start`` / ``_end`` / ``_error``).
+:class:`RunLog` is a pluggy observer (``lfd_step_start`` / ``_end`` / ``_error``).
 Register it with the plugin manager for a run, then :meth:`RunLog.close` it (or use
 ``with RunLog(path) as log:``).
 
@@ -28,30 +28,51 @@ Channels (``<i>`` = index in load order, ``<arm>`` = left/right)
 (2-sigma ellipsoids of the position part), ``/<arm>/gmr/{path,ee_pose,covariance}``, ``/<arm>/gmr``,
 ``/segmentation``, ``/segmentation/objects``, ``/library``, ``/scene``, ``/scene/objects``, ``/match``,
 ``/<preview|execute>/{scene,report,tf}``, ``/<preview|execute>/<arm>/{ee_pose,path}``, ``/confirm``,
-and ``/<stage>`` (scalar outputs) for a stage this module does not know.
+``/learn``, ``/figures``. Every step of :data:`lfd.hookspecs.STEPS` has a handler (:data:`HANDLERS`).
 """
 
 from __future__ import annotations
 
 import os
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 
-from lfd import mcapio, quaternion
+from lfd import quaternion
+from lfd.io import foxglove
+from lfd.io.mcap import JsonMcapWriter
 from lfd.errors import LfdError
-from lfd.hookspecs import hookimpl
+from lfd.hookspecs import STEPS, hookimpl
 from lfd.types import POSE_DIMS, ObjectObservation, Recording
 
 GAP_S = 1.0
 VIEW_RATE_HZ = 30.0  # time series in the log are thinned to this rate (the exact data is elsewhere)
 N_STD = 2.0  # ellipsoids and tubes show +-2 standard deviations
 DEFAULT_SIZE = (0.05, 0.05, 0.05)
-_ARM_COLOR = {"left": mcapio.color(0.2, 0.5, 1.0), "right": mcapio.color(1.0, 0.3, 0.3)}
-_OBJECT_COLOR = mcapio.color(0.9, 0.6, 0.1, 0.8)
-_WHITE = mcapio.color(1, 1, 1)
+_ARM_COLOR = {"left": foxglove.color(0.2, 0.5, 1.0), "right": foxglove.color(1.0, 0.3, 0.3)}
+_OBJECT_COLOR = foxglove.color(0.9, 0.6, 0.1, 0.8)
+_WHITE = foxglove.color(1, 1, 1)
+
+
+#: step name -> the RunLog method that logs its outputs (every step of lfd.hookspecs.STEPS has one)
+HANDLERS: dict[str, Callable[[RunLog, str, dict[str, Any]], None]] = {}
+
+
+def handles(*steps: str) -> Callable[[Callable[[RunLog, str, dict[str, Any]], None]],
+                                      Callable[[RunLog, str, dict[str, Any]], None]]:
+    """Register the decorated method as the run log's handler of ``steps``."""
+    unknown = [s for s in steps if s not in STEPS]
+    if unknown:
+        raise KeyError(f"run-log handler for unknown step(s) {unknown}: expected names of lfd.hookspecs.STEPS")
+
+    def register(method: Callable[[RunLog, str, dict[str, Any]], None]) -> Callable[[RunLog, str, dict[str, Any]], None]:
+        for name in steps:
+            HANDLERS[name] = method
+        return method
+
+    return register
 
 
 def _thin(rel_t: np.ndarray) -> np.ndarray:
@@ -72,11 +93,11 @@ def _steps(values: np.ndarray) -> np.ndarray:
 
 
 def _color(arm: str, alpha: float = 1.0) -> dict[str, float]:
-    return {**_ARM_COLOR.get(arm, mcapio.color(0.6, 0.6, 0.6)), "a": alpha}
+    return {**_ARM_COLOR.get(arm, foxglove.color(0.6, 0.6, 0.6)), "a": alpha}
 
 
 def _scalars(values: dict[str, Any]) -> dict[str, Any]:
-    return {k: mcapio.jsonable(v) for k, v in values.items() if v is None or isinstance(v, (str, bool, int, float))}
+    return {k: foxglove.jsonable(v) for k, v in values.items() if v is None or isinstance(v, (str, bool, int, float))}
 
 
 class RunLog:
@@ -85,7 +106,7 @@ class RunLog:
     def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = os.fspath(path)
         self._file = open(self.path, "wb")
-        self._writer = mcapio.JsonMcapWriter(self._file)
+        self._writer = JsonMcapWriter(self._file)
         self._writer.metadata("lfd.run", {"started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "timeline": "cursor"})
         self._cursor = 0.0
         self._started: dict[str, float] = {}
@@ -113,7 +134,7 @@ class RunLog:
         self._cursor += max(0.0, float(duration)) + GAP_S
 
     def _json(self, topic: str, value: Any, dt: float = 0.0) -> None:
-        self._writer.write(topic, "lfd.Json", self._now(dt), mcapio.jsonable(value))
+        self._writer.write(topic, "lfd.Json", self._now(dt), foxglove.jsonable(value))
 
     def _log(self, stage: str, level: str, message: str) -> None:
         if self.closed:
@@ -121,7 +142,7 @@ class RunLog:
                 f"RunLog {self.path!r} is closed: expected an open run log for stage {stage!r}, received hook "
                 "calls after close(). Unregister the run log from the plugin manager before closing it."
             )
-        self._writer.write("/lfd/log", "foxglove.Log", self._now(), mcapio.log_msg(self._now(), level, message,
+        self._writer.write("/lfd/log", "foxglove.Log", self._now(), foxglove.log_msg(self._now(), level, message,
                                                                                     f"lfd.{stage}"))
 
     @staticmethod
@@ -130,30 +151,24 @@ class RunLog:
 
     # --------------------------------------------------------------- hooks
     @hookimpl
-    def lfd_stage_start(self, stage: str, inputs: dict[str, Any]) -> None:
+    def lfd_step_start(self, step: str, inputs: dict[str, Any]) -> None:
         extra = {k: v for k, v in _scalars(inputs).items() if k != "arm"}
-        self._log(stage, "info", f"{self._label(stage, inputs)} started {extra or ''}".rstrip())
-        self._started[stage] = time.perf_counter()
+        self._log(step, "info", f"{self._label(step, inputs)} started {extra or ''}".rstrip())
+        self._started[step] = time.perf_counter()
 
     @hookimpl
-    def lfd_stage_end(self, stage: str, inputs: dict[str, Any], outputs: dict[str, Any]) -> None:
-        handler = getattr(self, f"_on_{stage}", None)
+    def lfd_step_end(self, step: str, inputs: dict[str, Any], outputs: dict[str, Any]) -> None:
         try:
-            if handler is not None:
-                handler(inputs.get("arm", "arm"), outputs)
-            else:
-                self._json(f"/{stage}", {"outputs": _scalars(outputs),
-                                         "other": {k: type(v).__name__ for k, v in outputs.items()
-                                                   if k not in _scalars(outputs)}})
+            HANDLERS[step](self, inputs.get("arm", "arm"), outputs)
         except Exception as exc:  # an observer must never break the run it observes
-            self._log(stage, "warning", f"could not log the outputs of {stage}: {type(exc).__name__}: {exc}")
-        seconds = time.perf_counter() - self._started.pop(stage, time.perf_counter())
-        self._log(stage, "info", f"{self._label(stage, inputs)} finished in {seconds:.3f} s")
+            self._log(step, "warning", f"could not log the outputs of {step}: {type(exc).__name__}: {exc}")
+        seconds = time.perf_counter() - self._started.pop(step, time.perf_counter())
+        self._log(step, "info", f"{self._label(step, inputs)} finished in {seconds:.3f} s")
 
     @hookimpl
-    def lfd_stage_error(self, stage: str, inputs: dict[str, Any], error: BaseException) -> None:
-        self._started.pop(stage, None)
-        self._log(stage, "error", f"{self._label(stage, inputs)} failed: {type(error).__name__}: {error}")
+    def lfd_step_error(self, step: str, inputs: dict[str, Any], error: BaseException) -> None:
+        self._started.pop(step, None)
+        self._log(step, "error", f"{self._label(step, inputs)} failed: {type(error).__name__}: {error}")
 
     # ------------------------------------------------------ time series
     def _series(self, topic: str, t: np.ndarray, pose: np.ndarray) -> float:
@@ -163,17 +178,17 @@ class RunLog:
         the arrays; thinning a 125 Hz stream keeps the log small and fast to write.
         """
         rel = np.asarray(t, float) - float(t[0]) if len(t) else np.zeros(0)
-        self._writer.write(f"{topic}/path", "foxglove.PosesInFrame", self._now(), mcapio.poses_in_frame(self._now(), pose))
+        self._writer.write(f"{topic}/path", "foxglove.PosesInFrame", self._now(), foxglove.poses_in_frame(self._now(), pose))
         keep = _thin(rel)
         for dt, p in zip(rel[keep].tolist(), np.asarray(pose)[keep].tolist()):
             self._writer.write(f"{topic}/ee_pose", "foxglove.PoseInFrame", self._now(dt),
-                               mcapio.pose_in_frame(self._now(dt), p))
+                               foxglove.pose_in_frame(self._now(dt), p))
         return float(rel[-1]) if len(rel) else 0.0
 
     def _cubes(self, topic: str, objects: Sequence[ObjectObservation]) -> None:
-        ents = [mcapio.entity(self._now(), f"object/{o.name}", cubes=[mcapio.shape(o.pose, o.size, _OBJECT_COLOR)],
-                              texts=[mcapio.text(o.pose, o.name, _WHITE)]) for o in objects]
-        self._writer.write(topic, "foxglove.SceneUpdate", self._now(), mcapio.scene_update(ents))
+        ents = [foxglove.entity(self._now(), f"object/{o.name}", cubes=[foxglove.shape(o.pose, o.size, _OBJECT_COLOR)],
+                              texts=[foxglove.text(o.pose, o.name, _WHITE)]) for o in objects]
+        self._writer.write(topic, "foxglove.SceneUpdate", self._now(), foxglove.scene_update(ents))
         self._sizes.update({o.name: o.size for o in objects})
 
     def _recordings(self, prefix: str, recordings: Sequence[Recording]) -> None:
@@ -191,6 +206,7 @@ class RunLog:
             self._advance(longest)
 
     # ------------------------------------------------------------ stages
+    @handles("acquire")
     def _on_acquire(self, arm: str, out: dict[str, Any]) -> None:
         # each new recording is an MCAP file of its own in the store: log where, and what, not every sample again
         self._json("/acquire", {"paths": out.get("paths", []),
@@ -198,13 +214,27 @@ class RunLog:
                                                 "arms": {a: len(st) for a, st in r.arms.items()}}
                                                for r in out["recordings"]]})
 
+    @handles("load")
     def _on_load(self, arm: str, out: dict[str, Any]) -> None:
         self._recordings("/recordings", out["recordings"])
 
+    @handles("learn")
+    def _on_learn(self, arm: str, out: dict[str, Any]) -> None:
+        # each arm's distances, selection, GMM and GMR are logged by their own steps; here the outcome per arm
+        self._json("/learn", {a: {"reference": r.recording_of(r.selection.reference), "n_components":
+                                  r.model.n_components, "rmse_position_m": r.rmse_position_m,
+                                  "rmse_orientation_deg": r.rmse_orientation_deg} for a, r in out["results"].items()})
+
+    @handles("figures")
+    def _on_figures(self, arm: str, out: dict[str, Any]) -> None:
+        self._json("/figures", {"files": out["files"]})
+
+    @handles("distances")
     def _on_distances(self, arm: str, out: dict[str, Any]) -> None:
         d = np.asarray(out["distances"])
         self._json(f"/{arm}/distances", {"dims": POSE_DIMS[: d.shape[2]], "distances": d, "summed": d.sum(axis=2)})
 
+    @handles("select")
     def _on_select(self, arm: str, out: dict[str, Any]) -> None:
         sel, ids = out["selection"], tuple(out.get("recording_ids", ()))
         rec = (lambda i: ids[i]) if ids else (lambda i: i)
@@ -219,6 +249,7 @@ class RunLog:
             duration = max(duration, self._series(f"/{arm}/aligned/{role}", sel.t, demo))
         self._advance(duration)
 
+    @handles("gmm")
     def _on_gmm(self, arm: str, out: dict[str, Any]) -> None:
         model = out["model"]
         self._json(f"/{arm}/gmm", {"priors": model.priors, "means": model.means, "covariances": model.covariances,
@@ -233,44 +264,54 @@ class RunLog:
                 vecs[:, 0] = -vecs[:, 0]
             pose = np.concatenate([model.means[k, first:first + 3], quaternion.from_matrix(vecs)])
             size = 2 * N_STD * np.sqrt(np.clip(vals, 0, None))
-            ents.append(mcapio.entity(self._now(), f"{arm}/gmm/{k}", spheres=[mcapio.shape(pose, size, _color(arm, 0.3))]))
-        self._writer.write(f"/{arm}/gmm/ellipsoids", "foxglove.SceneUpdate", self._now(), mcapio.scene_update(ents))
+            ents.append(foxglove.entity(self._now(), f"{arm}/gmm/{k}", spheres=[foxglove.shape(pose, size, _color(arm, 0.3))]))
+        self._writer.write(f"/{arm}/gmm/ellipsoids", "foxglove.SceneUpdate", self._now(), foxglove.scene_update(ents))
 
+    @handles("gmr")
     def _on_gmr(self, arm: str, out: dict[str, Any]) -> None:
         traj = out["trajectory"]
         self._json(f"/{arm}/gmr", {"t": traj.t, "pose": traj.pose, "covariance": traj.covariance})
         picks = np.unique(np.linspace(0, len(traj.t) - 1, min(40, len(traj.t))).astype(int))
-        tube = [mcapio.shape(traj.pose[i], 2 * N_STD * np.sqrt(np.clip(np.diag(traj.covariance[i])[:3], 0, None)),
+        tube = [foxglove.shape(traj.pose[i], 2 * N_STD * np.sqrt(np.clip(np.diag(traj.covariance[i])[:3], 0, None)),
                              _color(arm, 0.2)) for i in picks]
-        ent = mcapio.entity(self._now(), f"{arm}/gmr", spheres=tube,
-                            lines=[mcapio.line_strip(traj.pose[:, :3], _color(arm))])
-        self._writer.write(f"/{arm}/gmr/covariance", "foxglove.SceneUpdate", self._now(), mcapio.scene_update([ent]))
+        ent = foxglove.entity(self._now(), f"{arm}/gmr", spheres=tube,
+                            lines=[foxglove.line_strip(traj.pose[:, :3], _color(arm))])
+        self._writer.write(f"/{arm}/gmr/covariance", "foxglove.SceneUpdate", self._now(), foxglove.scene_update([ent]))
         self._advance(self._series(f"/{arm}/gmr", traj.t, traj.pose))
 
+    @handles("segment")
     def _on_segment(self, arm: str, out: dict[str, Any]) -> None:
         seg = out["segmentation"]
-        self._json("/segmentation", {"objects": [vars(o) for o in seg.objects],
-                                     "actions": [vars(a) for a in seg.actions], "events": seg.events})
+        self._json("/segmentation", {"objects": [vars(o) for o in seg.objects], "actions": [vars(a) for a in seg.actions],
+                                     "labels": seg.labels, "arm_order": seg.arm_order,
+                                     "action_points": {a: [p.to_json() for p in points]
+                                                       for a, points in seg.action_points.items()}})
         self._cubes("/segmentation/objects", seg.objects)
 
-    def _on_library(self, arm: str, out: dict[str, Any]) -> None:
+    @handles("store")
+    def _on_store(self, arm: str, out: dict[str, Any]) -> None:
         task = out["task"]
         self._json("/library", {"task": task.name, "version": out.get("version", task.version),
                                 "path": out.get("path"), "objects": [o.name for o in task.objects],
-                                "actions": [vars(a) for a in task.actions], "provenance": task.provenance})
+                                "actions": [vars(a) for a in task.actions], "labels": task.labels,
+                                "provenance": task.provenance})
 
-    def _on_scene(self, arm: str, out: dict[str, Any]) -> None:
+    @handles("perceive")
+    def _on_perceive(self, arm: str, out: dict[str, Any]) -> None:
         scene = tuple(out["scene"])
         self._json("/scene", [vars(o) for o in scene])
         self._cubes("/scene/objects", scene)
 
+    @handles("match")
     def _on_match(self, arm: str, out: dict[str, Any]) -> None:
-        self._json("/match", {"task": out.get("task"), "score": out.get("score"),
+        self._json("/match", {"task": out["task"].name, "version": out.get("version"), "score": out.get("score"),
                               "candidates": out.get("candidates", [])})
 
+    @handles("confirm")
     def _on_confirm(self, arm: str, out: dict[str, Any]) -> None:
         self._json("/confirm", {"decision": out.get("decision")})
 
+    @handles("preview")
     def _on_preview(self, arm: str, out: dict[str, Any], stage: str = "preview") -> None:
         rep = out["report"]
         self._json(f"/{stage}/report", {"success": rep.success, "checks": rep.checks, "failed": rep.failed,
@@ -280,18 +321,19 @@ class RunLog:
         ft = np.arange(n) / 30.0 if rep.frame_times is None else np.asarray(rep.frame_times, float)[:n]
         rel = ft - ft[0] if n else ft
         for f in range(n):
-            ents = [mcapio.entity(self._now(rel[f]), f"object/{name}", cubes=[mcapio.shape(
+            ents = [foxglove.entity(self._now(rel[f]), f"object/{name}", cubes=[foxglove.shape(
                 track[f], self._sizes.get(name, DEFAULT_SIZE), _OBJECT_COLOR)]) for name, track in rep.object_tracks.items()]
-            ents += [mcapio.entity(self._now(rel[f]), f"arm/{name}", arrows=[{
-                "pose": mcapio.pose_msg(track[f]), "shaft_length": 0.06, "shaft_diameter": 0.01, "head_length": 0.03,
+            ents += [foxglove.entity(self._now(rel[f]), f"arm/{name}", arrows=[{
+                "pose": foxglove.pose_msg(track[f]), "shaft_length": 0.06, "shaft_diameter": 0.01, "head_length": 0.03,
                 "head_diameter": 0.025, "color": _color(name)}]) for name, track in rep.arm_tracks.items()]
-            self._writer.write(f"/{stage}/scene", "foxglove.SceneUpdate", self._now(rel[f]), mcapio.scene_update(ents))
+            self._writer.write(f"/{stage}/scene", "foxglove.SceneUpdate", self._now(rel[f]), foxglove.scene_update(ents))
         for name, track in rep.arm_tracks.items():
             self._series(f"/{stage}/{name}", ft, np.asarray(track)[:n])
             for f in range(n):  # the end effector as a frame, for Foxglove's transform tree
                 self._writer.write(f"/{stage}/tf", "foxglove.FrameTransform", self._now(rel[f]),
-                                   mcapio.frame_transform(self._now(rel[f]), track[f], f"{name}_ee"))
+                                   foxglove.frame_transform(self._now(rel[f]), track[f], f"{name}_ee"))
         self._advance(float(rel[-1]) if n else 0.0)
 
+    @handles("execute")
     def _on_execute(self, arm: str, out: dict[str, Any]) -> None:
         self._on_preview(arm, out, stage="execute")

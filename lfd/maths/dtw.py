@@ -1,4 +1,4 @@
-"""Plain-numpy reference DTW, and the input checks shared by every DTW backend.
+"""Plain-numpy reference DTW: the executable form of the cost definition in :class:`lfd.stages.DTW`.
 
 This module is the executable form of the cost definition in
 :class:`lfd.stages.DTW`. It is deliberately simple (a Python double loop),
@@ -22,94 +22,10 @@ import numpy as np
 
 from lfd.errors import DataError
 
+__all__ = ["COSTS", "check_cost", "local_cost", "accumulated_cost", "optimal_cost", "distances", "pairwise_block",
+           "path", "is_warping_path", "path_cost"]
+
 COSTS = ("squared", "absolute")
-
-
-# --------------------------------------------------------------------------- input checks
-def check_series(series: Sequence[np.ndarray], name: str = "series") -> list[np.ndarray]:
-    """Check DTW inputs and return them as C-contiguous float64 arrays.
-
-    Parameters
-    ----------
-    series : list of array-like, shape (n_i, D)
-        Same ``D`` for all, ``n_i >= 1``, finite values.
-    name : str
-        How the series are called in error messages (``"rows"``, ``"a"``...).
-
-    Returns
-    -------
-    list of ndarray, shape (n_i, D), float64
-
-    Raises
-    ------
-    DataError
-        Not 2-D, empty, different ``D`` between series, NaN or inf.
-    """
-    if len(series) == 0:
-        raise DataError(f"DTW received no {name}: expected at least one (n, D) array, received an empty "
-                        "list. Pass at least one series.")
-    out = []
-    for k, s in enumerate(series):
-        where = f"DTW {name}[{k}]"
-        try:
-            x = np.ascontiguousarray(s, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise DataError(f"{where} is not numeric: expected a 2-D float array (n_samples, n_dims), "
-                            f"received {type(s).__name__} ({exc}). Convert it with np.asarray(x, float).") from exc
-        if x.ndim != 2:
-            raise DataError(f"{where} is not 2-D: expected shape (n_samples, n_dims), received shape {x.shape}. "
-                            "Reshape it, e.g. x.reshape(-1, 1) for a single dimension.")
-        if x.shape[0] < 1:
-            raise DataError(f"{where} has no samples: expected at least 1 sample, received shape {x.shape}. "
-                            "Remove empty series before computing DTW.")
-        if x.shape[1] != (out[0].shape[1] if out else x.shape[1]):
-            raise DataError(f"{where} has {x.shape[1]} dimensions but {name}[0] has {out[0].shape[1]}: expected "
-                            f"the same number of columns in every series, received shape {x.shape}. "
-                            "Pass the same pose columns for every demonstration.")
-        bad = ~np.isfinite(x)
-        if bad.any():
-            row, col = (int(v) for v in np.argwhere(bad)[0])
-            raise DataError(f"{where} has a non-finite value (NaN or inf) at sample {row}, dimension {col}: "
-                            f"expected finite numbers, received {x[row, col]}. "
-                            "Drop or interpolate the broken samples first.")
-        out.append(x)
-    return out
-
-
-def check_pair(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`check_series` for the two inputs of ``path(a, b)``, which must share ``D``."""
-    (a,) = check_series([a], "a")
-    (b,) = check_series([b], "b")
-    check_same_dims(a.shape[1], b.shape[1], "a", "b")
-    return a, b
-
-
-def check_same_dims(d_first: int, d_second: int, first: str, second: str) -> None:
-    """Raise :class:`DataError` when two groups of series have different ``D``."""
-    if d_first != d_second:
-        raise DataError(f"DTW {first} have {d_first} dimensions but {second} have {d_second}: expected the "
-                        f"same number of columns on both sides, received {d_first} and {d_second}. "
-                        "Pass the same pose columns on both sides.")
-
-
-def check_block(rows: Sequence[np.ndarray],
-                cols: Sequence[np.ndarray]) -> tuple[list[np.ndarray], list[np.ndarray], bool, int]:
-    """Check the inputs of ``DTW.pairwise_block(rows, cols)``.
-
-    Returns
-    -------
-    rows, cols : list of ndarray, shape (n_k, D)
-        C-contiguous float64; ``cols is rows`` when the block is symmetric.
-    symmetric : bool
-        ``cols is rows`` on input: only pairs i < j need computing.
-    n_dims : int
-        ``D``, the same on both sides.
-    """
-    symmetric = cols is rows
-    rows = check_series(rows, "rows")
-    cols = rows if symmetric else check_series(cols, "cols")
-    check_same_dims(rows[0].shape[1], cols[0].shape[1], "rows", "cols")
-    return rows, cols, symmetric, rows[0].shape[1]
 
 
 def check_cost(cost: str) -> None:
@@ -119,7 +35,6 @@ def check_cost(cost: str) -> None:
                         "Use cost='squared' or cost='absolute'.")
 
 
-# --------------------------------------------------------------------------- reference DTW
 def local_cost(a: np.ndarray, b: np.ndarray, cost: str) -> np.ndarray:
     """``sum_d c(a[i, d] - b[j, d])``, shape (n, m), for ``a`` (n, D) and ``b`` (m, D)."""
     check_cost(cost)

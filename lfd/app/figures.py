@@ -127,7 +127,7 @@ def save_learning_figures(run_dir: Path, recordings: Sequence[Recording], result
             save(figure_gmm_gmr(result, dim), f"fig{fig_no}_{arm}_{POSITION_NAMES[dim]}_gmm_gmr.png")
         if task is not None and arm in task.arms:
             try:
-                from lfd.figures_tasks import figure_gripper_mapping
+                from lfd.app.figures_tasks import figure_gripper_mapping
             except ImportError:  # high-level figures not available in this build
                 continue
             save(figure_gripper_mapping(task, arm), f"fig9_{arm}_gripper_mapping.png")

@@ -5,7 +5,6 @@
     with lfd.TaskLibrary("~/.lfd/library.sqlite") as lib:
         version = lib.add(task)                 # relearning a name adds a version
         task = lib.get("stack")                 # latest version; get("stack", 1) for an older one
-        result = lib.match(scene)               # MatchResult(task, version, score, ..., loaded)
 
 Storage, with no pickles anywhere:
 
@@ -40,8 +39,10 @@ from typing import Any, Iterator, NamedTuple
 
 import numpy as np
 
+from lfd._version import __version__
 from lfd.errors import LibraryError
-from lfd.types import Action, ArmModel, LearnedTrajectory, MixtureModel, ObjectObservation, Segmentation, Task
+from lfd.geometry import distinct_objects
+from lfd.types import Action, ArmModel, Candidate, LearnedTrajectory, MixtureModel, ObjectObservation, StoredObject, Task
 
 SCHEMA_VERSION = 1
 BUSY_TIMEOUT_S = 60.0
@@ -154,8 +155,6 @@ class TaskLibrary:
                     cur.execute(statement)
             row = cur.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
             if row is None:
-                from lfd import __version__
-
                 cur.execute("INSERT INTO meta VALUES ('schema_version', ?), ('created_by', ?)",
                             (str(SCHEMA_VERSION), f"lfd {__version__}"))
             elif int(row[0]) > SCHEMA_VERSION:
@@ -193,9 +192,7 @@ class TaskLibrary:
     # ------------------------------------------------------------------ writing
     def add(self, task: Task) -> int:
         """Store ``task`` as the next version of its name; return that version (1, 2, ...)."""
-        from lfd import __version__
-        from lfd.matching import distinct_objects
-
+        
         try:
             provenance = json.dumps(task.provenance, default=_json_default)
         except (TypeError, ValueError) as exc:
@@ -218,7 +215,7 @@ class TaskLibrary:
                             [(tid, i, o.name, _npy(o.pose), _npy(o.size)) for i, o in enumerate(task.objects)])
             cur.executemany("INSERT INTO shapes VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                             [(tid, i, s.perceived, "\n".join(s.labels), *map(float, s.position), *map(float, s.size))
-                             for i, s in enumerate(distinct_objects(task))])
+                             for i, s in enumerate(distinct_objects(task.objects, task.labels))])
             cur.executemany("INSERT INTO arms VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)", [
                 (tid, i, arm, _npy(m.model.priors), _npy(m.model.means), _npy(m.model.covariances),
                  _npy(m.trajectory.t), _npy(m.trajectory.pose), _npy(m.trajectory.covariance))
@@ -290,8 +287,8 @@ class TaskLibrary:
                     actions=tuple(Action(k, a, o, s, e) for k, a, o, s, e in json.loads(actions)),
                     provenance=json.loads(provenance), version=int(stored_version))
 
-    def candidates(self) -> list:
-        """The latest version of every task as :class:`lfd.matching.Candidate` (no trajectory read).
+    def candidates(self) -> list[Candidate]:
+        """The latest version of every task as :class:`lfd.types.Candidate` (no trajectory read).
 
         Kept between calls until this or another connection changes the file
         (SQLite's ``data_version`` and this object's own writes tell).
@@ -301,9 +298,7 @@ class TaskLibrary:
             self._cached = (key, self._read_candidates())
         return list(self._cached[1])
 
-    def _read_candidates(self) -> list:
-        from lfd.matching import Candidate, StoredObject
-
+    def _read_candidates(self) -> list[Candidate]:
         rows = self._conn.execute(
             "SELECT t.name, t.version, s.task_id, s.perceived, s.labels, s.x, s.y, s.z, s.sx, s.sy, s.sz "
             "FROM shapes s JOIN tasks t ON t.id = s.task_id "
@@ -317,75 +312,3 @@ class TaskLibrary:
             grouped.setdefault(tid, (name, version, []))[2].append(
                 StoredObject(tuple(labels.split("\n")), perceived, nums[i, :3], nums[i, 3:]))
         return [Candidate(name, version, tuple(objs)) for name, version, objs in grouped.values()]
-
-    def match(self, scene: Sequence[ObjectObservation], size_tolerance_m: float | None = None,
-              position_tolerance_m: float | None = None):
-        """The stored task whose objects match ``scene`` (see :mod:`lfd.matching`), with its Task loaded.
-
-        Raises :class:`lfd.errors.NoMatchError` naming the nearest candidates when none matches.
-        """
-        from dataclasses import replace
-
-        from lfd import matching
-
-        size_tol = matching.SIZE_TOLERANCE_M if size_tolerance_m is None else size_tolerance_m
-        pos_tol = matching.POSITION_TOLERANCE_M if position_tolerance_m is None else position_tolerance_m
-        result = matching.best_match(self.candidates(), scene, size_tol, pos_tol)
-        return replace(result, loaded=self.get(result.task, result.version))
-
-
-# ---------------------------------------------------------------------- helpers
-def task_from_segmentation(name: str, segmentation: Segmentation, arms: dict[str, Any],
-                           provenance: dict[str, Any] | None = None) -> Task:
-    """Assemble a :class:`Task` from the segmenter's output and the per-arm learning results.
-
-    ``arms`` maps arm names to :class:`lfd.types.ArmResult` (or ArmModel).
-    The segmentation's ``labels`` (label -> perceived name) and action points
-    go into the provenance, with lfd's version, so that matching knows which
-    labels are one object.
-    """
-    from lfd import __version__
-
-    prov = dict(provenance or {})
-    prov.setdefault("lfd_version", __version__)
-    for key in ("labels", "arm_order", "action_points"):
-        if key in segmentation.events:
-            prov.setdefault(key, segmentation.events[key])
-    models = {arm: r if isinstance(r, ArmModel) else ArmModel(r.model, r.trajectory) for arm, r in arms.items()}
-    return Task(name=name, objects=segmentation.objects, arms=models, actions=segmentation.actions, provenance=prov)
-
-
-# ---------------------------------------------------------------------- text for the CLI
-def format_listing(lib: TaskLibrary) -> str:
-    """The library's tasks as a text table (``python -m lfd stage=library library.action=list``)."""
-    rows = lib.list()
-    if not rows:
-        return f"Task library {str(lib.path)!r}: empty. Teach a task with: python -m lfd"
-    head = ("name", "version", "created (UTC)", "objects", "actions", "arms")
-    body = [(r.name, str(r.version), r.created[:19].replace("T", " "), str(r.n_objects), str(r.n_actions),
-             ",".join(r.arms)) for r in rows]
-    widths = [max(len(x) for x in col) for col in zip(head, *body)]
-    lines = ["  ".join(x.ljust(w) for x, w in zip(line, widths)).rstrip() for line in (head, *body)]
-    return f"Task library {str(lib.path)!r}: {len(rows)} task version(s)\n" + "\n".join(lines)
-
-
-def format_task(task: Task) -> str:
-    """A readable description of one task (``library.action=show``)."""
-    labels = task.provenance.get("labels", {}) or {}
-    out = [f"Task {task.name!r} version {task.version}"]
-    for key in ("lfd_version", "recordings", "selected"):
-        if key in task.provenance:
-            out.append(f"  {key}: {task.provenance[key]}")
-    out.append(f"  objects ({len(task.objects)}):")
-    for o in task.objects:
-        seen = f" ({labels[o.name]})" if o.name in labels else ""
-        out.append(f"    {o.name}{seen}: position {np.round(o.pose[:3], 3).tolist()} m, "
-                   f"size {np.round(o.size, 3).tolist()} m")
-    for arm, m in task.arms.items():
-        t = m.trajectory.t
-        out.append(f"  arm {arm}: {m.model.n_components} Gaussians, trajectory of {len(t)} samples over "
-                   f"{float(t[-1] - t[0]):.2f} s")
-    out.append(f"  actions ({len(task.actions)}):")
-    for i, a in enumerate(task.actions, start=1):
-        out.append(f"    {i}. {a.arm} {a.kind} {a.object_id} [{a.start}, {a.stop})")
-    return "\n".join(out)

@@ -1,0 +1,2 @@
+# The human's green light: insist on asking on a terminal.
+mode: ask

@@ -1,0 +1,2 @@
+# The human's green light: ask on a terminal; accept when there is none (a non-interactive run completes).
+mode: auto

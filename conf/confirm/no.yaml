@@ -1,0 +1,2 @@
+# The human's green light: decided in advance: do not execute.
+mode: no

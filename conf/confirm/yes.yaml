@@ -1,0 +1,2 @@
+# The human's green light: decided in advance: execute.
+mode: yes

@@ -1,0 +1,65 @@
+"""The human's green light (paper section 4): ``confirm=auto | ask | yes | no``."""
+
+from __future__ import annotations
+
+import sys
+import warnings
+from collections.abc import Callable
+from typing import Any
+
+from lfd.app.steps import Decided
+from lfd.errors import StageUnavailableError
+from lfd.types import ExecutionReport
+
+__all__ = ["CONFIRM_CHOICES", "confirm_choice", "decide", "confirm"]
+
+CONFIRM_CHOICES = ("auto", "ask", "yes", "no")
+
+
+def confirm_choice(cfg: Any) -> str:
+    """The configured choice: ``confirm.mode``, or lfd 0.1's ``executor.confirm`` when that is set (deprecated)."""
+    old = cfg.executor.get("confirm") if hasattr(cfg.executor, "get") else None
+    if old is not None:
+        warnings.warn(f"executor.confirm={old} is the old name of the top-level confirm option: use confirm={old}.",
+                      DeprecationWarning, stacklevel=2)
+        choice = str(old)
+    else:
+        mode = cfg.confirm.mode
+        choice = str(mode.value if hasattr(mode, "value") else mode)
+    if choice not in CONFIRM_CHOICES:
+        raise StageUnavailableError(
+            f"Unknown executor.confirm={choice!r}: expected one of {list(CONFIRM_CHOICES)}. "
+            "Use confirm=ask to be asked, confirm=yes or confirm=no to decide in advance."
+        )
+    return choice
+
+
+def decide(choice: str, report: ExecutionReport, task: str) -> Decided:
+    return Decided(confirm(choice, report, task))
+
+
+def confirm(choice: str, report: ExecutionReport, task: str, ask: Callable[[str], str] = input,
+            tty: bool | None = None) -> str:
+    """The human's green light: ``"accepted"`` or ``"rejected"``.
+
+    ``auto`` (the default) asks on a terminal and accepts in a non-interactive run,
+    so that ``python -m lfd`` completes in CI; ``ask`` insists on a terminal.
+    """
+    if choice not in CONFIRM_CHOICES:
+        raise StageUnavailableError(
+            f"Unknown confirm={choice!r}: expected one of {list(CONFIRM_CHOICES)}. "
+            "Use confirm=ask to be asked, confirm=yes or confirm=no to decide in advance."
+        )
+    if choice in ("yes", "no"):
+        return "accepted" if choice == "yes" else "rejected"
+    interactive = sys.stdin.isatty() if tty is None else tty
+    if not interactive:
+        if choice == "ask":
+            raise StageUnavailableError(
+                "confirm=ask needs a terminal to ask for the green light, but standard input is "
+                "not a terminal. Run it in a terminal, or decide in advance with confirm=yes or confirm=no."
+            )
+        return "accepted"
+    outcome = "succeed" if report.success else f"FAIL ({', '.join(report.failed)})"
+    answer = ask(f"The preview predicts that task {task!r} will {outcome}. Execute it? [y/N] ")
+    return "accepted" if answer.strip().lower() in ("y", "yes") else "rejected"

@@ -1,0 +1,304 @@
+"""The whole run of ``python -m lfd``, top-down (paper sections 3-4).
+
+    acquire ─► load ─► learn, per arm: distances ─► select (eq. 1-2, DTW alignment) ─► gmm (EM) ─► gmr (eq. 4)
+            ─► segment ─► store ─► online: perceive ─► match ─► preview ─► confirm ─► execute
+
+``stage=acquire | learn | online | all`` runs a part of it, ``stage=library``
+manages the task library (:mod:`lfd.app.library_command`). Each step is a
+function of its inputs returning a typed record (:mod:`lfd.app.steps`), run
+through :func:`~lfd.app.steps.step`, so that the observers (timing, the MCAP run
+log, progress, third-party plugins) see every input and output.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lfd import checks
+from lfd.app.config import stage_params
+from lfd.app.steps import (Acquired, Decided, Distances, Figures, Fitted, Learned, Loaded, Matched, Perceived, Played,
+                           Reproduced, Segmented, Selected, Stored, step)
+from lfd.app.summary import RunSummary, arm_summary, recordings_summary, task_summary
+from lfd.errors import DataError, StageUnavailableError
+from lfd.learning.poses import prepare_poses, reproduction_error
+from lfd.learning.task import assemble_task, why_no_task
+from lfd.maths.gmr import learned_trajectory
+from lfd.plugins import create
+from lfd.stages import DTW, GMM, Compute, Executor, ScenePerception, Segmenter, Selector, Source
+from lfd.types import ARMS, ArmResult, ExecutionReport, ObjectObservation, Recording, Selection, Task
+
+__all__ = ["Run", "LearningStages", "perform", "acquire", "load", "learn", "learn_arms", "learn_arm", "online"]
+
+RELEARN_HINT = (
+    "To improve the task, record more demonstrations and relearn:\n"
+    "  python -m lfd stage=acquire        # appends new teachers to the recordings store\n"
+    "  python -m lfd stage=learn          # relearns; the library keeps the earlier version"
+)
+
+
+@dataclass
+class Run:
+    """What the steps of one run share: the composed config, the observers' hook, the summary, the paths."""
+
+    cfg: Any
+    run_dir: Path
+    hook: Any
+    summary: RunSummary
+    recordings_path: Path
+    library_path: Path
+
+    def build(self, slot: str) -> Any:
+        """The stage object of ``slot`` as the config describes it (``name`` + parameters)."""
+        name, params = stage_params(self.cfg[slot])
+        params.pop("confirm", None)  # executor.confirm: lfd 0.1's place of the top-level confirm
+        return create(slot, name, **params)
+
+
+@dataclass
+class LearningStages:
+    """The configured stage objects of the low-level learning."""
+
+    dtw: DTW
+    compute: Compute
+    selector: Selector
+    gmm: GMM
+
+
+def perform(run: Run) -> int:
+    """Run the part of the flow that ``stage`` names; return the exit status."""
+    stage = run.summary.stage
+    if stage == "library":
+        from lfd.app.library_command import library_command
+
+        return library_command(run)
+    if stage in ("acquire", "all"):
+        acquire(run)
+        if stage == "acquire":
+            return 0
+    task = learn(run, load(run)) if stage in ("learn", "all") else None
+    if stage == "online" or (stage == "all" and task is not None):
+        return online(run)
+    return 0
+
+
+# --------------------------------------------------------------------------- acquire and load
+def acquire(run: Run) -> list[Recording]:
+    """Record new demonstrations with a live source and append them to the recordings store."""
+    from lfd.io.store import RecordingStore
+
+    source = run.build("source")
+    if not type(source).live:
+        raise StageUnavailableError(
+            f"stage=acquire records new demonstrations, which needs a live source such as source=sim: "
+            f"received source={run.cfg.source.name}, which reads existing recordings. "
+            f"Use stage=learn with this source, or source=sim for stage=acquire."
+        )
+    store = RecordingStore(run.recordings_path)
+    out = step(run.hook, "acquire", record, source=run.cfg.source.name, live=source, store=store,
+               seed=int(run.cfg.seed))
+    run.summary.acquire = {"new_recordings": len(out.recordings), "total_recordings": len(store),
+                           "mistakes": [r.meta.get("mistake") for r in out.recordings]}
+    return out.recordings
+
+
+def record(source: str, live: Source, store: Any, seed: int) -> Acquired:
+    recordings = live.load(seed=seed, start=len(store))
+    return Acquired(recordings, [str(p) for p in store.append(recordings)])
+
+
+def load(run: Run) -> list[Recording]:
+    """The recordings to learn from: the store for a live source, else what the source reads."""
+    source = run.build("source")
+    name = run.cfg.source.name
+    if not type(source).live:
+        return step(run.hook, "load", read_source, source=name, reader=source, seed=int(run.cfg.seed)).recordings
+    from lfd.io.store import RecordingStore
+
+    store = RecordingStore(run.recordings_path)
+    if len(store) == 0:
+        raise DataError(
+            f"No recordings to learn from: the recordings store {run.recordings_path} is empty "
+            f"(expected at least two demonstrations, received 0). Run `python -m lfd stage=acquire` "
+            "first, or learn from files with source=files source.path=<file or folder>."
+        )
+    return step(run.hook, "load", read_store, source=name, store=store).recordings
+
+
+def read_source(source: str, reader: Source, seed: int) -> Loaded:
+    return Loaded(reader.load(seed=seed))
+
+
+def read_store(source: str, store: Any) -> Loaded:
+    return Loaded(store.load())
+
+
+# --------------------------------------------------------------------------- learn
+def learn(run: Run, recordings: list[Recording]) -> Task | None:
+    """Low-level learning per arm, then high-level learning and the library when the data allow."""
+    cfg = run.cfg
+    stages = LearningStages(run.build("dtw"), run.build("compute"), run.build("selector"), run.build("gmm"))
+    results = learn_arms(recordings, stages, int(cfg.n_points), run.hook)
+    run.summary.arms = {arm: arm_summary(result) for arm, result in results.items()}
+    run.summary.recordings = recordings_summary(recordings)
+    task = None
+    why = why_no_task(recordings)
+    if why is None:
+        segmentation = step(run.hook, "segment", segment, recordings=recordings, results=results,
+                            segmenter=run.build("segmenter")).segmentation
+        learned = assemble_task(str(cfg.task), segmentation, results, provenance(cfg, recordings, results))
+        task = step(run.hook, "store", store, task=learned, path=run.library_path).task
+        run.summary.task = task_summary(task)
+    else:
+        run.summary.task = {"stored": False, "why": why}
+    if cfg.figures:
+        run.summary.figures = step(run.hook, "figures", figures, run_dir=run.run_dir, recordings=recordings,
+                                   results=results, task=task).files
+    return task
+
+
+def learn_arms(recordings: Sequence[Recording], stages: LearningStages, n_points: int = 400,
+               hook: Any = None) -> dict[str, ArmResult]:
+    """Low-level learning of every arm present in the recordings (left first), as step ``learn``."""
+    return step(hook, "learn", _learn_arms, recordings=recordings, stages=stages, n_points=n_points,
+                hook=hook).results
+
+
+def _learn_arms(recordings: Sequence[Recording], stages: LearningStages, n_points: int, hook: Any) -> Learned:
+    checks.check_recordings(recordings)
+    present = {arm for r in recordings for arm in r.arms}
+    arms = [a for a in ARMS if a in present] + sorted(present - set(ARMS))
+    return Learned({arm: learn_arm(arm, recordings, stages, n_points, hook) for arm in arms})
+
+
+def learn_arm(arm: str, recordings: Sequence[Recording], stages: LearningStages, n_points: int,
+              hook: Any = None) -> ArmResult:
+    """Low-level learning for one arm: distances, selection and alignment, GMM, GMR."""
+    ids = tuple(i for i, r in enumerate(recordings) if arm in r.arms)
+    streams = checks.streams_for_arm(recordings, arm)
+    poses = prepare_poses([s.pose for s in streams])
+    times = [s.t - s.t[0] for s in streams]
+    progress = None if hook is None else (
+        lambda done, total: hook.lfd_progress(task=f"dtw {arm}", done=done, total=total))
+    distances = step(hook, "distances", pairwise_distances, arm=arm, series=poses, stages=stages,
+                     progress=progress).distances
+    selection = step(hook, "select", select, arm=arm, series=poses, times=times, distances=distances, stages=stages,
+                     recording_ids=ids).selection
+    X = np.concatenate([np.column_stack([selection.t, demo]) for demo in selection.aligned])
+    fitted = step(hook, "gmm", fit_mixture, arm=arm, X=X, gmm=stages.gmm)
+    out = step(hook, "gmr", regress, arm=arm, model=fitted.model, selection=selection, n_points=n_points)
+    return ArmResult(arm, ids, selection, fitted.model, out.trajectory, fitted.log_likelihood,
+                     out.rmse_position_m, out.rmse_orientation_deg)
+
+
+def pairwise_distances(arm: str, series: list[np.ndarray], stages: LearningStages,
+                       progress: Callable[[int, int], None] | None) -> Distances:
+    return Distances(stages.compute.pairwise(stages.dtw, series, progress))
+
+
+def select(arm: str, series: list[np.ndarray], times: list[np.ndarray], distances: np.ndarray,
+           stages: LearningStages, recording_ids: tuple[int, ...]) -> Selected:
+    return Selected(stages.selector.select(series, times, distances, stages.dtw), recording_ids)
+
+
+def fit_mixture(arm: str, X: np.ndarray, gmm: GMM) -> Fitted:
+    gmm.fit(X)
+    return Fitted(gmm.model_, float(gmm.log_likelihood_))
+
+
+def regress(arm: str, model: Any, selection: Selection, n_points: int) -> Reproduced:
+    t_query = np.linspace(selection.t[0], selection.t[-1], n_points)
+    rmse_pos, rmse_deg = reproduction_error(selection, lambda t: learned_trajectory(model, t).pose)
+    return Reproduced(learned_trajectory(model, t_query), rmse_pos, rmse_deg)
+
+
+def segment(recordings: list[Recording], results: dict[str, ArmResult], segmenter: Segmenter) -> Segmented:
+    return Segmented(segmenter.segment(recordings, results))
+
+
+def figures(run_dir: Path, recordings: list[Recording], results: dict[str, ArmResult], task: Task | None) -> Figures:
+    from lfd.app.figures import save_learning_figures
+
+    return Figures(save_learning_figures(run_dir, recordings, results, task))
+
+
+def provenance(cfg: Any, recordings: list[Recording], results: dict[str, ArmResult]) -> dict[str, Any]:
+    """Which recordings the task was learned from and selected, and the composed config (JSON data)."""
+    from omegaconf import OmegaConf
+
+    return {
+        "recordings": [r.name for r in recordings],
+        "selected": {arm: [recordings[res.recording_of(i)].name for i in res.selection.selected]
+                     for arm, res in results.items()},
+        "config": OmegaConf.to_container(cfg, resolve=True, enum_to_str=True),
+    }
+
+
+def store(task: Task, path: Path) -> Stored:
+    from lfd.io.library import TaskLibrary
+
+    with TaskLibrary(path) as lib:
+        version = lib.add(task)
+        stored = lib.get(task.name, version)
+    return Stored(stored, version, str(path))
+
+
+# --------------------------------------------------------------------------- online
+def online(run: Run) -> int:
+    """Perceive, match, preview, ask for the green light, execute (paper section 4); return the exit status."""
+    from lfd.app.confirm import confirm_choice, decide
+
+    choice = confirm_choice(run.cfg)
+    scene = step(run.hook, "perceive", perceive, seed=int(run.cfg.seed), perception=run.build("scene")).scene
+    matched = step(run.hook, "match", match_scene, scene=scene, library_path=run.library_path)
+    task = matched.task
+    summary: dict[str, Any] = {"task": task.name, "version": task.version, "score": matched.score,
+                               "assignment": matched.assignment}
+    run.summary.online = summary
+    executor: Executor = run.build("executor")
+    preview = step(run.hook, "preview", play, task=task, scene=scene, action=executor.preview).report
+    summary["predicted_success"] = bool(preview.success)
+    summary["predicted_checks"] = dict(preview.checks)
+    if preview.frames is not None and len(preview.frames):
+        from lfd.app.animation import save_animation
+
+        summary["animation"] = str(save_animation(run.run_dir / "preview.gif", preview.frames, preview.frame_times))
+    print(f"preview: task {task.name!r} v{task.version} (match score {matched.score:.3f}) is predicted to "
+          + ("succeed" if preview.success else f"fail: {', '.join(preview.failed)}"))
+    decision = step(run.hook, "confirm", decide, choice=choice, report=preview, task=task.name).decision
+    summary["decision"] = decision
+    if decision == "rejected":
+        summary["success"] = False
+        print("The human did not give the green light; nothing was executed.\n" + RELEARN_HINT)
+        return 0
+    report = step(run.hook, "execute", play, task=task, scene=scene, action=executor.execute).report
+    summary.update(success=bool(report.success), checks=dict(report.checks), details=report.details)
+    if not report.success:
+        print(f"execution failed: {', '.join(report.failed)}\n" + RELEARN_HINT)
+    return 0
+
+
+def perceive(seed: int, perception: ScenePerception) -> Perceived:
+    return Perceived(tuple(perception.perceive(seed=seed)))
+
+
+def match_scene(scene: tuple[ObjectObservation, ...], library_path: Path) -> Matched:
+    import dataclasses
+
+    from lfd.io.library import TaskLibrary
+    from lfd.online.matching import match
+
+    with TaskLibrary(library_path) as lib:
+        result = match(lib, scene)
+    assert result.loaded is not None
+    return Matched(result.loaded, result.version, float(result.score), dict(result.assignment),
+                   [dataclasses.asdict(c) for c in result.candidates])
+
+
+def play(task: Task, scene: tuple[ObjectObservation, ...],
+         action: Callable[[Task, Sequence[ObjectObservation]], ExecutionReport]) -> Played:
+    return Played(action(task, scene))

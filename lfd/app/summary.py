@@ -1,0 +1,165 @@
+"""``summary.json``: one :class:`RunSummary` per run, filled by the flow and the timing observer.
+
+Public keys (scripts and checks rely on them; keep them stable):
+``arms.<arm>.{similarity, reference, partner, n_components, log_likelihood,
+rmse_position_m, rmse_orientation_deg}`` and ``online.{task, score, decision,
+success, ...}``. Parts of the flow that did not run leave their key out.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lfd._version import __version__
+from lfd.hookspecs import hookimpl
+from lfd.types import ArmResult, Recording, Task
+
+__all__ = ["RunSummary", "StepTimer", "arm_summary", "recordings_summary", "task_summary", "jsonable"]
+
+
+@dataclass
+class RunSummary:
+    """What a run did, as ``summary.json`` says it.
+
+    Attributes
+    ----------
+    stage : str
+    paths : dict
+        ``recordings``, ``library``, ``run_dir`` (absolute).
+    seconds : dict of str to float
+        Wall time of each step of the flow (per-arm steps under ``arms.<arm>.seconds``).
+    acquire, arms, recordings, task, figures, online, library : optional parts
+        Filled by the steps that ran.
+    error : str, optional
+        The user-facing error that ended the run.
+    exit_status : int
+    """
+
+    stage: str
+    paths: dict[str, str]
+    seconds: dict[str, float] = field(default_factory=dict)
+    acquire: dict[str, Any] | None = None
+    arms: dict[str, dict[str, Any]] | None = None
+    recordings: list[dict[str, Any]] | None = None
+    task: dict[str, Any] | None = None
+    figures: list[str] | None = None
+    online: dict[str, Any] | None = None
+    library: dict[str, Any] | None = None
+    error: str | None = None
+    exit_status: int = 0
+    lfd_version: str = __version__
+    arm_seconds: dict[str, dict[str, float]] = field(default_factory=dict)  # -> arms.<arm>.seconds
+
+    def to_json(self) -> dict[str, Any]:
+        """The ``summary.json`` object: every part that was filled, in a stable order."""
+        order = ("lfd_version", "stage", "seconds", "paths", "acquire", "arms", "recordings", "task", "figures",
+                 "online", "library", "error", "exit_status")
+        out = {key: jsonable(getattr(self, key)) for key in order if getattr(self, key) is not None}
+        for arm, entry in out.get("arms", {}).items():
+            entry["seconds"] = dict(self.arm_seconds.get(arm, {}))
+        return out
+
+    def write(self, path: Path) -> None:
+        path.write_text(json.dumps(self.to_json(), indent=2))
+
+    def report(self) -> str:
+        """The short report printed at the end of a run."""
+        lines = [f"lfd {self.lfd_version}: stage={self.stage} finished (exit status {self.exit_status})"]
+        if self.acquire:
+            lines.append(f"  acquired {self.acquire['new_recordings']} recordings "
+                         f"({self.acquire['total_recordings']} in the store)")
+        for arm, a in (self.arms or {}).items():
+            lines.append(f"  {arm}: reference #{a['reference']}, partner #{a['partner']}, K={a['n_components']}, "
+                         f"RMSE {a['rmse_position_m'] * 1000:.1f} mm / {a['rmse_orientation_deg']:.2f} deg")
+        if self.task and self.task.get("version"):
+            lines.append(f"  task {self.task['name']!r} stored as version {self.task['version']}: "
+                         + "; ".join(self.task["actions"]))
+        elif self.task:
+            lines.append(f"  task not stored: {self.task['why']}")
+        if self.online and "score" in self.online:
+            o = self.online
+            checks = o.get("checks", o.get("predicted_checks", {}))
+            failed = [k for k, v in checks.items() if not v]
+            lines.append(f"  online: matched {o['task']!r} (score {o['score']:.3f}), decision {o.get('decision')}, "
+                         f"success {o.get('success')}" + (f" (failed: {', '.join(failed)})" if failed else ""))
+        p = self.paths
+        lines += [f"  recordings store: {p['recordings']}", f"  task library:     {p['library']}",
+                  f"  run directory:    {p['run_dir']}"]
+        return "\n".join(lines)
+
+
+def arm_summary(result: ArmResult) -> dict[str, Any]:
+    """The ``summary.json`` entry of one arm (its ``seconds`` are added by :class:`StepTimer`)."""
+    sel = result.selection
+    return {
+        "similarity": sel.similarity.tolist(),
+        "reference": int(result.recording_of(sel.reference)),
+        "partner": int(result.recording_of(sel.partners[0])),
+        "selected": [int(result.recording_of(i)) for i in sel.selected],
+        "n_components": int(result.model.n_components),
+        "log_likelihood": float(result.log_likelihood),
+        "rmse_position_m": float(result.rmse_position_m),
+        "rmse_orientation_deg": float(result.rmse_orientation_deg),
+        "n_recordings": len(result.recording_ids),
+    }
+
+
+def recordings_summary(recordings: list[Recording]) -> list[dict[str, Any]]:
+    return [{"name": r.name, "teacher": r.teacher, "mistake": r.meta.get("mistake")} for r in recordings]
+
+
+def task_summary(task: Task) -> dict[str, Any]:
+    return {"name": task.name, "version": task.version,
+            "actions": [f"{a.kind} {a.arm} {a.object_id}" for a in task.actions]}
+
+
+class StepTimer:
+    """An observer that writes each step's wall time into the summary.
+
+    Steps of one arm go to ``arms.<arm>.seconds.<step>``, the others to ``seconds.<step>``.
+    """
+
+    def __init__(self, summary: RunSummary) -> None:
+        self._clock = time.perf_counter
+        self._summary = summary
+        self._started: dict[tuple[str, str | None], float] = {}
+
+    @hookimpl
+    def lfd_step_start(self, step: str, inputs: dict[str, Any]) -> None:
+        self._started[(step, inputs.get("arm"))] = self._clock()
+
+    @hookimpl
+    def lfd_step_end(self, step: str, inputs: dict[str, Any], outputs: dict[str, Any]) -> None:
+        self._record(step, inputs.get("arm"))
+
+    @hookimpl
+    def lfd_step_error(self, step: str, inputs: dict[str, Any], error: BaseException) -> None:
+        self._record(step, inputs.get("arm"))
+
+    def _record(self, step: str, arm: str | None) -> None:
+        seconds = round(self._clock() - self._started.pop((step, arm), self._clock()), 4)
+        if arm is None:
+            self._summary.seconds[step] = seconds
+        else:
+            self._summary.arm_seconds.setdefault(arm, {})[step] = seconds
+
+
+def jsonable(value: Any) -> Any:
+    """Plain JSON data: arrays to lists, numpy scalars to numbers, paths to str."""
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    return value

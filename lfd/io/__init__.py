@@ -1,0 +1,1 @@
+"""Files: MCAP and Foxglove (:mod:`.mcap`, :mod:`.foxglove`), recordings and their store, the SQLite task library."""

@@ -1,0 +1,1 @@
+"""The offline learning phase as functions: pose preparation, the GMM estimator base, task assembly."""
