@@ -11,7 +11,8 @@ Storage, with no pickles anywhere:
 - ``meta``: ``schema_version`` (a file written by a newer lfd is refused with
   a clear :class:`LibraryError`, never misread) and the creating lfd version;
 - ``tasks``: one row per (name, version): creation time, lfd version, counts,
-  actions and provenance as JSON;
+  and as JSON the actions, the provenance, the labels and the action points
+  (schema versions and migrations: :mod:`lfd.io.library_schema`);
 - ``objects``: the labelled objects, poses and sizes as ``.npy`` bytes;
 - ``shapes``: the distinct perceived objects (centre, size) in plain columns,
   so that matching reads one small table and deserialises no trajectory;
@@ -27,46 +28,25 @@ are converted to numbers and lists; tuples come back as lists).
 
 from __future__ import annotations
 
-import io
 import json
 import sqlite3
 import time
-from collections.abc import Sequence
 from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any, Iterator, NamedTuple
+from typing import Iterator, NamedTuple
 
 import numpy as np
 
 from lfd._version import __version__
 from lfd.errors import LibraryError
 from lfd.geometry import distinct_objects
+from lfd.io import library_schema as schema
+from lfd.io.library_schema import SCHEMA_VERSION, array, npy
 from lfd.types import Action, ArmModel, Candidate, LearnedTrajectory, MixtureModel, ObjectObservation, StoredObject, Task
 
-SCHEMA_VERSION = 1
 BUSY_TIMEOUT_S = 60.0
-
-_SCHEMA = """
-CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
-CREATE TABLE IF NOT EXISTS tasks (
-    id INTEGER PRIMARY KEY AUTOINCREMENT, name TEXT NOT NULL, version INTEGER NOT NULL,
-    created TEXT NOT NULL, lfd_version TEXT NOT NULL, n_objects INTEGER NOT NULL,
-    n_actions INTEGER NOT NULL, arms TEXT NOT NULL, actions TEXT NOT NULL, provenance TEXT NOT NULL,
-    UNIQUE (name, version));
-CREATE TABLE IF NOT EXISTS objects (
-    task_id INTEGER NOT NULL, position INTEGER NOT NULL, label TEXT NOT NULL,
-    pose BLOB NOT NULL, size BLOB NOT NULL, PRIMARY KEY (task_id, position));
-CREATE TABLE IF NOT EXISTS shapes (
-    task_id INTEGER NOT NULL, position INTEGER NOT NULL, perceived TEXT NOT NULL, labels TEXT NOT NULL,
-    x REAL NOT NULL, y REAL NOT NULL, z REAL NOT NULL, sx REAL NOT NULL, sy REAL NOT NULL, sz REAL NOT NULL,
-    PRIMARY KEY (task_id, position));
-CREATE TABLE IF NOT EXISTS arms (
-    task_id INTEGER NOT NULL, position INTEGER NOT NULL, arm TEXT NOT NULL,
-    priors BLOB NOT NULL, means BLOB NOT NULL, covariances BLOB NOT NULL,
-    t BLOB NOT NULL, pose BLOB NOT NULL, covariance BLOB NOT NULL, PRIMARY KEY (task_id, arm));
-"""
-_TABLES = ("objects", "shapes", "arms")
+_TASK_COLUMNS = "id, version, actions, provenance, labels, action_points"
 
 
 class TaskSummary(NamedTuple):
@@ -78,26 +58,6 @@ class TaskSummary(NamedTuple):
     n_objects: int
     n_actions: int
     arms: tuple[str, ...]
-
-
-def _npy(arr: np.ndarray) -> bytes:
-    buf = io.BytesIO()
-    np.save(buf, np.ascontiguousarray(arr), allow_pickle=False)
-    return buf.getvalue()
-
-
-def _array(blob: bytes) -> np.ndarray:
-    return np.load(io.BytesIO(blob), allow_pickle=False)
-
-
-def _json_default(value: Any) -> Any:
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, Path):
-        return str(value)
-    raise TypeError(type(value).__name__)
 
 
 class TaskLibrary:
@@ -150,13 +110,17 @@ class TaskLibrary:
                     f"{str(self.path)!r} is an SQLite file but not an lfd task library: expected a 'meta' table, "
                     f"received tables {sorted(tables)}. Point paths.library at another file."
                 )
-            if not tables:  # a new file (executescript would commit the open transaction)
-                for statement in filter(str.strip, _SCHEMA.split(";")):
-                    cur.execute(statement)
+            if not tables:
+                schema.create(cur, f"lfd {__version__}")
+                return
             row = cur.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
             if row is None:
-                cur.execute("INSERT INTO meta VALUES ('schema_version', ?), ('created_by', ?)",
-                            (str(SCHEMA_VERSION), f"lfd {__version__}"))
+                raise LibraryError(
+                    f"{str(self.path)!r} is an SQLite file but not an lfd task library: expected a schema_version in "
+                    "its 'meta' table, received none. Point paths.library at another file."
+                )
+            if int(row[0]) < SCHEMA_VERSION:
+                schema.migrate(cur, int(row[0]))
             elif int(row[0]) > SCHEMA_VERSION:
                 raise LibraryError(
                     f"The task library {str(self.path)!r} was written by a newer lfd: expected schema version "
@@ -194,7 +158,7 @@ class TaskLibrary:
         """Store ``task`` as the next version of its name; return that version (1, 2, ...)."""
         
         try:
-            provenance = json.dumps(task.provenance, default=_json_default)
+            provenance = schema.to_json(task.provenance)
         except (TypeError, ValueError) as exc:
             raise LibraryError(
                 f"Task {task.name!r} cannot be stored: expected a JSON-serialisable provenance, received a "
@@ -207,18 +171,19 @@ class TaskLibrary:
                                     (task.name,)).fetchone()
             version = int(latest) + 1
             cur.execute("INSERT INTO tasks (name, version, created, lfd_version, n_objects, n_actions, arms, "
-                        "actions, provenance) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                        "actions, provenance, labels, action_points) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                         (task.name, version, created, __version__, len(task.objects), len(task.actions),
-                         json.dumps(list(task.arms)), actions, provenance))
+                         json.dumps(list(task.arms)), actions, provenance, json.dumps(task.labels),
+                         schema.action_points_json(task.action_points)))
             tid = cur.lastrowid
             cur.executemany("INSERT INTO objects VALUES (?, ?, ?, ?, ?)",
-                            [(tid, i, o.name, _npy(o.pose), _npy(o.size)) for i, o in enumerate(task.objects)])
+                            [(tid, i, o.name, npy(o.pose), npy(o.size)) for i, o in enumerate(task.objects)])
             cur.executemany("INSERT INTO shapes VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                             [(tid, i, s.perceived, "\n".join(s.labels), *map(float, s.position), *map(float, s.size))
                              for i, s in enumerate(distinct_objects(task.objects, task.labels))])
             cur.executemany("INSERT INTO arms VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)", [
-                (tid, i, arm, _npy(m.model.priors), _npy(m.model.means), _npy(m.model.covariances),
-                 _npy(m.trajectory.t), _npy(m.trajectory.pose), _npy(m.trajectory.covariance))
+                (tid, i, arm, npy(m.model.priors), npy(m.model.means), npy(m.model.covariances),
+                 npy(m.trajectory.t), npy(m.trajectory.pose), npy(m.trajectory.covariance))
                 for i, (arm, m) in enumerate(task.arms.items())])
         return version
 
@@ -231,7 +196,7 @@ class TaskLibrary:
             if not ids:
                 raise LibraryError(self._missing(cur, name, version, "delete"))
             marks = ",".join("?" * len(ids))
-            for table in _TABLES:
+            for table in schema.TABLES:
                 cur.execute(f"DELETE FROM {table} WHERE task_id IN ({marks})", ids)
             cur.execute(f"DELETE FROM tasks WHERE id IN ({marks})", ids)
         return len(ids)
@@ -267,25 +232,26 @@ class TaskLibrary:
         """The task ``name`` at ``version`` (the latest when None)."""
         cur = self._conn.cursor()
         if version is None:
-            row = cur.execute("SELECT id, version, arms, actions, provenance FROM tasks WHERE name = ? "
+            row = cur.execute(f"SELECT {_TASK_COLUMNS} FROM tasks WHERE name = ? "
                               "ORDER BY version DESC LIMIT 1", (name,)).fetchone()
         else:
-            row = cur.execute("SELECT id, version, arms, actions, provenance FROM tasks WHERE name = ? AND "
+            row = cur.execute(f"SELECT {_TASK_COLUMNS} FROM tasks WHERE name = ? AND "
                               "version = ?", (name, int(version))).fetchone()
         if row is None:
             raise LibraryError(self._missing(cur, name, version, "get"))
-        tid, stored_version, _, actions, provenance = row
-        objects = tuple(ObjectObservation(label, _array(p), _array(s)) for label, p, s in cur.execute(
+        tid, stored_version, actions, provenance, labels, points = row
+        objects = tuple(ObjectObservation(label, array(p), array(s)) for label, p, s in cur.execute(
             "SELECT label, pose, size FROM objects WHERE task_id = ? ORDER BY position", (tid,)))
         arms = {}
         for arm, pri, mu, cov, t, pose, pcov in cur.execute(
                 "SELECT arm, priors, means, covariances, t, pose, covariance FROM arms WHERE task_id = ? "
                 "ORDER BY position", (tid,)):
-            arms[arm] = ArmModel(MixtureModel(_array(pri), _array(mu), _array(cov)),
-                                 LearnedTrajectory(_array(t), _array(pose), _array(pcov)))
+            arms[arm] = ArmModel(MixtureModel(array(pri), array(mu), array(cov)),
+                                 LearnedTrajectory(array(t), array(pose), array(pcov)))
         return Task(name=name, objects=objects, arms=arms,
                     actions=tuple(Action(k, a, o, s, e) for k, a, o, s, e in json.loads(actions)),
-                    provenance=json.loads(provenance), version=int(stored_version))
+                    provenance=json.loads(provenance), version=int(stored_version), labels=json.loads(labels),
+                    action_points=schema.action_points_from_json(points))
 
     def candidates(self) -> list[Candidate]:
         """The latest version of every task as :class:`lfd.types.Candidate` (no trajectory read).
