@@ -28,9 +28,12 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from lfd.errors import NotFittedError
+from lfd.errors import NotFittedError, ParameterError
 from lfd.params import validate_params
 from lfd.types import ArmResult, ExecutionReport, ObjectObservation, Recording, Segmentation, Selection, Task
+
+__all__ = ["SLOTS", "CONTRACTS", "Stage", "check_is_fitted", "Source", "DTW", "Compute", "Selector", "GMM",
+           "Segmenter", "ScenePerception", "Executor"]
 
 SLOTS = ("source", "dtw", "compute", "selector", "gmm", "segmenter", "scene", "executor")
 
@@ -55,14 +58,67 @@ class Stage(ABC):
         return {p.name: p.default for p in sig.parameters.values()
                 if p.name != "self" and p.default is not inspect.Parameter.empty}
 
-    def get_params(self) -> dict[str, Any]:
-        return {name: getattr(self, name) for name in self.param_names()}
+    def get_params(self, deep: bool = True) -> dict[str, Any]:
+        """The hyper-parameters by name, as scikit-learn's ``get_params``.
+
+        Parameters
+        ----------
+        deep : bool, default True
+            Also list the parameters of nested objects that have ``get_params``
+            (a stage given as a parameter) as ``<name>__<key>``.
+        """
+        out: dict[str, Any] = {}
+        for name in self.param_names():
+            value = getattr(self, name)
+            if deep and hasattr(value, "get_params") and not isinstance(value, type):
+                out.update((f"{name}__{key}", v) for key, v in value.get_params().items())
+            out[name] = value
+        return out
+
+    def set_params(self, **params: Any) -> Stage:
+        """Set hyper-parameters by name (``<name>__<key>`` for nested objects) and return ``self``.
+
+        The new values are checked like :func:`lfd.create` checks them; on a
+        :class:`~lfd.errors.ParameterError` the stage keeps its earlier values.
+        """
+        if not params:
+            return self
+        names = self.param_names()
+        direct: dict[str, Any] = {}
+        nested: dict[str, dict[str, Any]] = {}
+        unknown = []
+        for key, value in params.items():
+            name, delim, sub = key.partition("__")
+            if name not in names or (delim and not hasattr(getattr(self, name), "set_params")):
+                unknown.append(key)
+            elif delim:
+                nested.setdefault(name, {})[sub] = value
+            else:
+                direct[name] = value
+        if unknown:
+            raise ParameterError(
+                f"Unknown parameter(s) {sorted(unknown)} for {type(self).__name__}: expected some of "
+                f"{list(self.get_params(deep=True))}, received {sorted(params)}. Use one of the expected names "
+                "(a nested object's as <name>__<key>); get_params() lists them with their current values."
+            )
+        before = {name: getattr(self, name) for name in direct}
+        for name, value in direct.items():
+            setattr(self, name, value)
+        try:
+            self.validate_params()
+            for name, sub_params in nested.items():
+                getattr(self, name).set_params(**sub_params)
+        except ParameterError:
+            for name, value in before.items():
+                setattr(self, name, value)
+            raise
+        return self
 
     def validate_params(self) -> None:
         validate_params(self)
 
     def __repr__(self) -> str:
-        args = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
+        args = ", ".join(f"{k}={v!r}" for k, v in self.get_params(deep=False).items())
         return f"{type(self).__name__}({args})"
 
 

@@ -1,2 +1,2 @@
 # The human's green light: decided in advance: do not execute.
-mode: no
+mode: "no"  # quoted: YAML reads a bare no as false

@@ -1,2 +1,2 @@
 # The human's green light: decided in advance: execute.
-mode: yes
+mode: "yes"  # quoted: YAML reads a bare yes as true

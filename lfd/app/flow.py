@@ -21,7 +21,7 @@ import numpy as np
 
 from lfd import checks
 from lfd.app.config import stage_params
-from lfd.app.steps import (Acquired, Decided, Distances, Figures, Fitted, Learned, Loaded, Matched, Perceived, Played,
+from lfd.app.steps import (Acquired, Distances, Figures, Fitted, Learned, Loaded, Matched, Perceived, Played,
                            Reproduced, Segmented, Selected, Stored, step)
 from lfd.app.summary import RunSummary, arm_summary, recordings_summary, task_summary
 from lfd.errors import DataError, StageUnavailableError

@@ -34,7 +34,7 @@ Everything here is numpy maths on :mod:`lfd.types`; no simulator.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
