@@ -1,3 +1,3 @@
-# The perceived scene read from a file: JSON ({"objects": [{name, pose, size}, ...]}) or an lfd recording (MCAP)
-name: file
-path: ???
+# lfd 0.1's name of scene=files (kept so that old commands and sweeps still run).
+defaults:
+  - files

@@ -16,6 +16,7 @@ import numpy as np
 
 from lfd.errors import ParameterError
 from lfd.params import Interval
+from lfd.geometry import min_jerk
 from lfd.quaternion import from_axis_angle, make_continuous, multiply, normalize
 from lfd.stages import Source
 from lfd.types import ARMS, ArmStream, ObjectObservation, Recording
@@ -29,11 +30,6 @@ _WAYPOINTS = np.array([[0.35, 0.30, 0.30], [0.50, 0.25, 0.05], [0.60, 0.05, 0.10
 _PHASES = np.array([0.0, GRASP_PHASE, RELEASE_PHASE, 1.0])
 _OBJECTS = {"left": ("A", "C"), "right": ("B", "D")}  # (pick, place) per arm
 _DOWN = np.array([1.0, 0.0, 0.0, 0.0])  # gripper pointing down: half a turn about x (scalar last)
-
-
-def _min_jerk(u: np.ndarray) -> np.ndarray:
-    """Smooth 0-to-1 blend with zero velocity and acceleration at both ends."""
-    return u ** 3 * (10.0 - 15.0 * u + 6.0 * u ** 2)
 
 
 def base_pose(phase: np.ndarray, arm: str, detour: float = 0.0) -> np.ndarray:
@@ -54,7 +50,7 @@ def base_pose(phase: np.ndarray, arm: str, detour: float = 0.0) -> np.ndarray:
     phase = np.clip(phase, 0.0, 1.0)
     seg = np.clip(np.searchsorted(_PHASES, phase, side="right") - 1, 0, len(_PHASES) - 2)
     u = (phase - _PHASES[seg]) / (_PHASES[seg + 1] - _PHASES[seg])
-    s = _min_jerk(u)[:, None]
+    s = min_jerk(u)[:, None]
     pos = _WAYPOINTS[seg] * (1.0 - s) + _WAYPOINTS[seg + 1] * s
     carry = seg == 1
     pos[carry, 2] += 0.15 * np.sin(np.pi * u[carry]) ** 2  # lift the object over the table

@@ -17,6 +17,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from lfd.geometry import min_jerk
 from lfd.quaternion import from_axis_angle, multiply, normalize
 
 MISTAKES = ("detour", "regrasp", "overshoot", "jerky")
@@ -277,19 +278,13 @@ def _yanks(pose: np.ndarray, rng: np.random.Generator, rate_hz: float) -> np.nda
         slot = k / n_yanks  # one yank per equal share of the stretch
         begin = int(i * slot + rng.uniform(0, slot - width))
         u = np.arange(width) / rise
-        profile = np.where(u < 1, _smoothstep(u), 1 - _smoothstep((np.arange(width) - rise) / back))
+        profile = np.where(u < 1, min_jerk(u), 1 - min_jerk((np.arange(width) - rise) / back))
         direction = np.array([*_unit_circle(rng), rng.uniform(0.0, 0.6)])  # never down, into the table
         direction /= np.linalg.norm(direction)
         out[begin:begin + width, :3] += np.outer(profile, direction) * rng.uniform(0.03, 0.06)
         twist = from_axis_angle([*_unit_circle(rng), 0.0], np.radians(rng.uniform(4, 8)) * profile)
         out[begin:begin + width, 3:] = multiply(twist, out[begin:begin + width, 3:])
     return out
-
-
-def _smoothstep(u: np.ndarray) -> np.ndarray:
-    """Minimum-jerk profile from 0 to 1 on ``u`` in [0, 1] (clipped outside)."""
-    u = np.clip(u, 0.0, 1.0)
-    return 10 * u**3 - 15 * u**4 + 6 * u**5
 
 
 def _unit_circle(rng: np.random.Generator) -> np.ndarray:
