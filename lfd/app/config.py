@@ -9,6 +9,7 @@ before anything runs.
 
 from __future__ import annotations
 
+import typing
 from dataclasses import dataclass, field, make_dataclass
 from enum import Enum
 from importlib import resources
@@ -117,24 +118,53 @@ def register_configs() -> None:
 
 
 def options_schema(slot: str, name: str, cls: type[Stage]) -> Any:
-    """A structured config of ``cls``'s constructor defaults, typed from the defaults' types.
+    """A structured config of ``cls``'s constructor defaults, typed like the constructor.
 
-    So that ``dtw.step_penalty=abc`` is refused by Hydra at start-up when the
-    default is a float. A default of None (or of another type) is typed Any.
+    So that ``dtw.window=abc`` is refused by Hydra at start-up, not by a raw
+    traceback deep in the run. A parameter's type is its annotation when that is
+    a plain type (``int``, ``float``, ``str``, ``bool``, optionally ``| None``),
+    else the default's type; lists and dicts are lists and dicts of anything.
     """
+    hints = _constructor_hints(cls)
     fields: list[tuple[str, Any, Any]] = [("name", str, field(default=name))]
     for key, value in cls.default_params().items():
-        if isinstance(value, bool):
-            fields.append((key, bool, field(default=value)))
-        elif isinstance(value, (int, float, str)):
-            fields.append((key, type(value), field(default=value)))
-        elif isinstance(value, (list, tuple)):
-            fields.append((key, list[Any], field(default_factory=lambda v=list(value): list(v))))
+        kind = _config_type(hints.get(key), value)
+        if isinstance(value, (list, tuple)):
+            fields.append((key, kind, field(default_factory=lambda v=list(value): list(v))))
         elif isinstance(value, dict):
-            fields.append((key, dict[str, Any], field(default_factory=lambda v=dict(value): dict(v))))
-        elif value is None:
-            fields.append((key, Optional[Any], field(default=None)))
+            fields.append((key, kind, field(default_factory=lambda v=dict(value): dict(v))))
+        elif value is None or isinstance(value, (bool, int, float, str)):
+            fields.append((key, kind, field(default=value)))
     return make_dataclass(f"{cls.__name__}Options_{slot}_{name}", fields)
+
+
+_PLAIN = (bool, int, float, str)
+
+
+def _constructor_hints(cls: type) -> dict[str, Any]:
+    try:
+        return typing.get_type_hints(cls.__init__)
+    except Exception:  # an annotation that does not resolve: fall back to the defaults' types
+        return {}
+
+
+def _config_type(hint: Any, default: Any) -> Any:
+    """The OmegaConf type of a parameter from its annotation ``hint`` and its ``default``."""
+    args = [a for a in typing.get_args(hint) if a is not type(None)]
+    optional = type(None) in typing.get_args(hint) or default is None
+    if hint in _PLAIN:
+        base: Any = hint
+    elif len(args) == 1 and args[0] in _PLAIN:
+        base = args[0]
+    elif isinstance(default, (list, tuple)):
+        return list[Any]
+    elif isinstance(default, dict):
+        return dict[str, Any]
+    elif isinstance(default, _PLAIN):
+        base = type(default)
+    else:
+        return Any
+    return Optional[base] if optional else base
 
 
 def stage_params(node: Any) -> tuple[str, dict[str, Any]]:
