@@ -15,6 +15,7 @@ from typing import IO, Any
 
 import numpy as np
 
+from lfd._version import __version__
 from lfd.errors import DataError
 from lfd.io.foxglove import schema_bytes, to_ns
 
@@ -47,8 +48,6 @@ class JsonMcapWriter:
 
     def __init__(self, stream: IO[bytes]) -> None:
         from mcap.writer import CompressionType, Writer
-
-        from lfd import __version__
 
         self._writer = Writer(stream, compression=CompressionType.ZSTD)
         self._writer.start(profile="", library=f"lfd {__version__}")
