@@ -72,7 +72,12 @@ def _hydra_task(cfg: Any) -> None:
 
 
 def main() -> None:
-    """Entry point of ``python -m lfd`` and the ``lfd`` script."""
+    """Entry point of ``python -m lfd`` and the ``lfd`` script (``--version`` prints lfd's version, not Hydra's)."""
+    if "--version" in sys.argv[1:]:
+        from lfd._version import __version__
+
+        print(f"lfd {__version__}")
+        return
     import hydra
 
     from lfd.app.config import register_configs
