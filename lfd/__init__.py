@@ -67,9 +67,12 @@ def _source_for(path: Path, name: str) -> Any:
     sources = available("source")
     if name not in sources:
         what = "MCAP files (lfd recordings, ROS 2 bags)" if name == "mcap" else "npy/csv/mat files"
+        why = "" if name == "mcap" else "it is not an MCAP file, and "
+        fix = "" if name == "mcap" else ", or convert the data to lfd recordings (MCAP)"
         raise PluginError(
-            f"Cannot read {str(path)!r}: the {name!r} source that reads {what} is not available (expected {name!r} "
-            f"among the sources, received {sources}). Install lfd with its built-in plugins (pip install lfd)."
+            f"Cannot read {str(path)!r}: {why}the {name!r} source that reads {what} is not available (expected "
+            f"{name!r} among the sources, received {sources}). Install lfd with its built-in plugins "
+            f"(pip install lfd){fix}."
         )
     return create("source", name, path=str(path))
 
