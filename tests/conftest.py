@@ -1,7 +1,13 @@
-"""Shared fixtures: where the real recorded data lives, and isolated lfd paths."""
+"""Shared fixtures: where the real recorded data lives, isolated lfd paths, and the synthetic data sets.
+
+The synthetic data are plain seeded builders in helper modules (``tests/online/synthetic_task.py``:
+the assembly task; ``tests/maths/mixtures.py``: Gaussian mixtures and pose demonstrations),
+exposed here as fixtures because tests of several layers use them.
+"""
 
 from __future__ import annotations
 
+import types
 from pathlib import Path
 
 import pytest
@@ -24,3 +30,25 @@ def lfd_home(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     home = tmp_path / "lfd-home"
     monkeypatch.setenv("LFD_HOME", str(home))
     return home
+
+
+@pytest.fixture(scope="session")
+def synth() -> types.ModuleType:
+    """The module that builds synthetic recordings, arm results, tasks and scenes (tests/online/synthetic_task.py)."""
+    from tests.online import synthetic_task
+
+    return synthetic_task
+
+
+@pytest.fixture(scope="session")
+def assembly(synth):
+    """The segmented synthetic assembly task (left: A on C, right: B next to C)."""
+    return synth.task(seed=0)
+
+
+@pytest.fixture
+def data() -> types.SimpleNamespace:
+    """``data.clean_mixture(seed)``, ``data.two_demos(seed)``, ``data.real_pose_demos(path)`` (tests/maths/mixtures.py)."""
+    from tests.maths.mixtures import clean_mixture, real_pose_demos, two_demos
+
+    return types.SimpleNamespace(clean_mixture=clean_mixture, two_demos=two_demos, real_pose_demos=real_pose_demos)

@@ -1,4 +1,5 @@
-"""The run log: written through a real pluggy manager from synthetic stage outputs, read back with mcap."""
+"""The run log (lfd/app/runlog.py): written through a real pluggy manager from synthetic step outputs, read back
+with mcap."""
 
 from __future__ import annotations
 
@@ -6,16 +7,20 @@ import numpy as np
 import pluggy
 import pytest
 
-from lfd import hookspecs, mcapio, runlog
+from lfd import hookspecs
+from lfd.app import runlog
+from lfd.app.runlog import N_STD, RunLog
+from lfd.app.steps import (Decided, Distances, Figures, Fitted, Learned, Loaded, Matched, Perceived, Played,
+                           Reproduced, Segmented, Selected, Stored, step)
 from lfd.errors import DataError, LfdError
-from lfd.pipeline import run_stage
-from lfd.runlog import N_STD, RunLog
-from lfd.types import (Action, ArmModel, ExecutionReport, LearnedTrajectory, MixtureModel, Segmentation, Selection, Task)
-from tests.mcap.helpers import conforms, make_recording, read_messages, schema_of, unit_quaternions
+from lfd.io.mcap import iter_json, scan
+from lfd.types import (Action, ActionPoint, ArmModel, ArmResult, ExecutionReport, LearnedTrajectory, MixtureModel,
+                       Segmentation, Selection, Task)
+from tests.io.helpers import conforms, make_recording, read_messages, schema_of, unit_quaternions
 
 
 def _outputs(seed: int = 0) -> dict[str, dict]:
-    """One plausible output per stage, every number from ``seed``."""
+    """One plausible output per step (but ``acquire``, see its own test), every number from ``seed``."""
     rng = np.random.default_rng(seed)
     recs = [make_recording(s, n=25, name=f"r{s}") for s in (1, 2, 3)]
     d = rng.uniform(0, 1, (3, 3, 7))
@@ -34,46 +39,78 @@ def _outputs(seed: int = 0) -> dict[str, dict]:
                              unit_quaternions(rng, m)]), covariance=np.broadcast_to(0.01 * np.eye(7), (m, 7, 7)))
     objects = recs[0].objects
     actions = (Action("grasp", "left", "left_pick_1", 0, 10), Action("release", "left", "left_place_1", 10, 50))
+    labels = {"left_pick_1": "A", "left_place_1": "B"}
+    points = {"left": (ActionPoint(10, 50, "left_pick_1", "left_place_1", relation="on"),)}
     task = Task(name="assembly", objects=objects, arms={"left": ArmModel(model, traj)}, actions=actions,
-                provenance={"recordings": ["r1", "r2"], "config": {"seed": 0}})
+                provenance={"recordings": ["r1", "r2"], "config": {"seed": 0}}, labels=labels, action_points=points)
+    result = ArmResult("left", (0, 1, 2), sel, model, traj, -1.5, 0.01, 2.0)
     f = 12
     report = ExecutionReport(success=True, checks={"A_on_C": True}, details={"gap_m": 0.001},
                              object_tracks={"A": np.tile(objects[0].pose, (f, 1))},
                              arm_tracks={"left": np.column_stack([rng.normal(size=(f, 3)), unit_quaternions(rng, f)])},
                              frame_times=np.linspace(10.0, 11.1, f))
+    segmentation = Segmentation(objects=objects, actions=actions, labels=labels, arm_order=("left",),
+                                first_grasp_s={"left": 0.5}, action_points=points)
     return {
         "load": {"recordings": recs},
         "distances": {"distances": d},
         "select": {"selection": sel, "recording_ids": (0, 1, 2)},
         "gmm": {"model": model, "log_likelihood": -1.5},
-        "gmr": {"trajectory": traj},
-        "segment": {"segmentation": Segmentation(objects=objects, actions=actions, events={"left": [10]})},
-        "library": {"task": task, "version": 3, "path": "/tmp/library.sqlite"},
-        "scene": {"scene": objects},
-        "match": {"task": "assembly", "score": 0.93, "candidates": [{"task": "assembly", "score": 0.93}]},
+        "gmr": {"trajectory": traj, "rmse_position_m": 0.01, "rmse_orientation_deg": 2.0},
+        "learn": {"results": {"left": result}},
+        "segment": {"segmentation": segmentation},
+        "store": {"task": task, "version": 3, "path": "/tmp/library.sqlite"},
+        "figures": {"files": ["/tmp/run/fig3_left_demonstrations.png"]},
+        "perceive": {"scene": objects},
+        "match": {"task": task, "version": 3, "score": 0.93, "assignment": {"left_pick_1": "A", "left_place_1": "B"},
+                  "candidates": [{"task": "assembly", "score": 0.93}]},
         "preview": {"report": report},
         "confirm": {"decision": "yes"},
         "execute": {"report": report},
     }
 
 
-ARM_STAGES = {"distances", "select", "gmm", "gmr"}
+#: each step's outputs record (lfd.app.steps), and the inputs it declares in lfd.hookspecs.STEPS
+RECORDS = {"load": Loaded, "distances": Distances, "select": Selected, "gmm": Fitted, "gmr": Reproduced,
+           "learn": Learned, "segment": Segmented, "store": Stored, "figures": Figures, "perceive": Perceived,
+           "match": Matched, "preview": Played, "confirm": Decided, "execute": Played}
+
+
+def _inputs(name: str, outputs: dict[str, dict]) -> dict:
+    recs, sel = outputs["load"]["recordings"], outputs["select"]["selection"]
+    task = outputs["store"]["task"]
+    arm = {"arm": "left"}
+    return {"load": {"source": "mcap"}, "distances": {**arm, "series": list(sel.aligned)},
+            "select": {**arm, "series": list(sel.aligned), "times": [sel.t, sel.t]},
+            "gmm": {**arm, "X": np.zeros((4, 8))}, "gmr": {**arm, "model": outputs["gmm"]["model"]},
+            "learn": {"recordings": recs}, "segment": {"recordings": recs}, "store": {"task": task},
+            "figures": {"run_dir": "/tmp/run"}, "perceive": {"seed": 0}, "match": {"scene": outputs["perceive"]["scene"]},
+            "preview": {"task": task}, "confirm": {"choice": "yes"}, "execute": {"task": task}}[name]
+
+
+def returning(record):
+    """A step function that returns ``record`` whatever it receives."""
+    return lambda **inputs: record
 
 
 @pytest.fixture
 def written(tmp_path):
-    """A run log of every stage, an unknown stage and a failing stage, through a pluggy manager."""
+    """A run log of every step and a failing step, run through lfd.app.steps.step with a pluggy manager."""
     outputs = _outputs()
+    assert set(outputs) | {"acquire"} == set(hookspecs.STEPS)  # every step has its say
     pm = pluggy.PluginManager("lfd")
     pm.add_hookspecs(hookspecs)
     path = tmp_path / "run.mcap"
+
+    def failing(**inputs):
+        raise DataError("too few demos")
+
     with RunLog(path) as log:
         pm.register(log)
-        for stage, out in outputs.items():
-            run_stage(pm.hook, stage, {"arm": "left"} if stage in ARM_STAGES else {}, lambda out=out: out)
-        run_stage(pm.hook, "calibrate", {}, lambda: {"offset_m": 0.25, "ok": True, "matrix": np.eye(3)})
+        for name, out in outputs.items():
+            step(pm.hook, name, returning(RECORDS[name](**out)), **_inputs(name, outputs))
         with pytest.raises(DataError):
-            run_stage(pm.hook, "select", {"arm": "right"}, lambda: (_ for _ in ()).throw(DataError("too few demos")))
+            step(pm.hook, "select", failing, arm="right", series=[], times=[])
         pm.unregister(log)
     return path, outputs, read_messages(path)
 
@@ -91,8 +128,8 @@ def test_channels_and_schema_names(written):
         "/segmentation/objects": "foxglove.SceneUpdate", "/library": "lfd.Json", "/scene": "lfd.Json",
         "/scene/objects": "foxglove.SceneUpdate", "/match": "lfd.Json", "/preview/scene": "foxglove.SceneUpdate",
         "/preview/report": "lfd.Json", "/preview/left/ee_pose": "foxglove.PoseInFrame",
-        "/execute/scene": "foxglove.SceneUpdate", "/preview/tf": "foxglove.FrameTransform", "/confirm": "lfd.Json", "/calibrate": "lfd.Json",
-        "/lfd/log": "foxglove.Log",
+        "/execute/scene": "foxglove.SceneUpdate", "/preview/tf": "foxglove.FrameTransform", "/confirm": "lfd.Json",
+        "/learn": "lfd.Json", "/figures": "lfd.Json", "/lfd/log": "foxglove.Log",
     }
     for topic, schema in expected.items():
         assert topic in msgs, topic
@@ -128,18 +165,23 @@ def test_message_counts_and_contents(written):
     np.testing.assert_array_equal(msgs["/left/distances"][0][3]["distances"], outputs["distances"]["distances"])
     np.testing.assert_array_equal(msgs["/left/gmr"][0][3]["covariance"], outputs["gmr"]["trajectory"].covariance)
     assert msgs["/confirm"][0][3] == {"decision": "yes"}
-    assert msgs["/calibrate"][0][3] == {"outputs": {"offset_m": 0.25, "ok": True}, "other": {"matrix": "ndarray"}}
     assert msgs["/library"][0][3]["version"] == 3 and msgs["/match"][0][3]["score"] == 0.93
+    assert msgs["/match"][0][3]["task"] == "assembly"  # the step hands over the Task; the log names it
+    assert msgs["/library"][0][3]["labels"] == outputs["store"]["task"].labels
+    assert msgs["/segmentation"][0][3]["action_points"]["left"][0]["relation"] == "on"
+    assert msgs["/learn"][0][3]["left"] == {"reference": 2, "n_components": 3, "rmse_position_m": 0.01,
+                                            "rmse_orientation_deg": 2.0}
     # each frame's cube keeps the object's size, known from the scene
     cube = msgs["/preview/scene"][0][3]["entities"][0]["cubes"][0]
-    assert [cube["size"][k] for k in "xyz"] == outputs["scene"]["scene"][0].size.tolist()
+    assert [cube["size"][k] for k in "xyz"] == outputs["perceive"]["scene"][0].size.tolist()
 
 
-def test_stage_events_are_foxglove_logs(written):
+def test_step_events_are_foxglove_logs(written):
     _, outputs, msgs = written
     logs = [m[3] for m in msgs["/lfd/log"]]
-    assert len(logs) == 2 * (len(outputs) + 1) + 2  # start and end per stage; start and error of the failure
-    assert logs[0]["message"] == "load started" and logs[0]["level"] == 2 and logs[0]["name"] == "lfd.load"
+    assert len(logs) == 2 * len(outputs) + 2  # start and end per step; start and error of the failure
+    assert logs[0]["message"] == "load started {'source': 'mcap'}" and logs[0]["level"] == 2
+    assert logs[0]["name"] == "lfd.load"
     assert logs[-1]["level"] == 4 and logs[-1]["message"] == "select (arm=right) failed: DataError: too few demos"
     assert any(log["message"].startswith("gmm (arm=left) finished in ") for log in logs)
     assert not [log for log in logs if log["level"] == 3]  # no handler failed
@@ -176,12 +218,27 @@ def test_gmm_ellipsoids_match_the_position_covariance(written):
         np.testing.assert_allclose(rot @ np.diag(radii ** 2) @ rot.T, model.covariances[k, 1:4, 1:4], atol=1e-9)
 
 
+def test_a_step_the_log_has_no_handler_for_is_logged_generically(tmp_path):
+    """A step outside lfd's own (a third-party plugin's): its scalar outputs as they are, the others by type."""
+    pm = pluggy.PluginManager("lfd")
+    pm.add_hookspecs(hookspecs)
+    with RunLog(tmp_path / "run.mcap") as log:
+        pm.register(log)
+        pm.hook.lfd_step_start(step="calibrate", inputs={})
+        pm.hook.lfd_step_end(step="calibrate", inputs={}, outputs={"offset_m": 0.25, "ok": True, "matrix": np.eye(3)})
+    msgs = read_messages(tmp_path / "run.mcap")
+    assert msgs["/calibrate"][0][3] == {"outputs": {"offset_m": 0.25, "ok": True}, "other": {"matrix": "ndarray"}}
+    assert {m[0] for m in msgs["/calibrate"]} == {"lfd.Json"}
+    assert not [m for m in msgs["/lfd/log"] if m[3]["level"] == 3]  # no handler failed
+
+
 def test_broken_outputs_are_logged_as_a_warning_not_raised(tmp_path):
     pm = pluggy.PluginManager("lfd")
     pm.add_hookspecs(hookspecs)
     with RunLog(tmp_path / "run.mcap") as log:
         pm.register(log)
-        run_stage(pm.hook, "gmm", {"arm": "left"}, lambda: {"log_likelihood": 1.0})  # no "model"
+        pm.hook.lfd_step_start(step="gmm", inputs={"arm": "left"})
+        pm.hook.lfd_step_end(step="gmm", inputs={"arm": "left"}, outputs={"log_likelihood": 1.0})  # no "model"
     logs = [m[3] for m in read_messages(tmp_path / "run.mcap")["/lfd/log"]]
     assert [log["level"] for log in logs] == [2, 3, 2]
     assert logs[1]["message"] == "could not log the outputs of gmm: KeyError: 'model'"
@@ -192,20 +249,20 @@ def test_hooks_after_close_are_refused(tmp_path):
     log.close()
     log.close()  # idempotent
     with pytest.raises(LfdError, match=r"run\.mcap' is closed: .*stage 'load'.*Unregister the run log"):
-        log.lfd_stage_start(stage="load", inputs={})
+        log.lfd_step_start(step="load", inputs={})
     assert read_messages(tmp_path / "run.mcap") == {}
 
 
 def test_acquire_writes_paths_and_the_new_recordings(tmp_path):
     recs = [make_recording(4, n=10, name="new")]
     with RunLog(tmp_path / "run.mcap") as log:
-        log.lfd_stage_start(stage="acquire", inputs={"source": "sim"})
-        log.lfd_stage_end(stage="acquire", inputs={"source": "sim"}, outputs={"recordings": recs,
-                                                                              "paths": ["/x/rec-000001-new.mcap"]})
+        log.lfd_step_start(step="acquire", inputs={"source": "sim"})
+        log.lfd_step_end(step="acquire", inputs={"source": "sim"}, outputs={"recordings": recs,
+                                                                            "paths": ["/x/rec-000001-new.mcap"]})
     msgs = read_messages(tmp_path / "run.mcap")
     assert msgs["/acquire"][0][3]["paths"] == ["/x/rec-000001-new.mcap"]
     assert msgs["/acquire"][0][3]["recordings"][0]["name"] == recs[0].name
     assert not any(topic.startswith("/acquire/recordings") for topic in msgs)  # the files hold the samples
-    logs = [(topic, m["message"]) for topic, _, m in mcapio.iter_json(tmp_path / "run.mcap", ["/lfd/log"])]
+    logs = [(topic, m["message"]) for topic, _, m in iter_json(tmp_path / "run.mcap", ["/lfd/log"])]
     assert logs[0] == ("/lfd/log", "acquire started {'source': 'sim'}") and len(logs) == 2
-    assert "started" in mcapio.scan(tmp_path / "run.mcap").metadata["lfd.run"]
+    assert "started" in scan(tmp_path / "run.mcap").metadata["lfd.run"]

@@ -9,7 +9,7 @@ import numpy as np
 
 
 def add_tasks(path: str, worker: int, n: int) -> list[tuple[str, int]]:
-    from lfd.library import TaskLibrary
+    from lfd.io.library import TaskLibrary
     from lfd.types import ArmModel, LearnedTrajectory, MixtureModel, ObjectObservation, Task
 
     rng = np.random.default_rng(worker)

@@ -78,3 +78,12 @@ def conforms(value: Any, schema: dict[str, Any], where: str = "$") -> list[str]:
     if "minimum" in schema and isinstance(value, (int, float)) and value < schema["minimum"]:
         problems.append(f"{where}: {value} < {schema['minimum']}")
     return problems
+
+
+def saved_recording(tmp_path: Path, seed: int = 7) -> Path:
+    """A 200-sample recording of ``make_recording(seed)`` saved as ``tmp_path/recs/take.mcap``."""
+    from lfd.io.recordings import save_recording
+
+    folder = tmp_path / "recs"
+    folder.mkdir()
+    return save_recording(make_recording(seed, n=200), folder / "take.mcap")

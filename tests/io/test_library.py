@@ -1,4 +1,5 @@
-"""The Task Robot Library on real SQLite files: round trip, versions, errors, concurrency, CLI text."""
+"""The Task Robot Library (lfd/io/library.py) on real SQLite files: round trip, versions, errors, concurrency,
+matching a scene against it (lfd.online.matching.match)."""
 
 from __future__ import annotations
 
@@ -11,13 +12,20 @@ import pytest
 
 import lfd
 from lfd.errors import LibraryError, NoMatchError
-from lfd.library import SCHEMA_VERSION, TaskLibrary, format_listing, format_task
+from lfd.io.library import SCHEMA_VERSION, TaskLibrary
+from lfd.online.matching import match
 
 HERE = Path(__file__).resolve().parent
 
 
+def action_points_json(task):
+    return {arm: [p.to_json() for p in points] for arm, points in task.action_points.items()}
+
+
 def assert_same_task(a, b):
     assert (a.name, a.actions, a.provenance) == (b.name, b.actions, b.provenance)
+    # what the segmenter found (provenance["labels"] / ["action_points"] before they had fields of their own)
+    assert a.labels == b.labels and action_points_json(a) == action_points_json(b)
     assert [o.name for o in a.objects] == [o.name for o in b.objects]
     for x, y in zip(a.objects, b.objects):
         np.testing.assert_array_equal(x.pose, y.pose)
@@ -133,39 +141,22 @@ def test_match_returns_the_stored_task(tmp_path, synth, assembly):
     with TaskLibrary(tmp_path / "lib.sqlite") as lib:
         lib.add(synth.simple_task("tower", [synth.box("A", (0.2, 0.2)), synth.box("C", (0.4, 0.2))]))
         lib.add(assembly)
-        result = lib.match(synth.scene(0.02, seed=3))
+        result = match(lib, synth.scene(0.02, seed=3))
         assert (result.task, result.version) == ("assembly", 1)
         assert 0.0 < result.score < 1.0
         assert_same_task(result.loaded, assembly)
         assert result.assignment == {"left_pick_1": "A", "left_place_1": "C", "right_pick_1": "B",
                                      "right_place_1": "C"}
         with pytest.raises(NoMatchError, match=r"Nearest candidates: 'assembly' v1"):
-            lib.match(synth.scene(0.3, seed=3))
-
-
-def test_cli_text(tmp_path, assembly):
-    with TaskLibrary(tmp_path / "lib.sqlite") as lib:
-        assert "empty" in format_listing(lib)
-        lib.add(assembly)
-        lib.add(assembly)
-        listing = format_listing(lib)
-        text = format_task(lib.get("assembly"))
-    assert "2 task version(s)" in listing
-    lines = listing.splitlines()
-    assert lines[1].split()[:2] == ["name", "version"]
-    assert [ln.split()[:2] for ln in lines[2:]] == [["assembly", "1"], ["assembly", "2"]]
-    assert text.startswith("Task 'assembly' version 2")
-    assert "left_place_1 (C)" in text and "right_pick_1 (B)" in text
-    assert "1. left approach left_pick_1 [0," in text
-    assert text.count("Gaussians") == 2
+            match(lib, synth.scene(0.3, seed=3))
 
 
 def test_matching_sees_tasks_added_by_another_connection(tmp_path, synth, assembly):
     path = tmp_path / "lib.sqlite"
     with TaskLibrary(path) as reader, TaskLibrary(path) as writer:
         writer.add(synth.simple_task("tower", [synth.box("A"), synth.box("C")]))
-        assert reader.match(synth.scene(0.0)).task == "tower"  # the summary is now cached
+        assert match(reader, synth.scene(0.0)).task == "tower"  # the summary is now cached
         writer.add(assembly)  # explains the whole scene: must win once the reader notices the change
-        assert reader.match(synth.scene(0.0)).task == "assembly"
+        assert match(reader, synth.scene(0.0)).task == "assembly"
         reader.delete("assembly")
-        assert reader.match(synth.scene(0.0)).task == "tower"
+        assert match(reader, synth.scene(0.0)).task == "tower"

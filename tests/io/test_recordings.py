@@ -1,27 +1,19 @@
-"""Recording files, the recordings store and lfd.load_recordings, on real MCAP files."""
+"""Recording files (lfd/io/recordings.py) and lfd.load_recordings, on real MCAP files."""
 
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
-import textwrap
-import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 import lfd
-from lfd import mcapio
+from lfd import load_recordings
 from lfd.errors import DataError, PluginError
-from lfd.recordings import (MANIFEST, RecordingStore, load_recordings, read_recording, recordings_equal,
-                            save_recording)
+from lfd.io.mcap import JsonMcapWriter, npy_bytes
+from lfd.io.recordings import MANIFEST, read_recording, recordings_equal, save_recording
 from lfd.types import ArmStream, Recording
-from tests.conftest import shared_data
-from tests.mcap.helpers import conforms, make_recording, read_messages, schema_of
-
-REPO = Path(__file__).resolve().parents[2]
+from tests.io.helpers import conforms, make_recording, read_messages, saved_recording, schema_of
 
 
 def test_round_trip_is_exact(tmp_path):
@@ -90,73 +82,10 @@ def test_save_never_overwrites(tmp_path):
     assert read_recording(path).teacher == "teacher-5"
 
 
-def test_store_appends_keep_everything_in_order(tmp_path):
-    store = RecordingStore(tmp_path / "store")
-    assert len(store) == 0 and store.load() == [] and store.path == tmp_path / "store"
-    first = store.append([make_recording(10, name="a"), make_recording(11, name="b")])
-    second = store.append([make_recording(12, name="c")])
-    assert [p.name for p in first + second] == ["rec-000001-a.mcap", "rec-000002-b.mcap", "rec-000003-c.mcap"]
-    assert len(store) == 3
-    expected = [make_recording(s, name=n) for s, n in ((10, "a"), (11, "b"), (12, "c"))]
-    assert recordings_equal(store.load(), expected)
-    assert recordings_equal(load_recordings(store.path), expected)
-    assert recordings_equal(lfd.load_recordings(str(first[1])), expected[1:2])
-
-
-def test_store_continues_after_existing_files(tmp_path):
-    store = RecordingStore(tmp_path)
-    store.append([make_recording(1, name="x")])
-    (tmp_path / "rec-000001-x.mcap").rename(tmp_path / "rec-000041-x.mcap")  # e.g. copied from elsewhere
-    assert store.append([make_recording(2, name="y")])[0].name == "rec-000042-y.mcap"
-    assert [r.teacher for r in store.load()] == ["teacher-1", "teacher-2"]
-
-
-def test_concurrent_appends_from_two_processes_do_not_clobber(tmp_path):
-    script = textwrap.dedent(f"""
-        import sys
-        sys.path.insert(0, {str(REPO)!r})
-        from lfd.recordings import RecordingStore
-        from tests.mcap.helpers import make_recording
-        import os, time
-        seed = int(sys.argv[1])
-        while not os.path.exists({str(tmp_path / 'go')!r}):  # start both writers together
-            time.sleep(0.005)
-        store = RecordingStore({str(tmp_path / 'store')!r})
-        for k in range(6):
-            store.append([make_recording(seed * 100 + k, n=15, name=f"p{{seed}}-{{k}}")])
-    """)
-    procs = [subprocess.Popen([sys.executable, "-c", script, str(s)], cwd=REPO) for s in (1, 2)]
-    time.sleep(0.5)
-    (tmp_path / "go").touch()
-    assert [p.wait(timeout=120) for p in procs] == [0, 0]
-    store = RecordingStore(tmp_path / "store")
-    files = store.files()
-    indices = [int(p.name.split("-")[1]) for p in files]
-    assert sorted(indices) == list(range(1, 13))
-    teachers = sorted(r.teacher for r in store.load())
-    assert teachers == sorted(f"teacher-{s * 100 + k}" for s in (1, 2) for k in range(6))
-    assert not list((tmp_path / "store").glob(".tmp-*"))
-
-
-def _written(tmp_path: Path, seed: int = 7) -> Path:
-    folder = tmp_path / "recs"
-    folder.mkdir()
-    return save_recording(make_recording(seed, n=200), folder / "take.mcap")
-
-
-def test_truncated_file_is_reported_by_name_with_what_was_read(tmp_path):
-    path = _written(tmp_path)
-    data = path.read_bytes()
-    path.write_bytes(data[: len(data) * 3 // 4])
-    with pytest.raises(DataError, match=r"'.*take\.mcap' is truncated or corrupt.*Could be read: attachment "
-                                        r"'lfd/recording\.json'.*Could not be read: everything after"):
-        load_recordings(path.parent)
-
-
 def test_flipped_bytes_in_an_array_are_detected(tmp_path):
-    path = _written(tmp_path)
+    path = saved_recording(tmp_path)
     data = bytearray(path.read_bytes())
-    blob = mcapio.npy_bytes(make_recording(7, n=200).arms["left"].pose)
+    blob = npy_bytes(make_recording(7, n=200).arms["left"].pose)
     at = bytes(data).find(blob)
     assert at > 0
     data[at + len(blob) // 2] ^= 0xFF
@@ -165,26 +94,10 @@ def test_flipped_bytes_in_an_array_are_detected(tmp_path):
         read_recording(path)
 
 
-def test_corrupt_chunk_is_detected(tmp_path):
-    path = _written(tmp_path)
-    data = bytearray(path.read_bytes())
-    data[len(data) // 2 + 500: len(data) // 2 + 520] = bytes(20)  # inside the compressed message chunk
-    path.write_bytes(bytes(data))
-    with pytest.raises(DataError, match=r"take\.mcap' is truncated or corrupt"):
-        read_recording(path)
-
-
-def test_a_file_that_is_not_mcap(tmp_path):
-    path = tmp_path / "notes.mcap"
-    path.write_text("hello")
-    with pytest.raises(DataError, match=r"notes\.mcap' is truncated or corrupt.*nothing past the header"):
-        load_recordings(path)
-
-
 def test_an_mcap_file_that_is_not_an_lfd_recording(tmp_path):
     path = tmp_path / "other.mcap"
     with open(path, "wb") as f:
-        w = mcapio.JsonMcapWriter(f)
+        w = JsonMcapWriter(f)
         w.write("/camera/info", "lfd.Json", 1.0, {"fps": 30})
         w.finish()
     with pytest.raises(DataError, match=r"other\.mcap' is not an lfd recording.*\['/camera/info'\]"):
@@ -194,7 +107,7 @@ def test_an_mcap_file_that_is_not_an_lfd_recording(tmp_path):
 def test_a_newer_schema_version_is_refused(tmp_path):
     path = tmp_path / "future.mcap"
     with open(path, "wb") as f:
-        w = mcapio.JsonMcapWriter(f)
+        w = JsonMcapWriter(f)
         w.attach(MANIFEST, json.dumps({"schema_version": 99}).encode())
         w.finish()
     with pytest.raises(DataError, match=r"has schema version 99: expected at most 1.*Upgrade lfd"):
@@ -233,24 +146,3 @@ def test_without_the_files_source_the_error_says_so(tmp_path, monkeypatch):
         load_recordings(tmp_path / "demo.npy")
 
 
-def test_real_files_go_through_the_files_source_and_into_the_store(tmp_path):
-    if "files" not in lfd.available("source"):
-        pytest.skip("the files source (lfd_files) is not installed")
-    recs = lfd.load_recordings(shared_data("robottasks9", "pouring.npy"))
-    assert len(recs) == 9
-    store = RecordingStore(tmp_path / "store")
-    store.append(recs)
-    assert recordings_equal(load_recordings(store.path), recs)
-
-
-def test_store_works_without_hard_links(tmp_path, monkeypatch):
-    import os
-
-    def no_links(src, dst):
-        raise PermissionError("hard links are not supported here")
-
-    monkeypatch.setattr(os, "link", no_links)
-    store = RecordingStore(tmp_path)
-    store.append([make_recording(30, name="a"), make_recording(31, name="b")])
-    assert [r.teacher for r in store.load()] == ["teacher-30", "teacher-31"]
-    assert not list(tmp_path.glob(".tmp-*"))

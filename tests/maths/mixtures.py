@@ -1,15 +1,11 @@
 """Data for the GMM/GMR tests: synthetic mixtures and two real aligned pose demonstrations.
 
-The builders are plain functions (seeded) exposed through fixtures, because the
-tests are imported with ``--import-mode=importlib`` and cannot import each other.
+The builders are plain functions (seeded), exposed as the ``data`` fixture of tests/conftest.py.
 """
 
 from __future__ import annotations
 
-import types
-
 import numpy as np
-import pytest
 
 from lfd.quaternion import make_continuous, wxyz_to_xyzw, to_hemisphere
 
@@ -57,9 +53,3 @@ def real_pose_demos(path, n_demos: int = 2) -> np.ndarray:
         ref = q[0] if ref is None else ref
         rows.append(np.column_stack([t, demo[:, :3] / 100.0, to_hemisphere(q, ref)]))
     return np.vstack(rows)
-
-
-@pytest.fixture
-def data() -> types.SimpleNamespace:
-    """``data.clean_mixture(seed)``, ``data.two_demos(seed)``, ``data.real_pose_demos(path)``."""
-    return types.SimpleNamespace(clean_mixture=clean_mixture, two_demos=two_demos, real_pose_demos=real_pose_demos)

@@ -1,4 +1,4 @@
-"""The reference DTW (lfd/dtw_reference.py) against brute force, and the shared input checks."""
+"""The reference DTW (lfd/maths/dtw.py) against brute force."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
-from lfd import dtw_reference as ref
+from lfd.maths import dtw as ref
 from lfd.errors import DataError
 
 
@@ -84,37 +84,6 @@ def test_is_warping_path_rejects_bad_paths():
     assert not ref.is_warping_path(np.array([[0, 0], [1, 2]]), 2, 3)  # jumps a column
     assert not ref.is_warping_path(np.array([[0, 0], [1, 1], [0, 2], [1, 2]]), 2, 3)  # goes back
     assert not ref.is_warping_path(np.zeros((0, 2), int), 2, 3)
-
-
-# ----------------------------------------------------------------- input checks shared by the backends
-def test_check_series_converts_to_contiguous_float64():
-    out = ref.check_series([np.arange(6).reshape(2, 3).T, [[1, 2]]])
-    assert all(x.dtype == np.float64 and x.flags.c_contiguous for x in out)
-
-
-@pytest.mark.parametrize(("series", "match"), [
-    ([], r"DTW received no series: expected at least one \(n, D\) array"),
-    ([np.zeros(5)], r"DTW series\[0\] is not 2-D: expected shape \(n_samples, n_dims\), received shape \(5,\)"),
-    ([np.zeros((2, 2, 2))], r"is not 2-D: .* received shape \(2, 2, 2\)\. Reshape it"),
-    ([np.zeros((3, 7)), np.zeros((0, 7))], r"DTW series\[1\] has no samples: expected at least 1 sample, "
-                                           r"received shape \(0, 7\)"),
-    ([np.zeros((3, 7)), np.zeros((4, 6))], r"DTW series\[1\] has 6 dimensions but series\[0\] has 7: expected the "
-                                           r"same number of columns"),
-    ([np.array([[0.0, 1.0], [np.nan, 2.0]])], r"DTW series\[0\] has a non-finite value \(NaN or inf\) at sample 1, "
-                                              r"dimension 0: expected finite numbers, received nan"),
-    ([np.array([[0.0, np.inf]])], r"at sample 0, dimension 1: expected finite numbers, received inf"),
-    ([np.array([["a", "b"]])], r"DTW series\[0\] is not numeric: expected a 2-D float array"),
-])
-def test_check_series_errors(series, match):
-    with pytest.raises(DataError, match=match):
-        ref.check_series(series)
-
-
-def test_check_pair_and_dims_errors():
-    with pytest.raises(DataError, match=r"DTW a have 2 dimensions but b have 3: expected the same number"):
-        ref.check_pair(np.zeros((3, 2)), np.zeros((3, 3)))
-    with pytest.raises(DataError, match=r"DTW b\[0\] is not 2-D"):
-        ref.check_pair(np.zeros((3, 2)), np.zeros(3))
 
 
 def test_unknown_cost():

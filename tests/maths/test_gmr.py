@@ -7,7 +7,7 @@ import pytest
 
 import lfd
 from lfd.errors import DataError
-from lfd.gmr import gmr, learned_trajectory
+from lfd.maths.gmr import gmr, learned_trajectory
 from lfd.types import LearnedTrajectory, MixtureModel
 from tests.conftest import shared_data
 

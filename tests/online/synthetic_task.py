@@ -127,12 +127,12 @@ def arm_results(recordings: list[Recording], selected: tuple[int, int] = (0, 1),
 def task(seed: int = 0, name: str = "assembly", n_points: int = 200) -> Task:
     """The segmented synthetic task (uses the registered segmenter ``gripper``)."""
     import lfd
-    from lfd.library import task_from_segmentation
+    from lfd.learning.task import assemble_task
 
     recs = [recording(seed * 10 + i) for i in range(3)]
     arms = arm_results(recs, (0, 1), n_points)
     seg = lfd.create("segmenter", "gripper").segment(recs, arms)
-    return task_from_segmentation(name, seg, arms, {"recordings": [r.name for r in recs]})
+    return assemble_task(name, seg, arms, {"recordings": [r.name for r in recs]})
 
 
 def scene(shift_m: float = 0.0, rotate_deg: float = 0.0, seed: int = 0) -> tuple[ObjectObservation, ...]:

@@ -8,22 +8,24 @@ import numpy as np
 import pytest
 
 from lfd.errors import NoMatchError
-from lfd.matching import Candidate, assign, best_match, distinct_objects, score_candidates
+from lfd.geometry import distinct_objects
+from lfd.online.matching import assign, best_match, score_candidates
+from lfd.types import Candidate
 
 
 def _candidates(*tasks):
-    return [Candidate(t.name, 1, distinct_objects(t)) for t in tasks]
+    return [Candidate(t.name, 1, distinct_objects(t.objects, t.labels)) for t in tasks]
 
 
 def test_distinct_objects_use_the_segmenter_labels(assembly):
-    objs = distinct_objects(assembly)
+    objs = distinct_objects(assembly.objects, assembly.labels)
     assert sorted((o.perceived, o.labels) for o in objs) == [
         ("A", ("left_pick_1",)), ("B", ("right_pick_1",)), ("C", ("left_place_1", "right_place_1"))]
 
 
 def test_distinct_objects_without_labels_group_by_geometry(assembly):
-    bare = dataclasses.replace(assembly, provenance={})
-    groups = sorted(o.labels for o in distinct_objects(bare))
+    bare = dataclasses.replace(assembly, labels={})
+    groups = sorted(o.labels for o in distinct_objects(bare.objects, bare.labels))
     # C was perceived in the left and the right arm's reference recordings (different teachers).
     assert groups == [("left_pick_1",), ("left_place_1", "right_place_1"), ("right_pick_1",)]
 

@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 import lfd
-from lfd import dtw_reference as ref
+from lfd.maths import dtw as ref
 from lfd.errors import DataError, ParameterError
 from lfd.stages import DTW
 from tests.conftest import REPO, shared_data

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import tracemalloc
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,8 +12,9 @@ import lfd
 from lfd.errors import ParameterError
 from lfd_compute.blocks import iter_blocks
 from lfd_compute.local import LocalCompute
+from tests.conftest import REPO
 
-CONF = Path(__file__).resolve().parents[2] / "conf" / "compute"
+CONF = REPO / "conf" / "compute"
 
 
 @pytest.mark.parametrize("block_size", [1, 4, 5, 13, 64])

@@ -1,4 +1,4 @@
-"""dtaidistance and tslearn are optional: a missing package or C library gives a clear error."""
+"""dtw=dtaidistance is optional: a missing package or C library gives a clear error."""
 
 from __future__ import annotations
 
@@ -13,17 +13,12 @@ from lfd.errors import StageUnavailableError
 SERIES = [np.zeros((3, 2)), np.ones((4, 2))]
 
 
-@pytest.mark.parametrize(("name", "module", "match"), [
-    ("dtaidistance", "dtaidistance", r"dtw=dtaidistance needs the dtaidistance package: .* "
-                                     r"\(pip install 'lfd\[dtaidistance\]'\) or choose dtw=numba"),
-    ("tslearn", "tslearn", r"dtw=tslearn needs the tslearn package: .* \(pip install 'lfd\[tslearn\]'\) "
-                           r"or choose dtw=numba"),
-])
-def test_missing_package(monkeypatch, name, module, match):
-    dtw = lfd.create("dtw", name)  # registration and construction need no import
-    for loaded in [m for m in sys.modules if m == module or m.startswith(module + ".")]:
+def test_missing_package(monkeypatch):
+    match = r"dtw=dtaidistance needs the dtaidistance package: .* \(pip install 'lfd\[dtaidistance\]'\) or choose dtw=numba"
+    dtw = lfd.create("dtw", "dtaidistance")  # registration and construction need no import
+    for loaded in [m for m in sys.modules if m == "dtaidistance" or m.startswith("dtaidistance.")]:
         monkeypatch.delitem(sys.modules, loaded)
-    monkeypatch.setitem(sys.modules, module, None)  # "import module" now raises ImportError
+    monkeypatch.setitem(sys.modules, "dtaidistance", None)  # "import dtaidistance" now raises ImportError
     with pytest.raises(StageUnavailableError, match=match):
         dtw.pairwise(SERIES)
     with pytest.raises(StageUnavailableError, match=match):

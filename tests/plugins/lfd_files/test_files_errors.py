@@ -7,7 +7,7 @@ import pytest
 
 import lfd
 from lfd.errors import DataError, ParameterError
-from lfd.validation import streams_for_arm
+from lfd.checks import streams_for_arm
 
 HEADER = ["t", "x", "y", "z", "qx", "qy", "qz", "qw"]
 
@@ -16,7 +16,7 @@ def load(path, **params):
     return lfd.create("source", "files", path=str(path), **params).load()
 
 
-# --- content checks (lfd.validation), reached through real CSV files -------------------------
+# --- content checks (lfd.checks), reached through real CSV files -------------------------
 
 def test_nan_sample_names_the_recording_and_the_sample(write_csv, pose_rows):
     rows = pose_rows(10).astype(object)

@@ -5,16 +5,16 @@ from __future__ import annotations
 import inspect
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 from omegaconf import OmegaConf
 
 import lfd
-from lfd.flows import build
+from lfd.app.flow import Run
+from lfd.app.summary import RunSummary
 from lfd.stages import Source
+from tests.conftest import REPO
 
-REPO = Path(__file__).resolve().parents[2]
 HEAVY = ("scipy", "numba", "sklearn", "pybullet", "dtaidistance", "tslearn", "dask", "mcap_ros2", "pandas")
 
 
@@ -59,6 +59,12 @@ def test_yaml_holds_every_constructor_keyword_with_its_default(name):
             assert raw == defaults[key], key
 
 
+def _run(cfg, tmp_path) -> Run:
+    """A run of ``cfg`` that builds stages only (no observers, nothing written)."""
+    return Run(cfg, tmp_path / "run", None, RunSummary(stage="learn", paths={}), tmp_path / "recordings",
+               tmp_path / "library.sqlite")
+
+
 def test_compose_and_build_both_options(tmp_path, pose_rows, write_csv):
     """Our two YAMLs composed under a minimal primary config (the full one is the app's to test)."""
     import shutil
@@ -75,9 +81,9 @@ def test_compose_and_build_both_options(tmp_path, pose_rows, write_csv):
     with initialize_config_dir(config_dir=str(conf), version_base="1.3"):
         files_cfg = compose("config", overrides=["source=files", f"source.path={data}", "source.units=cm"])
         synth_cfg = compose("config", overrides=["seed=5", "source.n_recordings=3"])
-    files = build(files_cfg, "source")
+    files = _run(files_cfg, tmp_path).build("source")
     assert files.units == "cm" and len(files.load()) == 1
-    synth = build(synth_cfg, "source")
+    synth = _run(synth_cfg, tmp_path).build("source")
     assert synth.seed == 5 and [r.name for r in synth.load()] == ["synthetic-0", "synthetic-1", "synthetic-2"]
 
 

@@ -39,7 +39,7 @@ def test_json_scene_errors(tmp_path):
 
 
 def test_mcap_scene_from_a_recording(tmp_path):
-    from lfd.recordings import save_recording
+    from lfd.io.recordings import save_recording
 
     pose = np.tile([0.0, 0, 0, 0, 0, 0, 1], (5, 1))
     obj = ObjectObservation("C", [0.75, 0, 0.78, 0, 0, 0, 1], [0.12, 0.12, 0.06])

@@ -20,18 +20,18 @@ def _segment(synth, recs, selected=(0, 1), **params):
 def test_labels_follow_the_paper(synth):
     recs = [synth.recording(i) for i in range(3)]
     seg, _ = _segment(synth, recs)
-    assert seg.events["labels"] == {"left_pick_1": "A", "left_place_1": "C", "right_pick_1": "B", "right_place_1": "C"}
+    assert seg.labels == {"left_pick_1": "A", "left_place_1": "C", "right_pick_1": "B", "right_place_1": "C"}
     # Object poses and sizes are the reference recording's (recording 0) perceptions.
     seen = {o.name: o for o in recs[0].objects}
     for obj in seg.objects:
-        np.testing.assert_array_equal(obj.pose, seen[seg.events["labels"][obj.name]].pose)
-        np.testing.assert_array_equal(obj.size, seen[seg.events["labels"][obj.name]].size)
+        np.testing.assert_array_equal(obj.pose, seen[seg.labels[obj.name]].pose)
+        np.testing.assert_array_equal(obj.size, seen[seg.labels[obj.name]].size)
 
 
 def test_actions_cover_each_trajectory_in_order(synth):
     recs = [synth.recording(i) for i in range(3)]
     seg, arms = _segment(synth, recs)
-    assert seg.events["arm_order"] == ["left", "right"]
+    assert seg.arm_order == ("left", "right")
     for arm in ("left", "right"):
         acts = [a for a in seg.actions if a.arm == arm]
         assert [a.kind for a in acts] == ["approach", "grasp", "carry", "release", "retreat"]
@@ -45,11 +45,11 @@ def test_action_points_are_the_closest_trajectory_points(synth):
     seg, arms = _segment(synth, recs)
     for arm in ("left", "right"):
         traj = arms[arm].trajectory.pose
-        point = seg.events["action_points"][arm][0]
+        point = seg.action_points[arm][0]
         for kind, edge in (("grasp", 1), ("release", -1)):
             index = next(a.start for a in seg.actions if a.arm == arm and a.kind == kind)
-            per_rec = point["per_recording"][kind]
-            assert index == point[kind] == int(round(np.mean(per_rec)))
+            per_rec = getattr(point, f"{kind}_per_recording")
+            assert index == getattr(point, kind) == int(round(np.mean(per_rec)))
             for sel, found in zip((0, 1), per_rec):
                 stream = recs[sel].arms[arm]
                 sample = int(np.flatnonzero(np.diff(stream.gripper.astype(int)) == edge)[0]) + 1
@@ -61,16 +61,16 @@ def test_action_points_are_the_closest_trajectory_points(synth):
 def test_arm_order_follows_the_first_grasp(synth):
     recs = [synth.recording(i, order=("right", "left")) for i in range(2)]
     seg, _ = _segment(synth, recs)
-    assert seg.events["arm_order"] == ["right", "left"]
+    assert seg.arm_order == ("right", "left")
     assert seg.actions[0].arm == "right" and seg.actions[-1].arm == "left"
-    assert seg.events["first_grasp_s"]["right"] < seg.events["first_grasp_s"]["left"]
+    assert seg.first_grasp_s["right"] < seg.first_grasp_s["left"]
 
 
 def test_two_grasps_per_arm_are_counted_per_arm(synth):
     plan = {"left": (("A", "on"), ("B", "front"))}
     recs = [synth.recording(i, plan=plan) for i in range(2)]
     seg, _ = _segment(synth, recs)
-    labels = seg.events["labels"]
+    labels = seg.labels
     assert labels["left_pick_2"] == "B" and labels["left_place_2"] == "C"
     kinds = [a.kind for a in seg.actions if a.arm == "left"]
     assert kinds == ["approach", "grasp", "carry", "release"] * 2 + ["retreat"]
@@ -156,12 +156,12 @@ def test_release_with_no_other_object(synth):
 def test_gripper_offsets_and_relations_are_recorded(synth):
     recs = [synth.recording(i) for i in range(3)]
     seg, _ = _segment(synth, recs)
-    left, right = seg.events["action_points"]["left"][0], seg.events["action_points"]["right"][0]
-    assert (left["relation"], right["relation"]) == ("on", "next_to")
+    left, right = seg.action_points["left"][0], seg.action_points["right"][0]
+    assert (left.relation, right.relation) == ("on", "next_to")
     # The tool tip touches the top face's centre (teacher noise of a few millimetres).
-    np.testing.assert_allclose(left["grasp_offset"][:3], [0.0, 0.0, 0.03], atol=0.008)
-    np.testing.assert_allclose(left["placed_offset"][:3], [0.0, 0.0, 0.06], atol=0.01)  # A on top of C
-    assert abs(right["placed_offset"][1] + 0.12) < 0.01  # B beside C, 2 cm gap
+    np.testing.assert_allclose(left.grasp_offset[:3], [0.0, 0.0, 0.03], atol=0.008)
+    np.testing.assert_allclose(left.placed_offset[:3], [0.0, 0.0, 0.06], atol=0.01)  # A on top of C
+    assert abs(right.placed_offset[1] + 0.12) < 0.01  # B beside C, 2 cm gap
 
 
 def test_a_box_dropped_from_high_above_its_place_and_regrasped_is_one_grasp(synth):

@@ -13,10 +13,12 @@ import yaml
 
 import lfd
 from lfd.errors import DataError, ParameterError, StageUnavailableError
-from lfd.recordings import RecordingStore, load_recordings, recordings_equal
-from tests.mcap.helpers import make_recording, unit_quaternions
+from lfd import load_recordings
+from lfd.io.recordings import recordings_equal
+from lfd.io.store import RecordingStore
+from tests.conftest import REPO
+from tests.io.helpers import make_recording, unit_quaternions
 
-REPO = Path(__file__).resolve().parents[2]
 SEP = "=" * 80
 TIME = "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec"
 HEADER = f"MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n{SEP}\n{TIME}"

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import lfd
-from lfd import dtw_reference as ref
+from lfd.maths import dtw as ref
 from tests.conftest import REPO
 
 

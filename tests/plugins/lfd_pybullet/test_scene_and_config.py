@@ -5,7 +5,6 @@ from __future__ import annotations
 import subprocess
 import sys
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,8 +16,9 @@ from lfd.quaternion import angle_deg
 from lfd_pybullet.layout import DEFAULT_OBJECTS, layout_from_params, perceive, yaw_deg_of
 from lfd_pybullet.scene import SimScene, footprints_overlap
 from lfd_pybullet.source import SimSource
+from tests.conftest import REPO
 
-CONF = Path(__file__).resolve().parents[2] / "conf"
+CONF = REPO / "conf"
 DEFAULT = layout_from_params()
 
 
@@ -98,7 +98,8 @@ def test_camera_noise_has_the_configured_spread():
 @pytest.mark.parametrize(("group", "cls"), [("source", SimSource), ("scene", SimScene)])
 def test_yaml_lists_every_parameter_with_its_default(group, cls):
     raw = OmegaConf.load(CONF / group / "sim.yaml")
-    cfg = OmegaConf.to_container(OmegaConf.create({"seed": 7, group: raw})[group], resolve=True)
+    cell = OmegaConf.load(CONF / "config.yaml").cell  # the teaching cell, said once in the primary config
+    cfg = OmegaConf.to_container(OmegaConf.create({"seed": 7, "cell": cell, group: raw})[group], resolve=True)
     assert cfg.pop("name") == "sim"
     assert sorted(cfg) == sorted(cls.param_names())
     assert cfg.pop("seed") == 7  # ${seed} interpolation

@@ -9,7 +9,7 @@ import pytest
 
 import lfd
 from lfd.errors import ParameterError
-from lfd.validation import check_recordings
+from lfd.checks import check_recordings
 from lfd_pybullet.layout import DEFAULT_OBJECTS, layout_from_params
 from lfd_pybullet.source import SimSource
 from lfd_pybullet.teacher import sample_style
