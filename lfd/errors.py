@@ -7,6 +7,9 @@ anyway (``ValueError``, ``LookupError``, ``RuntimeError``).
 
 from __future__ import annotations
 
+__all__ = ["LfdError", "DataError", "ParameterError", "PluginError", "NotFittedError", "StageUnavailableError",
+           "LibraryError", "NoMatchError"]
+
 
 class LfdError(Exception):
     """Base class of every error lfd raises on purpose."""

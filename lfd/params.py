@@ -14,6 +14,8 @@ from typing import Any
 
 from lfd.errors import ParameterError
 
+__all__ = ["Interval", "Options", "check_param", "validate_params"]
+
 _TYPE_NAMES = {int: "an int", float: "a float", str: "a str", bool: "a bool", list: "a list", dict: "a dict"}
 
 

@@ -27,6 +27,9 @@ from lfd import hookspecs
 from lfd.errors import ParameterError, PluginError
 from lfd.stages import CONTRACTS, SLOTS, Stage
 
+__all__ = ["ENTRY_POINT_GROUP", "Implementation", "Registry", "get_plugin_manager", "get_registry", "available",
+           "create"]
+
 ENTRY_POINT_GROUP = "lfd"
 
 

@@ -7,6 +7,9 @@ from __future__ import annotations
 
 import numpy as np
 
+__all__ = ["normalize", "make_continuous", "to_hemisphere", "angle_deg", "wxyz_to_xyzw", "multiply", "conjugate",
+           "rotate", "from_axis_angle", "from_matrix"]
+
 
 def normalize(q: np.ndarray) -> np.ndarray:
     """Unit quaternions, shape (..., 4). Zero-norm rows are left as they are."""

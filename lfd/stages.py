@@ -89,7 +89,8 @@ class Stage(ABC):
         unknown = []
         for key, value in params.items():
             name, delim, sub = key.partition("__")
-            if name not in names or (delim and not hasattr(getattr(self, name), "set_params")):
+            inner = getattr(self, name, None) if name in names else None
+            if name not in names or (delim and sub not in _deep_names(inner)):
                 unknown.append(key)
             elif delim:
                 nested.setdefault(name, {})[sub] = value
@@ -120,6 +121,13 @@ class Stage(ABC):
     def __repr__(self) -> str:
         args = ", ".join(f"{k}={v!r}" for k, v in self.get_params(deep=False).items())
         return f"{type(self).__name__}({args})"
+
+
+def _deep_names(obj: Any) -> set[str]:
+    """The (deep) parameter names of a nested object; none for a plain value."""
+    if not hasattr(obj, "get_params") or not hasattr(obj, "set_params") or isinstance(obj, type):
+        return set()
+    return set(obj.get_params())
 
 
 def check_is_fitted(stage: Stage, attribute: str) -> None:

@@ -23,7 +23,8 @@ exact to the nanosecond):
 Channels (``<i>`` = index in load order, ``<arm>`` = left/right)
 ----------------------------------------------------------------
 ``/recordings/<i>/<arm>/{ee_pose,path,gripper}``, ``/recordings/<i>/{objects,info}`` (stage ``load``;
-``/acquire`` for ``acquire``: the new files and what they hold, since each is an MCAP file of its own), ``/<arm>/distances``, ``/<arm>/selection``,
+``/acquire`` for ``acquire``: the new files and what they hold, since each is an MCAP file of its own),
+``/<arm>/distances``, ``/<arm>/selection``,
 ``/<arm>/aligned/<role>/{path,ee_pose}``, ``/<arm>/aligned``, ``/<arm>/gmm``, ``/<arm>/gmm/ellipsoids``
 (2-sigma ellipsoids of the position part), ``/<arm>/gmr/{path,ee_pose,covariance}``, ``/<arm>/gmr``,
 ``/segmentation``, ``/segmentation/objects``, ``/library``, ``/scene``, ``/scene/objects``, ``/match``,
@@ -40,11 +41,11 @@ from typing import Any
 
 import numpy as np
 
+from lfd.app.runlog_steps import HANDLERS, N_STD, OBJECT_COLOR, WHITE
+from lfd.errors import LfdError
+from lfd.hookspecs import hookimpl
 from lfd.io import foxglove
 from lfd.io.mcap import JsonMcapWriter
-from lfd.errors import LfdError
-from lfd.app.runlog_steps import HANDLERS, N_STD, OBJECT_COLOR, WHITE
-from lfd.hookspecs import hookimpl
 from lfd.types import ObjectObservation, Recording
 
 __all__ = ["RunLog", "N_STD", "GAP_S", "VIEW_RATE_HZ"]
@@ -83,7 +84,7 @@ class RunLog:
 
     def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = os.fspath(path)
-        self._file = open(self.path, "wb")
+        self._file = open(self.path, "wb")  # noqa: SIM115 (open for the run, closed by close())
         self.writer = JsonMcapWriter(self._file)
         self.writer.metadata("lfd.run", {"started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "timeline": "cursor"})
         self._cursor = 0.0
@@ -137,7 +138,13 @@ class RunLog:
     @hookimpl
     def lfd_step_end(self, step: str, inputs: dict[str, Any], outputs: dict[str, Any]) -> None:
         try:
-            HANDLERS[step](self, inputs.get("arm", "arm"), outputs)
+            handler = HANDLERS.get(step)
+            if handler is not None:
+                handler(self, inputs.get("arm", "arm"), outputs)
+            else:  # a step announced by someone else's code: its scalars, and the types of the rest
+                scalars = _scalars(outputs)
+                self.json(f"/{step}", {"outputs": scalars, "other": {k: type(v).__name__ for k, v in outputs.items()
+                                                                      if k not in scalars}})
         except Exception as exc:  # an observer must never break the run it observes
             self._log(step, "warning", f"could not log the outputs of {step}: {type(exc).__name__}: {exc}")
         seconds = time.perf_counter() - self._started.pop(step, time.perf_counter())
@@ -156,7 +163,9 @@ class RunLog:
         the arrays; thinning a 125 Hz stream keeps the log small and fast to write.
         """
         rel = np.asarray(t, float) - float(t[0]) if len(t) else np.zeros(0)
-        self.writer.write(f"{topic}/path", "foxglove.PosesInFrame", self.now(), foxglove.poses_in_frame(self.now(), pose))
+        self.writer.write(
+            f"{topic}/path", "foxglove.PosesInFrame", self.now(), foxglove.poses_in_frame(self.now(), pose)
+        )
         keep = _thin(rel)
         for dt, p in zip(rel[keep].tolist(), np.asarray(pose)[keep].tolist()):
             self.writer.write(f"{topic}/ee_pose", "foxglove.PoseInFrame", self.now(dt),

@@ -10,8 +10,9 @@ Two layouts:
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -63,6 +64,8 @@ class FileScene(ScenePerception):
     path : str
         The file.
     """
+
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {"path": [str, os.PathLike]}
 
     def __init__(self, path: str = "???") -> None:
         self.path = path

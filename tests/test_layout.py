@@ -1,0 +1,163 @@
+"""The layout's rules (DESIGN.md, "Layout"), checked on the source with ``ast``.
+
+Every import counts: module-level, function-local and ``TYPE_CHECKING`` ones alike.
+
+- the core (``lfd/**``) imports no plugin package (a top-level package named ``lfd_*``);
+- a plugin (``plugins/lfd_*/``, ``plugins/third_party_example``) imports no other plugin and nothing of ``lfd.app``;
+- ``lfd/maths`` imports nothing of lfd but ``lfd.types``, ``lfd.errors`` and itself;
+- modules stay small (300 lines; ``lfd/types.py`` is the exception);
+- the plugin-author API (the top-level modules) declares ``__all__``;
+- every step of :data:`lfd.hookspecs.STEPS` has a run-log handler, and no handler is without a step.
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+CORE = REPO / "lfd"
+PLUGINS = REPO / "plugins"
+MAX_LINES = 300
+LONG_ALLOWED = {"lfd/types.py"}
+TOP_LEVEL = ("types", "stages", "errors", "params", "hookspecs", "plugins", "checks", "quaternion", "geometry")
+SKIPPED_DIRS = {"build", "dist", "__pycache__", ".eggs"}
+
+
+def python_files(root: Path) -> list[Path]:
+    """The ``.py`` files under ``root``, without build output and egg-info (not followed into symlinks)."""
+    out = []
+    for path in sorted(root.rglob("*.py")):
+        parts = path.relative_to(root).parts[:-1]
+        if any(p in SKIPPED_DIRS or p.endswith(".egg-info") for p in parts):
+            continue
+        if any((root.joinpath(*parts[:i + 1])).is_symlink() for i in range(len(parts))):
+            continue  # lfd/conf links to conf/ (config files, not code)
+        out.append(path)
+    return out
+
+
+def module_name(path: Path, package_root: Path) -> str:
+    """Dotted name of ``path`` below ``package_root`` (the folder that holds the top-level package)."""
+    parts = list(path.relative_to(package_root).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def imports(path: Path, module: str) -> Iterator[tuple[int, str]]:
+    """``(line, dotted target)`` of every import in ``path``; ``from a import b`` yields ``a.b``."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    is_package = path.name == "__init__.py"
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                yield node.lineno, alias.name
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:  # relative: resolved against the importing module's package
+                package = module.split(".") if is_package else module.split(".")[:-1]
+                package = package[:len(package) - (node.level - 1)]
+                base = ".".join(package + ([node.module] if node.module else []))
+            else:
+                base = node.module or ""
+            for alias in node.names:
+                yield node.lineno, f"{base}.{alias.name}" if alias.name != "*" else base
+
+
+def top(target: str) -> str:
+    return target.split(".")[0]
+
+
+def is_plugin_package(name: str) -> bool:
+    return name.startswith("lfd_")
+
+
+def plugin_packages() -> list[tuple[str, Path, Path]]:
+    """``(package name, package folder, folder holding it)`` for every plugin in plugins/."""
+    found = [(p.name, p, PLUGINS) for p in sorted(PLUGINS.glob("lfd_*")) if (p / "__init__.py").is_file()]
+    example = PLUGINS / "third_party_example"
+    found += [(p.name, p, example) for p in sorted(example.glob("*")) if (p / "__init__.py").is_file()
+              and p.name not in SKIPPED_DIRS]
+    return found
+
+
+CORE_FILES = python_files(CORE)
+PLUGIN_PACKAGES = plugin_packages()
+
+
+def test_the_layout_is_there():
+    assert len(CORE_FILES) > 20 and (CORE / "maths").is_dir()
+    names = {name for name, _, _ in PLUGIN_PACKAGES}
+    assert "lfd_numba" in names and "lfd_banded_dtw" in names  # a built-in and the third-party example
+    assert not (PLUGINS / "__init__.py").exists(), "plugins/ is a folder of packages, never a package itself"
+
+
+def test_the_core_imports_no_plugin():
+    bad = [f"{p.relative_to(REPO)}:{line}: {target}" for p in CORE_FILES
+           for line, target in imports(p, module_name(p, REPO)) if is_plugin_package(top(target))]
+    assert not bad, "the core (lfd/) must not import plugin packages:\n" + "\n".join(bad)
+
+
+@pytest.mark.parametrize(("package", "folder", "root"), PLUGIN_PACKAGES, ids=[n for n, _, _ in PLUGIN_PACKAGES])
+def test_a_plugin_imports_no_other_plugin_and_not_the_app(package: str, folder: Path, root: Path):
+    bad = []
+    for path in python_files(folder):
+        for line, target in imports(path, module_name(path, root)):
+            if is_plugin_package(top(target)) and top(target) != package:
+                bad.append(f"{path.relative_to(REPO)}:{line}: {target} (another plugin)")
+            if target == "lfd.app" or target.startswith("lfd.app."):
+                bad.append(f"{path.relative_to(REPO)}:{line}: {target} (the application layer)")
+    assert not bad, f"plugin {package} imports what it must not:\n" + "\n".join(bad)
+
+
+def test_maths_imports_only_types_and_errors_of_lfd():
+    allowed = ("lfd.types", "lfd.errors", "lfd.maths")
+    bad = []
+    for path in python_files(CORE / "maths"):
+        for line, target in imports(path, module_name(path, REPO)):
+            if top(target) == "lfd" and not any(target == a or target.startswith(a + ".") for a in allowed):
+                bad.append(f"{path.relative_to(REPO)}:{line}: {target}")
+    assert not bad, "lfd/maths is pure numpy plus lfd.types and lfd.errors:\n" + "\n".join(bad)
+
+
+def test_the_import_scanner_sees_local_relative_and_type_checking_imports(tmp_path: Path):
+    pkg = tmp_path / "lfd_x"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("from .sub import thing\n")
+    source = ("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from lfd.app.flow import Run\n"
+              "def f():\n    import lfd_other.mod\n    from .. import lfd_y\n    from . import sibling\n")
+    (pkg / "mod.py").write_text(source)
+    assert {t for _, t in imports(pkg / "__init__.py", "lfd_x")} == {"lfd_x.sub.thing"}
+    assert {t for _, t in imports(pkg / "mod.py", "lfd_x.mod")} == {
+        "typing.TYPE_CHECKING", "lfd.app.flow.Run", "lfd_other.mod", ".lfd_y", "lfd_x.sibling"}
+
+
+@pytest.mark.parametrize("path", CORE_FILES, ids=[str(p.relative_to(REPO)) for p in CORE_FILES])
+def test_modules_stay_small(path: Path):
+    rel = str(path.relative_to(REPO))
+    n = len(path.read_text(encoding="utf-8").splitlines())
+    if rel in LONG_ALLOWED:
+        return
+    assert n <= MAX_LINES, f"{rel} has {n} lines: split it (modules stay under {MAX_LINES} lines, DESIGN.md)"
+
+
+@pytest.mark.parametrize("name", TOP_LEVEL)
+def test_top_level_modules_declare_all(name: str):
+    module = importlib.import_module(f"lfd.{name}")
+    declared = getattr(module, "__all__", None)
+    assert declared is not None, f"lfd/{name}.py defines no __all__ (the plugin-author API declares its names)"
+    assert len(declared) == len(set(declared)), f"lfd.{name}.__all__ lists a name twice"
+    missing = [n for n in declared if not hasattr(module, n)]
+    assert not missing, f"lfd.{name}.__all__ names {missing}, which the module does not define"
+
+
+def test_every_step_has_a_run_log_handler_and_every_handler_a_step():
+    from lfd.app.runlog import HANDLERS
+    from lfd.hookspecs import STEPS
+
+    assert set(STEPS) - set(HANDLERS) == set(), "steps without a run-log handler"
+    assert set(HANDLERS) - set(STEPS) == set(), "run-log handlers of no step"
