@@ -112,7 +112,7 @@ def check_series(series: Sequence[np.ndarray], name: str = "series") -> list[np.
     if len(series) == 0:
         raise DataError(f"DTW received no {name}: expected at least one (n, D) array, received an empty "
                         "list. Pass at least one series.")
-    out = []
+    out: list[np.ndarray] = []
     for k, s in enumerate(series):
         where = f"DTW {name}[{k}]"
         try:

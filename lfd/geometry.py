@@ -89,7 +89,7 @@ class PlanarMotion:
         return self.target + quat.rotate(rot, np.asarray(positions, float) - self.pivot)
 
     def turn_share(self, positions: np.ndarray, radius_m: float) -> np.ndarray:
-        """How much of the rotation a point (..., 3) follows: 1 within ``radius_m`` of the pivot, 0 beyond twice that."""
+        """Share of the rotation a point (..., 3) follows: 1 within ``radius_m`` of the pivot, 0 beyond twice that."""
         d = np.linalg.norm(np.asarray(positions, float) - self.pivot, axis=-1)
         return smoothstep((2.0 * radius_m - d) / radius_m)
 

@@ -6,6 +6,7 @@ All functions take ``(..., 4)`` arrays and broadcast over the leading axes.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["normalize", "make_continuous", "to_hemisphere", "angle_deg", "wxyz_to_xyzw", "multiply", "conjugate",
            "rotate", "from_axis_angle", "from_matrix"]
@@ -77,7 +78,7 @@ def conjugate(q: np.ndarray) -> np.ndarray:
     return q
 
 
-def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+def rotate(q: ArrayLike, v: ArrayLike) -> np.ndarray:
     """Rotate vectors ``v`` (..., 3) by unit quaternions ``q`` (..., 4)."""
     q = np.asarray(q, float)
     v = np.asarray(v, float)
@@ -86,7 +87,7 @@ def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     return v + w * t + np.cross(u, t)
 
 
-def from_axis_angle(axis: np.ndarray, angle_rad: float | np.ndarray) -> np.ndarray:
+def from_axis_angle(axis: ArrayLike, angle_rad: float | np.ndarray) -> np.ndarray:
     """Quaternion (..., 4) of a rotation by ``angle_rad`` about the unit ``axis`` (3,)."""
     axis = np.asarray(axis, float) / np.linalg.norm(axis)
     half = 0.5 * np.asarray(angle_rad, float)[..., None]

@@ -38,7 +38,7 @@ __all__ = ["SLOTS", "CONTRACTS", "Stage", "check_is_fitted", "Source", "DTW", "C
 SLOTS = ("source", "dtw", "compute", "selector", "gmm", "segmenter", "scene", "executor")
 
 
-class Stage(ABC):
+class Stage(ABC):  # noqa: B024 (no abstract method of its own: the slot bases below declare them)
     """Base of every stage: parameters, ``get_params``, a readable ``repr``."""
 
     slot: ClassVar[str] = ""

@@ -39,7 +39,7 @@ def _array(owner: str, name: str, value: Any, shape: tuple[int | None, ...], dty
     return arr
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class ArmStream:
     """What one arm's own sensors recorded during a demonstration.
 
@@ -57,18 +57,21 @@ class ArmStream:
 
     t: np.ndarray
     pose: np.ndarray
-    gripper: np.ndarray | None = None
+    gripper: np.ndarray
     joints: np.ndarray | None = None
 
-    def __post_init__(self) -> None:
-        t = _array("ArmStream", "t", self.t, (None,))
+    # init=False: the constructor takes gripper=None (never gripped: all False); the attribute is always an array
+    def __init__(self, t: np.ndarray, pose: np.ndarray, gripper: np.ndarray | None = None,
+                 joints: np.ndarray | None = None) -> None:
+        t = _array("ArmStream", "t", t, (None,))
         n = t.shape[0]
         object.__setattr__(self, "t", t)
-        object.__setattr__(self, "pose", _array("ArmStream", "pose", self.pose, (n, 7)))
-        grip = np.zeros(n, bool) if self.gripper is None else self.gripper
+        object.__setattr__(self, "pose", _array("ArmStream", "pose", pose, (n, 7)))
+        grip = np.zeros(n, bool) if gripper is None else gripper
         object.__setattr__(self, "gripper", _array("ArmStream", "gripper", grip, (n,), bool))
-        if self.joints is not None:
-            object.__setattr__(self, "joints", _array("ArmStream", "joints", self.joints, (n, None)))
+        if joints is not None:
+            joints = _array("ArmStream", "joints", joints, (n, None))
+        object.__setattr__(self, "joints", joints)
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -126,7 +129,9 @@ class Recording:
 
     def __post_init__(self) -> None:
         if not self.arms:
-            raise DataError(f"Recording {self.name!r} has no arm streams: expected at least one of {ARMS}, received none.")
+            raise DataError(
+                f"Recording {self.name!r} has no arm streams: expected at least one of {ARMS}, received none."
+            )
         object.__setattr__(self, "objects", tuple(self.objects))
 
 
@@ -169,7 +174,9 @@ class Selection:
         object.__setattr__(self, "similarity", _array("Selection", "similarity", self.similarity, (n,)))
         object.__setattr__(self, "path", _array("Selection", "path", self.path, (None, 2), np.int64))
         p = self.path.shape[0]
-        object.__setattr__(self, "aligned", _array("Selection", "aligned", self.aligned, (1 + len(self.partners), p, 7)))
+        object.__setattr__(
+            self, "aligned", _array("Selection", "aligned", self.aligned, (1 + len(self.partners), p, 7))
+        )
         object.__setattr__(self, "t", _array("Selection", "t", self.t, (p,)))
         object.__setattr__(self, "partners", tuple(int(i) for i in self.partners))
         object.__setattr__(self, "reference", int(self.reference))

@@ -35,7 +35,8 @@ def run(cfg: Any, run_dir: Path) -> int:
     summary = RunSummary(stage=stage, paths={"recordings": str(recordings), "library": str(library),
                                              "run_dir": str(run_dir.absolute())})
     pm = get_plugin_manager()
-    observers = [StepTimer(summary), RunLog(run_dir / "run.mcap")]
+    run_log = RunLog(run_dir / "run.mcap")
+    observers = [StepTimer(summary), run_log]
     for observer in observers:
         pm.register(observer, name=f"{type(observer).__name__}-{id(observer)}")
     status = 0
@@ -52,7 +53,7 @@ def run(cfg: Any, run_dir: Path) -> int:
     finally:
         for observer in observers:
             pm.unregister(observer)
-        observers[1].close()
+        run_log.close()
         summary.exit_status = status
         summary.write(run_dir / "summary.json")
     print(summary.report())
@@ -65,9 +66,10 @@ def _print_error(exc: BaseException) -> None:
 
 def _hydra_task(cfg: Any) -> None:
     from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
 
     status = run(cfg, Path(HydraConfig.get().runtime.output_dir))
-    if status and HydraConfig.get().mode.name == "RUN":
+    if status and HydraConfig.get().mode == RunMode.RUN:
         raise SystemExit(status)
 
 
@@ -113,7 +115,7 @@ def cli() -> None:
         # a sweep's launcher (joblib's loky workers) or a Dask cluster is still winding down: the
         # interpreter's own shutdown joins its threads before the exit handlers, so leave it to that
         raise SystemExit(code)
-    atexit._run_exitfuncs()  # noqa: SLF001  (logging.shutdown and the like: what a normal exit would run)
+    atexit._run_exitfuncs()  # private, on purpose: logging.shutdown and the like, what a normal exit would run
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(code)

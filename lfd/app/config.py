@@ -12,8 +12,9 @@ from __future__ import annotations
 import typing
 from dataclasses import dataclass, field, make_dataclass
 from enum import Enum
+from functools import partial
 from importlib import resources
-from typing import Any, Optional
+from typing import Any
 
 from lfd.stages import SLOTS, Stage
 
@@ -60,8 +61,8 @@ class PathsConfig:
 @dataclass
 class LibraryConfig:
     action: LibraryAction = LibraryAction.list
-    task: Optional[str] = None
-    version: Optional[int] = None
+    task: str | None = None
+    version: int | None = None
 
 
 @dataclass
@@ -130,9 +131,9 @@ def options_schema(slot: str, name: str, cls: type[Stage]) -> Any:
     for key, value in cls.default_params().items():
         kind = _config_type(hints.get(key), value)
         if isinstance(value, (list, tuple)):
-            fields.append((key, kind, field(default_factory=lambda v=list(value): list(v))))
+            fields.append((key, kind, field(default_factory=partial(list, list(value)))))
         elif isinstance(value, dict):
-            fields.append((key, kind, field(default_factory=lambda v=dict(value): dict(v))))
+            fields.append((key, kind, field(default_factory=partial(dict, dict(value)))))
         elif value is None or isinstance(value, (bool, int, float, str)):
             fields.append((key, kind, field(default=value)))
     return make_dataclass(f"{cls.__name__}Options_{slot}_{name}", fields)
@@ -141,7 +142,7 @@ def options_schema(slot: str, name: str, cls: type[Stage]) -> Any:
 _PLAIN = (bool, int, float, str)
 
 
-def _constructor_hints(cls: type) -> dict[str, Any]:
+def _constructor_hints(cls: type[Stage]) -> dict[str, Any]:
     try:
         return typing.get_type_hints(cls.__init__)
     except Exception:  # an annotation that does not resolve: fall back to the defaults' types
@@ -164,13 +165,16 @@ def _config_type(hint: Any, default: Any) -> Any:
         base = type(default)
     else:
         return Any
-    return Optional[base] if optional else base
+    return base | None if optional else base
 
 
 def stage_params(node: Any) -> tuple[str, dict[str, Any]]:
     """Split a slot's config node into ``(name, constructor keyword arguments)``."""
     from omegaconf import OmegaConf
 
-    params = OmegaConf.to_container(node, resolve=True) if not isinstance(node, dict) else dict(node)
+    if isinstance(node, dict):
+        params = dict(node)
+    else:  # a slot's DictConfig: a dict with str keys
+        params = typing.cast("dict[str, Any]", OmegaConf.to_container(node, resolve=True))
     name = params.pop("name")
     return name, params

@@ -78,7 +78,8 @@ def _ellipse(ax: Any, mean: np.ndarray, cov: np.ndarray, color: str) -> None:
     values, vectors = np.linalg.eigh(cov)
     values = np.maximum(values, 1e-18)
     angle = np.degrees(np.arctan2(vectors[1, -1], vectors[0, -1]))
-    ax.add_patch(Ellipse(mean, 2 * 2 * np.sqrt(values[-1]), 2 * 2 * np.sqrt(values[0]), angle=angle,
+    center = (float(mean[0]), float(mean[1]))
+    ax.add_patch(Ellipse(center, 2 * 2 * np.sqrt(values[-1]), 2 * 2 * np.sqrt(values[0]), angle=angle,
                          facecolor=color, alpha=0.3, edgecolor=color))
 
 

@@ -8,7 +8,7 @@ listed in :mod:`lfd.app.runlog`.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
@@ -35,15 +35,16 @@ def color_of(arm: str, alpha: float = 1.0) -> dict[str, float]:
 Handler = Callable[["RunLog", str, dict[str, Any]], None]
 #: step name -> the function that logs its outputs (every step of lfd.hookspecs.STEPS has one)
 HANDLERS: dict[str, Handler] = {}
+_H = TypeVar("_H", bound=Handler)
 
 
-def handles(*steps: str) -> Callable[[Handler], Handler]:
+def handles(*steps: str) -> Callable[[_H], _H]:
     """Register the decorated function as the run log's handler of ``steps``."""
     unknown = [s for s in steps if s not in STEPS]
     if unknown:
         raise KeyError(f"run-log handler for unknown step(s) {unknown}: expected names of lfd.hookspecs.STEPS")
 
-    def register(handler: Handler) -> Handler:
+    def register(handler: _H) -> _H:
         for name in steps:
             HANDLERS[name] = handler
         return handler
@@ -109,7 +110,9 @@ def log_gmm(log: RunLog, arm: str, out: dict[str, Any]) -> None:
             vecs[:, 0] = -vecs[:, 0]
         pose = np.concatenate([model.means[k, first:first + 3], quaternion.from_matrix(vecs)])
         size = 2 * N_STD * np.sqrt(np.clip(vals, 0, None))
-        ents.append(foxglove.entity(log.now(), f"{arm}/gmm/{k}", spheres=[foxglove.shape(pose, size, color_of(arm, 0.3))]))
+        ents.append(
+            foxglove.entity(log.now(), f"{arm}/gmm/{k}", spheres=[foxglove.shape(pose, size, color_of(arm, 0.3))])
+        )
     log.writer.write(f"/{arm}/gmm/ellipsoids", "foxglove.SceneUpdate", log.now(), foxglove.scene_update(ents))
 
 @handles("gmr")

@@ -15,13 +15,15 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, TypeAlias
 
 import numpy as np
 
 __all__ = ["SCHEMAS", "LOG_LEVELS", "FRAME", "schema_bytes", "to_ns", "stamp", "pose_msg", "pose_array",
            "pose_in_frame", "poses_in_frame", "frame_transform", "color", "shape", "line_strip", "text", "entity",
            "scene_update", "log_msg", "jsonable"]
+
+_Vector: TypeAlias = Sequence[float] | np.ndarray  # a pose (7,) or a size (3,): list, tuple or array
 
 # ---------------------------------------------------------------- JSON Schemas
 _NUM, _STR, _BOOL, _INT = {"type": "number"}, {"type": "string"}, {"type": "boolean"}, {"type": "integer"}
@@ -94,7 +96,7 @@ def stamp(t: float) -> dict[str, int]:
     return {"sec": int(sec), "nsec": int(nsec)}
 
 
-def pose_msg(pose: Sequence[float]) -> dict[str, Any]:
+def pose_msg(pose: _Vector) -> dict[str, Any]:
     """Foxglove ``Pose`` from lfd's ``(x, y, z, qx, qy, qz, qw)``."""
     x, y, z, qx, qy, qz, qw = map(float, pose.tolist() if isinstance(pose, np.ndarray) else pose)
     return {"position": {"x": x, "y": y, "z": z}, "orientation": {"x": qx, "y": qy, "z": qz, "w": qw}}
@@ -106,7 +108,7 @@ def pose_array(msg: dict[str, Any]) -> np.ndarray:
     return np.array([p["x"], p["y"], p["z"], q["x"], q["y"], q["z"], q["w"]], dtype=np.float64)
 
 
-def pose_in_frame(t: float, pose: Sequence[float], frame: str = FRAME) -> dict[str, Any]:
+def pose_in_frame(t: float, pose: _Vector, frame: str = FRAME) -> dict[str, Any]:
     return {"timestamp": stamp(t), "frame_id": frame, "pose": pose_msg(pose)}
 
 
@@ -115,7 +117,7 @@ def poses_in_frame(t: float, poses: np.ndarray, frame: str = FRAME) -> dict[str,
     return {"timestamp": stamp(t), "frame_id": frame, "poses": [pose_msg(p) for p in np.asarray(poses, float).tolist()]}
 
 
-def frame_transform(t: float, pose: Sequence[float], child: str, parent: str = FRAME) -> dict[str, Any]:
+def frame_transform(t: float, pose: _Vector, child: str, parent: str = FRAME) -> dict[str, Any]:
     """Foxglove ``FrameTransform`` placing frame ``child`` at ``pose`` in ``parent``."""
     msg = pose_msg(pose)
     return {"timestamp": stamp(t), "parent_frame_id": parent, "child_frame_id": child,
@@ -126,7 +128,7 @@ def color(r: float, g: float, b: float, a: float = 1.0) -> dict[str, float]:
     return {"r": float(r), "g": float(g), "b": float(b), "a": float(a)}
 
 
-def shape(pose: Sequence[float], size: Sequence[float], rgba: dict[str, float]) -> dict[str, Any]:
+def shape(pose: _Vector, size: _Vector, rgba: dict[str, float]) -> dict[str, Any]:
     """A cube or sphere primitive (same fields in Foxglove)."""
     return {"pose": pose_msg(pose), "size": dict(zip("xyz", (float(s) for s in size))), "color": rgba}
 
@@ -138,7 +140,7 @@ def line_strip(points: np.ndarray, rgba: dict[str, float], thickness: float = 0.
             "points": pts, "color": rgba, "colors": [], "indices": []}
 
 
-def text(pose: Sequence[float], label: str, rgba: dict[str, float], font_size: float = 0.03) -> dict[str, Any]:
+def text(pose: _Vector, label: str, rgba: dict[str, float], font_size: float = 0.03) -> dict[str, Any]:
     return {"pose": pose_msg(pose), "billboard": True, "font_size": font_size, "scale_invariant": False,
             "color": rgba, "text": label}
 

@@ -28,13 +28,15 @@ are converted to numbers and lists; tuples come back as lists).
 
 from __future__ import annotations
 
+import builtins
 import json
 import sqlite3
 import time
+from collections.abc import Iterator
 from contextlib import contextmanager
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
-from typing import Iterator, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
@@ -43,7 +45,16 @@ from lfd.errors import LibraryError
 from lfd.geometry import distinct_objects
 from lfd.io import library_schema as schema
 from lfd.io.library_schema import SCHEMA_VERSION, array, npy
-from lfd.types import Action, ArmModel, Candidate, LearnedTrajectory, MixtureModel, ObjectObservation, StoredObject, Task
+from lfd.types import (
+    Action,
+    ArmModel,
+    Candidate,
+    LearnedTrajectory,
+    MixtureModel,
+    ObjectObservation,
+    StoredObject,
+    Task,
+)
 
 BUSY_TIMEOUT_S = 60.0
 _TASK_COLUMNS = "id, version, actions, provenance, labels, action_points"
@@ -156,7 +167,7 @@ class TaskLibrary:
     # ------------------------------------------------------------------ writing
     def add(self, task: Task) -> int:
         """Store ``task`` as the next version of its name; return that version (1, 2, ...)."""
-        
+
         try:
             provenance = schema.to_json(task.provenance)
         except (TypeError, ValueError) as exc:
@@ -165,7 +176,7 @@ class TaskLibrary:
                 f"value of type {exc}. Convert it to str, numbers, lists or dicts before adding the task."
             ) from exc
         actions = json.dumps([[a.kind, a.arm, a.object_id, int(a.start), int(a.stop)] for a in task.actions])
-        created = datetime.now(timezone.utc).isoformat(timespec="microseconds")
+        created = datetime.now(UTC).isoformat(timespec="microseconds")
         with self._write() as cur:
             (latest,) = cur.execute("SELECT COALESCE(MAX(version), 0) FROM tasks WHERE name = ?",
                                     (task.name,)).fetchone()
@@ -209,7 +220,8 @@ class TaskLibrary:
         if name in names:
             have = [r[0] for r in cur.execute("SELECT version FROM tasks WHERE name = ? ORDER BY version", (name,))]
             return (f"Cannot {verb} task {name!r} version {version}: expected one of its versions {have}, "
-                    f"received {version}. Choose a stored version (library.version=<n>) or leave it out for the latest.")
+                    f"received {version}. Choose a stored version (library.version=<n>) "
+                    "or leave it out for the latest.")
         close = difflib.get_close_matches(name, names, n=1)
         hint = f" Did you mean {close[0]!r}?" if close else ""
         return (f"Cannot {verb} task {name!r}: expected one of the stored tasks {names} in {str(self.path)!r}, "
@@ -253,7 +265,7 @@ class TaskLibrary:
                     provenance=json.loads(provenance), version=int(stored_version), labels=json.loads(labels),
                     action_points=schema.action_points_from_json(points))
 
-    def candidates(self) -> list[Candidate]:
+    def candidates(self) -> builtins.list[Candidate]:  # builtins: the method list() shadows the type here
         """The latest version of every task as :class:`lfd.types.Candidate` (no trajectory read).
 
         Kept between calls until this or another connection changes the file
@@ -264,7 +276,7 @@ class TaskLibrary:
             self._cached = (key, self._read_candidates())
         return list(self._cached[1])
 
-    def _read_candidates(self) -> list[Candidate]:
+    def _read_candidates(self) -> builtins.list[Candidate]:
         rows = self._conn.execute(
             "SELECT t.name, t.version, s.task_id, s.perceived, s.labels, s.x, s.y, s.z, s.sx, s.sy, s.sz "
             "FROM shapes s JOIN tasks t ON t.id = s.task_id "

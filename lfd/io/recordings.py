@@ -85,7 +85,9 @@ def write_recording(rec: Recording, stream: IO[bytes]) -> None:
     w.write("/scene/objects", "foxglove.SceneUpdate", t0, foxglove.scene_update(cubes))
     for arm, s in rec.arms.items():
         if len(s):
-            w.write(f"/{arm}/path", "foxglove.PosesInFrame", shift + s.t[0], foxglove.poses_in_frame(shift + s.t[0], s.pose))
+            w.write(
+                f"/{arm}/path", "foxglove.PosesInFrame", shift + s.t[0], foxglove.poses_in_frame(shift + s.t[0], s.pose)
+            )
         for i in range(len(s)):
             ti = shift + float(s.t[i])
             w.write(f"/{arm}/ee_pose", "foxglove.PoseInFrame", ti, foxglove.pose_in_frame(ti, s.pose[i]))

@@ -102,6 +102,14 @@ class MixtureEstimator(GMM):
         "random_state": [Interval(int, 0, None), None],
     }
 
+    # the hyper-parameters every backend's constructor sets
+    n_components: int | str
+    n_components_range: list[int] | tuple[int, int]
+    reg_covar: float
+    max_iter: int
+    tol: float
+    random_state: int | None
+
     n_components_: int | None = None
     n_iter_: int | None = None
     converged_: bool | None = None
@@ -139,8 +147,9 @@ class MixtureEstimator(GMM):
             fits = {k: self._fit_k(X, k) for k in candidates}
         scores = {k: log_likelihood(f.model, X) for k, f in fits.items()}
         if self.n_components == "bic":
-            self.bic_ = {k: bic(scores[k], X.shape[0], k, X.shape[1]) for k in candidates}
-            best = min(candidates, key=lambda k: self.bic_[k])
+            bics = {k: bic(scores[k], X.shape[0], k, X.shape[1]) for k in candidates}
+            self.bic_ = bics
+            best = min(candidates, key=lambda k: bics[k])
         else:
             self.bic_ = None
             best = candidates[0]

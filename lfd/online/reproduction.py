@@ -36,6 +36,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 
@@ -114,9 +115,10 @@ def keyframes(task: Task, arm: str, assignment: Mapping[str, ObjectObservation] 
         if seen is None or action.object_id not in demo:
             keys.append(Keyframe(action.start, PlanarMotion.identity(), True))
             continue
+        assert assignment is not None  # seen came from it
         offset = offsets.get(action.start) if pin else None
         lift = 0.0
-        if action.kind == "release" and held in demo and held in assignment:
+        if action.kind == "release" and held is not None and held in demo and held in assignment:
             lift = float(assignment[held].size[2] - demo[held].size[2])
         target = None if offset is None else pinned_pose(demo[action.object_id], seen, offset, lift)
         keys.append(Keyframe(action.start, PlanarMotion.between(demo[action.object_id], seen), True, target))
@@ -126,7 +128,7 @@ def keyframes(task: Task, arm: str, assignment: Mapping[str, ObjectObservation] 
 
 def _segments(keys: list[Keyframe], hold_fraction: float):
     """Per pair of consecutive keyframes: the sample slice and the blend weight (0 at the first, 1 at the second)."""
-    for k0, k1 in zip(keys[:-1], keys[1:]):
+    for k0, k1 in pairwise(keys):
         if k1.index < k0.index:
             continue
         span = max(k1.index - k0.index, 1)
