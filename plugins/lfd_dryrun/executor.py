@@ -25,13 +25,14 @@ end-effector and object tracks at ``fps`` for the run log; no frames.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any, ClassVar
 
 import numpy as np
 
 from lfd import geometry as geo
+from lfd.online.matching import assign
 from lfd.online.placements import placements
 from lfd.online.reproduction import reproduce
-from lfd.online.matching import assign
 from lfd.params import Interval
 from lfd.stages import Executor
 from lfd.types import ExecutionReport, ObjectObservation, Reproduction, Task
@@ -40,7 +41,7 @@ from lfd.types import ExecutionReport, ObjectObservation, Reproduction, Task
 class DryRunExecutor(Executor):
     """Predict a task's outcome on a scene without moving anything (see module docstring)."""
 
-    _parameter_constraints = {
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
         "adapt": [bool],
         "pin_action_points": [bool],
         "hold_fraction": [Interval(float, 0.0, 0.5)],

@@ -17,11 +17,11 @@ import os
 from pathlib import Path
 from typing import Any, ClassVar
 
+from lfd.checks import check_recordings
 from lfd.errors import DataError
 from lfd.params import Interval, Options
 from lfd.stages import Source
 from lfd.types import ARMS, Recording
-from lfd.checks import check_recordings
 from lfd_files.readers import EXTENSIONS, FORMATS, LAYOUTS, read_file
 from lfd_files.tables import UNIT_SCALE, Table, relabel_quaternion, to_streams
 

@@ -14,13 +14,13 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from lfd.checks import check_recordings
 from lfd.errors import ParameterError
-from lfd.params import Interval
 from lfd.geometry import min_jerk
+from lfd.params import Interval
 from lfd.quaternion import from_axis_angle, make_continuous, multiply, normalize
 from lfd.stages import Source
 from lfd.types import ARMS, ArmStream, ObjectObservation, Recording
-from lfd.checks import check_recordings
 
 GRASP_PHASE = 0.35
 RELEASE_PHASE = 0.70

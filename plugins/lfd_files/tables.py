@@ -29,10 +29,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lfd.checks import QUATERNION_NORM_TOLERANCE
 from lfd.errors import DataError
 from lfd.quaternion import make_continuous
 from lfd.types import ArmStream
-from lfd.checks import QUATERNION_NORM_TOLERANCE
 
 POSITION = ("x", "y", "z")
 QUATERNION = ("qx", "qy", "qz", "qw")
@@ -181,7 +181,7 @@ def to_streams(table: Table, columns: Sequence[str], *, scale: float, rate_hz: f
         norms = np.linalg.norm(quat, axis=1, keepdims=True)
         near_unit = np.abs(norms - 1.0) <= QUATERNION_NORM_TOLERANCE  # NaN compares False: left as is
         quat = np.where(near_unit, quat / np.where(near_unit, norms, 1.0), quat)
-        joint_cols = sorted((int(_JOINT.match(c).group(1)), i) for c, i in cols.items() if _JOINT.match(c))
+        joint_cols = sorted((int(m.group(1)), i) for c, i in cols.items() if (m := _JOINT.match(c)))
         joints = data[:, [i for _, i in joint_cols]] if joint_cols else None
         streams[arm] = ArmStream(
             t=t,

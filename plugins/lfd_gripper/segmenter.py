@@ -39,12 +39,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 
 from lfd import quaternion as quat
-from lfd.geometry import compose, flat_pose, point_box_distance, relation, relative
 from lfd.errors import DataError
+from lfd.geometry import compose, flat_pose, point_box_distance, relation, relative
 from lfd.params import Interval
 from lfd.stages import Segmenter
 from lfd.types import Action, ActionPoint, ArmResult, ArmStream, ObjectObservation, Recording, Segmentation
@@ -74,7 +75,7 @@ class GripperSegmenter(Segmenter):
         for when mapping an event onto the learned trajectory (a weak term).
     """
 
-    _parameter_constraints = {
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
         "grasp_tolerance_m": [Interval(float, 0.0, None, closed="neither")],
         "place_tolerance_m": [Interval(float, 0.0, None, closed="neither")],
         "orientation_weight_m": [Interval(float, 0.0, None)],
@@ -140,7 +141,10 @@ class GripperSegmenter(Segmenter):
         per_rec = [self._map(rec.arms[arm], found, traj.pose) for rec, found in zip(recs, grasps)]
         m = len(traj.t)
         perceived = {o.name: o for o in recs[0].objects}
-        objects, actions, points, labels = [], [], [], {}
+        objects: list[ObjectObservation] = []
+        actions: list[Action] = []
+        points: list[ActionPoint] = []
+        labels: dict[str, str] = {}
         start = 0
         for k, g in enumerate(ref_grasps, start=1):
             on = int(round(np.mean([p[k - 1][0] for p in per_rec])))
@@ -219,14 +223,18 @@ class GripperSegmenter(Segmenter):
                 "(a source that perceives objects), or add them to the recording."
             )
         found = []
-        picks = [self._nearest(rec, where, stream.pose[on, :3], exclude=None, kind="grasp", sample=on,
+        picks = [self._nearest(rec, where, stream.pose[on, :3], exclude=None, kind="grasp", sample=int(on),
                                tolerance=self.grasp_tolerance_m, key="grasp_tolerance_m") for on in ons]
         by_name = {o.name: o for o in rec.objects}
         k = 0
         while k < len(ons):
             # A release over the picked box's own place, followed by a new grasp of it, is a lost
             # (dropped) and regrasped box: one grasp (from the last close), not a placement.
-            while k + 1 < len(ons) and picks[k + 1] == picks[k] and self._above(stream.pose[offs[k], :3], by_name[picks[k]]):
+            while (
+                k + 1 < len(ons)
+                and picks[k + 1] == picks[k]
+                and self._above(stream.pose[offs[k], :3], by_name[picks[k]])
+            ):
                 k += 1
             place = self._nearest(rec, where, stream.pose[offs[k], :3], exclude=picks[k], kind="release",
                                   sample=int(offs[k]), tolerance=self.place_tolerance_m, key="place_tolerance_m")

@@ -98,9 +98,9 @@ class McapSource(Source):
 
     def load(self, *, seed: int = 0, start: int = 0) -> list[Recording]:
         """Read every file (``seed`` and ``start`` are unused: nothing is random or numbered here)."""
+        from lfd.checks import check_recordings
         from lfd.io import mcap
         from lfd.io.recordings import decode_recording, is_lfd_recording
-        from lfd.checks import check_recordings
 
         recordings = []
         for path in self.files():

@@ -44,7 +44,9 @@ def target_features(context=None) -> str:
     """The LLVM feature string numba compiles for (``"+avx2,+avx512f,..."``)."""
     features = getattr(context.codegen(), "_tm_features", None) if context is not None else None
     if features is None:  # numba's own rule, in case its private attribute moves
-        features = config.CPU_FEATURES if config.CPU_FEATURES is not None else llvm.get_host_cpu_features().flatten()
+        # numba.core.config sets its NUMBA_* attributes at run time: mypy cannot see them
+        cpu_features = config.CPU_FEATURES  # type: ignore[attr-defined]
+        features = cpu_features if cpu_features is not None else llvm.get_host_cpu_features().flatten()
     return features
 
 
@@ -76,12 +78,13 @@ def vectorising_compiler() -> Iterator[None]:
     # Apply pending NUMBA_* environment changes now, so that the compiler's own
     # reload_config() finds nothing new and keeps our value.
     config.reload_config()
-    old = config.SLP_VECTORIZE
-    config.SLP_VECTORIZE = 1 if SLP else 0
+    # numba.core.config sets its NUMBA_* attributes at run time: mypy cannot see them
+    old = config.SLP_VECTORIZE  # type: ignore[attr-defined]
+    config.SLP_VECTORIZE = 1 if SLP else 0  # type: ignore[attr-defined]
     try:
         yield
     finally:
-        config.SLP_VECTORIZE = old
+        config.SLP_VECTORIZE = old  # type: ignore[attr-defined]
 
 
 _LOCK = threading.Lock()

@@ -128,7 +128,7 @@ def _pairs(cost, X, starts, stops, pi, pj, groups, out):
     for k in range(starts.shape[0]):
         longest = max(longest, stops[k] - starts[k])
     for q in prange(n_items):
-        prefer_wide_vectors()
+        prefer_wide_vectors()  # type: ignore[call-arg]  # numba passes an @intrinsic's typing context itself
         p = q // groups
         g = q % groups
         buf = np.empty((longest + 1, LANES))

@@ -9,6 +9,7 @@ multi-dimensional DTW path and put on a common time base.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -61,7 +62,7 @@ class PaperSelector(Selector):
         the two can be compared.
     """
 
-    _parameter_constraints = {"dims": [Options(tuple(DIMENSIONS))]}
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {"dims": [Options(tuple(DIMENSIONS))]}
 
     def __init__(self, dims: str = "all") -> None:
         self.dims = dims

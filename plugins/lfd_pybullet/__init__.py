@@ -20,4 +20,6 @@ def lfd_register(registry):
     registry.add("source", "sim", SimSource)
     registry.add("scene", "sim", SimScene)
     # --- executor: registered here by the executor's author (lfd_pybullet/executor.py) ---
-    from lfd_pybullet.executor import PybulletExecutor; registry.add("executor", "pybullet", PybulletExecutor)  # noqa: E702
+    from lfd_pybullet.executor import PybulletExecutor
+
+    registry.add("executor", "pybullet", PybulletExecutor)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, TypeAlias
 
 import numpy as np
 import pybullet
@@ -16,9 +16,11 @@ COLORS = {"A": (0.85, 0.25, 0.2, 1), "B": (0.2, 0.45, 0.85, 1), "C": (0.95, 0.75
 _OTHER_COLOR = (0.5, 0.7, 0.4, 1)
 _DENSITY = 500.0  # kg/m3 for a box the layout does not know: light wood
 
+Vector: TypeAlias = Sequence[float] | np.ndarray  # a position, size or quaternion: list, tuple or array
 
-def box_body(p: Any, size: Sequence[float], mass: float, rgba: Sequence[float],
-             center: Sequence[float], q: Sequence[float] = (0, 0, 0, 1)) -> int:
+
+def box_body(p: Any, size: Vector, mass: float, rgba: Sequence[float],
+             center: Vector, q: Vector = (0, 0, 0, 1)) -> int:
     """A box body (static when ``mass`` is 0) of edge lengths ``size`` (3,); returns its id."""
     half = [float(s) / 2.0 for s in size]
     col = p.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)

@@ -29,15 +29,15 @@ second client, shown in the pybullet GUI when ``gui`` is true.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from lfd import geometry as geo
-from lfd.online.placements import placements
-from lfd.online.reproduction import reproduce
 from lfd import quaternion as quat
 from lfd.online.matching import assign
+from lfd.online.placements import placements
+from lfd.online.reproduction import reproduce
 from lfd.params import Interval, Options
 from lfd.stages import Executor
 from lfd.types import ExecutionReport, ObjectObservation, Reproduction, Task
@@ -50,7 +50,7 @@ UPRIGHT_DEG = 15.0
 class PybulletExecutor(Executor):
     """Preview and execute a task on the simulated cell (see module docstring)."""
 
-    _parameter_constraints = {
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
         "adapt": [bool],
         "pin_action_points": [bool],
         "hold_fraction": [Interval(float, 0.0, 0.5)],
@@ -102,7 +102,7 @@ class PybulletExecutor(Executor):
         """Disconnect the simulation clients (they are built on first use and reused)."""
         for world in getattr(self, "_worlds", {}).values():
             world.close()
-        self._worlds = {}
+        self._worlds: dict[str, Any] = {}  # mode -> World
 
     def _world(self, mode: str) -> Any:
         from lfd_pybullet.world import World, layout_from_params
@@ -205,7 +205,9 @@ class PybulletExecutor(Executor):
             checks[f"{arm}_retreated"] = world.held(arm) is None and gap >= self.clearance_m
             details[f"{arm}_clearance_m"] = gap
         z = np.array([0.0, 0.0, 1.0])
-        tilt = {n: float(np.degrees(np.arccos(np.clip(quat.rotate(o.pose[3:], z)[2], -1, 1)))) for n, o in final.items()}
+        tilt = {
+            n: float(np.degrees(np.arccos(np.clip(quat.rotate(o.pose[3:], z)[2], -1, 1)))) for n, o in final.items()
+        }
         low = {n: float(o.pose[2] - o.size[2] / 2 - self.table_height) for n, o in final.items()}
         fallen = [n for n in final if tilt[n] > UPRIGHT_DEG or low[n] < -0.01]
         checks["nothing_dropped"] = not lost and not fallen

@@ -30,7 +30,8 @@ _GRIPPER_URDF = """
   <link name="vacuum_gripper">
     <visual><origin xyz="0 0 {half}"/><geometry><cylinder radius="{radius}" length="{length}"/></geometry>
       <material name="vacuum_grey"><color rgba="0.25 0.25 0.28 1"/></material></visual>
-    <collision><origin xyz="0 0 {half}"/><geometry><cylinder radius="{radius}" length="{length}"/></geometry></collision>
+    <collision><origin xyz="0 0 {half}"/><geometry><cylinder radius="{radius}" length="{length}"/></geometry>
+      </collision>
     <inertial><mass value="0.3"/><origin xyz="0 0 {half}"/>
       <inertia ixx="0.0003" iyy="0.0003" izz="0.0001" ixy="0" ixz="0" iyz="0"/></inertial>
   </link>

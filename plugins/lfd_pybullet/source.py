@@ -17,11 +17,11 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from lfd.checks import check_recordings
 from lfd.params import Interval, Options
 from lfd.quaternion import make_continuous, to_hemisphere
 from lfd.stages import Source
 from lfd.types import ARMS, ArmStream, Recording
-from lfd.checks import check_recordings
 from lfd_pybullet.layout import DEFAULT_TABLE_HEIGHT, goal_poses, layout_from_params, perceive
 from lfd_pybullet.robots import ROBOTS
 

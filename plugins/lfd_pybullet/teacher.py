@@ -14,6 +14,7 @@ Pure numpy: the simulated arm follows the hand in :mod:`lfd_pybullet.source`.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
+from typing import TypedDict
 
 import numpy as np
 
@@ -57,7 +58,16 @@ class TeacherStyle:
 # varies widely (speed, re-timing, pauses: DTW absorbs it); the spatial habits
 # are those of people shown the same task, a few centimetres and degrees apart,
 # so that a mistake stands out against them as it does in a real session.
-STYLE = {
+class _StyleSpread(TypedDict):
+    approach_height: tuple[float, float]  # uniform range
+    lift_height: tuple[float, float]  # uniform range
+    via_std: tuple[float, float, float]  # normal spread in x, y, z
+    carry_yaw_deg: float  # uniform in +-
+    carry_tilt_deg: float  # uniform in [0, .]
+    retreat_m: float  # uniform in +-
+
+
+STYLE: _StyleSpread = {
     "approach_height": (0.05, 0.10), "lift_height": (0.12, 0.18), "via_std": (0.025, 0.025, 0.015),
     "carry_yaw_deg": 8.0, "carry_tilt_deg": 4.0, "retreat_m": 0.01,
 }
@@ -150,8 +160,15 @@ def _turn(q: np.ndarray, yaw_deg: float, tilt_deg: float = 0.0, tilt_axis: float
     return normalize(multiply(tilt, multiply(yaw, q)))
 
 
-def arm_path(style: TeacherStyle, arm: str, home: np.ndarray, box: np.ndarray, box_size: np.ndarray,
-             goal: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, list[tuple[int, bool]], list[tuple[int, int]]]:
+def arm_path(
+    style: TeacherStyle,
+    arm: str,
+    home: np.ndarray,
+    box: np.ndarray,
+    box_size: np.ndarray,
+    goal: np.ndarray,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, list[tuple[int, bool]], list[tuple[int, int]]]:
     """The un-timed hand path of one arm: pick the box at ``box``, place it at ``goal``, retreat.
 
     Parameters
@@ -178,12 +195,15 @@ def arm_path(style: TeacherStyle, arm: str, home: np.ndarray, box: np.ndarray, b
     grasp = np.concatenate([box[:3] + offset, q_grasp])
     place = np.concatenate([goal[:3] + offset + [*style.place_error[arm], 0.0], q_grasp])
     up = np.array([0.0, 0.0, 1.0])
-    lift = grasp.copy(); lift[:3] += up * style.lift_height
-    pre_place = place.copy(); pre_place[:3] += up * style.approach_height
+    lift = grasp.copy()
+    lift[:3] += up * style.lift_height
+    pre_place = place.copy()
+    pre_place[:3] += up * style.approach_height
     via = (lift + pre_place) / 2.0
     via[:3] += np.asarray(style.via_offset) + up * 0.03
     via[3:] = _turn(q_grasp, style.carry_yaw_deg, style.carry_tilt_deg, rng.uniform(0, 2 * np.pi))
-    pre_grasp = grasp.copy(); pre_grasp[:3] += up * style.approach_height
+    pre_grasp = grasp.copy()
+    pre_grasp[:3] += up * style.approach_height
     pauses = list(style.hesitations)
 
     def maybe_pause() -> None:  # a hesitation at one of the natural break points
@@ -198,7 +218,8 @@ def arm_path(style: TeacherStyle, arm: str, home: np.ndarray, box: np.ndarray, b
     path.grip(True)
     if mistake == "regrasp":  # starts lifting, the box slips off and drops; back down, grasps again
         slip = rng.uniform(0.06, 0.12)  # a visible part of the lift, not a twitch
-        bump = grasp.copy(); bump[:3] += up * slip
+        bump = grasp.copy()
+        bump[:3] += up * slip
         path.move(bump, duration=0.4 + slip / 0.15)
         path.grip(False, dwell=0.3)
         path.hold(rng.uniform(0.2, 0.5))  # the teacher reacts
@@ -209,12 +230,17 @@ def arm_path(style: TeacherStyle, arm: str, home: np.ndarray, box: np.ndarray, b
     maybe_pause()
     carry = [via, pre_place]
     if mistake == "detour":  # swings far out to the side and back
-        side = np.cross(up, pre_place[:3] - lift[:3]); side /= np.linalg.norm(side) + 1e-12
-        swing = via.copy(); swing[:3] += side * rng.uniform(0.15, 0.25) * rng.choice([-1, 1]) + up * rng.uniform(0.05, 0.1)
+        side = np.cross(up, pre_place[:3] - lift[:3])
+        side /= np.linalg.norm(side) + 1e-12
+        swing = via.copy()
+        swing[:3] += side * rng.uniform(0.15, 0.25) * rng.choice([-1, 1]) + up * rng.uniform(0.05, 0.1)
         carry = [swing, via, pre_place]
     if mistake == "overshoot":  # carries past the goal and comes back
-        ahead = pre_place[:3] - lift[:3]; ahead[2] = 0.0; ahead /= np.linalg.norm(ahead) + 1e-12
-        beyond = pre_place.copy(); beyond[:3] += ahead * rng.uniform(0.08, 0.15)
+        ahead = pre_place[:3] - lift[:3]
+        ahead[2] = 0.0
+        ahead /= np.linalg.norm(ahead) + 1e-12
+        beyond = pre_place.copy()
+        beyond[:3] += ahead * rng.uniform(0.08, 0.15)
         beyond[2] = max(beyond[2], lift[2])  # overshoots at carrying height, above the other boxes
         carry = [via, beyond]
     path.move(*carry)
@@ -224,9 +250,11 @@ def arm_path(style: TeacherStyle, arm: str, home: np.ndarray, box: np.ndarray, b
     maybe_pause()
     path.move(place, duration=0.5 + style.approach_height / 0.12)
     path.grip(False)
-    above = place.copy(); above[:3] += up * rng.uniform(0.08, 0.15)
+    above = place.copy()
+    above[:3] += up * rng.uniform(0.08, 0.15)
     path.move(above, duration=0.7)
-    retreat = home.copy(); retreat[:3] += rng.uniform(-STYLE["retreat_m"], STYLE["retreat_m"], 3)
+    retreat = home.copy()
+    retreat[:3] += rng.uniform(-STYLE["retreat_m"], STYLE["retreat_m"], 3)
     path.move(retreat)
     path.hold(0.3)
     return path.array(), path.events, noisy

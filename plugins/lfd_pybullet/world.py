@@ -37,9 +37,16 @@ from pybullet_utils.bullet_client import BulletClient
 from lfd.errors import StageUnavailableError
 from lfd.quaternion import from_axis_angle
 from lfd.types import ObjectObservation
-from lfd_pybullet.bodies import box_body, place_boxes
-from lfd_pybullet.layout import (DEFAULT_OBJECTS, TOOL_DOWN, BoxSpec, WorldLayout, goal_poses,
-                                 layout_from_params, task_checks)
+from lfd_pybullet.bodies import Vector, box_body, place_boxes
+from lfd_pybullet.layout import (
+    DEFAULT_OBJECTS,
+    TOOL_DOWN,
+    BoxSpec,
+    WorldLayout,
+    goal_poses,
+    layout_from_params,
+    task_checks,
+)
 from lfd_pybullet.robots import ROBOTS, RobotModel, robot_model
 from lfd_pybullet.vacuum import GRASP_DISTANCE_M, VacuumGripper
 
@@ -113,7 +120,9 @@ class World:
         if self.gui:
             p.configureDebugVisualizer(pybullet.COV_ENABLE_GUI, 0)
         p.setGravity(0, 0, -9.81)
-        p.setPhysicsEngineParameter(fixedTimeStep=self.timestep, numSolverIterations=50, deterministicOverlappingPairs=1)
+        p.setPhysicsEngineParameter(
+            fixedTimeStep=self.timestep, numSolverIterations=50, deterministicOverlappingPairs=1
+        )
         lay = self.layout
         self._static_box((0, 0, -0.05), (10, 10, 0.1), (0.6, 0.6, 0.6, 1))  # floor
         table_half = (*lay.table_size / 2.0, lay.table_height / 2.0)
@@ -141,7 +150,7 @@ class World:
         self._initial_state: int | None = None
         self.reset()
 
-    def _static_box(self, center: Sequence[float], size: Sequence[float], rgba: Sequence[float]) -> int:
+    def _static_box(self, center: Vector, size: Vector, rgba: Sequence[float]) -> int:
         return box_body(self._client, size, 0.0, rgba, center)
 
     def _solve_home(self, arm: str) -> np.ndarray:
@@ -204,7 +213,7 @@ class World:
             self._arms[arm], self._tip[arm], list(pose[:3]), list(pose[3:7]),
             maxNumIterations=30, residualThreshold=1e-5)
 
-    def set_joint_targets(self, arm: str, q: Sequence[float]) -> None:
+    def set_joint_targets(self, arm: str, q: Vector) -> None:
         """Command the joint position motors of ``arm`` (radians, (n_joints,))."""
         self._client.setJointMotorControlArray(
             self._arms[arm], self._joints[arm], pybullet.POSITION_CONTROL, targetPositions=list(q),
@@ -304,7 +313,7 @@ class World:
     def close(self) -> None:
         """Disconnect from pybullet and delete the generated URDF. Safe to call twice."""
         if getattr(self, "_client", None) is not None:
-            try:
+            try:  # noqa: SIM105 (no contextlib: close() also runs from __del__ at interpreter exit)
                 self._client.disconnect()
             except pybullet.error:
                 pass
@@ -318,7 +327,7 @@ class World:
         self.close()
 
     def __del__(self) -> None:
-        try:
+        try:  # noqa: SIM105 (plain try: module globals may be gone at interpreter exit)
             self.close()
         except Exception:
             pass

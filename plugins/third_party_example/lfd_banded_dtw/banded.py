@@ -7,6 +7,7 @@ DTW under lfd's cost definition (see ``lfd.stages.DTW``).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -44,7 +45,10 @@ class BandedDTW(DTW):
     window : int or None
     """
 
-    _parameter_constraints = {"cost": [Options(("squared", "absolute"))], "window": [Interval(int, 1, None), None]}
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
+        "cost": [Options(("squared", "absolute"))],
+        "window": [Interval(int, 1, None), None],
+    }
 
     def __init__(self, cost: str = "squared", window: int | None = None) -> None:
         self.cost = cost
