@@ -32,8 +32,20 @@ from lfd.errors import NotFittedError, ParameterError
 from lfd.params import validate_params
 from lfd.types import ArmResult, ExecutionReport, ObjectObservation, Recording, Segmentation, Selection, Task
 
-__all__ = ["SLOTS", "CONTRACTS", "Stage", "check_is_fitted", "Source", "DTW", "Compute", "Selector", "GMM",
-           "Segmenter", "ScenePerception", "Executor"]
+__all__ = [
+    "SLOTS",
+    "CONTRACTS",
+    "Stage",
+    "check_is_fitted",
+    "Source",
+    "DTW",
+    "Compute",
+    "Selector",
+    "GMM",
+    "Segmenter",
+    "ScenePerception",
+    "Executor",
+]
 
 SLOTS = ("source", "dtw", "compute", "selector", "gmm", "segmenter", "scene", "executor")
 
@@ -55,8 +67,11 @@ class Stage(ABC):  # noqa: B024 (no abstract method of its own: the slot bases b
     def default_params(cls) -> dict[str, Any]:
         """Constructor defaults (used to generate a config option for plugins without a YAML)."""
         sig = inspect.signature(cls.__init__)
-        return {p.name: p.default for p in sig.parameters.values()
-                if p.name != "self" and p.default is not inspect.Parameter.empty}
+        return {
+            p.name: p.default
+            for p in sig.parameters.values()
+            if p.name != "self" and p.default is not inspect.Parameter.empty
+        }
 
     def get_params(self, deep: bool = True) -> dict[str, Any]:
         """The hyper-parameters by name, as scikit-learn's ``get_params``.
@@ -202,8 +217,9 @@ class Compute(Stage):
     slot = "compute"
 
     @abstractmethod
-    def pairwise(self, dtw: DTW, series: Sequence[np.ndarray],
-                 progress: Callable[[int, int], None] | None = None) -> np.ndarray:
+    def pairwise(
+        self, dtw: DTW, series: Sequence[np.ndarray], progress: Callable[[int, int], None] | None = None
+    ) -> np.ndarray:
         """Same result as ``dtw.pairwise(series)``, (N, N, D)."""
 
 
@@ -213,8 +229,9 @@ class Selector(Stage):
     slot = "selector"
 
     @abstractmethod
-    def select(self, series: Sequence[np.ndarray], times: Sequence[np.ndarray],
-               distances: np.ndarray, dtw: DTW) -> Selection:
+    def select(
+        self, series: Sequence[np.ndarray], times: Sequence[np.ndarray], distances: np.ndarray, dtw: DTW
+    ) -> Selection:
         """Select from ``series`` (list of (n_i, 7)) with timestamps ``times`` (list of (n_i,))."""
 
 
@@ -265,6 +282,12 @@ class Executor(Stage):
 
 
 CONTRACTS: dict[str, type[Stage]] = {
-    "source": Source, "dtw": DTW, "compute": Compute, "selector": Selector, "gmm": GMM,
-    "segmenter": Segmenter, "scene": ScenePerception, "executor": Executor,
+    "source": Source,
+    "dtw": DTW,
+    "compute": Compute,
+    "selector": Selector,
+    "gmm": GMM,
+    "segmenter": Segmenter,
+    "scene": ScenePerception,
+    "executor": Executor,
 }

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 from types import ModuleType
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import pytest
@@ -50,8 +50,10 @@ SLOW = {("source", "sim"), ("executor", "pybullet"), ("dtw", "tslearn")}  # tsle
 
 
 def _params(impls: list[Implementation]) -> list[Any]:
-    return [pytest.param(i, id=f"{i.slot}={i.name}",
-                         marks=[pytest.mark.slow] if (i.slot, i.name) in SLOW else []) for i in impls]
+    return [
+        pytest.param(i, id=f"{i.slot}={i.name}", marks=[pytest.mark.slow] if (i.slot, i.name) in SLOW else [])
+        for i in impls
+    ]
 
 
 # --------------------------------------------------------------------------- small real inputs
@@ -138,8 +140,11 @@ def required_params(impl: Implementation, inputs: Inputs) -> dict[str, Any]:
     if "path" in names and impl.slot == "scene":
         return {"path": str(inputs.scene_json)}
     sig = inspect.signature(impl.cls.__init__)
-    missing = [p.name for p in sig.parameters.values()
-               if p.name != "self" and p.default is inspect.Parameter.empty and p.kind is not p.VAR_KEYWORD]
+    missing = [
+        p.name
+        for p in sig.parameters.values()
+        if p.name != "self" and p.default is inspect.Parameter.empty and p.kind is not p.VAR_KEYWORD
+    ]
     if missing:
         pytest.skip(f"{impl.slot}={impl.name} needs {missing} and this suite knows no small input for them")
     return {}
@@ -231,8 +236,11 @@ def test_sklearn_clone(stage: Stage):
 def test_set_params_refuses_an_unknown_name(stage: Stage):
     before = stage.get_params()
     first = type(stage).param_names()[0]
-    with pytest.raises(ParameterError, match=rf"Unknown parameter\(s\) \['not_a_parameter'\] for "
-                                             rf"{type(stage).__name__}: expected some of \['{first}'"):
+    with pytest.raises(
+        ParameterError,
+        match=rf"Unknown parameter\(s\) \['not_a_parameter'\] for "
+        rf"{type(stage).__name__}: expected some of \['{first}'",
+    ):
         stage.set_params(**{first: before[first], "not_a_parameter": 1})
     assert stage.get_params() == before  # nothing was set
 
@@ -276,8 +284,7 @@ def run_dtw(stage: Any, inputs: Inputs) -> None:
     p = stage.path(a, b)
     assert p.ndim == 2 and p.shape[1] == 2 and np.issubdtype(p.dtype, np.integer)
     assert reference.is_warping_path(p, len(a), len(b))
-    assert reference.path_cost(a, b, p, stage.cost) == pytest.approx(reference.optimal_cost(a, b, stage.cost),
-                                                                     rel=1e-9)
+    assert reference.path_cost(a, b, p, stage.cost) == pytest.approx(reference.optimal_cost(a, b, stage.cost), rel=1e-9)
 
 
 def run_compute(stage: Any, inputs: Inputs) -> None:
@@ -363,8 +370,14 @@ def run_source(stage: Any, inputs: Inputs) -> None:
 
 
 CONTRACT_RUNS: dict[str, Callable[[Any, Inputs], None]] = {
-    "source": run_source, "dtw": run_dtw, "compute": run_compute, "selector": run_selector, "gmm": run_gmm,
-    "segmenter": run_segmenter, "scene": run_scene, "executor": run_executor,
+    "source": run_source,
+    "dtw": run_dtw,
+    "compute": run_compute,
+    "selector": run_selector,
+    "gmm": run_gmm,
+    "segmenter": run_segmenter,
+    "scene": run_scene,
+    "executor": run_executor,
 }
 
 
@@ -390,7 +403,7 @@ def test_contract_on_a_small_real_input(impl: Implementation, inputs: Inputs):
 class _Blocks(lfd.stages.Compute):
     """A stage with a stage among its parameters (nested parameters: ``dtw__cost``)."""
 
-    _parameter_constraints = {"dtw": [object], "block_size": [Interval(int, 1, None)]}
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {"dtw": [object], "block_size": [Interval(int, 1, None)]}
 
     def __init__(self, dtw: Any = None, block_size: int = 8) -> None:
         self.dtw = dtw
@@ -406,11 +419,17 @@ def test_nested_parameters_expand_and_set_like_scikit_learn():
     assert outer.get_params() == {"dtw__cost": "squared", "dtw": outer.dtw, "block_size": 4}
     assert outer.set_params(dtw__cost="absolute", block_size=2) is outer
     assert outer.dtw.cost == "absolute" and outer.block_size == 2
-    with pytest.raises(ParameterError, match=r"Unknown parameter\(s\) \['dtw__window'\] for _Blocks: expected some "
-                                             r"of \['dtw__cost', 'dtw', 'block_size'\]"):
+    with pytest.raises(
+        ParameterError,
+        match=r"Unknown parameter\(s\) \['dtw__window'\] for _Blocks: expected some "
+        r"of \['dtw__cost', 'dtw', 'block_size'\]",
+    ):
         outer.set_params(dtw__window=3)
-    with pytest.raises(ParameterError, match=r"The 'cost' parameter of NumbaDTW must be one of 'squared', "
-                                             r"'absolute'\. Got 'cubic' instead\."):
+    with pytest.raises(
+        ParameterError,
+        match=r"The 'cost' parameter of NumbaDTW must be one of 'squared', "
+        r"'absolute'\. Got 'cubic' instead\.",
+    ):
         outer.set_params(block_size=5, dtw__cost="cubic")
     assert outer.block_size == 2 and outer.dtw.cost == "absolute"  # the earlier values are kept
     base = pytest.importorskip("sklearn.base", reason="scikit-learn is not installed")
@@ -423,7 +442,9 @@ def test_import_lfd_does_not_import_scikit_learn():
     import subprocess
     import sys
 
-    code = ("import sys, lfd, lfd.stages, lfd.plugins; lfd.plugins.get_registry(); "
-            "lfd.create('gmm', 'sklearn').get_params(); print('sklearn' in sys.modules)")
+    code = (
+        "import sys, lfd, lfd.stages, lfd.plugins; lfd.plugins.get_registry(); "
+        "lfd.create('gmm', 'sklearn').get_params(); print('sklearn' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False", out.stderr

@@ -35,7 +35,7 @@ def python_files(root: Path) -> list[Path]:
         parts = path.relative_to(root).parts[:-1]
         if any(p in SKIPPED_DIRS or p.endswith(".egg-info") for p in parts):
             continue
-        if any((root.joinpath(*parts[:i + 1])).is_symlink() for i in range(len(parts))):
+        if any((root.joinpath(*parts[: i + 1])).is_symlink() for i in range(len(parts))):
             continue  # lfd/conf links to conf/ (config files, not code)
         out.append(path)
     return out
@@ -60,7 +60,7 @@ def imports(path: Path, module: str) -> Iterator[tuple[int, str]]:
         elif isinstance(node, ast.ImportFrom):
             if node.level:  # relative: resolved against the importing module's package
                 package = module.split(".") if is_package else module.split(".")[:-1]
-                package = package[:len(package) - (node.level - 1)]
+                package = package[: len(package) - (node.level - 1)]
                 base = ".".join(package + ([node.module] if node.module else []))
             else:
                 base = node.module or ""
@@ -80,8 +80,11 @@ def plugin_packages() -> list[tuple[str, Path, Path]]:
     """``(package name, package folder, folder holding it)`` for every plugin in plugins/."""
     found = [(p.name, p, PLUGINS) for p in sorted(PLUGINS.glob("lfd_*")) if (p / "__init__.py").is_file()]
     example = PLUGINS / "third_party_example"
-    found += [(p.name, p, example) for p in sorted(example.glob("*")) if (p / "__init__.py").is_file()
-              and p.name not in SKIPPED_DIRS]
+    found += [
+        (p.name, p, example)
+        for p in sorted(example.glob("*"))
+        if (p / "__init__.py").is_file() and p.name not in SKIPPED_DIRS
+    ]
     return found
 
 
@@ -97,8 +100,12 @@ def test_the_layout_is_there():
 
 
 def test_the_core_imports_no_plugin():
-    bad = [f"{p.relative_to(REPO)}:{line}: {target}" for p in CORE_FILES
-           for line, target in imports(p, module_name(p, REPO)) if is_plugin_package(top(target))]
+    bad = [
+        f"{p.relative_to(REPO)}:{line}: {target}"
+        for p in CORE_FILES
+        for line, target in imports(p, module_name(p, REPO))
+        if is_plugin_package(top(target))
+    ]
     assert not bad, "the core (lfd/) must not import plugin packages:\n" + "\n".join(bad)
 
 
@@ -128,12 +135,19 @@ def test_the_import_scanner_sees_local_relative_and_type_checking_imports(tmp_pa
     pkg = tmp_path / "lfd_x"
     pkg.mkdir()
     (pkg / "__init__.py").write_text("from .sub import thing\n")
-    source = ("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from lfd.app.flow import Run\n"
-              "def f():\n    import lfd_other.mod\n    from .. import lfd_y\n    from . import sibling\n")
+    source = (
+        "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from lfd.app.flow import Run\n"
+        "def f():\n    import lfd_other.mod\n    from .. import lfd_y\n    from . import sibling\n"
+    )
     (pkg / "mod.py").write_text(source)
     assert {t for _, t in imports(pkg / "__init__.py", "lfd_x")} == {"lfd_x.sub.thing"}
     assert {t for _, t in imports(pkg / "mod.py", "lfd_x.mod")} == {
-        "typing.TYPE_CHECKING", "lfd.app.flow.Run", "lfd_other.mod", ".lfd_y", "lfd_x.sibling"}
+        "typing.TYPE_CHECKING",
+        "lfd.app.flow.Run",
+        "lfd_other.mod",
+        ".lfd_y",
+        "lfd_x.sibling",
+    }
 
 
 @pytest.mark.parametrize("path", CORE_FILES, ids=[str(p.relative_to(REPO)) for p in CORE_FILES])

@@ -62,8 +62,9 @@ def _stored_only() -> dict[str, list[str]]:
 
 GROUPS = _groups()
 STORED = _stored_only()
-OPTIONS = sorted({(g, o) for g, names in GROUPS.items() for o in names}
-                 | {(g, o) for g, names in STORED.items() for o in names})
+OPTIONS = sorted(
+    {(g, o) for g, names in GROUPS.items() for o in names} | {(g, o) for g, names in STORED.items() for o in names}
+)
 
 
 @contextmanager
@@ -83,8 +84,9 @@ def small_paths(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     csv = folder / "demo.csv"
     csv.write_text("t,x,y,z,qx,qy,qz,qw\n" + "\n".join(",".join(f"{v:.9g}" for v in r) for r in rows) + "\n")
     scene = folder / "scene.json"
-    scene.write_text(json.dumps({"objects": [{"name": "A", "pose": [0.65, 0.3, 0.78, 0, 0, 0, 1],
-                                              "size": [0.06, 0.06, 0.06]}]}))
+    scene.write_text(
+        json.dumps({"objects": [{"name": "A", "pose": [0.65, 0.3, 0.78, 0, 0, 0, 1], "size": [0.06, 0.06, 0.06]}]})
+    )
     return {"source": csv, "scene": scene, "root": folder / "store"}
 
 
@@ -169,13 +171,18 @@ NUMERIC = _numeric_parameters()
 
 
 @pytest.mark.parametrize(("slot", "option", "key"), NUMERIC, ids=[f"{s}={o}.{k}" for s, o, k in NUMERIC])
-def test_generated_option_refuses_a_wrong_type_at_compose_time(slot: str, option: str, key: str,
-                                                               small_paths: dict[str, Path]):
-    with hydra_context(), pytest.raises(ConfigCompositionException, match=rf"Error merging override {slot}.{key}=abc"
-                                        ) as info:
+def test_generated_option_refuses_a_wrong_type_at_compose_time(
+    slot: str, option: str, key: str, small_paths: dict[str, Path]
+):
+    with (
+        hydra_context(),
+        pytest.raises(ConfigCompositionException, match=rf"Error merging override {slot}.{key}=abc") as info,
+    ):
         compose_filled([f"{slot}={option}", f"{slot}.{key}=abc"], small_paths)
-    assert re.search(rf"Value 'abc' of type 'str' could not be converted to (Integer|Float)\s+full_key: {slot}.{key}",
-                     str(info.value.__cause__))
+    assert re.search(
+        rf"Value 'abc' of type 'str' could not be converted to (Integer|Float)\s+full_key: {slot}.{key}",
+        str(info.value.__cause__),
+    )
 
 
 def test_the_third_party_option_is_among_the_generated_ones():
@@ -187,9 +194,11 @@ def test_the_third_party_option_is_among_the_generated_ones():
 def test_a_wrong_parameter_value_is_refused_when_the_stage_is_built(small_paths: dict[str, Path]):
     with hydra_context():
         cfg = compose_filled(["gmm.n_components=0"], small_paths)
-    with pytest.raises(lfd.errors.ParameterError,
-                       match=r"The 'n_components' parameter of NumpyGMM must be an int in \[1, inf\) or the str 'bic'"
-                             r"\. Got 0 instead\."):
+    with pytest.raises(
+        lfd.errors.ParameterError,
+        match=r"The 'n_components' parameter of NumpyGMM must be an int in \[1, inf\) or the str 'bic'"
+        r"\. Got 0 instead\.",
+    ):
         build_all(cfg)
 
 

@@ -26,8 +26,15 @@ from lfd.app.config import register_configs
 
 pytest.importorskip("pybullet", reason="the simulated teachers of source=sim need pybullet")
 
-ARM_KEYS = {"similarity", "reference", "partner", "n_components", "log_likelihood", "rmse_position_m",
-            "rmse_orientation_deg"}
+ARM_KEYS = {
+    "similarity",
+    "reference",
+    "partner",
+    "n_components",
+    "log_likelihood",
+    "rmse_position_m",
+    "rmse_orientation_deg",
+}
 ONLINE_KEYS = {"task", "score", "decision", "success"}
 
 
@@ -55,8 +62,9 @@ def learned(tmp_path_factory: pytest.TempPathFactory) -> Learned:
     """``stage=all``: two simulated teachers, learning, the library, and a dry-run online phase."""
     home = tmp_path_factory.mktemp("lfd-home")
     run_dir = tmp_path_factory.mktemp("runs") / "all"
-    cfg = compose_cfg(home, "stage=all", "source.n_teachers=2", "executor=dryrun", "confirm=yes", "figures=false",
-                      "seed=0")
+    cfg = compose_cfg(
+        home, "stage=all", "source.n_teachers=2", "executor=dryrun", "confirm=yes", "figures=false", "seed=0"
+    )
     out = io.StringIO()
     with pytest.MonkeyPatch.context() as mp, contextlib.redirect_stdout(out):
         mp.setenv("LFD_HOME", str(home))  # nothing may fall back to outputs/store
@@ -80,7 +88,9 @@ def test_stage_all_learns_stores_and_executes(learned: Learned):
     mcap = learned.run_dir / "run.mcap"
     assert mcap.is_file() and mcap.stat().st_size > 0
     assert sorted(p.name for p in (learned.home / "recordings").glob("*.mcap")) == [
-        "rec-000001-sim-teacher-0.mcap", "rec-000002-sim-teacher-1.mcap"]
+        "rec-000001-sim-teacher-0.mcap",
+        "rec-000002-sim-teacher-1.mcap",
+    ]
     assert (learned.home / "library.sqlite").is_file()
     assert s["paths"]["library"] == str((learned.home / "library.sqlite").absolute())
     assert "stage=all finished (exit status 0)" in learned.stdout
@@ -111,8 +121,9 @@ def test_online_with_confirm_no_is_rejected_and_executes_nothing(learned: Learne
 
 @pytest.mark.slow
 def test_online_with_the_pybullet_executor(learned: Learned, tmp_path: Path):
-    cfg = compose_cfg(learned.home, "stage=online", "executor=pybullet", "executor.render=false",
-                      "executor.fps=2.0", "confirm=yes")
+    cfg = compose_cfg(
+        learned.home, "stage=online", "executor=pybullet", "executor.render=false", "executor.fps=2.0", "confirm=yes"
+    )
     assert run(cfg, tmp_path / "run") == 0
     online = summary_of(tmp_path / "run")["online"]
     assert online["decision"] == "accepted"
