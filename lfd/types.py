@@ -11,7 +11,7 @@ shape. Content checks (NaN, time order, quaternion norm) live in
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -19,7 +19,10 @@ from lfd.errors import DataError
 
 __all__ = ["POSE_DIMS", "ARMS", "ArmStream", "ObjectObservation", "Recording", "Selection", "MixtureModel",
            "LearnedTrajectory", "Action", "ArmModel", "ActionPoint", "Task", "ArmResult", "Segmentation",
-           "ExecutionReport", "StoredObject", "Candidate", "CandidateScore", "MatchResult", "Reproduction", "Placement"]
+           "ExecutionReport", "StoredObject", "Candidate", "CandidateScore", "MatchResult", "Reproduction", "Placement",
+           # step records
+           "Acquired", "Loaded", "Learned", "Distances", "Selected", "Fitted", "Reproduced", "Segmented", "Stored",
+           "Figures", "Perceived", "Matched", "Played", "Decided"]
 
 POSE_DIMS = ("x", "y", "z", "qx", "qy", "qz", "qw")
 ARMS = ("left", "right")
@@ -577,3 +580,73 @@ class Placement:
     release: int
     relation: str
     offset: np.ndarray
+
+
+# --------------------------------------------------------------------------- step records
+# What each step of a run hands its observers (lfd.hookspecs.STEPS names the fields): the outputs of the
+# step functions of lfd.app.steps, one NamedTuple per step.
+class Acquired(NamedTuple):
+    recordings: list[Recording]
+    paths: list[str]
+
+
+class Loaded(NamedTuple):
+    recordings: list[Recording]
+
+
+class Learned(NamedTuple):
+    results: dict[str, ArmResult]
+
+
+class Distances(NamedTuple):
+    distances: np.ndarray  # (N, N, 7)
+
+
+class Selected(NamedTuple):
+    selection: Selection
+    recording_ids: tuple[int, ...]
+
+
+class Fitted(NamedTuple):
+    model: MixtureModel
+    log_likelihood: float
+
+
+class Reproduced(NamedTuple):
+    trajectory: LearnedTrajectory
+    rmse_position_m: float
+    rmse_orientation_deg: float
+
+
+class Segmented(NamedTuple):
+    segmentation: Segmentation
+
+
+class Stored(NamedTuple):
+    task: Task
+    version: int
+    path: str
+
+
+class Figures(NamedTuple):
+    files: list[str]
+
+
+class Perceived(NamedTuple):
+    scene: tuple[ObjectObservation, ...]
+
+
+class Matched(NamedTuple):
+    task: Task
+    version: int
+    score: float
+    assignment: dict[str, str]
+    candidates: list[dict[str, Any]]
+
+
+class Played(NamedTuple):
+    report: ExecutionReport
+
+
+class Decided(NamedTuple):
+    decision: str

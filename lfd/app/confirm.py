@@ -7,9 +7,8 @@ import warnings
 from collections.abc import Callable
 from typing import Any
 
-from lfd.app.steps import Decided
 from lfd.errors import StageUnavailableError
-from lfd.types import ExecutionReport
+from lfd.types import Decided, ExecutionReport
 
 __all__ = ["CONFIRM_CHOICES", "confirm_choice", "decide", "confirm"]
 

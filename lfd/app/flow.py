@@ -12,7 +12,7 @@ log, progress, third-party plugins) see every input and output.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -21,16 +21,30 @@ import numpy as np
 
 from lfd import checks
 from lfd.app.config import stage_params
-from lfd.app.steps import (Acquired, Distances, Figures, Fitted, Learned, Loaded, Matched, Perceived, Played,
-                           Reproduced, Segmented, Selected, Stored, step)
+from lfd.app.steps import (
+    LearningStages,
+    figures,
+    fit_mixture,
+    match_scene,
+    pairwise_distances,
+    perceive,
+    play,
+    read_source,
+    read_store,
+    record,
+    regress,
+    segment,
+    select,
+    step,
+    store,
+)
 from lfd.app.summary import RunSummary, arm_summary, recordings_summary, task_summary
 from lfd.errors import DataError, StageUnavailableError
-from lfd.learning.poses import prepare_poses, reproduction_error
+from lfd.learning.poses import prepare_poses
 from lfd.learning.task import assemble_task, why_no_task
-from lfd.maths.gmr import learned_trajectory
 from lfd.plugins import create
-from lfd.stages import DTW, GMM, Compute, Executor, ScenePerception, Segmenter, Selector, Source
-from lfd.types import ARMS, ArmResult, ExecutionReport, ObjectObservation, Recording, Selection, Task
+from lfd.stages import Executor
+from lfd.types import ARMS, ArmResult, Learned, Recording, Task
 
 __all__ = ["Run", "LearningStages", "perform", "acquire", "load", "learn", "learn_arms", "learn_arm", "online"]
 
@@ -57,16 +71,6 @@ class Run:
         name, params = stage_params(self.cfg[slot])
         params.pop("confirm", None)  # executor.confirm: lfd 0.1's place of the top-level confirm
         return create(slot, name, **params)
-
-
-@dataclass
-class LearningStages:
-    """The configured stage objects of the low-level learning."""
-
-    dtw: DTW
-    compute: Compute
-    selector: Selector
-    gmm: GMM
 
 
 def perform(run: Run) -> int:
@@ -106,11 +110,6 @@ def acquire(run: Run) -> list[Recording]:
     return out.recordings
 
 
-def record(source: str, live: Source, store: Any, seed: int) -> Acquired:
-    recordings = live.load(seed=seed, start=len(store))
-    return Acquired(recordings, [str(p) for p in store.append(recordings)])
-
-
 def load(run: Run) -> list[Recording]:
     """The recordings to learn from: the store for a live source, else what the source reads."""
     source = run.build("source")
@@ -127,14 +126,6 @@ def load(run: Run) -> list[Recording]:
             "first, or learn from files with source=files source.path=<file or folder>."
         )
     return step(run.hook, "load", read_store, source=name, store=store).recordings
-
-
-def read_source(source: str, reader: Source, seed: int) -> Loaded:
-    return Loaded(reader.load(seed=seed))
-
-
-def read_store(source: str, store: Any) -> Loaded:
-    return Loaded(store.load())
 
 
 # --------------------------------------------------------------------------- learn
@@ -195,37 +186,6 @@ def learn_arm(arm: str, recordings: Sequence[Recording], stages: LearningStages,
                      out.rmse_position_m, out.rmse_orientation_deg)
 
 
-def pairwise_distances(arm: str, series: list[np.ndarray], stages: LearningStages,
-                       progress: Callable[[int, int], None] | None) -> Distances:
-    return Distances(stages.compute.pairwise(stages.dtw, series, progress))
-
-
-def select(arm: str, series: list[np.ndarray], times: list[np.ndarray], distances: np.ndarray,
-           stages: LearningStages, recording_ids: tuple[int, ...]) -> Selected:
-    return Selected(stages.selector.select(series, times, distances, stages.dtw), recording_ids)
-
-
-def fit_mixture(arm: str, X: np.ndarray, gmm: GMM) -> Fitted:
-    gmm.fit(X)
-    return Fitted(gmm.model_, float(gmm.log_likelihood_))
-
-
-def regress(arm: str, model: Any, selection: Selection, n_points: int) -> Reproduced:
-    t_query = np.linspace(selection.t[0], selection.t[-1], n_points)
-    rmse_pos, rmse_deg = reproduction_error(selection, lambda t: learned_trajectory(model, t).pose)
-    return Reproduced(learned_trajectory(model, t_query), rmse_pos, rmse_deg)
-
-
-def segment(recordings: list[Recording], results: dict[str, ArmResult], segmenter: Segmenter) -> Segmented:
-    return Segmented(segmenter.segment(recordings, results))
-
-
-def figures(run_dir: Path, recordings: list[Recording], results: dict[str, ArmResult], task: Task | None) -> Figures:
-    from lfd.app.figures import save_learning_figures
-
-    return Figures(save_learning_figures(run_dir, recordings, results, task))
-
-
 def provenance(cfg: Any, recordings: list[Recording], results: dict[str, ArmResult]) -> dict[str, Any]:
     """Which recordings the task was learned from and selected, and the composed config (JSON data)."""
     from omegaconf import OmegaConf
@@ -236,15 +196,6 @@ def provenance(cfg: Any, recordings: list[Recording], results: dict[str, ArmResu
                      for arm, res in results.items()},
         "config": OmegaConf.to_container(cfg, resolve=True, enum_to_str=True),
     }
-
-
-def store(task: Task, path: Path) -> Stored:
-    from lfd.io.library import TaskLibrary
-
-    with TaskLibrary(path) as lib:
-        version = lib.add(task)
-        stored = lib.get(task.name, version)
-    return Stored(stored, version, str(path))
 
 
 # --------------------------------------------------------------------------- online
@@ -282,23 +233,3 @@ def online(run: Run) -> int:
     return 0
 
 
-def perceive(seed: int, perception: ScenePerception) -> Perceived:
-    return Perceived(tuple(perception.perceive(seed=seed)))
-
-
-def match_scene(scene: tuple[ObjectObservation, ...], library_path: Path) -> Matched:
-    import dataclasses
-
-    from lfd.io.library import TaskLibrary
-    from lfd.online.matching import match
-
-    with TaskLibrary(library_path) as lib:
-        result = match(lib, scene)
-    assert result.loaded is not None
-    return Matched(result.loaded, result.version, float(result.score), dict(result.assignment),
-                   [dataclasses.asdict(c) for c in result.candidates])
-
-
-def play(task: Task, scene: tuple[ObjectObservation, ...],
-         action: Callable[[Task, Sequence[ObjectObservation]], ExecutionReport]) -> Played:
-    return Played(action(task, scene))

@@ -1,8 +1,8 @@
-"""How a step runs: :func:`step` announces it to the observers; each step's outputs are a typed record.
+"""The steps of a run, and how a step runs: :func:`step` announces it to the observers.
 
-A step is a plain function of its inputs that returns one of the ``NamedTuple``
-records below, whose fields are the step's outputs as :data:`lfd.hookspecs.STEPS`
-declares them. :func:`step` calls it between the observer hooks
+A step is a plain function of its inputs (below) that returns one of the
+``NamedTuple`` records of :mod:`lfd.types` ("step records"), whose fields are the
+step's outputs as :data:`lfd.hookspecs.STEPS` declares them. :func:`step` calls it between the observer hooks
 (``lfd_step_start`` / ``_end`` / ``_error``, and their lfd 0.1 names
 ``lfd_stage_*``), so that timing, the MCAP run log and anything a third-party
 plugin adds see every input and output without the steps knowing about them.
@@ -10,86 +10,52 @@ plugin adds see every input and output without the steps knowing about them.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any, NamedTuple, TypeVar
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TypeVar
 
 import numpy as np
 
 from lfd.hookspecs import STEPS
-from lfd.types import (ArmResult, ExecutionReport, LearnedTrajectory, MixtureModel, ObjectObservation, Recording,
-                       Segmentation, Selection, Task)
+from lfd.learning.poses import reproduction_error
+from lfd.maths.gmr import learned_trajectory
+from lfd.stages import DTW, GMM, Compute, ScenePerception, Segmenter, Selector, Source
+from lfd.types import (
+    Acquired,
+    ArmResult,
+    Distances,
+    ExecutionReport,
+    Figures,
+    Fitted,
+    Loaded,
+    Matched,
+    ObjectObservation,
+    Perceived,
+    Played,
+    Recording,
+    Reproduced,
+    Segmented,
+    Selected,
+    Selection,
+    Stored,
+    Task,
+)
 
-__all__ = ["step", "Acquired", "Loaded", "Learned", "Distances", "Selected", "Fitted", "Reproduced", "Segmented",
-           "Stored", "Figures", "Perceived", "Matched", "Played", "Decided"]
+__all__ = ["LearningStages", "step", "record", "read_source", "read_store", "pairwise_distances", "select",
+           "fit_mixture", "regress", "segment", "figures", "store", "perceive", "match_scene", "play"]
 
 Out = TypeVar("Out", bound=tuple)
 
 
-class Acquired(NamedTuple):
-    recordings: list[Recording]
-    paths: list[str]
+@dataclass
+class LearningStages:
+    """The configured stage objects of the low-level learning."""
 
-
-class Loaded(NamedTuple):
-    recordings: list[Recording]
-
-
-class Learned(NamedTuple):
-    results: dict[str, ArmResult]
-
-
-class Distances(NamedTuple):
-    distances: np.ndarray  # (N, N, 7)
-
-
-class Selected(NamedTuple):
-    selection: Selection
-    recording_ids: tuple[int, ...]
-
-
-class Fitted(NamedTuple):
-    model: MixtureModel
-    log_likelihood: float
-
-
-class Reproduced(NamedTuple):
-    trajectory: LearnedTrajectory
-    rmse_position_m: float
-    rmse_orientation_deg: float
-
-
-class Segmented(NamedTuple):
-    segmentation: Segmentation
-
-
-class Stored(NamedTuple):
-    task: Task
-    version: int
-    path: str
-
-
-class Figures(NamedTuple):
-    files: list[str]
-
-
-class Perceived(NamedTuple):
-    scene: tuple[ObjectObservation, ...]
-
-
-class Matched(NamedTuple):
-    task: Task
-    version: int
-    score: float
-    assignment: dict[str, str]
-    candidates: list[dict[str, Any]]
-
-
-class Played(NamedTuple):
-    report: ExecutionReport
-
-
-class Decided(NamedTuple):
-    decision: str
+    dtw: DTW
+    compute: Compute
+    selector: Selector
+    gmm: GMM
 
 
 def step(hook: Any, name: str, fn: Callable[..., Out], /, **arguments: Any) -> Out:
@@ -131,3 +97,76 @@ class _NoObservers:
 
 
 _NO_OBSERVERS = _NoObservers()
+
+
+# --------------------------------------------------------------------------- the steps
+def record(source: str, live: Source, store: Any, seed: int) -> Acquired:
+    recordings = live.load(seed=seed, start=len(store))
+    return Acquired(recordings, [str(p) for p in store.append(recordings)])
+
+def read_source(source: str, reader: Source, seed: int) -> Loaded:
+    return Loaded(reader.load(seed=seed))
+
+
+def read_store(source: str, store: Any) -> Loaded:
+    return Loaded(store.load())
+
+def pairwise_distances(arm: str, series: list[np.ndarray], stages: LearningStages,
+                       progress: Callable[[int, int], None] | None) -> Distances:
+    return Distances(stages.compute.pairwise(stages.dtw, series, progress))
+
+
+def select(arm: str, series: list[np.ndarray], times: list[np.ndarray], distances: np.ndarray,
+           stages: LearningStages, recording_ids: tuple[int, ...]) -> Selected:
+    return Selected(stages.selector.select(series, times, distances, stages.dtw), recording_ids)
+
+
+def fit_mixture(arm: str, X: np.ndarray, gmm: GMM) -> Fitted:
+    gmm.fit(X)
+    assert gmm.log_likelihood_ is not None, f"{type(gmm).__name__}.fit did not set log_likelihood_"
+    return Fitted(gmm.model_, float(gmm.log_likelihood_))
+
+
+def regress(arm: str, model: Any, selection: Selection, n_points: int) -> Reproduced:
+    t_query = np.linspace(selection.t[0], selection.t[-1], n_points)
+    rmse_pos, rmse_deg = reproduction_error(selection, lambda t: learned_trajectory(model, t).pose)
+    return Reproduced(learned_trajectory(model, t_query), rmse_pos, rmse_deg)
+
+
+def segment(recordings: list[Recording], results: dict[str, ArmResult], segmenter: Segmenter) -> Segmented:
+    return Segmented(segmenter.segment(recordings, results))
+
+
+def figures(run_dir: Path, recordings: list[Recording], results: dict[str, ArmResult], task: Task | None) -> Figures:
+    from lfd.app.figures import save_learning_figures
+
+    return Figures(save_learning_figures(run_dir, recordings, results, task))
+
+def store(task: Task, path: Path) -> Stored:
+    from lfd.io.library import TaskLibrary
+
+    with TaskLibrary(path) as lib:
+        version = lib.add(task)
+        stored = lib.get(task.name, version)
+    return Stored(stored, version, str(path))
+
+def perceive(seed: int, perception: ScenePerception) -> Perceived:
+    return Perceived(tuple(perception.perceive(seed=seed)))
+
+
+def match_scene(scene: tuple[ObjectObservation, ...], library_path: Path) -> Matched:
+    import dataclasses
+
+    from lfd.io.library import TaskLibrary
+    from lfd.online.matching import match
+
+    with TaskLibrary(library_path) as lib:
+        result = match(lib, scene)
+    assert result.loaded is not None
+    return Matched(result.loaded, result.version, float(result.score), dict(result.assignment),
+                   [dataclasses.asdict(c) for c in result.candidates])
+
+
+def play(task: Task, scene: tuple[ObjectObservation, ...],
+         action: Callable[[Task, Sequence[ObjectObservation]], ExecutionReport]) -> Played:
+    return Played(action(task, scene))

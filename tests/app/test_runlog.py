@@ -10,8 +10,9 @@ import pytest
 from lfd import hookspecs
 from lfd.app import runlog
 from lfd.app.runlog import N_STD, RunLog
-from lfd.app.steps import (Decided, Distances, Figures, Fitted, Learned, Loaded, Matched, Perceived, Played,
-                           Reproduced, Segmented, Selected, Stored, step)
+from lfd.app.steps import step
+from lfd.types import (Decided, Distances, Figures, Fitted, Learned, Loaded, Matched, Perceived, Played, Reproduced,
+                       Segmented, Selected, Stored)
 from lfd.errors import DataError, LfdError
 from lfd.io.mcap import iter_json, scan
 from lfd.types import (Action, ActionPoint, ArmModel, ArmResult, ExecutionReport, LearnedTrajectory, MixtureModel,
