@@ -48,7 +48,7 @@ def assembly(synth):
 
 @pytest.fixture
 def data() -> types.SimpleNamespace:
-    """``data.clean_mixture(seed)``, ``data.two_demos(seed)``, ``data.real_pose_demos(path)`` (tests/maths/mixtures.py)."""
+    """``data.clean_mixture(seed)``, ``.two_demos(seed)``, ``.real_pose_demos(path)`` (tests/maths/mixtures.py)."""
     from tests.maths.mixtures import clean_mixture, real_pose_demos, two_demos
 
     return types.SimpleNamespace(clean_mixture=clean_mixture, two_demos=two_demos, real_pose_demos=real_pose_demos)

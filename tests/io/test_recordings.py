@@ -61,7 +61,9 @@ def test_recording_file_is_foxglove_layout(tmp_path):
     cubes = [e["cubes"][0] for e in msgs["/scene/objects"][0][3]["entities"]]
     assert [c["size"]["x"] for c in cubes] == [o.size[0] for o in rec.objects]
     header = msgs["/lfd/recording"][0][3]
-    assert header["teacher"] == rec.teacher and header["lfd_version"] == lfd.__version__ and header["schema_version"] == 1
+    assert (
+        header["teacher"] == rec.teacher and header["lfd_version"] == lfd.__version__ and header["schema_version"] == 1
+    )
     for topic, schema in expect.items():
         if schema.startswith("foxglove."):
             for _, _, _, message in msgs[topic][:3]:
@@ -133,7 +135,10 @@ def test_other_files_go_to_the_files_source(tmp_path, monkeypatch):
     (tmp_path / "demo.csv").write_text("t,x\n")
     assert recordings_equal(load_recordings(tmp_path / "demo.csv"), [make_recording(20)])
     assert recordings_equal(load_recordings(tmp_path), [make_recording(20)])  # a folder without .mcap files
-    assert seen == [("source", "files", {"path": str(tmp_path / "demo.csv")}), ("source", "files", {"path": str(tmp_path)})]
+    assert seen == [
+        ("source", "files", {"path": str(tmp_path / "demo.csv")}),
+        ("source", "files", {"path": str(tmp_path)}),
+    ]
 
 
 def test_without_the_files_source_the_error_says_so(tmp_path, monkeypatch):

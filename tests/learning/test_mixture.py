@@ -36,7 +36,7 @@ def test_unfitted_use_raises_not_fitted(name, data):
         gmm.score_samples(data.two_demos(seed=0))
     if name == "numpy":
         with pytest.raises(NotFittedError, match="This NumpyGMM is not fitted yet"):
-            gmm.log_likelihood_history_
+            _ = gmm.log_likelihood_history_
 
 
 @pytest.mark.parametrize("name", BACKENDS)
@@ -94,4 +94,6 @@ def test_data_errors(name, data):
                                         r"received 2\. Lower n_components"):
         gmm.fit(np.eye(2))
     with pytest.raises(DataError, match=r"expected n_samples >= 10, received 8"):  # the top of the range
-        lfd.create("gmm", name, n_components="bic", n_components_range=(2, 10)).fit(np.random.default_rng(0).standard_normal((8, 2)))
+        lfd.create("gmm", name, n_components="bic", n_components_range=(2, 10)).fit(
+            np.random.default_rng(0).standard_normal((8, 2))
+        )

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lfd.quaternion import make_continuous, wxyz_to_xyzw, to_hemisphere
+from lfd.quaternion import make_continuous, to_hemisphere, wxyz_to_xyzw
 
 
 def clean_mixture(seed: int, n_per: int = 400) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

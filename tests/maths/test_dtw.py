@@ -7,8 +7,8 @@ import itertools
 import numpy as np
 import pytest
 
-from lfd.maths import dtw as ref
 from lfd.errors import DataError
+from lfd.maths import dtw as ref
 
 
 def all_warping_paths(n: int, m: int):

@@ -17,8 +17,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from lfd.types import (Action, ArmModel, ArmResult, ArmStream, LearnedTrajectory, MixtureModel,
-                       ObjectObservation, Recording, Selection, Task)
+from lfd.types import (
+    Action,
+    ArmModel,
+    ArmResult,
+    ArmStream,
+    LearnedTrajectory,
+    MixtureModel,
+    ObjectObservation,
+    Recording,
+    Selection,
+    Task,
+)
 
 TABLE_Z = 0.75
 DOWN = np.array([1.0, 0.0, 0.0, 0.0])  # tool z pointing down

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 import yaml
 
 import lfd
-from lfd.maths import dtw as ref
 from lfd.errors import DataError, ParameterError
+from lfd.maths import dtw as ref
 from lfd.stages import DTW
 from tests.conftest import REPO, shared_data
 
@@ -108,7 +107,9 @@ def test_invalid_series_are_rejected(name):
         dtw.pairwise([good, np.zeros(4)])
     with pytest.raises(DataError, match=r"DTW rows\[1\] has 6 dimensions but rows\[0\] has 7"):
         dtw.pairwise([good, np.zeros((4, 6))])
-    with pytest.raises(DataError, match=r"DTW rows\[0\] has a non-finite value \(NaN or inf\) at sample 2, dimension 3"):
+    with pytest.raises(
+        DataError, match=r"DTW rows\[0\] has a non-finite value \(NaN or inf\) at sample 2, dimension 3"
+    ):
         bad = good.copy()
         bad[2, 3] = np.nan
         dtw.pairwise([bad, good])

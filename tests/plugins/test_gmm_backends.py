@@ -45,7 +45,7 @@ def test_covariances_stay_positive_definite_on_constant_dimensions(name, data):
 
 def test_numpy_without_regularisation_on_constant_dimensions_says_how_to_fix(data):
     gmm = lfd.create("gmm", "numpy", n_components=3, reg_covar=0.0)
-    with pytest.raises(DataError, match="not positive definite.*Raise reg_covar"):
+    with pytest.raises(DataError, match=r"not positive definite.*Raise reg_covar"):
         gmm.fit(data.two_demos(seed=3))
 
 

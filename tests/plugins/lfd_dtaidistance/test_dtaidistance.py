@@ -14,7 +14,9 @@ SERIES = [np.zeros((3, 2)), np.ones((4, 2))]
 
 
 def test_missing_package(monkeypatch):
-    match = r"dtw=dtaidistance needs the dtaidistance package: .* \(pip install 'lfd\[dtaidistance\]'\) or choose dtw=numba"
+    match = (
+        r"dtw=dtaidistance needs the dtaidistance package: .* \(pip install 'lfd\[dtaidistance\]'\) or choose dtw=numba"
+    )
     dtw = lfd.create("dtw", "dtaidistance")  # registration and construction need no import
     for loaded in [m for m in sys.modules if m == "dtaidistance" or m.startswith("dtaidistance.")]:
         monkeypatch.delitem(sys.modules, loaded)

@@ -90,14 +90,18 @@ def test_mat_struct_in_baxter_layout(tmp_path):
 
 def test_wrong_number_of_columns(tmp_path):
     np.save(tmp_path / "five.npy", np.zeros((10, 5)))
-    with pytest.raises(DataError, match=r"'.*five.npy' \(npy\) has 5 columns but 7 names.*source.columns=\[...\] with 5 names"):
+    with pytest.raises(
+        DataError, match=r"'.*five.npy' \(npy\) has 5 columns but 7 names.*source.columns=\[...\] with 5 names"
+    ):
         load(tmp_path / "five.npy")
 
 
 @pytest.mark.parametrize("array", [np.zeros(10), np.zeros((2, 3, 4, 7)), np.array([["a"] * 7] * 6)])
 def test_array_of_unknown_layout(tmp_path, array):
     np.save(tmp_path / "odd.npy", array)
-    with pytest.raises(DataError, match=r"'.*odd.npy' has an unknown layout: expected a numeric array of shape \(n, 7\) or \(N, n, 7\)"):
+    with pytest.raises(
+        DataError, match=r"'.*odd.npy' has an unknown layout: expected a numeric array of shape \(n, 7\) or \(N, n, 7\)"
+    ):
         load(tmp_path / "odd.npy")
 
 
@@ -131,7 +135,9 @@ def test_corrupt_mat(tmp_path):
 
 def test_mat_of_another_layout(tmp_path):
     scipy.io.savemat(tmp_path / "letters.mat", {"demos": np.zeros((2, 200))})
-    with pytest.raises(DataError, match=r"unknown .mat layout: expected a struct array 's' with a 'Data0' field.*\['demos'\]"):
+    with pytest.raises(
+        DataError, match=r"unknown .mat layout: expected a struct array 's' with a 'Data0' field.*\['demos'\]"
+    ):
         load(tmp_path / "letters.mat")
 
 
@@ -155,5 +161,7 @@ def test_tud_archive_without_its_keys(tmp_path):
 
 def test_tud_archive_with_mismatched_shapes(tmp_path):
     np.savez(tmp_path / "last.npz", training_traj=np.zeros((10, 3)), training_ori=np.zeros((9, 4)))
-    with pytest.raises(DataError, match=r"\(tud_franka\) has training_ori of shape \(9, 4\): expected \(T, 4\).*T = 10"):
+    with pytest.raises(
+        DataError, match=r"\(tud_franka\) has training_ori of shape \(9, 4\): expected \(T, 4\).*T = 10"
+    ):
         load(tmp_path / "last.npz")

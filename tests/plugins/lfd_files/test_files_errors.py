@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import lfd
-from lfd.errors import DataError, ParameterError
 from lfd.checks import streams_for_arm
+from lfd.errors import DataError, ParameterError
 
 HEADER = ["t", "x", "y", "z", "qx", "qy", "qz", "qw"]
 
@@ -22,7 +22,10 @@ def test_nan_sample_names_the_recording_and_the_sample(write_csv, pose_rows):
     rows = pose_rows(10).astype(object)
     rows[6, 2] = "nan"
     path = write_csv("nan.csv", HEADER, rows)
-    with pytest.raises(DataError, match=r"Recording 'nan.csv', arm 'left', has a non-finite value .* in 'pose' at sample 6.*interpolate"):
+    with pytest.raises(
+        DataError,
+        match=r"Recording 'nan.csv', arm 'left', has a non-finite value .* in 'pose' at sample 6.*interpolate",
+    ):
         load(path)
 
 
@@ -51,12 +54,16 @@ def test_non_monotonic_time(write_csv, pose_rows):
 def test_zero_or_far_from_unit_quaternion(write_csv, pose_rows, quat, norm):
     rows = pose_rows(10)
     rows[4, 4:] = quat
-    with pytest.raises(DataError, match=rf"'q.csv'.*broken quaternion at sample 4.*received norm {norm}\b.*quaternion option"):
+    with pytest.raises(
+        DataError, match=rf"'q.csv'.*broken quaternion at sample 4.*received norm {norm}\b.*quaternion option"
+    ):
         load(write_csv("q.csv", HEADER, rows))
 
 
 def test_too_short_recording(write_csv, pose_rows):
-    with pytest.raises(DataError, match=r"'short.csv', arm 'left', is too short: expected at least 5 samples, received 3"):
+    with pytest.raises(
+        DataError, match=r"'short.csv', arm 'left', is too short: expected at least 5 samples, received 3"
+    ):
         load(write_csv("short.csv", HEADER, pose_rows(3)))
 
 
@@ -64,7 +71,9 @@ def test_too_few_demonstrations_for_an_arm(write_csv, pose_rows, tmp_path):
     write_csv("a.csv", HEADER, pose_rows(10))
     write_csv("b.csv", ["arm", *HEADER], [["right", *row] for row in pose_rows(10)])
     recordings = load(tmp_path)
-    with pytest.raises(DataError, match=r"Too few demonstrations for arm 'left': expected at least 2, received 1 \(\['a.csv'\]\)"):
+    with pytest.raises(
+        DataError, match=r"Too few demonstrations for arm 'left': expected at least 2, received 1 \(\['a.csv'\]\)"
+    ):
         streams_for_arm(recordings, "left")
     assert len(streams_for_arm(recordings, "right", minimum=1)) == 1
 
@@ -78,7 +87,10 @@ def test_nonexistent_path(tmp_path):
 
 def test_empty_folder_lists_what_it_skipped(tmp_path):
     (tmp_path / "README.md").write_text("no data here")
-    with pytest.raises(DataError, match=r"holds no recordings: expected files matching '\*' ending in .*'.csv'.*\['README.md'\].*source.pattern"):
+    with pytest.raises(
+        DataError,
+        match=r"holds no recordings: expected files matching '\*' ending in .*'.csv'.*\['README.md'\].*source.pattern",
+    ):
         load(tmp_path)
 
 
@@ -115,7 +127,9 @@ def test_format_that_does_not_fit_the_file(write_csv, pose_rows):
 
 def test_header_without_xyz(write_csv, pose_rows):
     path = write_csv("noxyz.csv", ["t", "px", "py", "pz", "qx", "qy", "qz", "qw"], pose_rows(6))
-    with pytest.raises(DataError, match=r"'.*noxyz.csv' \(csv\) has unknown column\(s\) \['px', 'py', 'pz'\].*prefix the ones to skip"):
+    with pytest.raises(
+        DataError, match=r"'.*noxyz.csv' \(csv\) has unknown column\(s\) \['px', 'py', 'pz'\].*prefix the ones to skip"
+    ):
         load(path)
 
 

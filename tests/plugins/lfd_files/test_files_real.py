@@ -61,7 +61,9 @@ def test_baxter_valve_demos():
         np.testing.assert_allclose(stream.pose[:, :3], raw[1:4].T)
         w_first = raw[4:8].T
         sign = np.sign(np.sum(stream.pose[:, 3:] * w_first[:, [1, 2, 3, 0]], axis=1))
-        np.testing.assert_allclose(stream.pose[:, 3:] * sign[:, None], w_first[:, [1, 2, 3, 0]], atol=1e-5)  # normalised
+        np.testing.assert_allclose(
+            stream.pose[:, 3:] * sign[:, None], w_first[:, [1, 2, 3, 0]], atol=1e-5
+        )  # normalised
         assert rec.meta == {"source": "files", "file": str(path), "format": "baxter_valve", "index": i}
 
 

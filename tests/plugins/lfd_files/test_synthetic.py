@@ -35,8 +35,11 @@ def test_same_seed_same_recordings_other_seed_others():
         np.testing.assert_array_equal(ra.arms["left"].pose, rb.arms["left"].pose)
         np.testing.assert_array_equal(ra.arms["left"].gripper, rb.arms["left"].gripper)
         assert ra.meta == rb.meta
-    assert any(len(ra.arms["left"]) != len(rc.arms["left"]) or not np.allclose(ra.arms["left"].pose[:10], rc.arms["left"].pose[:10])
-               for ra, rc in zip(a, c))
+    assert any(
+        len(ra.arms["left"]) != len(rc.arms["left"])
+        or not np.allclose(ra.arms["left"].pose[:10], rc.arms["left"].pose[:10])
+        for ra, rc in zip(a, c)
+    )
 
 
 def test_one_grasp_and_one_release_at_corresponding_places():
@@ -92,13 +95,22 @@ def test_two_arms_and_their_objects():
     assert {o.name for o in make().load()[0].objects} == {"A", "C"}
 
 
-@pytest.mark.parametrize(("params", "text"), [
-    ({"arms": ["left", "middle"]}, r"'arms' parameter of SyntheticSource must be a non-empty list of distinct arms.*'middle'"),
-    ({"arms": []}, r"'arms' parameter of SyntheticSource must be a non-empty list"),
-    ({"n_outliers": 3, "n_recordings": 3}, r"'n_outliers' parameter of SyntheticSource must be smaller than n_recordings=3.*Got 3"),
-    ({"n_samples": 4}, r"'n_samples' parameter of SyntheticSource must be an int in \[8, inf\)"),
-    ({"noise": -0.1}, r"'noise' parameter of SyntheticSource must be a float in \[0, inf\)"),
-])
+@pytest.mark.parametrize(
+    ("params", "text"),
+    [
+        (
+            {"arms": ["left", "middle"]},
+            r"'arms' parameter of SyntheticSource must be a non-empty list of distinct arms.*'middle'",
+        ),
+        ({"arms": []}, r"'arms' parameter of SyntheticSource must be a non-empty list"),
+        (
+            {"n_outliers": 3, "n_recordings": 3},
+            r"'n_outliers' parameter of SyntheticSource must be smaller than n_recordings=3.*Got 3",
+        ),
+        ({"n_samples": 4}, r"'n_samples' parameter of SyntheticSource must be an int in \[8, inf\)"),
+        ({"noise": -0.1}, r"'noise' parameter of SyntheticSource must be a float in \[0, inf\)"),
+    ],
+)
 def test_bad_parameters(params, text):
     with pytest.raises(ParameterError, match=text):
         make(**params).load()

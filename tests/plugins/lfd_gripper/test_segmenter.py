@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from itertools import pairwise
 
 import numpy as np
 import pytest
@@ -36,7 +37,7 @@ def test_actions_cover_each_trajectory_in_order(synth):
         acts = [a for a in seg.actions if a.arm == arm]
         assert [a.kind for a in acts] == ["approach", "grasp", "carry", "release", "retreat"]
         assert acts[0].start == 0 and acts[-1].stop == len(arms[arm].trajectory.t)
-        assert all(a.stop == b.start for a, b in zip(acts, acts[1:]))
+        assert all(a.stop == b.start for a, b in pairwise(acts))
         assert acts[1].object_id == f"{arm}_pick_1" and acts[3].object_id == f"{arm}_place_1"
 
 

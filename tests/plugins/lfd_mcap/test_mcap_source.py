@@ -12,8 +12,8 @@ import pytest
 import yaml
 
 import lfd
-from lfd.errors import DataError, ParameterError, StageUnavailableError
 from lfd import load_recordings
+from lfd.errors import DataError, ParameterError, StageUnavailableError
 from lfd.io.recordings import recordings_equal
 from lfd.io.store import RecordingStore
 from tests.conftest import REPO

@@ -76,7 +76,7 @@ def test_numba_config_is_restored_after_use():
 
     before = config.SLP_VECTORIZE
     lfd.create("dtw", "numba").pairwise(walks(0, [5, 6]))
-    assert config.SLP_VECTORIZE == before
+    assert config.SLP_VECTORIZE == before  # noqa: SIM300 (a numba setting, not a constant)
 
 
 def test_creating_the_stage_does_not_import_numba():
@@ -169,4 +169,4 @@ def test_lane_kernel_uses_512_bit_vectors_where_the_cpu_has_them():
         kernel(X, starts, stops, np.array([0]), np.array([1]), np.empty((1, 8)))
     asm = "\n".join(kernel.inspect_asm().values())
     assert "vminpd\t%zmm" in asm and "vaddpd\t%zmm" in asm
-    assert config.SLP_VECTORIZE == before  # the user's setting is back for the user's code
+    assert config.SLP_VECTORIZE == before  # noqa: SIM300 (a setting): the user's is back for the user's code

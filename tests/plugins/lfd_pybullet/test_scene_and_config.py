@@ -68,8 +68,12 @@ def test_overlap_is_detected_for_rotated_boxes():
     a, b = DEFAULT.box("A"), DEFAULT.box("C")
     assert not footprints_overlap(a, b)
     assert footprints_overlap(replace(a, position=b.position + [0.085, 0.0]), b)  # 5 mm into C
-    assert not footprints_overlap(replace(a, position=b.position + [0.1, 0.0]), b)  # 1 cm apart: more than the 5 mm kept gap
-    assert footprints_overlap(replace(a, position=b.position + [0.1, 0.0], yaw_deg=45.0), b)  # turned 45 deg, its corner reaches C
+    assert not footprints_overlap(
+        replace(a, position=b.position + [0.1, 0.0]), b
+    )  # 1 cm apart: more than the 5 mm kept gap
+    assert footprints_overlap(
+        replace(a, position=b.position + [0.1, 0.0], yaw_deg=45.0), b
+    )  # turned 45 deg, its corner reaches C
 
 
 def test_an_impossible_arrangement_is_a_clear_error():
@@ -79,9 +83,13 @@ def test_an_impossible_arrangement_is_a_clear_error():
 
 
 def test_scene_parameters_are_checked():
-    with pytest.raises(ParameterError, match=r"The 'displacement_m' parameter of SimScene must be a float in \[0, 0.5\]"):
+    with pytest.raises(
+        ParameterError, match=r"The 'displacement_m' parameter of SimScene must be a float in \[0, 0.5\]"
+    ):
         SimScene(displacement_m=-0.1).perceive()
-    with pytest.raises(ParameterError, match=r"The 'objects' parameter of SimScene must describe the boxes 'A', 'B' and 'C'"):
+    with pytest.raises(
+        ParameterError, match=r"The 'objects' parameter of SimScene must describe the boxes 'A', 'B' and 'C'"
+    ):
         SimScene(objects={"A": DEFAULT_OBJECTS["A"]}).perceive()
 
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import lfd
-from lfd.errors import ParameterError
 from lfd.checks import check_recordings
+from lfd.errors import ParameterError
 from lfd_pybullet.layout import DEFAULT_OBJECTS, layout_from_params
 from lfd_pybullet.source import SimSource
 from lfd_pybullet.teacher import sample_style

@@ -164,7 +164,6 @@ def test_example_robot_data_ships_the_ur10():
 
 def test_vacuum_geometry_finds_the_face_that_looks_at_the_cup():
     from lfd.quaternion import from_axis_angle
-
     from lfd_pybullet.vacuum import box_under_tip, gap_to_face
 
     size = np.array([0.2, 0.1, 0.06])
