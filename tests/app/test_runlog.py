@@ -3,6 +3,8 @@ with mcap."""
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
 import pluggy
 import pytest
@@ -11,12 +13,33 @@ from lfd import hookspecs
 from lfd.app import runlog
 from lfd.app.runlog import N_STD, RunLog
 from lfd.app.steps import step
-from lfd.types import (Decided, Distances, Figures, Fitted, Learned, Loaded, Matched, Perceived, Played, Reproduced,
-                       Segmented, Selected, Stored)
 from lfd.errors import DataError, LfdError
 from lfd.io.mcap import iter_json, scan
-from lfd.types import (Action, ActionPoint, ArmModel, ArmResult, ExecutionReport, LearnedTrajectory, MixtureModel,
-                       Segmentation, Selection, Task)
+from lfd.types import (
+    Action,
+    ActionPoint,
+    ArmModel,
+    ArmResult,
+    Decided,
+    Distances,
+    ExecutionReport,
+    Figures,
+    Fitted,
+    Learned,
+    LearnedTrajectory,
+    Loaded,
+    Matched,
+    MixtureModel,
+    Perceived,
+    Played,
+    Reproduced,
+    Segmentation,
+    Segmented,
+    Selected,
+    Selection,
+    Stored,
+    Task,
+)
 from tests.io.helpers import conforms, make_recording, read_messages, schema_of, unit_quaternions
 
 
@@ -81,12 +104,22 @@ def _inputs(name: str, outputs: dict[str, dict]) -> dict:
     recs, sel = outputs["load"]["recordings"], outputs["select"]["selection"]
     task = outputs["store"]["task"]
     arm = {"arm": "left"}
-    return {"load": {"source": "mcap"}, "distances": {**arm, "series": list(sel.aligned)},
-            "select": {**arm, "series": list(sel.aligned), "times": [sel.t, sel.t]},
-            "gmm": {**arm, "X": np.zeros((4, 8))}, "gmr": {**arm, "model": outputs["gmm"]["model"]},
-            "learn": {"recordings": recs}, "segment": {"recordings": recs}, "store": {"task": task},
-            "figures": {"run_dir": "/tmp/run"}, "perceive": {"seed": 0}, "match": {"scene": outputs["perceive"]["scene"]},
-            "preview": {"task": task}, "confirm": {"choice": "yes"}, "execute": {"task": task}}[name]
+    return {
+        "load": {"source": "mcap"},
+        "distances": {**arm, "series": list(sel.aligned)},
+        "select": {**arm, "series": list(sel.aligned), "times": [sel.t, sel.t]},
+        "gmm": {**arm, "X": np.zeros((4, 8))},
+        "gmr": {**arm, "model": outputs["gmm"]["model"]},
+        "learn": {"recordings": recs},
+        "segment": {"recordings": recs},
+        "store": {"task": task},
+        "figures": {"run_dir": "/tmp/run"},
+        "perceive": {"seed": 0},
+        "match": {"scene": outputs["perceive"]["scene"]},
+        "preview": {"task": task},
+        "confirm": {"choice": "yes"},
+        "execute": {"task": task},
+    }[name]
 
 
 def returning(record):
@@ -117,20 +150,38 @@ def written(tmp_path):
 
 
 def test_channels_and_schema_names(written):
-    path, outputs, msgs = written
+    path, _, msgs = written
     expected = {
-        "/recordings/0/left/ee_pose": "foxglove.PoseInFrame", "/recordings/2/right/path": "foxglove.PosesInFrame",
-        "/recordings/1/objects": "foxglove.SceneUpdate", "/recordings/0/left/gripper": "lfd.Bool",
-        "/left/distances": "lfd.Json", "/left/selection": "lfd.Json", "/left/aligned": "lfd.Json",
-        "/left/aligned/reference/path": "foxglove.PosesInFrame", "/left/aligned/partner_1/ee_pose": "foxglove.PoseInFrame",
-        "/left/gmm": "lfd.Json", "/left/gmm/ellipsoids": "foxglove.SceneUpdate", "/left/gmr": "lfd.Json",
-        "/left/gmr/path": "foxglove.PosesInFrame", "/left/gmr/ee_pose": "foxglove.PoseInFrame",
-        "/left/gmr/covariance": "foxglove.SceneUpdate", "/segmentation": "lfd.Json",
-        "/segmentation/objects": "foxglove.SceneUpdate", "/library": "lfd.Json", "/scene": "lfd.Json",
-        "/scene/objects": "foxglove.SceneUpdate", "/match": "lfd.Json", "/preview/scene": "foxglove.SceneUpdate",
-        "/preview/report": "lfd.Json", "/preview/left/ee_pose": "foxglove.PoseInFrame",
-        "/execute/scene": "foxglove.SceneUpdate", "/preview/tf": "foxglove.FrameTransform", "/confirm": "lfd.Json",
-        "/learn": "lfd.Json", "/figures": "lfd.Json", "/lfd/log": "foxglove.Log",
+        "/recordings/0/left/ee_pose": "foxglove.PoseInFrame",
+        "/recordings/2/right/path": "foxglove.PosesInFrame",
+        "/recordings/1/objects": "foxglove.SceneUpdate",
+        "/recordings/0/left/gripper": "lfd.Bool",
+        "/left/distances": "lfd.Json",
+        "/left/selection": "lfd.Json",
+        "/left/aligned": "lfd.Json",
+        "/left/aligned/reference/path": "foxglove.PosesInFrame",
+        "/left/aligned/partner_1/ee_pose": "foxglove.PoseInFrame",
+        "/left/gmm": "lfd.Json",
+        "/left/gmm/ellipsoids": "foxglove.SceneUpdate",
+        "/left/gmr": "lfd.Json",
+        "/left/gmr/path": "foxglove.PosesInFrame",
+        "/left/gmr/ee_pose": "foxglove.PoseInFrame",
+        "/left/gmr/covariance": "foxglove.SceneUpdate",
+        "/segmentation": "lfd.Json",
+        "/segmentation/objects": "foxglove.SceneUpdate",
+        "/library": "lfd.Json",
+        "/scene": "lfd.Json",
+        "/scene/objects": "foxglove.SceneUpdate",
+        "/match": "lfd.Json",
+        "/preview/scene": "foxglove.SceneUpdate",
+        "/preview/report": "lfd.Json",
+        "/preview/left/ee_pose": "foxglove.PoseInFrame",
+        "/execute/scene": "foxglove.SceneUpdate",
+        "/preview/tf": "foxglove.FrameTransform",
+        "/confirm": "lfd.Json",
+        "/learn": "lfd.Json",
+        "/figures": "lfd.Json",
+        "/lfd/log": "foxglove.Log",
     }
     for topic, schema in expected.items():
         assert topic in msgs, topic
@@ -193,7 +244,7 @@ def test_timeline_recordings_do_not_overlap(written):
     windows = [(min(m[2] for m in msgs[f"/recordings/{i}/left/ee_pose"] + msgs[f"/recordings/{i}/right/ee_pose"]),
                 max(m[2] for m in msgs[f"/recordings/{i}/left/ee_pose"] + msgs[f"/recordings/{i}/right/ee_pose"]))
                for i in range(3)]
-    assert all(end < nxt for (_, end), (nxt, _) in zip(windows, windows[1:]))
+    assert all(end < nxt for (_, end), (nxt, _) in pairwise(windows))
     gmr = [m[2] for m in msgs["/left/gmr/ee_pose"]]
     assert gmr[0] > windows[-1][1]
     np.testing.assert_allclose(np.diff(gmr) / 1e9, np.diff(outputs["gmr"]["trajectory"].t), atol=1e-9)
