@@ -56,8 +56,11 @@ def load_recordings(path: str | os.PathLike[str]) -> list[Recording]:
             f"Cannot load recordings from {str(path)!r}: expected an existing file or folder, received a path "
             "that does not exist. Check the path (source.path / paths.recordings)."
         )
-    has_mcap = path.suffix == ".mcap" if path.is_file() else any(
-        p.suffix == ".mcap" and not p.name.startswith(".") for p in path.iterdir())
+    has_mcap = (
+        path.suffix == ".mcap"
+        if path.is_file()
+        else any(p.suffix == ".mcap" and not p.name.startswith(".") for p in path.iterdir())
+    )
     return _source_for(path, "mcap" if has_mcap else "files").load()
 
 

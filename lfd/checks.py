@@ -18,8 +18,19 @@ from lfd.errors import DataError
 from lfd.maths.dtw import COSTS, check_cost
 from lfd.types import ArmStream, Recording
 
-__all__ = ["MIN_SAMPLES", "QUATERNION_NORM_TOLERANCE", "check_stream", "check_recordings", "streams_for_arm",
-           "COSTS", "check_cost", "check_series", "check_pair", "check_same_dims", "check_block"]
+__all__ = [
+    "MIN_SAMPLES",
+    "QUATERNION_NORM_TOLERANCE",
+    "check_stream",
+    "check_recordings",
+    "streams_for_arm",
+    "COSTS",
+    "check_cost",
+    "check_series",
+    "check_pair",
+    "check_same_dims",
+    "check_block",
+]
 
 MIN_SAMPLES = 5
 QUATERNION_NORM_TOLERANCE = 0.05
@@ -110,32 +121,44 @@ def check_series(series: Sequence[np.ndarray], name: str = "series") -> list[np.
         Not 2-D, empty, different ``D`` between series, NaN or inf.
     """
     if len(series) == 0:
-        raise DataError(f"DTW received no {name}: expected at least one (n, D) array, received an empty "
-                        "list. Pass at least one series.")
+        raise DataError(
+            f"DTW received no {name}: expected at least one (n, D) array, received an empty "
+            "list. Pass at least one series."
+        )
     out: list[np.ndarray] = []
     for k, s in enumerate(series):
         where = f"DTW {name}[{k}]"
         try:
             x = np.ascontiguousarray(s, dtype=np.float64)
         except (TypeError, ValueError) as exc:
-            raise DataError(f"{where} is not numeric: expected a 2-D float array (n_samples, n_dims), "
-                            f"received {type(s).__name__} ({exc}). Convert it with np.asarray(x, float).") from exc
+            raise DataError(
+                f"{where} is not numeric: expected a 2-D float array (n_samples, n_dims), "
+                f"received {type(s).__name__} ({exc}). Convert it with np.asarray(x, float)."
+            ) from exc
         if x.ndim != 2:
-            raise DataError(f"{where} is not 2-D: expected shape (n_samples, n_dims), received shape {x.shape}. "
-                            "Reshape it, e.g. x.reshape(-1, 1) for a single dimension.")
+            raise DataError(
+                f"{where} is not 2-D: expected shape (n_samples, n_dims), received shape {x.shape}. "
+                "Reshape it, e.g. x.reshape(-1, 1) for a single dimension."
+            )
         if x.shape[0] < 1:
-            raise DataError(f"{where} has no samples: expected at least 1 sample, received shape {x.shape}. "
-                            "Remove empty series before computing DTW.")
+            raise DataError(
+                f"{where} has no samples: expected at least 1 sample, received shape {x.shape}. "
+                "Remove empty series before computing DTW."
+            )
         if x.shape[1] != (out[0].shape[1] if out else x.shape[1]):
-            raise DataError(f"{where} has {x.shape[1]} dimensions but {name}[0] has {out[0].shape[1]}: expected "
-                            f"the same number of columns in every series, received shape {x.shape}. "
-                            "Pass the same pose columns for every demonstration.")
+            raise DataError(
+                f"{where} has {x.shape[1]} dimensions but {name}[0] has {out[0].shape[1]}: expected "
+                f"the same number of columns in every series, received shape {x.shape}. "
+                "Pass the same pose columns for every demonstration."
+            )
         bad = ~np.isfinite(x)
         if bad.any():
             row, col = (int(v) for v in np.argwhere(bad)[0])
-            raise DataError(f"{where} has a non-finite value (NaN or inf) at sample {row}, dimension {col}: "
-                            f"expected finite numbers, received {x[row, col]}. "
-                            "Drop or interpolate the broken samples first.")
+            raise DataError(
+                f"{where} has a non-finite value (NaN or inf) at sample {row}, dimension {col}: "
+                f"expected finite numbers, received {x[row, col]}. "
+                "Drop or interpolate the broken samples first."
+            )
         out.append(x)
     return out
 
@@ -151,13 +174,16 @@ def check_pair(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def check_same_dims(d_first: int, d_second: int, first: str, second: str) -> None:
     """Raise :class:`DataError` when two groups of series have different ``D``."""
     if d_first != d_second:
-        raise DataError(f"DTW {first} have {d_first} dimensions but {second} have {d_second}: expected the "
-                        f"same number of columns on both sides, received {d_first} and {d_second}. "
-                        "Pass the same pose columns on both sides.")
+        raise DataError(
+            f"DTW {first} have {d_first} dimensions but {second} have {d_second}: expected the "
+            f"same number of columns on both sides, received {d_first} and {d_second}. "
+            "Pass the same pose columns on both sides."
+        )
 
 
-def check_block(rows: Sequence[np.ndarray],
-                cols: Sequence[np.ndarray]) -> tuple[list[np.ndarray], list[np.ndarray], bool, int]:
+def check_block(
+    rows: Sequence[np.ndarray], cols: Sequence[np.ndarray]
+) -> tuple[list[np.ndarray], list[np.ndarray], bool, int]:
     """Check the inputs of ``DTW.pairwise_block(rows, cols)``.
 
     Returns

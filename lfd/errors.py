@@ -7,8 +7,16 @@ anyway (``ValueError``, ``LookupError``, ``RuntimeError``).
 
 from __future__ import annotations
 
-__all__ = ["LfdError", "DataError", "ParameterError", "PluginError", "NotFittedError", "StageUnavailableError",
-           "LibraryError", "NoMatchError"]
+__all__ = [
+    "LfdError",
+    "DataError",
+    "ParameterError",
+    "PluginError",
+    "NotFittedError",
+    "StageUnavailableError",
+    "LibraryError",
+    "NoMatchError",
+]
 
 
 class LfdError(Exception):

@@ -19,8 +19,21 @@ import numpy as np
 from lfd import quaternion as quat
 from lfd.types import ObjectObservation, StoredObject
 
-__all__ = ["SQUARE_TOLERANCE_M", "yaw", "point_box_distance", "compose", "relative", "flat_pose", "box_yaw_delta",
-           "PlanarMotion", "relation", "footprint_gap", "smoothstep", "min_jerk", "distinct_objects"]
+__all__ = [
+    "SQUARE_TOLERANCE_M",
+    "yaw",
+    "point_box_distance",
+    "compose",
+    "relative",
+    "flat_pose",
+    "box_yaw_delta",
+    "PlanarMotion",
+    "relation",
+    "footprint_gap",
+    "smoothstep",
+    "min_jerk",
+    "distinct_objects",
+]
 
 #: A box counts as square in xy (quarter-turn symmetric) below this side difference (m).
 SQUARE_TOLERANCE_M = 1e-3
@@ -94,8 +107,9 @@ class PlanarMotion:
         return smoothstep((2.0 * radius_m - d) / radius_m)
 
 
-def relation(obj: ObjectObservation, base: ObjectObservation, height_tolerance_m: float = 0.015,
-             gap_m: float = 0.05) -> str:
+def relation(
+    obj: ObjectObservation, base: ObjectObservation, height_tolerance_m: float = 0.015, gap_m: float = 0.05
+) -> str:
     """How an upright box ``obj`` stands relative to the upright box ``base``.
 
     Returns ``"on"`` when ``obj``'s bottom is within ``height_tolerance_m`` of
@@ -128,16 +142,15 @@ def smoothstep(s: np.ndarray) -> np.ndarray:
     return s * s * (3.0 - 2.0 * s)
 
 
-
-
 def min_jerk(s: np.ndarray) -> np.ndarray:
     """``10 s^3 - 15 s^4 + 6 s^5`` on [0, 1], clipped outside: zero velocity and acceleration at both ends."""
     s = np.clip(np.asarray(s, float), 0.0, 1.0)
     return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
 
 
-def distinct_objects(objects: Sequence[ObjectObservation],
-                     labels: Mapping[str, str] | None = None) -> tuple[StoredObject, ...]:
+def distinct_objects(
+    objects: Sequence[ObjectObservation], labels: Mapping[str, str] | None = None
+) -> tuple[StoredObject, ...]:
     """The distinct perceived objects behind a task's labelled ``objects``.
 
     Labels are grouped by ``labels`` (label -> perceived name, written by the
@@ -153,13 +166,18 @@ def distinct_objects(objects: Sequence[ObjectObservation],
         for gkey, members in groups:
             first = members[0]
             same_name = key is not None and gkey == key
-            same_box = key is None and names.get(first.name) is None and \
-                np.abs(first.size - obj.size).max() <= SAME_SIZE_M and \
-                np.linalg.norm(first.pose[:3] - obj.pose[:3]) < SAME_PLACE_SHARE * obj.size.min()
+            same_box = (
+                key is None
+                and names.get(first.name) is None
+                and np.abs(first.size - obj.size).max() <= SAME_SIZE_M
+                and np.linalg.norm(first.pose[:3] - obj.pose[:3]) < SAME_PLACE_SHARE * obj.size.min()
+            )
             if same_name or same_box:
                 members.append(obj)
                 break
         else:
             groups.append((key if key is not None else obj.name, [obj]))
-    return tuple(StoredObject(tuple(o.name for o in members), gkey, members[0].pose[:3].copy(),
-                              members[0].size.copy()) for gkey, members in groups)
+    return tuple(
+        StoredObject(tuple(o.name for o in members), gkey, members[0].pose[:3].copy(), members[0].size.copy())
+        for gkey, members in groups
+    )

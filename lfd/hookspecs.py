@@ -23,8 +23,20 @@ from typing import Any
 
 import pluggy
 
-__all__ = ["hookspec", "hookimpl", "StepSpec", "STEPS", "lfd_register", "lfd_step_start", "lfd_step_end",
-           "lfd_step_error", "lfd_progress", "lfd_stage_start", "lfd_stage_end", "lfd_stage_error"]
+__all__ = [
+    "hookspec",
+    "hookimpl",
+    "StepSpec",
+    "STEPS",
+    "lfd_register",
+    "lfd_step_start",
+    "lfd_step_end",
+    "lfd_step_error",
+    "lfd_progress",
+    "lfd_stage_start",
+    "lfd_stage_end",
+    "lfd_stage_error",
+]
 
 hookspec = pluggy.HookspecMarker("lfd")
 hookimpl = pluggy.HookimplMarker("lfd")
@@ -41,28 +53,48 @@ class StepSpec:
 
 #: Every step of a run, in flow order. Steps of one arm carry ``arm`` among their inputs.
 STEPS: dict[str, StepSpec] = {
-    "acquire": StepSpec(("source",), ("recordings", "paths"),
-                        "A live source records new demonstrations; they are appended to the recordings store "
-                        "(``paths``: the new files)."),
+    "acquire": StepSpec(
+        ("source",),
+        ("recordings", "paths"),
+        "A live source records new demonstrations; they are appended to the recordings store "
+        "(``paths``: the new files).",
+    ),
     "load": StepSpec(("source",), ("recordings",), "The recordings to learn from, in load order."),
-    "learn": StepSpec(("recordings",), ("results",),
-                      "Low-level learning of every arm (the per-arm steps below run inside it): "
-                      "``results`` maps arm -> ArmResult."),
-    "distances": StepSpec(("arm", "series"), ("distances",),
-                          "Per-dimension DTW distances (N, N, 7) between the arm's prepared pose series."),
-    "select": StepSpec(("arm", "series", "times"), ("selection", "recording_ids"),
-                       "Paper eq. 1-2: the reference and its most similar partner(s), aligned by DTW; "
-                       "``recording_ids`` maps selection indices to load order."),
+    "learn": StepSpec(
+        ("recordings",),
+        ("results",),
+        "Low-level learning of every arm (the per-arm steps below run inside it): ``results`` maps arm -> ArmResult.",
+    ),
+    "distances": StepSpec(
+        ("arm", "series"),
+        ("distances",),
+        "Per-dimension DTW distances (N, N, 7) between the arm's prepared pose series.",
+    ),
+    "select": StepSpec(
+        ("arm", "series", "times"),
+        ("selection", "recording_ids"),
+        "Paper eq. 1-2: the reference and its most similar partner(s), aligned by DTW; "
+        "``recording_ids`` maps selection indices to load order.",
+    ),
     "gmm": StepSpec(("arm", "X"), ("model", "log_likelihood"), "EM on X = [t, pose] of the aligned demonstrations."),
-    "gmr": StepSpec(("arm", "model"), ("trajectory", "rmse_position_m", "rmse_orientation_deg"),
-                    "Paper eq. 4: the learned trajectory with its covariance, and its error against the demos."),
-    "segment": StepSpec(("recordings",), ("segmentation",),
-                        "High-level learning: labelled objects, gripper mapping, the ordered actions."),
+    "gmr": StepSpec(
+        ("arm", "model"),
+        ("trajectory", "rmse_position_m", "rmse_orientation_deg"),
+        "Paper eq. 4: the learned trajectory with its covariance, and its error against the demos.",
+    ),
+    "segment": StepSpec(
+        ("recordings",),
+        ("segmentation",),
+        "High-level learning: labelled objects, gripper mapping, the ordered actions.",
+    ),
     "store": StepSpec(("task",), ("task", "version", "path"), "The task stored as a new version in the library."),
     "figures": StepSpec(("run_dir",), ("files",), "The paper's figures written into the run directory."),
     "perceive": StepSpec(("seed",), ("scene",), "The objects perceived on the table for the online phase."),
-    "match": StepSpec(("scene",), ("task", "version", "score", "assignment", "candidates"),
-                      "The stored task whose objects match the scene, and every candidate's score."),
+    "match": StepSpec(
+        ("scene",),
+        ("task", "version", "score", "assignment", "candidates"),
+        "The stored task whose objects match the scene, and every candidate's score.",
+    ),
     "preview": StepSpec(("task",), ("report",), "The task played in the virtual environment: predicted checks."),
     "confirm": StepSpec(("choice",), ("decision",), "The human's green light: accepted or rejected."),
     "execute": StepSpec(("task",), ("report",), "The task performed, with its success checks."),

@@ -27,8 +27,15 @@ from lfd import hookspecs
 from lfd.errors import ParameterError, PluginError
 from lfd.stages import CONTRACTS, SLOTS, Stage
 
-__all__ = ["ENTRY_POINT_GROUP", "Implementation", "Registry", "get_plugin_manager", "get_registry", "available",
-           "create"]
+__all__ = [
+    "ENTRY_POINT_GROUP",
+    "Implementation",
+    "Registry",
+    "get_plugin_manager",
+    "get_registry",
+    "available",
+    "create",
+]
 
 ENTRY_POINT_GROUP = "lfd"
 
@@ -107,8 +114,11 @@ def _load_entry_points(pm: pluggy.PluginManager, registry: Registry) -> None:
             pm.register(module, name=ep.name)
         except Exception as exc:  # a broken third-party plugin must not take the others down
             registry.broken[ep.name] = f"{type(exc).__name__}: {exc}"
-            warnings.warn(f"lfd plugin {ep.name!r} ({ep.value}) failed to load and is skipped: {exc}",
-                          RuntimeWarning, stacklevel=2)
+            warnings.warn(
+                f"lfd plugin {ep.name!r} ({ep.value}) failed to load and is skipped: {exc}",
+                RuntimeWarning,
+                stacklevel=2,
+            )
 
 
 @functools.lru_cache(maxsize=1)
@@ -129,8 +139,9 @@ def get_plugin_manager() -> pluggy.PluginManager:
             raise
         except Exception as exc:
             registry.broken[plugin_name] = f"{type(exc).__name__}: {exc}"
-            warnings.warn(f"lfd plugin {plugin_name!r} failed to register and is skipped: {exc}",
-                          RuntimeWarning, stacklevel=2)
+            warnings.warn(
+                f"lfd plugin {plugin_name!r} failed to register and is skipped: {exc}", RuntimeWarning, stacklevel=2
+            )
     pm.lfd_registry = registry  # type: ignore[attr-defined]
     return pm
 

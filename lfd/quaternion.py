@@ -8,8 +8,18 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["normalize", "make_continuous", "to_hemisphere", "angle_deg", "wxyz_to_xyzw", "multiply", "conjugate",
-           "rotate", "from_axis_angle", "from_matrix"]
+__all__ = [
+    "normalize",
+    "make_continuous",
+    "to_hemisphere",
+    "angle_deg",
+    "wxyz_to_xyzw",
+    "multiply",
+    "conjugate",
+    "rotate",
+    "from_axis_angle",
+    "from_matrix",
+]
 
 
 def normalize(q: np.ndarray) -> np.ndarray:
@@ -63,12 +73,15 @@ def multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product ``a * b`` of scalar-last quaternions (..., 4)."""
     ax, ay, az, aw = np.moveaxis(np.asarray(a, float), -1, 0)
     bx, by, bz, bw = np.moveaxis(np.asarray(b, float), -1, 0)
-    return np.stack([
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-        aw * bw - ax * bx - ay * by - az * bz,
-    ], axis=-1)
+    return np.stack(
+        [
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ],
+        axis=-1,
+    )
 
 
 def conjugate(q: np.ndarray) -> np.ndarray:

@@ -17,12 +17,44 @@ import numpy as np
 
 from lfd.errors import DataError
 
-__all__ = ["POSE_DIMS", "ARMS", "ArmStream", "ObjectObservation", "Recording", "Selection", "MixtureModel",
-           "LearnedTrajectory", "Action", "ArmModel", "ActionPoint", "Task", "ArmResult", "Segmentation",
-           "ExecutionReport", "StoredObject", "Candidate", "CandidateScore", "MatchResult", "Reproduction", "Placement",
-           # step records
-           "Acquired", "Loaded", "Learned", "Distances", "Selected", "Fitted", "Reproduced", "Segmented", "Stored",
-           "Figures", "Perceived", "Matched", "Played", "Decided"]
+__all__ = [
+    "POSE_DIMS",
+    "ARMS",
+    "ArmStream",
+    "ObjectObservation",
+    "Recording",
+    "Selection",
+    "MixtureModel",
+    "LearnedTrajectory",
+    "Action",
+    "ArmModel",
+    "ActionPoint",
+    "Task",
+    "ArmResult",
+    "Segmentation",
+    "ExecutionReport",
+    "StoredObject",
+    "Candidate",
+    "CandidateScore",
+    "MatchResult",
+    "Reproduction",
+    "Placement",
+    # step records
+    "Acquired",
+    "Loaded",
+    "Learned",
+    "Distances",
+    "Selected",
+    "Fitted",
+    "Reproduced",
+    "Segmented",
+    "Stored",
+    "Figures",
+    "Perceived",
+    "Matched",
+    "Played",
+    "Decided",
+]
 
 POSE_DIMS = ("x", "y", "z", "qx", "qy", "qz", "qw")
 ARMS = ("left", "right")
@@ -35,8 +67,7 @@ def _array(owner: str, name: str, value: Any, shape: tuple[int | None, ...], dty
     if not ok:
         want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
         raise DataError(
-            f"{owner}.{name} has the wrong shape: expected {want}, received {arr.shape}. "
-            f"Pass an array of shape {want}."
+            f"{owner}.{name} has the wrong shape: expected {want}, received {arr.shape}. Pass an array of shape {want}."
         )
     arr.setflags(write=False)
     return arr
@@ -64,8 +95,9 @@ class ArmStream:
     joints: np.ndarray | None = None
 
     # init=False: the constructor takes gripper=None (never gripped: all False); the attribute is always an array
-    def __init__(self, t: np.ndarray, pose: np.ndarray, gripper: np.ndarray | None = None,
-                 joints: np.ndarray | None = None) -> None:
+    def __init__(
+        self, t: np.ndarray, pose: np.ndarray, gripper: np.ndarray | None = None, joints: np.ndarray | None = None
+    ) -> None:
         t = _array("ArmStream", "t", t, (None,))
         n = t.shape[0]
         object.__setattr__(self, "t", t)
@@ -313,9 +345,15 @@ class ActionPoint:
 
     def to_json(self) -> dict[str, Any]:
         """Plain JSON data (the task library stores it so)."""
-        out: dict[str, Any] = {"grasp": self.grasp, "release": self.release, "pick": self.pick, "place": self.place,
-                               "relation": self.relation, "grasp_per_recording": list(self.grasp_per_recording),
-                               "release_per_recording": list(self.release_per_recording)}
+        out: dict[str, Any] = {
+            "grasp": self.grasp,
+            "release": self.release,
+            "pick": self.pick,
+            "place": self.place,
+            "relation": self.relation,
+            "grasp_per_recording": list(self.grasp_per_recording),
+            "release_per_recording": list(self.release_per_recording),
+        }
         for name in ("grasp_offset", "release_offset", "placed_offset"):
             value = getattr(self, name)
             out[name] = None if value is None else value.tolist()
@@ -325,11 +363,18 @@ class ActionPoint:
     def from_json(cls, data: dict[str, Any]) -> ActionPoint:
         """Inverse of :meth:`to_json`; also reads the library's schema-1 records (``per_recording``)."""
         per = data.get("per_recording") or {}
-        return cls(grasp=data["grasp"], release=data["release"], pick=data["pick"], place=data["place"],
-                   grasp_offset=data.get("grasp_offset"), release_offset=data.get("release_offset"),
-                   placed_offset=data.get("placed_offset"), relation=data.get("relation") or "",
-                   grasp_per_recording=data.get("grasp_per_recording", per.get("grasp", ())),
-                   release_per_recording=data.get("release_per_recording", per.get("release", ())))
+        return cls(
+            grasp=data["grasp"],
+            release=data["release"],
+            pick=data["pick"],
+            place=data["place"],
+            grasp_offset=data.get("grasp_offset"),
+            release_offset=data.get("release_offset"),
+            placed_offset=data.get("placed_offset"),
+            relation=data.get("relation") or "",
+            grasp_per_recording=data.get("grasp_per_recording", per.get("grasp", ())),
+            release_per_recording=data.get("release_per_recording", per.get("release", ())),
+        )
 
 
 @dataclass(frozen=True)

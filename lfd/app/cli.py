@@ -32,8 +32,9 @@ def run(cfg: Any, run_dir: Path) -> int:
     run_dir.mkdir(parents=True, exist_ok=True)
     recordings, library = Path(cfg.paths.recordings).absolute(), Path(cfg.paths.library).absolute()
     stage = cfg.stage.value if hasattr(cfg.stage, "value") else str(cfg.stage)
-    summary = RunSummary(stage=stage, paths={"recordings": str(recordings), "library": str(library),
-                                             "run_dir": str(run_dir.absolute())})
+    summary = RunSummary(
+        stage=stage, paths={"recordings": str(recordings), "library": str(library), "run_dir": str(run_dir.absolute())}
+    )
     pm = get_plugin_manager()
     run_log = RunLog(run_dir / "run.mcap")
     observers = [StepTimer(summary), run_log]
@@ -119,4 +120,3 @@ def cli() -> None:
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(code)
-

@@ -19,8 +19,11 @@ def confirm_choice(cfg: Any) -> str:
     """The configured choice: ``confirm.mode``, or lfd 0.1's ``executor.confirm`` when that is set (deprecated)."""
     old = cfg.executor.get("confirm") if hasattr(cfg.executor, "get") else None
     if old is not None:
-        warnings.warn(f"executor.confirm={old} is the old name of the top-level confirm option: use confirm={old}.",
-                      DeprecationWarning, stacklevel=2)
+        warnings.warn(
+            f"executor.confirm={old} is the old name of the top-level confirm option: use confirm={old}.",
+            DeprecationWarning,
+            stacklevel=2,
+        )
         choice = str(old)
     else:
         mode = cfg.confirm.mode
@@ -37,8 +40,9 @@ def decide(choice: str, report: ExecutionReport, task: str) -> Decided:
     return Decided(confirm(choice, report, task))
 
 
-def confirm(choice: str, report: ExecutionReport, task: str, ask: Callable[[str], str] = input,
-            tty: bool | None = None) -> str:
+def confirm(
+    choice: str, report: ExecutionReport, task: str, ask: Callable[[str], str] = input, tty: bool | None = None
+) -> str:
     """The human's green light: ``"accepted"`` or ``"rejected"``.
 
     ``auto`` (the default) asks on a terminal and accepts in a non-interactive run,

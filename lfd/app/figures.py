@@ -39,8 +39,13 @@ def figure_recordings(recordings: Sequence[Recording], result: ArmResult) -> Any
         t = stream.t - stream.t[0]
         for d, ax in enumerate(axes):
             bold = rid in selected
-            ax.plot(t, stream.pose[:, d], lw=2.0 if bold else 0.8, alpha=1.0 if bold else 0.6,
-                    label=f"#{rid} {recordings[rid].teacher or recordings[rid].name}" if d == 0 else None)
+            ax.plot(
+                t,
+                stream.pose[:, d],
+                lw=2.0 if bold else 0.8,
+                alpha=1.0 if bold else 0.6,
+                label=f"#{rid} {recordings[rid].teacher or recordings[rid].name}" if d == 0 else None,
+            )
     for d, ax in enumerate(axes):
         ax.set_ylabel(f"{POSITION_NAMES[d]} [m]")
     axes[-1].set_xlabel("t [s]")
@@ -79,8 +84,17 @@ def _ellipse(ax: Any, mean: np.ndarray, cov: np.ndarray, color: str) -> None:
     values = np.maximum(values, 1e-18)
     angle = np.degrees(np.arctan2(vectors[1, -1], vectors[0, -1]))
     center = (float(mean[0]), float(mean[1]))
-    ax.add_patch(Ellipse(center, 2 * 2 * np.sqrt(values[-1]), 2 * 2 * np.sqrt(values[0]), angle=angle,
-                         facecolor=color, alpha=0.3, edgecolor=color))
+    ax.add_patch(
+        Ellipse(
+            center,
+            2 * 2 * np.sqrt(values[-1]),
+            2 * 2 * np.sqrt(values[0]),
+            angle=angle,
+            facecolor=color,
+            alpha=0.3,
+            edgecolor=color,
+        )
+    )
 
 
 def figure_gmm_gmr(result: ArmResult, dim: int) -> Any:
@@ -96,8 +110,14 @@ def figure_gmm_gmr(result: ArmResult, dim: int) -> Any:
         _ellipse(top, model.means[k, idx], model.covariances[k][np.ix_(idx, idx)], "tab:blue")
         top.plot(*model.means[k, idx], "k+")
     sigma = np.sqrt(np.maximum(traj.covariance[:, dim, dim], 0.0))
-    bottom.fill_between(traj.t, traj.pose[:, dim] - 2 * sigma, traj.pose[:, dim] + 2 * sigma,
-                        color="tab:red", alpha=0.25, label="GMR +- 2 sigma")
+    bottom.fill_between(
+        traj.t,
+        traj.pose[:, dim] - 2 * sigma,
+        traj.pose[:, dim] + 2 * sigma,
+        color="tab:red",
+        alpha=0.25,
+        label="GMR +- 2 sigma",
+    )
     bottom.plot(traj.t, traj.pose[:, dim], color="tab:red", lw=2, label="GMR")
     name = ("x", "y", "z", "qx", "qy", "qz", "qw")[dim]
     top.set_ylabel(f"{name}")
@@ -110,8 +130,9 @@ def figure_gmm_gmr(result: ArmResult, dim: int) -> Any:
     return fig
 
 
-def save_learning_figures(run_dir: Path, recordings: Sequence[Recording], results: dict[str, ArmResult],
-                          task: Task | None = None) -> list[str]:
+def save_learning_figures(
+    run_dir: Path, recordings: Sequence[Recording], results: dict[str, ArmResult], task: Task | None = None
+) -> list[str]:
     """Render every figure into ``run_dir``; return the file names."""
     plt = _pyplot()
     out: list[str] = []

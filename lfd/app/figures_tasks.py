@@ -13,8 +13,13 @@ import numpy as np
 from lfd.online.reproduction import gripper_command
 from lfd.types import Task
 
-_KIND_COLOURS = {"approach": "#9ecae1", "grasp": "#31a354", "carry": "#fdae6b", "release": "#de2d26",
-                 "retreat": "#bcbddc"}
+_KIND_COLOURS = {
+    "approach": "#9ecae1",
+    "grasp": "#31a354",
+    "carry": "#fdae6b",
+    "release": "#de2d26",
+    "retreat": "#bcbddc",
+}
 
 
 def figure_gripper_mapping(task: Task, arm: str, dim: int = 2) -> Any:
@@ -56,8 +61,13 @@ def figure_gripper_mapping(task: Task, arm: str, dim: int = 2) -> Any:
         shown.add(a.kind)
         if a.kind in ("grasp", "release"):
             ax.plot(t[a.start], y[a.start], "o", color=colour, ms=8)
-            ax.annotate(f"{a.kind}\n{a.object_id}", (t[a.start], y[a.start]), textcoords="offset points",
-                        xytext=(6, 8), fontsize=7)
+            ax.annotate(
+                f"{a.kind}\n{a.object_id}",
+                (t[a.start], y[a.start]),
+                textcoords="offset points",
+                xytext=(6, 8),
+                fontsize=7,
+            )
     name = ("X", "Y", "Z", "qx", "qy", "qz", "qw")[dim]
     ax.set_ylabel(f"{name} [m]" if dim < 3 else name)
     ax.set_title(f"{arm} arm, {name}: gripper status mapped onto the learned trajectory ({task.name})")

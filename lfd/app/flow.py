@@ -103,10 +103,14 @@ def acquire(run: Run) -> list[Recording]:
             f"Use stage=learn with this source, or source=sim for stage=acquire."
         )
     store = RecordingStore(run.recordings_path)
-    out = step(run.hook, "acquire", record, source=run.cfg.source.name, live=source, store=store,
-               seed=int(run.cfg.seed))
-    run.summary.acquire = {"new_recordings": len(out.recordings), "total_recordings": len(store),
-                           "mistakes": [r.meta.get("mistake") for r in out.recordings]}
+    out = step(
+        run.hook, "acquire", record, source=run.cfg.source.name, live=source, store=store, seed=int(run.cfg.seed)
+    )
+    run.summary.acquire = {
+        "new_recordings": len(out.recordings),
+        "total_recordings": len(store),
+        "mistakes": [r.meta.get("mistake") for r in out.recordings],
+    }
     return out.recordings
 
 
@@ -139,24 +143,26 @@ def learn(run: Run, recordings: list[Recording]) -> Task | None:
     task = None
     why = why_no_task(recordings)
     if why is None:
-        segmentation = step(run.hook, "segment", segment, recordings=recordings, results=results,
-                            segmenter=run.build("segmenter")).segmentation
+        segmentation = step(
+            run.hook, "segment", segment, recordings=recordings, results=results, segmenter=run.build("segmenter")
+        ).segmentation
         learned = assemble_task(str(cfg.task), segmentation, results, provenance(cfg, recordings, results))
         task = step(run.hook, "store", store, task=learned, path=run.library_path).task
         run.summary.task = task_summary(task)
     else:
         run.summary.task = {"stored": False, "why": why}
     if cfg.figures:
-        run.summary.figures = step(run.hook, "figures", figures, run_dir=run.run_dir, recordings=recordings,
-                                   results=results, task=task).files
+        run.summary.figures = step(
+            run.hook, "figures", figures, run_dir=run.run_dir, recordings=recordings, results=results, task=task
+        ).files
     return task
 
 
-def learn_arms(recordings: Sequence[Recording], stages: LearningStages, n_points: int = 400,
-               hook: Any = None) -> dict[str, ArmResult]:
+def learn_arms(
+    recordings: Sequence[Recording], stages: LearningStages, n_points: int = 400, hook: Any = None
+) -> dict[str, ArmResult]:
     """Low-level learning of every arm present in the recordings (left first), as step ``learn``."""
-    return step(hook, "learn", _learn_arms, recordings=recordings, stages=stages, n_points=n_points,
-                hook=hook).results
+    return step(hook, "learn", _learn_arms, recordings=recordings, stages=stages, n_points=n_points, hook=hook).results
 
 
 def _learn_arms(recordings: Sequence[Recording], stages: LearningStages, n_points: int, hook: Any) -> Learned:
@@ -166,24 +172,44 @@ def _learn_arms(recordings: Sequence[Recording], stages: LearningStages, n_point
     return Learned({arm: learn_arm(arm, recordings, stages, n_points, hook) for arm in arms})
 
 
-def learn_arm(arm: str, recordings: Sequence[Recording], stages: LearningStages, n_points: int,
-              hook: Any = None) -> ArmResult:
+def learn_arm(
+    arm: str, recordings: Sequence[Recording], stages: LearningStages, n_points: int, hook: Any = None
+) -> ArmResult:
     """Low-level learning for one arm: distances, selection and alignment, GMM, GMR."""
     ids = tuple(i for i, r in enumerate(recordings) if arm in r.arms)
     streams = checks.streams_for_arm(recordings, arm)
     poses = prepare_poses([s.pose for s in streams])
     times = [s.t - s.t[0] for s in streams]
-    progress = None if hook is None else (
-        lambda done, total: hook.lfd_progress(task=f"dtw {arm}", done=done, total=total))
-    distances = step(hook, "distances", pairwise_distances, arm=arm, series=poses, stages=stages,
-                     progress=progress).distances
-    selection = step(hook, "select", select, arm=arm, series=poses, times=times, distances=distances, stages=stages,
-                     recording_ids=ids).selection
+    progress = (
+        None if hook is None else (lambda done, total: hook.lfd_progress(task=f"dtw {arm}", done=done, total=total))
+    )
+    distances = step(
+        hook, "distances", pairwise_distances, arm=arm, series=poses, stages=stages, progress=progress
+    ).distances
+    selection = step(
+        hook,
+        "select",
+        select,
+        arm=arm,
+        series=poses,
+        times=times,
+        distances=distances,
+        stages=stages,
+        recording_ids=ids,
+    ).selection
     X = np.concatenate([np.column_stack([selection.t, demo]) for demo in selection.aligned])
     fitted = step(hook, "gmm", fit_mixture, arm=arm, X=X, gmm=stages.gmm)
     out = step(hook, "gmr", regress, arm=arm, model=fitted.model, selection=selection, n_points=n_points)
-    return ArmResult(arm, ids, selection, fitted.model, out.trajectory, fitted.log_likelihood,
-                     out.rmse_position_m, out.rmse_orientation_deg)
+    return ArmResult(
+        arm,
+        ids,
+        selection,
+        fitted.model,
+        out.trajectory,
+        fitted.log_likelihood,
+        out.rmse_position_m,
+        out.rmse_orientation_deg,
+    )
 
 
 def provenance(cfg: Any, recordings: list[Recording], results: dict[str, ArmResult]) -> dict[str, Any]:
@@ -192,8 +218,9 @@ def provenance(cfg: Any, recordings: list[Recording], results: dict[str, ArmResu
 
     return {
         "recordings": [r.name for r in recordings],
-        "selected": {arm: [recordings[res.recording_of(i)].name for i in res.selection.selected]
-                     for arm, res in results.items()},
+        "selected": {
+            arm: [recordings[res.recording_of(i)].name for i in res.selection.selected] for arm, res in results.items()
+        },
         "config": OmegaConf.to_container(cfg, resolve=True, enum_to_str=True),
     }
 
@@ -207,8 +234,12 @@ def online(run: Run) -> int:
     scene = step(run.hook, "perceive", perceive, seed=int(run.cfg.seed), perception=run.build("scene")).scene
     matched = step(run.hook, "match", match_scene, scene=scene, library_path=run.library_path)
     task = matched.task
-    summary: dict[str, Any] = {"task": task.name, "version": task.version, "score": matched.score,
-                               "assignment": matched.assignment}
+    summary: dict[str, Any] = {
+        "task": task.name,
+        "version": task.version,
+        "score": matched.score,
+        "assignment": matched.assignment,
+    }
     run.summary.online = summary
     executor: Executor = run.build("executor")
     preview = step(run.hook, "preview", play, task=task, scene=scene, action=executor.preview).report
@@ -218,8 +249,10 @@ def online(run: Run) -> int:
         from lfd.app.animation import save_animation
 
         summary["animation"] = str(save_animation(run.run_dir / "preview.gif", preview.frames, preview.frame_times))
-    print(f"preview: task {task.name!r} v{task.version} (match score {matched.score:.3f}) is predicted to "
-          + ("succeed" if preview.success else f"fail: {', '.join(preview.failed)}"))
+    print(
+        f"preview: task {task.name!r} v{task.version} (match score {matched.score:.3f}) is predicted to "
+        + ("succeed" if preview.success else f"fail: {', '.join(preview.failed)}")
+    )
     decision = step(run.hook, "confirm", decide, choice=choice, report=preview, task=task.name).decision
     summary["decision"] = decision
     if decision == "rejected":
@@ -231,5 +264,3 @@ def online(run: Run) -> int:
     if not report.success:
         print(f"execution failed: {', '.join(report.failed)}\n" + RELEARN_HINT)
     return 0
-
-

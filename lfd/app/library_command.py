@@ -49,8 +49,10 @@ def format_listing(lib: TaskLibrary) -> str:
     if not rows:
         return f"Task library {str(lib.path)!r}: empty. Teach a task with: python -m lfd"
     head = ("name", "version", "created (UTC)", "objects", "actions", "arms")
-    body = [(r.name, str(r.version), r.created[:19].replace("T", " "), str(r.n_objects), str(r.n_actions),
-             ",".join(r.arms)) for r in rows]
+    body = [
+        (r.name, str(r.version), r.created[:19].replace("T", " "), str(r.n_objects), str(r.n_actions), ",".join(r.arms))
+        for r in rows
+    ]
     widths = [max(len(x) for x in col) for col in zip(head, *body)]
     lines = ["  ".join(x.ljust(w) for x, w in zip(line, widths)).rstrip() for line in (head, *body)]
     return f"Task library {str(lib.path)!r}: {len(rows)} task version(s)\n" + "\n".join(lines)
@@ -66,12 +68,15 @@ def format_task(task: Task) -> str:
     out.append(f"  objects ({len(task.objects)}):")
     for o in task.objects:
         seen = f" ({labels[o.name]})" if o.name in labels else ""
-        out.append(f"    {o.name}{seen}: position {np.round(o.pose[:3], 3).tolist()} m, "
-                   f"size {np.round(o.size, 3).tolist()} m")
+        out.append(
+            f"    {o.name}{seen}: position {np.round(o.pose[:3], 3).tolist()} m, size {np.round(o.size, 3).tolist()} m"
+        )
     for arm, m in task.arms.items():
         t = m.trajectory.t
-        out.append(f"  arm {arm}: {m.model.n_components} Gaussians, trajectory of {len(t)} samples over "
-                   f"{float(t[-1] - t[0]):.2f} s")
+        out.append(
+            f"  arm {arm}: {m.model.n_components} Gaussians, trajectory of {len(t)} samples over "
+            f"{float(t[-1] - t[0]):.2f} s"
+        )
     out.append(f"  actions ({len(task.actions)}):")
     for i, a in enumerate(task.actions, start=1):
         out.append(f"    {i}. {a.arm} {a.kind} {a.object_id} [{a.start}, {a.stop})")

@@ -121,8 +121,9 @@ class RunLog:
                 f"RunLog {self.path!r} is closed: expected an open run log for stage {stage!r}, received hook "
                 "calls after close(). Unregister the run log from the plugin manager before closing it."
             )
-        self.writer.write("/lfd/log", "foxglove.Log", self.now(), foxglove.log_msg(self.now(), level, message,
-                                                                                    f"lfd.{stage}"))
+        self.writer.write(
+            "/lfd/log", "foxglove.Log", self.now(), foxglove.log_msg(self.now(), level, message, f"lfd.{stage}")
+        )
 
     @staticmethod
     def _label(stage: str, inputs: dict[str, Any]) -> str:
@@ -143,8 +144,13 @@ class RunLog:
                 handler(self, inputs.get("arm", "arm"), outputs)
             else:  # a step announced by someone else's code: its scalars, and the types of the rest
                 scalars = _scalars(outputs)
-                self.json(f"/{step}", {"outputs": scalars, "other": {k: type(v).__name__ for k, v in outputs.items()
-                                                                      if k not in scalars}})
+                self.json(
+                    f"/{step}",
+                    {
+                        "outputs": scalars,
+                        "other": {k: type(v).__name__ for k, v in outputs.items() if k not in scalars},
+                    },
+                )
         except Exception as exc:  # an observer must never break the run it observes
             self._log(step, "warning", f"could not log the outputs of {step}: {type(exc).__name__}: {exc}")
         seconds = time.perf_counter() - self._started.pop(step, time.perf_counter())
@@ -168,13 +174,21 @@ class RunLog:
         )
         keep = _thin(rel)
         for dt, p in zip(rel[keep].tolist(), np.asarray(pose)[keep].tolist()):
-            self.writer.write(f"{topic}/ee_pose", "foxglove.PoseInFrame", self.now(dt),
-                               foxglove.pose_in_frame(self.now(dt), p))
+            self.writer.write(
+                f"{topic}/ee_pose", "foxglove.PoseInFrame", self.now(dt), foxglove.pose_in_frame(self.now(dt), p)
+            )
         return float(rel[-1]) if len(rel) else 0.0
 
     def cubes(self, topic: str, objects: Sequence[ObjectObservation]) -> None:
-        ents = [foxglove.entity(self.now(), f"object/{o.name}", cubes=[foxglove.shape(o.pose, o.size, OBJECT_COLOR)],
-                              texts=[foxglove.text(o.pose, o.name, WHITE)]) for o in objects]
+        ents = [
+            foxglove.entity(
+                self.now(),
+                f"object/{o.name}",
+                cubes=[foxglove.shape(o.pose, o.size, OBJECT_COLOR)],
+                texts=[foxglove.text(o.pose, o.name, WHITE)],
+            )
+            for o in objects
+        ]
         self.writer.write(topic, "foxglove.SceneUpdate", self.now(), foxglove.scene_update(ents))
         self.sizes.update({o.name: o.size for o in objects})
 
@@ -183,8 +197,15 @@ class RunLog:
         for i, rec in enumerate(recordings):
             longest = 0.0
             self.cubes(f"{prefix}/{i}/objects", rec.objects)
-            self.json(f"{prefix}/{i}/info", {"name": rec.name, "teacher": rec.teacher, "meta": rec.meta,
-                                              "arms": {a: len(s) for a, s in rec.arms.items()}})
+            self.json(
+                f"{prefix}/{i}/info",
+                {
+                    "name": rec.name,
+                    "teacher": rec.teacher,
+                    "meta": rec.meta,
+                    "arms": {a: len(s) for a, s in rec.arms.items()},
+                },
+            )
             for arm, s in rec.arms.items():
                 longest = max(longest, self.series(f"{prefix}/{i}/{arm}", s.t, s.pose))
                 keep = _steps(s.gripper)  # a step signal: its changes say everything

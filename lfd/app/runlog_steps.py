@@ -32,6 +32,7 @@ _ARM_COLOR = {"left": foxglove.color(0.2, 0.5, 1.0), "right": foxglove.color(1.0
 def color_of(arm: str, alpha: float = 1.0) -> dict[str, float]:
     return {**_ARM_COLOR.get(arm, foxglove.color(0.6, 0.6, 0.6)), "a": alpha}
 
+
 Handler = Callable[["RunLog", str, dict[str, Any]], None]
 #: step name -> the function that logs its outputs (every step of lfd.hookspecs.STEPS has one)
 HANDLERS: dict[str, Handler] = {}
@@ -55,39 +56,67 @@ def handles(*steps: str) -> Callable[[_H], _H]:
 @handles("acquire")
 def log_acquire(log: RunLog, arm: str, out: dict[str, Any]) -> None:
     # each new recording is an MCAP file of its own in the store: log where, and what, not every sample again
-    log.json("/acquire", {"paths": out.get("paths", []),
-                            "recordings": [{"name": r.name, "teacher": r.teacher, "meta": r.meta,
-                                            "arms": {a: len(st) for a, st in r.arms.items()}}
-                                           for r in out["recordings"]]})
+    log.json(
+        "/acquire",
+        {
+            "paths": out.get("paths", []),
+            "recordings": [
+                {"name": r.name, "teacher": r.teacher, "meta": r.meta, "arms": {a: len(st) for a, st in r.arms.items()}}
+                for r in out["recordings"]
+            ],
+        },
+    )
+
 
 @handles("load")
 def log_load(log: RunLog, arm: str, out: dict[str, Any]) -> None:
     log.recordings("/recordings", out["recordings"])
 
+
 @handles("learn")
 def log_learn(log: RunLog, arm: str, out: dict[str, Any]) -> None:
     # each arm's distances, selection, GMM and GMR are logged by their own steps; here the outcome per arm
-    log.json("/learn", {a: {"reference": r.recording_of(r.selection.reference), "n_components":
-                              r.model.n_components, "rmse_position_m": r.rmse_position_m,
-                              "rmse_orientation_deg": r.rmse_orientation_deg} for a, r in out["results"].items()})
+    log.json(
+        "/learn",
+        {
+            a: {
+                "reference": r.recording_of(r.selection.reference),
+                "n_components": r.model.n_components,
+                "rmse_position_m": r.rmse_position_m,
+                "rmse_orientation_deg": r.rmse_orientation_deg,
+            }
+            for a, r in out["results"].items()
+        },
+    )
+
 
 @handles("figures")
 def log_figures(log: RunLog, arm: str, out: dict[str, Any]) -> None:
     log.json("/figures", {"files": out["files"]})
+
 
 @handles("distances")
 def log_distances(log: RunLog, arm: str, out: dict[str, Any]) -> None:
     d = np.asarray(out["distances"])
     log.json(f"/{arm}/distances", {"dims": POSE_DIMS[: d.shape[2]], "distances": d, "summed": d.sum(axis=2)})
 
+
 @handles("select")
 def log_select(log: RunLog, arm: str, out: dict[str, Any]) -> None:
     sel, ids = out["selection"], tuple(out.get("recording_ids", ()))
     rec = (lambda i: ids[i]) if ids else (lambda i: i)
-    log.json(f"/{arm}/selection", {
-        "reference": sel.reference, "partners": sel.partners, "similarity": sel.similarity, "dims": sel.dims,
-        "recording_ids": ids, "reference_recording": rec(sel.reference),
-        "partner_recordings": [rec(p) for p in sel.partners]})
+    log.json(
+        f"/{arm}/selection",
+        {
+            "reference": sel.reference,
+            "partners": sel.partners,
+            "similarity": sel.similarity,
+            "dims": sel.dims,
+            "recording_ids": ids,
+            "reference_recording": rec(sel.reference),
+            "partner_recordings": [rec(p) for p in sel.partners],
+        },
+    )
     log.json(f"/{arm}/aligned", {"t": sel.t, "path": sel.path, "aligned": sel.aligned})
     duration = 0.0
     for k, demo in enumerate(sel.aligned):
@@ -95,54 +124,85 @@ def log_select(log: RunLog, arm: str, out: dict[str, Any]) -> None:
         duration = max(duration, log.series(f"/{arm}/aligned/{role}", sel.t, demo))
     log.advance(duration)
 
+
 @handles("gmm")
 def log_gmm(log: RunLog, arm: str, out: dict[str, Any]) -> None:
     model = out["model"]
-    log.json(f"/{arm}/gmm", {"priors": model.priors, "means": model.means, "covariances": model.covariances,
-                               "log_likelihood": out.get("log_likelihood")})
+    log.json(
+        f"/{arm}/gmm",
+        {
+            "priors": model.priors,
+            "means": model.means,
+            "covariances": model.covariances,
+            "log_likelihood": out.get("log_likelihood"),
+        },
+    )
     first = model.means.shape[1] - 7  # the pose is the last 7 columns (after t)
     if first < 0:
         return
     ents = []
     for k in range(model.n_components):
-        vals, vecs = np.linalg.eigh(model.covariances[k, first:first + 3, first:first + 3])
+        vals, vecs = np.linalg.eigh(model.covariances[k, first : first + 3, first : first + 3])
         if np.linalg.det(vecs) < 0:  # a rotation, not a reflection
             vecs[:, 0] = -vecs[:, 0]
-        pose = np.concatenate([model.means[k, first:first + 3], quaternion.from_matrix(vecs)])
+        pose = np.concatenate([model.means[k, first : first + 3], quaternion.from_matrix(vecs)])
         size = 2 * N_STD * np.sqrt(np.clip(vals, 0, None))
         ents.append(
             foxglove.entity(log.now(), f"{arm}/gmm/{k}", spheres=[foxglove.shape(pose, size, color_of(arm, 0.3))])
         )
     log.writer.write(f"/{arm}/gmm/ellipsoids", "foxglove.SceneUpdate", log.now(), foxglove.scene_update(ents))
 
+
 @handles("gmr")
 def log_gmr(log: RunLog, arm: str, out: dict[str, Any]) -> None:
     traj = out["trajectory"]
     log.json(f"/{arm}/gmr", {"t": traj.t, "pose": traj.pose, "covariance": traj.covariance})
     picks = np.unique(np.linspace(0, len(traj.t) - 1, min(40, len(traj.t))).astype(int))
-    tube = [foxglove.shape(traj.pose[i], 2 * N_STD * np.sqrt(np.clip(np.diag(traj.covariance[i])[:3], 0, None)),
-                         color_of(arm, 0.2)) for i in picks]
-    ent = foxglove.entity(log.now(), f"{arm}/gmr", spheres=tube,
-                        lines=[foxglove.line_strip(traj.pose[:, :3], color_of(arm))])
+    tube = [
+        foxglove.shape(
+            traj.pose[i], 2 * N_STD * np.sqrt(np.clip(np.diag(traj.covariance[i])[:3], 0, None)), color_of(arm, 0.2)
+        )
+        for i in picks
+    ]
+    ent = foxglove.entity(
+        log.now(), f"{arm}/gmr", spheres=tube, lines=[foxglove.line_strip(traj.pose[:, :3], color_of(arm))]
+    )
     log.writer.write(f"/{arm}/gmr/covariance", "foxglove.SceneUpdate", log.now(), foxglove.scene_update([ent]))
     log.advance(log.series(f"/{arm}/gmr", traj.t, traj.pose))
+
 
 @handles("segment")
 def log_segment(log: RunLog, arm: str, out: dict[str, Any]) -> None:
     seg = out["segmentation"]
-    log.json("/segmentation", {"objects": [vars(o) for o in seg.objects], "actions": [vars(a) for a in seg.actions],
-                                 "labels": seg.labels, "arm_order": seg.arm_order,
-                                 "action_points": {a: [p.to_json() for p in points]
-                                                   for a, points in seg.action_points.items()}})
+    log.json(
+        "/segmentation",
+        {
+            "objects": [vars(o) for o in seg.objects],
+            "actions": [vars(a) for a in seg.actions],
+            "labels": seg.labels,
+            "arm_order": seg.arm_order,
+            "action_points": {a: [p.to_json() for p in points] for a, points in seg.action_points.items()},
+        },
+    )
     log.cubes("/segmentation/objects", seg.objects)
+
 
 @handles("store")
 def log_store(log: RunLog, arm: str, out: dict[str, Any]) -> None:
     task = out["task"]
-    log.json("/library", {"task": task.name, "version": out.get("version", task.version),
-                            "path": out.get("path"), "objects": [o.name for o in task.objects],
-                            "actions": [vars(a) for a in task.actions], "labels": task.labels,
-                            "provenance": task.provenance})
+    log.json(
+        "/library",
+        {
+            "task": task.name,
+            "version": out.get("version", task.version),
+            "path": out.get("path"),
+            "objects": [o.name for o in task.objects],
+            "actions": [vars(a) for a in task.actions],
+            "labels": task.labels,
+            "provenance": task.provenance,
+        },
+    )
+
 
 @handles("perceive")
 def log_perceive(log: RunLog, arm: str, out: dict[str, Any]) -> None:
@@ -150,37 +210,73 @@ def log_perceive(log: RunLog, arm: str, out: dict[str, Any]) -> None:
     log.json("/scene", [vars(o) for o in scene])
     log.cubes("/scene/objects", scene)
 
+
 @handles("match")
 def log_match(log: RunLog, arm: str, out: dict[str, Any]) -> None:
-    log.json("/match", {"task": out["task"].name, "version": out.get("version"), "score": out.get("score"),
-                          "candidates": out.get("candidates", [])})
+    log.json(
+        "/match",
+        {
+            "task": out["task"].name,
+            "version": out.get("version"),
+            "score": out.get("score"),
+            "candidates": out.get("candidates", []),
+        },
+    )
+
 
 @handles("confirm")
 def log_confirm(log: RunLog, arm: str, out: dict[str, Any]) -> None:
     log.json("/confirm", {"decision": out.get("decision")})
 
+
 @handles("preview")
 def log_preview(log: RunLog, arm: str, out: dict[str, Any], stage: str = "preview") -> None:
     rep = out["report"]
-    log.json(f"/{stage}/report", {"success": rep.success, "checks": rep.checks, "failed": rep.failed,
-                                    "details": rep.details})
+    log.json(
+        f"/{stage}/report", {"success": rep.success, "checks": rep.checks, "failed": rep.failed, "details": rep.details}
+    )
     tracks = {**rep.object_tracks, **rep.arm_tracks}
     n = min((len(v) for v in tracks.values()), default=0)
     ft = np.arange(n) / 30.0 if rep.frame_times is None else np.asarray(rep.frame_times, float)[:n]
     rel = ft - ft[0] if n else ft
     for f in range(n):
-        ents = [foxglove.entity(log.now(rel[f]), f"object/{name}", cubes=[foxglove.shape(
-            track[f], log.sizes.get(name, DEFAULT_SIZE), OBJECT_COLOR)]) for name, track in rep.object_tracks.items()]
-        ents += [foxglove.entity(log.now(rel[f]), f"arm/{name}", arrows=[{
-            "pose": foxglove.pose_msg(track[f]), "shaft_length": 0.06, "shaft_diameter": 0.01, "head_length": 0.03,
-            "head_diameter": 0.025, "color": color_of(name)}]) for name, track in rep.arm_tracks.items()]
+        ents = [
+            foxglove.entity(
+                log.now(rel[f]),
+                f"object/{name}",
+                cubes=[foxglove.shape(track[f], log.sizes.get(name, DEFAULT_SIZE), OBJECT_COLOR)],
+            )
+            for name, track in rep.object_tracks.items()
+        ]
+        ents += [
+            foxglove.entity(
+                log.now(rel[f]),
+                f"arm/{name}",
+                arrows=[
+                    {
+                        "pose": foxglove.pose_msg(track[f]),
+                        "shaft_length": 0.06,
+                        "shaft_diameter": 0.01,
+                        "head_length": 0.03,
+                        "head_diameter": 0.025,
+                        "color": color_of(name),
+                    }
+                ],
+            )
+            for name, track in rep.arm_tracks.items()
+        ]
         log.writer.write(f"/{stage}/scene", "foxglove.SceneUpdate", log.now(rel[f]), foxglove.scene_update(ents))
     for name, track in rep.arm_tracks.items():
         log.series(f"/{stage}/{name}", ft, np.asarray(track)[:n])
         for f in range(n):  # the end effector as a frame, for Foxglove's transform tree
-            log.writer.write(f"/{stage}/tf", "foxglove.FrameTransform", log.now(rel[f]),
-                               foxglove.frame_transform(log.now(rel[f]), track[f], f"{name}_ee"))
+            log.writer.write(
+                f"/{stage}/tf",
+                "foxglove.FrameTransform",
+                log.now(rel[f]),
+                foxglove.frame_transform(log.now(rel[f]), track[f], f"{name}_ee"),
+            )
     log.advance(float(rel[-1]) if n else 0.0)
+
 
 @handles("execute")
 def log_execute(log: RunLog, arm: str, out: dict[str, Any]) -> None:

@@ -42,8 +42,23 @@ from lfd.types import (
     Task,
 )
 
-__all__ = ["LearningStages", "step", "record", "read_source", "read_store", "pairwise_distances", "select",
-           "fit_mixture", "regress", "segment", "figures", "store", "perceive", "match_scene", "play"]
+__all__ = [
+    "LearningStages",
+    "step",
+    "record",
+    "read_source",
+    "read_store",
+    "pairwise_distances",
+    "select",
+    "fit_mixture",
+    "regress",
+    "segment",
+    "figures",
+    "store",
+    "perceive",
+    "match_scene",
+    "play",
+]
 
 Out = TypeVar("Out", bound=tuple)
 
@@ -77,8 +92,10 @@ def step(hook: Any, name: str, fn: Callable[..., Out], /, **arguments: Any) -> O
     try:
         out = fn(**arguments)
         if tuple(out._fields) != spec.outputs:  # type: ignore[attr-defined]
-            raise TypeError(f"step {name!r} returned {type(out).__name__}{out._fields}: expected the outputs "  # type: ignore[attr-defined]
-                            f"{spec.outputs} declared in lfd.hookspecs.STEPS")
+            raise TypeError(
+                f"step {name!r} returned {type(out).__name__}{out._fields}: expected the outputs "  # type: ignore[attr-defined]
+                f"{spec.outputs} declared in lfd.hookspecs.STEPS"
+            )
     except BaseException as exc:
         hook.lfd_step_error(step=name, inputs=inputs, error=exc)
         hook.lfd_stage_error(stage=name, inputs=inputs, error=exc)
@@ -104,6 +121,7 @@ def record(source: str, live: Source, store: Any, seed: int) -> Acquired:
     recordings = live.load(seed=seed, start=len(store))
     return Acquired(recordings, [str(p) for p in store.append(recordings)])
 
+
 def read_source(source: str, reader: Source, seed: int) -> Loaded:
     return Loaded(reader.load(seed=seed))
 
@@ -111,13 +129,21 @@ def read_source(source: str, reader: Source, seed: int) -> Loaded:
 def read_store(source: str, store: Any) -> Loaded:
     return Loaded(store.load())
 
-def pairwise_distances(arm: str, series: list[np.ndarray], stages: LearningStages,
-                       progress: Callable[[int, int], None] | None) -> Distances:
+
+def pairwise_distances(
+    arm: str, series: list[np.ndarray], stages: LearningStages, progress: Callable[[int, int], None] | None
+) -> Distances:
     return Distances(stages.compute.pairwise(stages.dtw, series, progress))
 
 
-def select(arm: str, series: list[np.ndarray], times: list[np.ndarray], distances: np.ndarray,
-           stages: LearningStages, recording_ids: tuple[int, ...]) -> Selected:
+def select(
+    arm: str,
+    series: list[np.ndarray],
+    times: list[np.ndarray],
+    distances: np.ndarray,
+    stages: LearningStages,
+    recording_ids: tuple[int, ...],
+) -> Selected:
     return Selected(stages.selector.select(series, times, distances, stages.dtw), recording_ids)
 
 
@@ -142,6 +168,7 @@ def figures(run_dir: Path, recordings: list[Recording], results: dict[str, ArmRe
 
     return Figures(save_learning_figures(run_dir, recordings, results, task))
 
+
 def store(task: Task, path: Path) -> Stored:
     from lfd.io.library import TaskLibrary
 
@@ -149,6 +176,7 @@ def store(task: Task, path: Path) -> Stored:
         version = lib.add(task)
         stored = lib.get(task.name, version)
     return Stored(stored, version, str(path))
+
 
 def perceive(seed: int, perception: ScenePerception) -> Perceived:
     return Perceived(tuple(perception.perceive(seed=seed)))
@@ -163,10 +191,18 @@ def match_scene(scene: tuple[ObjectObservation, ...], library_path: Path) -> Mat
     with TaskLibrary(library_path) as lib:
         result = match(lib, scene)
     assert result.loaded is not None
-    return Matched(result.loaded, result.version, float(result.score), dict(result.assignment),
-                   [dataclasses.asdict(c) for c in result.candidates])
+    return Matched(
+        result.loaded,
+        result.version,
+        float(result.score),
+        dict(result.assignment),
+        [dataclasses.asdict(c) for c in result.candidates],
+    )
 
 
-def play(task: Task, scene: tuple[ObjectObservation, ...],
-         action: Callable[[Task, Sequence[ObjectObservation]], ExecutionReport]) -> Played:
+def play(
+    task: Task,
+    scene: tuple[ObjectObservation, ...],
+    action: Callable[[Task, Sequence[ObjectObservation]], ExecutionReport],
+) -> Played:
     return Played(action(task, scene))

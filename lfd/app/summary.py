@@ -58,8 +58,21 @@ class RunSummary:
 
     def to_json(self) -> dict[str, Any]:
         """The ``summary.json`` object: every part that was filled, in a stable order."""
-        order = ("lfd_version", "stage", "seconds", "paths", "acquire", "arms", "recordings", "task", "figures",
-                 "online", "library", "error", "exit_status")
+        order = (
+            "lfd_version",
+            "stage",
+            "seconds",
+            "paths",
+            "acquire",
+            "arms",
+            "recordings",
+            "task",
+            "figures",
+            "online",
+            "library",
+            "error",
+            "exit_status",
+        )
         out = {key: jsonable(getattr(self, key)) for key in order if getattr(self, key) is not None}
         for arm, entry in out.get("arms", {}).items():
             entry["seconds"] = dict(self.arm_seconds.get(arm, {}))
@@ -72,25 +85,36 @@ class RunSummary:
         """The short report printed at the end of a run."""
         lines = [f"lfd {self.lfd_version}: stage={self.stage} finished (exit status {self.exit_status})"]
         if self.acquire:
-            lines.append(f"  acquired {self.acquire['new_recordings']} recordings "
-                         f"({self.acquire['total_recordings']} in the store)")
+            lines.append(
+                f"  acquired {self.acquire['new_recordings']} recordings "
+                f"({self.acquire['total_recordings']} in the store)"
+            )
         for arm, a in (self.arms or {}).items():
-            lines.append(f"  {arm}: reference #{a['reference']}, partner #{a['partner']}, K={a['n_components']}, "
-                         f"RMSE {a['rmse_position_m'] * 1000:.1f} mm / {a['rmse_orientation_deg']:.2f} deg")
+            lines.append(
+                f"  {arm}: reference #{a['reference']}, partner #{a['partner']}, K={a['n_components']}, "
+                f"RMSE {a['rmse_position_m'] * 1000:.1f} mm / {a['rmse_orientation_deg']:.2f} deg"
+            )
         if self.task and self.task.get("version"):
-            lines.append(f"  task {self.task['name']!r} stored as version {self.task['version']}: "
-                         + "; ".join(self.task["actions"]))
+            lines.append(
+                f"  task {self.task['name']!r} stored as version {self.task['version']}: "
+                + "; ".join(self.task["actions"])
+            )
         elif self.task:
             lines.append(f"  task not stored: {self.task['why']}")
         if self.online and "score" in self.online:
             o = self.online
             checks = o.get("checks", o.get("predicted_checks", {}))
             failed = [k for k, v in checks.items() if not v]
-            lines.append(f"  online: matched {o['task']!r} (score {o['score']:.3f}), decision {o.get('decision')}, "
-                         f"success {o.get('success')}" + (f" (failed: {', '.join(failed)})" if failed else ""))
+            lines.append(
+                f"  online: matched {o['task']!r} (score {o['score']:.3f}), decision {o.get('decision')}, "
+                f"success {o.get('success')}" + (f" (failed: {', '.join(failed)})" if failed else "")
+            )
         p = self.paths
-        lines += [f"  recordings store: {p['recordings']}", f"  task library:     {p['library']}",
-                  f"  run directory:    {p['run_dir']}"]
+        lines += [
+            f"  recordings store: {p['recordings']}",
+            f"  task library:     {p['library']}",
+            f"  run directory:    {p['run_dir']}",
+        ]
         return "\n".join(lines)
 
 
@@ -115,8 +139,11 @@ def recordings_summary(recordings: list[Recording]) -> list[dict[str, Any]]:
 
 
 def task_summary(task: Task) -> dict[str, Any]:
-    return {"name": task.name, "version": task.version,
-            "actions": [f"{a.kind} {a.arm} {a.object_id}" for a in task.actions]}
+    return {
+        "name": task.name,
+        "version": task.version,
+        "actions": [f"{a.kind} {a.arm} {a.object_id}" for a in task.actions],
+    }
 
 
 class StepTimer:

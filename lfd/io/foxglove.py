@@ -19,9 +19,27 @@ from typing import Any, TypeAlias
 
 import numpy as np
 
-__all__ = ["SCHEMAS", "LOG_LEVELS", "FRAME", "schema_bytes", "to_ns", "stamp", "pose_msg", "pose_array",
-           "pose_in_frame", "poses_in_frame", "frame_transform", "color", "shape", "line_strip", "text", "entity",
-           "scene_update", "log_msg", "jsonable"]
+__all__ = [
+    "SCHEMAS",
+    "LOG_LEVELS",
+    "FRAME",
+    "schema_bytes",
+    "to_ns",
+    "stamp",
+    "pose_msg",
+    "pose_array",
+    "pose_in_frame",
+    "poses_in_frame",
+    "frame_transform",
+    "color",
+    "shape",
+    "line_strip",
+    "text",
+    "entity",
+    "scene_update",
+    "log_msg",
+    "jsonable",
+]
 
 _Vector: TypeAlias = Sequence[float] | np.ndarray  # a pose (7,) or a size (3,): list, tuple or array
 
@@ -37,8 +55,14 @@ def _arr(item: dict[str, Any]) -> dict[str, Any]:
     return {"type": "array", "items": item}
 
 
-_TIME = {"type": "object", "title": "time", "properties": {"sec": {"type": "integer", "minimum": 0},
-         "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}}}
+_TIME = {
+    "type": "object",
+    "title": "time",
+    "properties": {
+        "sec": {"type": "integer", "minimum": 0},
+        "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999},
+    },
+}
 _VEC3 = _obj("foxglove.Vector3", x=_NUM, y=_NUM, z=_NUM)
 _POINT3 = _obj("foxglove.Point3", x=_NUM, y=_NUM, z=_NUM)
 _QUAT = _obj("foxglove.Quaternion", x=_NUM, y=_NUM, z=_NUM, w=_NUM)
@@ -46,33 +70,82 @@ _POSE = _obj("foxglove.Pose", position=_VEC3, orientation=_QUAT)
 _COLOR = _obj("foxglove.Color", r=_NUM, g=_NUM, b=_NUM, a=_NUM)
 _SHAPE = dict(pose=_POSE, size=_VEC3, color=_COLOR)
 _ENTITY = {
-    "title": "foxglove.SceneEntity", "type": "object",
+    "title": "foxglove.SceneEntity",
+    "type": "object",
     "properties": {
-        "timestamp": _TIME, "frame_id": _STR, "id": _STR,
+        "timestamp": _TIME,
+        "frame_id": _STR,
+        "id": _STR,
         "lifetime": {"type": "object", "title": "duration", "properties": {"sec": _INT, "nsec": _INT}},
         "frame_locked": _BOOL,
         "metadata": _arr(_obj("foxglove.KeyValuePair", key=_STR, value=_STR)),
         "cubes": _arr(_obj("foxglove.CubePrimitive", **_SHAPE)),
         "spheres": _arr(_obj("foxglove.SpherePrimitive", **_SHAPE)),
-        "arrows": _arr(_obj("foxglove.ArrowPrimitive", pose=_POSE, shaft_length=_NUM, shaft_diameter=_NUM,
-                            head_length=_NUM, head_diameter=_NUM, color=_COLOR)),
-        "lines": _arr(_obj("foxglove.LinePrimitive", type={"type": "integer", "description": "0 LINE_STRIP, "
-                           "1 LINE_LOOP, 2 LINE_LIST"}, pose=_POSE, thickness=_NUM, scale_invariant=_BOOL,
-                           points=_arr(_POINT3), color=_COLOR, colors=_arr(_COLOR), indices=_arr(_INT))),
-        "texts": _arr(_obj("foxglove.TextPrimitive", pose=_POSE, billboard=_BOOL, font_size=_NUM,
-                           scale_invariant=_BOOL, color=_COLOR, text=_STR)),
+        "arrows": _arr(
+            _obj(
+                "foxglove.ArrowPrimitive",
+                pose=_POSE,
+                shaft_length=_NUM,
+                shaft_diameter=_NUM,
+                head_length=_NUM,
+                head_diameter=_NUM,
+                color=_COLOR,
+            )
+        ),
+        "lines": _arr(
+            _obj(
+                "foxglove.LinePrimitive",
+                type={"type": "integer", "description": "0 LINE_STRIP, 1 LINE_LOOP, 2 LINE_LIST"},
+                pose=_POSE,
+                thickness=_NUM,
+                scale_invariant=_BOOL,
+                points=_arr(_POINT3),
+                color=_COLOR,
+                colors=_arr(_COLOR),
+                indices=_arr(_INT),
+            )
+        ),
+        "texts": _arr(
+            _obj(
+                "foxglove.TextPrimitive",
+                pose=_POSE,
+                billboard=_BOOL,
+                font_size=_NUM,
+                scale_invariant=_BOOL,
+                color=_COLOR,
+                text=_STR,
+            )
+        ),
     },
 }
 SCHEMAS: dict[str, dict[str, Any]] = {
     "foxglove.PoseInFrame": _obj("foxglove.PoseInFrame", timestamp=_TIME, frame_id=_STR, pose=_POSE),
     "foxglove.PosesInFrame": _obj("foxglove.PosesInFrame", timestamp=_TIME, frame_id=_STR, poses=_arr(_POSE)),
-    "foxglove.SceneUpdate": {"title": "foxglove.SceneUpdate", "type": "object", "properties": {
-        "deletions": _arr({"type": "object", "title": "foxglove.SceneEntityDeletion"}), "entities": _arr(_ENTITY)}},
-    "foxglove.FrameTransform": _obj("foxglove.FrameTransform", timestamp=_TIME, parent_frame_id=_STR,
-                                    child_frame_id=_STR, translation=_VEC3, rotation=_QUAT),
-    "foxglove.Log": _obj("foxglove.Log", timestamp=_TIME, level={"type": "integer", "description":
-                         "0 UNKNOWN, 1 DEBUG, 2 INFO, 3 WARNING, 4 ERROR, 5 FATAL"},
-                         message=_STR, name=_STR, file=_STR, line={"type": "integer", "minimum": 0}),
+    "foxglove.SceneUpdate": {
+        "title": "foxglove.SceneUpdate",
+        "type": "object",
+        "properties": {
+            "deletions": _arr({"type": "object", "title": "foxglove.SceneEntityDeletion"}),
+            "entities": _arr(_ENTITY),
+        },
+    },
+    "foxglove.FrameTransform": _obj(
+        "foxglove.FrameTransform",
+        timestamp=_TIME,
+        parent_frame_id=_STR,
+        child_frame_id=_STR,
+        translation=_VEC3,
+        rotation=_QUAT,
+    ),
+    "foxglove.Log": _obj(
+        "foxglove.Log",
+        timestamp=_TIME,
+        level={"type": "integer", "description": "0 UNKNOWN, 1 DEBUG, 2 INFO, 3 WARNING, 4 ERROR, 5 FATAL"},
+        message=_STR,
+        name=_STR,
+        file=_STR,
+        line={"type": "integer", "minimum": 0},
+    ),
 }
 LOG_LEVELS = {"debug": 1, "info": 2, "warning": 3, "error": 4, "fatal": 5}
 FRAME = "world"
@@ -120,8 +193,13 @@ def poses_in_frame(t: float, poses: np.ndarray, frame: str = FRAME) -> dict[str,
 def frame_transform(t: float, pose: _Vector, child: str, parent: str = FRAME) -> dict[str, Any]:
     """Foxglove ``FrameTransform`` placing frame ``child`` at ``pose`` in ``parent``."""
     msg = pose_msg(pose)
-    return {"timestamp": stamp(t), "parent_frame_id": parent, "child_frame_id": child,
-            "translation": msg["position"], "rotation": msg["orientation"]}
+    return {
+        "timestamp": stamp(t),
+        "parent_frame_id": parent,
+        "child_frame_id": child,
+        "translation": msg["position"],
+        "rotation": msg["orientation"],
+    }
 
 
 def color(r: float, g: float, b: float, a: float = 1.0) -> dict[str, float]:
@@ -136,19 +214,39 @@ def shape(pose: _Vector, size: _Vector, rgba: dict[str, float]) -> dict[str, Any
 def line_strip(points: np.ndarray, rgba: dict[str, float], thickness: float = 0.005) -> dict[str, Any]:
     """A line through ``points`` (n, 3), in world coordinates."""
     pts = [{"x": x, "y": y, "z": z} for x, y, z in np.asarray(points, float)[:, :3].tolist()]
-    return {"type": 0, "pose": pose_msg((0, 0, 0, 0, 0, 0, 1)), "thickness": thickness, "scale_invariant": False,
-            "points": pts, "color": rgba, "colors": [], "indices": []}
+    return {
+        "type": 0,
+        "pose": pose_msg((0, 0, 0, 0, 0, 0, 1)),
+        "thickness": thickness,
+        "scale_invariant": False,
+        "points": pts,
+        "color": rgba,
+        "colors": [],
+        "indices": [],
+    }
 
 
 def text(pose: _Vector, label: str, rgba: dict[str, float], font_size: float = 0.03) -> dict[str, Any]:
-    return {"pose": pose_msg(pose), "billboard": True, "font_size": font_size, "scale_invariant": False,
-            "color": rgba, "text": label}
+    return {
+        "pose": pose_msg(pose),
+        "billboard": True,
+        "font_size": font_size,
+        "scale_invariant": False,
+        "color": rgba,
+        "text": label,
+    }
 
 
 def entity(t: float, entity_id: str, frame: str = FRAME, **primitives: list[dict[str, Any]]) -> dict[str, Any]:
     """A ``SceneEntity`` with primitives by kind: ``cubes=[...]``, ``spheres=[...]``, ``lines=[...]``."""
-    ent: dict[str, Any] = {"timestamp": stamp(t), "frame_id": frame, "id": entity_id,
-                           "lifetime": {"sec": 0, "nsec": 0}, "frame_locked": False, "metadata": []}
+    ent: dict[str, Any] = {
+        "timestamp": stamp(t),
+        "frame_id": frame,
+        "id": entity_id,
+        "lifetime": {"sec": 0, "nsec": 0},
+        "frame_locked": False,
+        "metadata": [],
+    }
     for kind in ("arrows", "cubes", "spheres", "lines", "texts"):
         ent[kind] = list(primitives.get(kind, ()))
     return ent
@@ -159,8 +257,7 @@ def scene_update(entities: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 
 def log_msg(t: float, level: str, message: str, name: str = "lfd") -> dict[str, Any]:
-    return {"timestamp": stamp(t), "level": LOG_LEVELS[level], "message": message, "name": name, "file": "",
-            "line": 0}
+    return {"timestamp": stamp(t), "level": LOG_LEVELS[level], "message": message, "name": name, "file": "", "line": 0}
 
 
 def jsonable(value: Any) -> Any:

@@ -31,7 +31,6 @@ from __future__ import annotations
 import builtins
 import json
 import sqlite3
-import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from datetime import UTC, datetime
@@ -55,6 +54,8 @@ from lfd.types import (
     StoredObject,
     Task,
 )
+
+__all__ = ["SCHEMA_VERSION", "BUSY_TIMEOUT_S", "TaskSummary", "TaskLibrary"]
 
 BUSY_TIMEOUT_S = 60.0
 _TASK_COLUMNS = "id, version, actions, provenance, labels, action_points"
@@ -100,44 +101,12 @@ class TaskLibrary:
             self._conn.close()
             raise
 
-    # ------------------------------------------------------------------ setup
     def _wal(self, timeout_s: float) -> None:
-        # Switching to WAL needs a brief exclusive lock; several processes opening a new file retry.
-        deadline = time.monotonic() + timeout_s
-        while True:
-            try:
-                self._conn.execute("PRAGMA journal_mode = WAL")
-                return
-            except sqlite3.OperationalError as exc:
-                if "locked" not in str(exc) or time.monotonic() > deadline:
-                    raise
-                time.sleep(0.05)
+        schema.enable_wal(self._conn, timeout_s)
 
     def _init_schema(self) -> None:
         with self._write() as cur:
-            tables = {r[0] for r in cur.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
-            if tables and "meta" not in tables:
-                raise LibraryError(
-                    f"{str(self.path)!r} is an SQLite file but not an lfd task library: expected a 'meta' table, "
-                    f"received tables {sorted(tables)}. Point paths.library at another file."
-                )
-            if not tables:
-                schema.create(cur, f"lfd {__version__}")
-                return
-            row = cur.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
-            if row is None:
-                raise LibraryError(
-                    f"{str(self.path)!r} is an SQLite file but not an lfd task library: expected a schema_version in "
-                    "its 'meta' table, received none. Point paths.library at another file."
-                )
-            if int(row[0]) < SCHEMA_VERSION:
-                schema.migrate(cur, int(row[0]))
-            elif int(row[0]) > SCHEMA_VERSION:
-                raise LibraryError(
-                    f"The task library {str(self.path)!r} was written by a newer lfd: expected schema version "
-                    f"<= {SCHEMA_VERSION}, received schema version {int(row[0])}. Upgrade lfd "
-                    "(pip install -U lfd) or use another library file."
-                )
+            schema.check_or_create(cur, self.path, f"lfd {__version__}")
 
     @contextmanager
     def _write(self) -> Iterator[sqlite3.Cursor]:
@@ -178,34 +147,70 @@ class TaskLibrary:
         actions = json.dumps([[a.kind, a.arm, a.object_id, int(a.start), int(a.stop)] for a in task.actions])
         created = datetime.now(UTC).isoformat(timespec="microseconds")
         with self._write() as cur:
-            (latest,) = cur.execute("SELECT COALESCE(MAX(version), 0) FROM tasks WHERE name = ?",
-                                    (task.name,)).fetchone()
+            (latest,) = cur.execute(
+                "SELECT COALESCE(MAX(version), 0) FROM tasks WHERE name = ?", (task.name,)
+            ).fetchone()
             version = int(latest) + 1
-            cur.execute("INSERT INTO tasks (name, version, created, lfd_version, n_objects, n_actions, arms, "
-                        "actions, provenance, labels, action_points) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                        (task.name, version, created, __version__, len(task.objects), len(task.actions),
-                         json.dumps(list(task.arms)), actions, provenance, json.dumps(task.labels),
-                         schema.action_points_json(task.action_points)))
+            cur.execute(
+                "INSERT INTO tasks (name, version, created, lfd_version, n_objects, n_actions, arms, "
+                "actions, provenance, labels, action_points) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (
+                    task.name,
+                    version,
+                    created,
+                    __version__,
+                    len(task.objects),
+                    len(task.actions),
+                    json.dumps(list(task.arms)),
+                    actions,
+                    provenance,
+                    json.dumps(task.labels),
+                    schema.action_points_json(task.action_points),
+                ),
+            )
             tid = cur.lastrowid
-            cur.executemany("INSERT INTO objects VALUES (?, ?, ?, ?, ?)",
-                            [(tid, i, o.name, npy(o.pose), npy(o.size)) for i, o in enumerate(task.objects)])
-            cur.executemany("INSERT INTO shapes VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                            [(tid, i, s.perceived, "\n".join(s.labels), *map(float, s.position), *map(float, s.size))
-                             for i, s in enumerate(distinct_objects(task.objects, task.labels))])
-            cur.executemany("INSERT INTO arms VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)", [
-                (tid, i, arm, npy(m.model.priors), npy(m.model.means), npy(m.model.covariances),
-                 npy(m.trajectory.t), npy(m.trajectory.pose), npy(m.trajectory.covariance))
-                for i, (arm, m) in enumerate(task.arms.items())])
+            cur.executemany(
+                "INSERT INTO objects VALUES (?, ?, ?, ?, ?)",
+                [(tid, i, o.name, npy(o.pose), npy(o.size)) for i, o in enumerate(task.objects)],
+            )
+            cur.executemany(
+                "INSERT INTO shapes VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                [
+                    (tid, i, s.perceived, "\n".join(s.labels), *map(float, s.position), *map(float, s.size))
+                    for i, s in enumerate(distinct_objects(task.objects, task.labels))
+                ],
+            )
+            cur.executemany(
+                "INSERT INTO arms VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                [
+                    (
+                        tid,
+                        i,
+                        arm,
+                        npy(m.model.priors),
+                        npy(m.model.means),
+                        npy(m.model.covariances),
+                        npy(m.trajectory.t),
+                        npy(m.trajectory.pose),
+                        npy(m.trajectory.covariance),
+                    )
+                    for i, (arm, m) in enumerate(task.arms.items())
+                ],
+            )
         return version
 
     def delete(self, name: str, version: int | None = None) -> int:
         """Delete one version of a task, or every version when ``version`` is None; return how many."""
         with self._write() as cur:
-            ids = [r[0] for r in cur.execute(
-                "SELECT id FROM tasks WHERE name = ?" + ("" if version is None else " AND version = ?"),
-                (name,) if version is None else (name, int(version)))]
+            ids = [
+                r[0]
+                for r in cur.execute(
+                    "SELECT id FROM tasks WHERE name = ?" + ("" if version is None else " AND version = ?"),
+                    (name,) if version is None else (name, int(version)),
+                )
+            ]
             if not ids:
-                raise LibraryError(self._missing(cur, name, version, "delete"))
+                raise LibraryError(schema.missing_task(cur, self.path, name, version, "delete"))
             marks = ",".join("?" * len(ids))
             for table in schema.TABLES:
                 cur.execute(f"DELETE FROM {table} WHERE task_id IN ({marks})", ids)
@@ -213,28 +218,15 @@ class TaskLibrary:
         return len(ids)
 
     # ------------------------------------------------------------------ reading
-    def _missing(self, cur: sqlite3.Cursor, name: str, version: int | None, verb: str) -> str:
-        import difflib
-
-        names = sorted({r[0] for r in cur.execute("SELECT name FROM tasks")})
-        if name in names:
-            have = [r[0] for r in cur.execute("SELECT version FROM tasks WHERE name = ? ORDER BY version", (name,))]
-            return (f"Cannot {verb} task {name!r} version {version}: expected one of its versions {have}, "
-                    f"received {version}. Choose a stored version (library.version=<n>) "
-                    "or leave it out for the latest.")
-        close = difflib.get_close_matches(name, names, n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
-        return (f"Cannot {verb} task {name!r}: expected one of the stored tasks {names} in {str(self.path)!r}, "
-                f"received {name!r}.{hint} List them with python -m lfd stage=library library.action=list.")
-
     def versions(self, name: str) -> list[int]:
         """The stored versions of ``name``, oldest first (empty when unknown)."""
         return [r[0] for r in self._conn.execute("SELECT version FROM tasks WHERE name = ? ORDER BY version", (name,))]
 
     def list(self) -> list[TaskSummary]:
         """Every stored task version, by name then version."""
-        rows = self._conn.execute("SELECT name, version, created, n_objects, n_actions, arms FROM tasks "
-                                  "ORDER BY name, version")
+        rows = self._conn.execute(
+            "SELECT name, version, created, n_objects, n_actions, arms FROM tasks ORDER BY name, version"
+        )
         return [TaskSummary(n, v, c, no, na, tuple(json.loads(a))) for n, v, c, no, na, a in rows]
 
     def __len__(self) -> int:
@@ -244,26 +236,40 @@ class TaskLibrary:
         """The task ``name`` at ``version`` (the latest when None)."""
         cur = self._conn.cursor()
         if version is None:
-            row = cur.execute(f"SELECT {_TASK_COLUMNS} FROM tasks WHERE name = ? "
-                              "ORDER BY version DESC LIMIT 1", (name,)).fetchone()
+            row = cur.execute(
+                f"SELECT {_TASK_COLUMNS} FROM tasks WHERE name = ? ORDER BY version DESC LIMIT 1", (name,)
+            ).fetchone()
         else:
-            row = cur.execute(f"SELECT {_TASK_COLUMNS} FROM tasks WHERE name = ? AND "
-                              "version = ?", (name, int(version))).fetchone()
+            row = cur.execute(
+                f"SELECT {_TASK_COLUMNS} FROM tasks WHERE name = ? AND version = ?", (name, int(version))
+            ).fetchone()
         if row is None:
-            raise LibraryError(self._missing(cur, name, version, "get"))
+            raise LibraryError(schema.missing_task(cur, self.path, name, version, "get"))
         tid, stored_version, actions, provenance, labels, points = row
-        objects = tuple(ObjectObservation(label, array(p), array(s)) for label, p, s in cur.execute(
-            "SELECT label, pose, size FROM objects WHERE task_id = ? ORDER BY position", (tid,)))
+        objects = tuple(
+            ObjectObservation(label, array(p), array(s))
+            for label, p, s in cur.execute(
+                "SELECT label, pose, size FROM objects WHERE task_id = ? ORDER BY position", (tid,)
+            )
+        )
         arms = {}
         for arm, pri, mu, cov, t, pose, pcov in cur.execute(
-                "SELECT arm, priors, means, covariances, t, pose, covariance FROM arms WHERE task_id = ? "
-                "ORDER BY position", (tid,)):
-            arms[arm] = ArmModel(MixtureModel(array(pri), array(mu), array(cov)),
-                                 LearnedTrajectory(array(t), array(pose), array(pcov)))
-        return Task(name=name, objects=objects, arms=arms,
-                    actions=tuple(Action(k, a, o, s, e) for k, a, o, s, e in json.loads(actions)),
-                    provenance=json.loads(provenance), version=int(stored_version), labels=json.loads(labels),
-                    action_points=schema.action_points_from_json(points))
+            "SELECT arm, priors, means, covariances, t, pose, covariance FROM arms WHERE task_id = ? ORDER BY position",
+            (tid,),
+        ):
+            arms[arm] = ArmModel(
+                MixtureModel(array(pri), array(mu), array(cov)), LearnedTrajectory(array(t), array(pose), array(pcov))
+            )
+        return Task(
+            name=name,
+            objects=objects,
+            arms=arms,
+            actions=tuple(Action(k, a, o, s, e) for k, a, o, s, e in json.loads(actions)),
+            provenance=json.loads(provenance),
+            version=int(stored_version),
+            labels=json.loads(labels),
+            action_points=schema.action_points_from_json(points),
+        )
 
     def candidates(self) -> builtins.list[Candidate]:  # builtins: the method list() shadows the type here
         """The latest version of every task as :class:`lfd.types.Candidate` (no trajectory read).
@@ -281,12 +287,14 @@ class TaskLibrary:
             "SELECT t.name, t.version, s.task_id, s.perceived, s.labels, s.x, s.y, s.z, s.sx, s.sy, s.sz "
             "FROM shapes s JOIN tasks t ON t.id = s.task_id "
             "JOIN (SELECT name, MAX(version) AS latest FROM tasks GROUP BY name) l "
-            "ON l.name = t.name AND l.latest = t.version ORDER BY s.task_id, s.position").fetchall()
+            "ON l.name = t.name AND l.latest = t.version ORDER BY s.task_id, s.position"
+        ).fetchall()
         if not rows:
             return []
         nums = np.array([r[5:] for r in rows], dtype=float)  # one array; the objects hold views of it
         grouped: dict[int, tuple[str, int, list]] = {}
         for i, (name, version, tid, perceived, labels, *_) in enumerate(rows):
             grouped.setdefault(tid, (name, version, []))[2].append(
-                StoredObject(tuple(labels.split("\n")), perceived, nums[i, :3], nums[i, 3:]))
+                StoredObject(tuple(labels.split("\n")), perceived, nums[i, :3], nums[i, 3:])
+            )
         return [Candidate(name, version, tuple(objs)) for name, version, objs in grouped.values()]

@@ -14,15 +14,26 @@ from __future__ import annotations
 import io
 import json
 import sqlite3
+import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from lfd.errors import LibraryError
 from lfd.types import ActionPoint
 
-__all__ = ["SCHEMA_VERSION", "TABLES", "create", "migrate", "npy", "array", "to_json", "action_points_json",
-           "action_points_from_json"]
+__all__ = [
+    "SCHEMA_VERSION",
+    "TABLES",
+    "create",
+    "migrate",
+    "npy",
+    "array",
+    "to_json",
+    "action_points_json",
+    "action_points_from_json",
+]
 
 SCHEMA_VERSION = 2
 TABLES = ("objects", "shapes", "arms")  # the tables of a task's rows besides ``tasks``
@@ -56,6 +67,46 @@ def create(cur: sqlite3.Cursor, created_by: str) -> None:
     cur.execute("INSERT INTO meta VALUES ('schema_version', ?), ('created_by', ?)", (str(SCHEMA_VERSION), created_by))
 
 
+def enable_wal(conn: sqlite3.Connection, timeout_s: float) -> None:
+    """Switch to WAL; the switch needs a brief exclusive lock, so several processes opening a new file retry."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        try:
+            conn.execute("PRAGMA journal_mode = WAL")
+            return
+        except sqlite3.OperationalError as exc:
+            if "locked" not in str(exc) or time.monotonic() > deadline:
+                raise
+            time.sleep(0.05)
+
+
+def check_or_create(cur: sqlite3.Cursor, path: Path, created_by: str) -> None:
+    """Create the tables of an empty file, migrate an older library, refuse anything else (inside a transaction)."""
+    tables = {r[0] for r in cur.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+    if tables and "meta" not in tables:
+        raise LibraryError(
+            f"{str(path)!r} is an SQLite file but not an lfd task library: expected a 'meta' table, "
+            f"received tables {sorted(tables)}. Point paths.library at another file."
+        )
+    if not tables:
+        create(cur, created_by)
+        return
+    row = cur.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
+    if row is None:
+        raise LibraryError(
+            f"{str(path)!r} is an SQLite file but not an lfd task library: expected a schema_version in "
+            "its 'meta' table, received none. Point paths.library at another file."
+        )
+    if int(row[0]) < SCHEMA_VERSION:
+        migrate(cur, int(row[0]))
+    elif int(row[0]) > SCHEMA_VERSION:
+        raise LibraryError(
+            f"The task library {str(path)!r} was written by a newer lfd: expected schema version "
+            f"<= {SCHEMA_VERSION}, received schema version {int(row[0])}. Upgrade lfd "
+            "(pip install -U lfd) or use another library file."
+        )
+
+
 def migrate(cur: sqlite3.Cursor, from_version: int) -> None:
     """Bring a library of schema ``from_version`` to :data:`SCHEMA_VERSION`, inside the caller's transaction."""
     if from_version < 2:
@@ -64,11 +115,35 @@ def migrate(cur: sqlite3.Cursor, from_version: int) -> None:
         for tid, text in cur.execute("SELECT id, provenance FROM tasks").fetchall():
             provenance = json.loads(text)
             labels = provenance.pop("labels", None) or {}
-            points = {arm: [ActionPoint.from_json(p).to_json() for p in records]
-                      for arm, records in (provenance.pop("action_points", None) or {}).items()}
-            cur.execute("UPDATE tasks SET provenance = ?, labels = ?, action_points = ? WHERE id = ?",
-                        (json.dumps(provenance), json.dumps(labels), json.dumps(points), tid))
+            points = {
+                arm: [ActionPoint.from_json(p).to_json() for p in records]
+                for arm, records in (provenance.pop("action_points", None) or {}).items()
+            }
+            cur.execute(
+                "UPDATE tasks SET provenance = ?, labels = ?, action_points = ? WHERE id = ?",
+                (json.dumps(provenance), json.dumps(labels), json.dumps(points), tid),
+            )
     cur.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),))
+
+
+def missing_task(cur: sqlite3.Cursor, path: Path, name: str, version: int | None, verb: str) -> str:
+    """The message for a task (or task version) that ``verb`` cannot find: what is stored, and how to list it."""
+    import difflib
+
+    names = sorted({r[0] for r in cur.execute("SELECT name FROM tasks")})
+    if name in names:
+        have = [r[0] for r in cur.execute("SELECT version FROM tasks WHERE name = ? ORDER BY version", (name,))]
+        return (
+            f"Cannot {verb} task {name!r} version {version}: expected one of its versions {have}, "
+            f"received {version}. Choose a stored version (library.version=<n>) "
+            "or leave it out for the latest."
+        )
+    close = difflib.get_close_matches(name, names, n=1)
+    hint = f" Did you mean {close[0]!r}?" if close else ""
+    return (
+        f"Cannot {verb} task {name!r}: expected one of the stored tasks {names} in {str(path)!r}, "
+        f"received {name!r}.{hint} List them with python -m lfd stage=library library.action=list."
+    )
 
 
 def npy(arr: np.ndarray) -> bytes:

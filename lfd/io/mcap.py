@@ -19,8 +19,16 @@ from lfd._version import __version__
 from lfd.errors import DataError
 from lfd.io.foxglove import schema_bytes, to_ns
 
-__all__ = ["npy_bytes", "npy_array", "JsonMcapWriter", "McapContents", "scan", "iter_json", "iter_decoded",
-           "check_readable"]
+__all__ = [
+    "npy_bytes",
+    "npy_array",
+    "JsonMcapWriter",
+    "McapContents",
+    "scan",
+    "iter_json",
+    "iter_decoded",
+    "check_readable",
+]
 
 
 # ------------------------------------------------------------------ npy bytes
@@ -153,8 +161,11 @@ def iter_json(path: Path, topics: Sequence[str] | None = None) -> Iterator[tuple
                 yield channel.topic, message.log_time, json.loads(message.data)
 
 
-def iter_decoded(path: Path, decoder_factories: Sequence[Any], topics: Sequence[str] | None = None,
-                 ) -> Iterator[tuple[str, int, Any]]:
+def iter_decoded(
+    path: Path,
+    decoder_factories: Sequence[Any],
+    topics: Sequence[str] | None = None,
+) -> Iterator[tuple[str, int, Any]]:
     """``(topic, log_time_ns, decoded message)`` using the given mcap decoder factories (ROS 2 bags)."""
     from mcap.reader import make_reader
 

@@ -37,8 +37,16 @@ from lfd.errors import DataError
 from lfd.io import foxglove, mcap
 from lfd.types import ArmStream, ObjectObservation, Recording
 
-__all__ = ["SCHEMA_VERSION", "MANIFEST", "write_recording", "save_recording", "read_recording", "decode_recording",
-           "is_lfd_recording", "recordings_equal"]
+__all__ = [
+    "SCHEMA_VERSION",
+    "MANIFEST",
+    "write_recording",
+    "save_recording",
+    "read_recording",
+    "decode_recording",
+    "is_lfd_recording",
+    "recordings_equal",
+]
 
 SCHEMA_VERSION = 1
 MANIFEST = "lfd/recording.json"
@@ -65,10 +73,19 @@ def write_recording(rec: Recording, stream: IO[bytes]) -> None:
         arrays["objects/pose.npy"] = np.stack([o.pose for o in rec.objects])
         arrays["objects/size.npy"] = np.stack([o.size for o in rec.objects])
     blobs = {name: mcap.npy_bytes(a) for name, a in arrays.items()}
-    header = {"schema_version": SCHEMA_VERSION, "lfd_version": _version.__version__, "teacher": rec.teacher,
-              "name": rec.name, "arms": list(rec.arms), "objects": [o.name for o in rec.objects]}
-    manifest = {**header, "meta": json.loads(meta_json),
-                "sha256": {n: hashlib.sha256(b).hexdigest() for n, b in blobs.items()}}
+    header = {
+        "schema_version": SCHEMA_VERSION,
+        "lfd_version": _version.__version__,
+        "teacher": rec.teacher,
+        "name": rec.name,
+        "arms": list(rec.arms),
+        "objects": [o.name for o in rec.objects],
+    }
+    manifest = {
+        **header,
+        "meta": json.loads(meta_json),
+        "sha256": {n: hashlib.sha256(b).hexdigest() for n, b in blobs.items()},
+    }
 
     w = mcap.JsonMcapWriter(stream)
     w.attach(MANIFEST, json.dumps(manifest).encode(), "application/json")
@@ -80,8 +97,15 @@ def write_recording(rec: Recording, stream: IO[bytes]) -> None:
     w.write("/lfd/recording", "lfd.Recording", t0, foxglove.jsonable({**header, "meta": rec.meta}))
     objects = [{"name": o.name, "pose": o.pose, "size": o.size} for o in rec.objects]
     w.write("/objects", "lfd.Objects", t0, foxglove.jsonable(objects))
-    cubes = [foxglove.entity(t0, f"object/{o.name}", cubes=[foxglove.shape(o.pose, o.size, _OBJECT_COLOR)],
-                           texts=[foxglove.text(o.pose, o.name, foxglove.color(1, 1, 1))]) for o in rec.objects]
+    cubes = [
+        foxglove.entity(
+            t0,
+            f"object/{o.name}",
+            cubes=[foxglove.shape(o.pose, o.size, _OBJECT_COLOR)],
+            texts=[foxglove.text(o.pose, o.name, foxglove.color(1, 1, 1))],
+        )
+        for o in rec.objects
+    ]
     w.write("/scene/objects", "foxglove.SceneUpdate", t0, foxglove.scene_update(cubes))
     for arm, s in rec.arms.items():
         if len(s):
@@ -141,15 +165,17 @@ def decode_recording(path: Path, contents: mcap.McapContents) -> Recording:
     arms = {}
     for arm in man["arms"]:
         joints = array(f"arms/{arm}/joints.npy") if f"arms/{arm}/joints.npy" in man["sha256"] else None
-        arms[arm] = ArmStream(t=array(f"arms/{arm}/t.npy"), pose=array(f"arms/{arm}/pose.npy"),
-                              gripper=array(f"arms/{arm}/gripper.npy"), joints=joints)
+        arms[arm] = ArmStream(
+            t=array(f"arms/{arm}/t.npy"),
+            pose=array(f"arms/{arm}/pose.npy"),
+            gripper=array(f"arms/{arm}/gripper.npy"),
+            joints=joints,
+        )
     objects: tuple[ObjectObservation, ...] = ()
     if man["objects"]:
         poses, sizes = array("objects/pose.npy"), array("objects/size.npy")
         objects = tuple(ObjectObservation(n, poses[i], sizes[i]) for i, n in enumerate(man["objects"]))
     return Recording(arms=arms, objects=objects, teacher=man["teacher"], name=man["name"], meta=man["meta"])
-
-
 
 
 def is_lfd_recording(contents: mcap.McapContents) -> bool:
@@ -159,16 +185,27 @@ def is_lfd_recording(contents: mcap.McapContents) -> bool:
 
 def recordings_equal(a: Sequence[Recording], b: Sequence[Recording]) -> bool:
     """True when both lists hold the same recordings bit for bit (arrays compared by bytes and dtype)."""
+
     def same(x: np.ndarray | None, y: np.ndarray | None) -> bool:
-        return (x is None and y is None) or (x is not None and y is not None and x.dtype == y.dtype
-                                             and x.shape == y.shape and x.tobytes() == y.tobytes())
+        return (x is None and y is None) or (
+            x is not None and y is not None and x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes()
+        )
 
     def rec_equal(r: Recording, s: Recording) -> bool:
-        return (r.teacher == s.teacher and r.name == s.name and r.meta == s.meta and list(r.arms) == list(s.arms)
-                and all(same(getattr(r.arms[k], f), getattr(s.arms[k], f))
-                        for k in r.arms for f in ("t", "pose", "gripper", "joints"))
-                and len(r.objects) == len(s.objects)
-                and all(o.name == p.name and same(o.pose, p.pose) and same(o.size, p.size)
-                        for o, p in zip(r.objects, s.objects)))
+        return (
+            r.teacher == s.teacher
+            and r.name == s.name
+            and r.meta == s.meta
+            and list(r.arms) == list(s.arms)
+            and all(
+                same(getattr(r.arms[k], f), getattr(s.arms[k], f))
+                for k in r.arms
+                for f in ("t", "pose", "gripper", "joints")
+            )
+            and len(r.objects) == len(s.objects)
+            and all(
+                o.name == p.name and same(o.pose, p.pose) and same(o.size, p.size) for o, p in zip(r.objects, s.objects)
+            )
+        )
 
     return len(a) == len(b) and all(rec_equal(r, s) for r, s in zip(a, b))

@@ -98,5 +98,3 @@ class RecordingStore:
     def load(self) -> list[Recording]:
         """Every stored recording, in the order they were appended."""
         return [read_recording(p) for p in self.files()]
-
-

@@ -74,7 +74,6 @@ def check_data(X: Any, owner: str, n_components: int) -> np.ndarray:
     return X
 
 
-
 @dataclass
 class FitResult:
     """What a backend's EM returns for one ``K``."""
@@ -119,8 +118,11 @@ class MixtureEstimator(GMM):
         """Declared checks, plus the shape of ``n_components_range``."""
         super().validate_params()
         rng = self.n_components_range
-        ok = (len(rng) == 2 and all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in rng)
-              and 1 <= rng[0] <= rng[1])
+        ok = (
+            len(rng) == 2
+            and all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in rng)
+            and 1 <= rng[0] <= rng[1]
+        )
         if not ok:
             raise ParameterError(
                 f"The 'n_components_range' parameter of {type(self).__name__} must be a list [min, max] of two "

@@ -37,8 +37,7 @@ def prepare_poses(poses: Sequence[np.ndarray]) -> list[np.ndarray]:
     return out
 
 
-def reproduction_error(selection: Selection,
-                       trajectory_at: Callable[[np.ndarray], np.ndarray]) -> tuple[float, float]:
+def reproduction_error(selection: Selection, trajectory_at: Callable[[np.ndarray], np.ndarray]) -> tuple[float, float]:
     """RMSE of the learned trajectory against the aligned demonstrations.
 
     Parameters
@@ -57,4 +56,4 @@ def reproduction_error(selection: Selection,
     demos = selection.aligned  # (k, P, 7)
     pos = np.sqrt(np.mean(np.sum((demos[:, :, :3] - learned[None, :, :3]) ** 2, axis=2)))
     ang = quat.angle_deg(demos[:, :, 3:], np.broadcast_to(learned[None, :, 3:], demos[:, :, 3:].shape))
-    return float(pos), float(np.sqrt(np.mean(ang ** 2)))
+    return float(pos), float(np.sqrt(np.mean(ang**2)))

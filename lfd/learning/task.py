@@ -20,8 +20,12 @@ def why_no_task(recordings: Sequence[Recording]) -> str | None:
     return None
 
 
-def assemble_task(name: str, segmentation: Segmentation, arms: Mapping[str, ArmResult | ArmModel],
-                  provenance: Mapping[str, Any] | None = None) -> Task:
+def assemble_task(
+    name: str,
+    segmentation: Segmentation,
+    arms: Mapping[str, ArmResult | ArmModel],
+    provenance: Mapping[str, Any] | None = None,
+) -> Task:
     """A :class:`Task` from the segmenter's output and the per-arm learning results.
 
     Parameters
@@ -37,8 +41,15 @@ def assemble_task(name: str, segmentation: Segmentation, arms: Mapping[str, ArmR
     prov.setdefault("lfd_version", __version__)
     prov.setdefault("arm_order", list(segmentation.arm_order))
     models = {arm: r if isinstance(r, ArmModel) else ArmModel(r.model, r.trajectory) for arm, r in arms.items()}
-    return Task(name=name, objects=segmentation.objects, arms=models, actions=segmentation.actions, provenance=prov,
-                labels=dict(segmentation.labels), action_points=dict(segmentation.action_points))
+    return Task(
+        name=name,
+        objects=segmentation.objects,
+        arms=models,
+        actions=segmentation.actions,
+        provenance=prov,
+        labels=dict(segmentation.labels),
+        action_points=dict(segmentation.action_points),
+    )
 
 
 #: The name of earlier releases (``lfd.library.task_from_segmentation``).

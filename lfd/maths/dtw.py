@@ -22,8 +22,18 @@ import numpy as np
 
 from lfd.errors import DataError
 
-__all__ = ["COSTS", "check_cost", "local_cost", "accumulated_cost", "optimal_cost", "distances", "pairwise_block",
-           "path", "is_warping_path", "path_cost"]
+__all__ = [
+    "COSTS",
+    "check_cost",
+    "local_cost",
+    "accumulated_cost",
+    "optimal_cost",
+    "distances",
+    "pairwise_block",
+    "path",
+    "is_warping_path",
+    "path_cost",
+]
 
 COSTS = ("squared", "absolute")
 
@@ -31,8 +41,10 @@ COSTS = ("squared", "absolute")
 def check_cost(cost: str) -> None:
     """Raise :class:`DataError` for a cost name outside :data:`COSTS`."""
     if cost not in COSTS:
-        raise DataError(f"Unknown DTW cost {cost!r}: expected one of {list(COSTS)}, received {cost!r}. "
-                        "Use cost='squared' or cost='absolute'.")
+        raise DataError(
+            f"Unknown DTW cost {cost!r}: expected one of {list(COSTS)}, received {cost!r}. "
+            "Use cost='squared' or cost='absolute'."
+        )
 
 
 def local_cost(a: np.ndarray, b: np.ndarray, cost: str) -> np.ndarray:
@@ -71,7 +83,7 @@ def optimal_cost(a: np.ndarray, b: np.ndarray, cost: str = "squared") -> float:
 
 def distances(a: np.ndarray, b: np.ndarray, cost: str = "squared") -> np.ndarray:
     """Per-dimension DTW distances ``D_d(a, b)``, shape (D,)."""
-    out = np.array([optimal_cost(a[:, d:d + 1], b[:, d:d + 1], cost) for d in range(a.shape[1])])
+    out = np.array([optimal_cost(a[:, d : d + 1], b[:, d : d + 1], cost) for d in range(a.shape[1])])
     return np.sqrt(out) if cost == "squared" else out
 
 

@@ -21,8 +21,20 @@ import numpy as np
 from lfd.errors import DataError
 from lfd.types import MixtureModel
 
-__all__ = ["LOG_2PI", "precision_cholesky", "log_gaussian", "logsumexp", "weighted_log_prob", "score_samples",
-           "log_likelihood", "n_parameters", "bic", "floor_eigenvalues", "time_sliced_init", "motion_sliced_init"]
+__all__ = [
+    "LOG_2PI",
+    "precision_cholesky",
+    "log_gaussian",
+    "logsumexp",
+    "weighted_log_prob",
+    "score_samples",
+    "log_likelihood",
+    "n_parameters",
+    "bic",
+    "floor_eigenvalues",
+    "time_sliced_init",
+    "motion_sliced_init",
+]
 
 LOG_2PI = float(np.log(2.0 * np.pi))
 

@@ -40,8 +40,9 @@ def _dims(name: str, dims: Sequence[int], n_dims: int) -> list[int]:
     return dims
 
 
-def gmr(model: MixtureModel, t: np.ndarray, in_dims: Sequence[int] = (0,),
-        out_dims: Sequence[int] | None = None) -> tuple[np.ndarray, np.ndarray]:
+def gmr(
+    model: MixtureModel, t: np.ndarray, in_dims: Sequence[int] = (0,), out_dims: Sequence[int] | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Condition the mixture on its input dimensions at every query point.
 
     Parameters

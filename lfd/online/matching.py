@@ -40,8 +40,15 @@ from lfd.types import Candidate, CandidateScore, MatchResult, ObjectObservation,
 if TYPE_CHECKING:
     from lfd.io.library import TaskLibrary
 
-__all__ = ["SIZE_TOLERANCE_M", "POSITION_TOLERANCE_M", "size_difference", "score_candidates", "best_match",
-           "match", "assign"]
+__all__ = [
+    "SIZE_TOLERANCE_M",
+    "POSITION_TOLERANCE_M",
+    "size_difference",
+    "score_candidates",
+    "best_match",
+    "match",
+    "assign",
+]
 
 SIZE_TOLERANCE_M = 0.01
 POSITION_TOLERANCE_M = 0.10
@@ -61,10 +68,14 @@ def _describe(obj: StoredObject) -> str:
     return f"{'/'.join(obj.labels)} ({obj.perceived}, size {size} m)"
 
 
-def score_candidates(candidates: Sequence[Candidate], scene: Sequence[ObjectObservation],
-                     size_tolerance_m: float = SIZE_TOLERANCE_M,
-                     position_tolerance_m: float = POSITION_TOLERANCE_M,
-                     position_scale_m: float | None = None, explain: bool = True) -> list[CandidateScore]:
+def score_candidates(
+    candidates: Sequence[Candidate],
+    scene: Sequence[ObjectObservation],
+    size_tolerance_m: float = SIZE_TOLERANCE_M,
+    position_tolerance_m: float = POSITION_TOLERANCE_M,
+    position_scale_m: float | None = None,
+    explain: bool = True,
+) -> list[CandidateScore]:
     """Score every candidate against the scene (see module docstring); best first.
 
     ``position_scale_m`` replaces ``position_tolerance_m`` in the cost (not in
@@ -93,7 +104,7 @@ def score_candidates(candidates: Sequence[Candidate], scene: Sequence[ObjectObse
     penalised = cost + _INFEASIBLE * ~fits
     counts = np.array([len(c.objects) for c in candidates])
     first = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    pairs = [linear_sum_assignment(penalised[f:f + k]) for f, k in zip(first, counts)]
+    pairs = [linear_sum_assignment(penalised[f : f + k]) for f, k in zip(first, counts)]
     owner = np.concatenate([np.full(len(r), i) for i, (r, _) in enumerate(pairs)])
     rows = np.concatenate([f + r for f, (r, _) in zip(first, pairs)])
     cols = np.concatenate([c for _, c in pairs])
@@ -110,16 +121,35 @@ def score_candidates(candidates: Sequence[Candidate], scene: Sequence[ObjectObse
         diffs = []
         if explain and not matched[i]:
             block = slice(first[i], first[i] + counts[i])
-            diffs = _differences(cand, scene, r, c, dsize[block], dpos[block], fits[block],
-                                 size_tolerance_m, position_tolerance_m)
-        out.append(CandidateScore(cand.name, cand.version, bool(matched[i]), float(scores[i]),
-                                  float(mean_cost[i]), assignment, tuple(diffs)))
+            diffs = _differences(
+                cand, scene, r, c, dsize[block], dpos[block], fits[block], size_tolerance_m, position_tolerance_m
+            )
+        out.append(
+            CandidateScore(
+                cand.name,
+                cand.version,
+                bool(matched[i]),
+                float(scores[i]),
+                float(mean_cost[i]),
+                assignment,
+                tuple(diffs),
+            )
+        )
     out.sort(key=lambda s: (not s.matched, -s.score, s.cost, s.name, -s.version))
     return out
 
 
-def _differences(cand: Candidate, scene: list[ObjectObservation], rows: np.ndarray, cols: np.ndarray,
-                 dsize: np.ndarray, dpos: np.ndarray, fits: np.ndarray, size_tol: float, pos_tol: float) -> list[str]:
+def _differences(
+    cand: Candidate,
+    scene: list[ObjectObservation],
+    rows: np.ndarray,
+    cols: np.ndarray,
+    dsize: np.ndarray,
+    dpos: np.ndarray,
+    fits: np.ndarray,
+    size_tol: float,
+    pos_tol: float,
+) -> list[str]:
     """What keeps each of the candidate's objects from fitting its assigned scene object."""
     diffs = []
     partner = dict(zip(rows.tolist(), cols.tolist()))
@@ -129,8 +159,10 @@ def _differences(cand: Candidate, scene: list[ObjectObservation], rows: np.ndarr
         j = partner.get(i)
         if j is None:
             near = int(np.argmin(dsize[i]))
-            diffs.append(f"{_describe(obj)} is missing from the scene (closest in size: {scene[near].name!r}, "
-                         f"{dsize[i, near]:.3f} m off)")
+            diffs.append(
+                f"{_describe(obj)} is missing from the scene (closest in size: {scene[near].name!r}, "
+                f"{dsize[i, near]:.3f} m off)"
+            )
         elif not fits[i, j]:
             what = []
             if dsize[i, j] > size_tol:
@@ -142,29 +174,51 @@ def _differences(cand: Candidate, scene: list[ObjectObservation], rows: np.ndarr
 
 
 def _scene_text(scene: Sequence[ObjectObservation]) -> str:
-    return ", ".join(f"{o.name} (size {'x'.join(f'{v:.3f}' for v in o.size)} m at "
-                     f"{np.round(o.pose[:3], 3).tolist()})" for o in scene) or "none"
+    return (
+        ", ".join(
+            f"{o.name} (size {'x'.join(f'{v:.3f}' for v in o.size)} m at {np.round(o.pose[:3], 3).tolist()})"
+            for o in scene
+        )
+        or "none"
+    )
 
 
-def best_match(candidates: Sequence[Candidate], scene: Sequence[ObjectObservation],
-               size_tolerance_m: float = SIZE_TOLERANCE_M, position_tolerance_m: float = POSITION_TOLERANCE_M,
-               n_nearest: int = 3, position_scale_m: float | None = None) -> MatchResult:
+def best_match(
+    candidates: Sequence[Candidate],
+    scene: Sequence[ObjectObservation],
+    size_tolerance_m: float = SIZE_TOLERANCE_M,
+    position_tolerance_m: float = POSITION_TOLERANCE_M,
+    n_nearest: int = 3,
+    position_scale_m: float | None = None,
+) -> MatchResult:
     """The best matching candidate; :class:`NoMatchError` naming the nearest ones when none matches."""
     scene = list(scene)
-    fix = ("Place the objects as in the demonstrations, widen the tolerances (library.match tolerances), "
-           "or teach this task (python -m lfd stage=learn).")
+    fix = (
+        "Place the objects as in the demonstrations, widen the tolerances (library.match tolerances), "
+        "or teach this task (python -m lfd stage=learn)."
+    )
     if not candidates:
-        raise NoMatchError(f"No task matches the scene: expected at least one task in the library, received an "
-                           f"empty library (scene: {_scene_text(scene)}). Teach a task first (python -m lfd).")
+        raise NoMatchError(
+            f"No task matches the scene: expected at least one task in the library, received an "
+            f"empty library (scene: {_scene_text(scene)}). Teach a task first (python -m lfd)."
+        )
     if not scene:
-        raise NoMatchError(f"No task matches the scene: expected perceived objects, received none. Check the "
-                           f"scene perception (scene.*) and that the objects are on the table. {fix}")
-    scores = score_candidates(candidates, scene, size_tolerance_m, position_tolerance_m, position_scale_m,
-                              explain=False)
+        raise NoMatchError(
+            f"No task matches the scene: expected perceived objects, received none. Check the "
+            f"scene perception (scene.*) and that the objects are on the table. {fix}"
+        )
+    scores = score_candidates(
+        candidates, scene, size_tolerance_m, position_tolerance_m, position_scale_m, explain=False
+    )
     if not scores or not scores[0].matched:
         nearest = {(s.name, s.version) for s in sorted(scores, key=lambda s: s.cost)[:n_nearest]}
-        near = score_candidates([c for c in candidates if (c.name, c.version) in nearest], scene,
-                                size_tolerance_m, position_tolerance_m, position_scale_m)
+        near = score_candidates(
+            [c for c in candidates if (c.name, c.version) in nearest],
+            scene,
+            size_tolerance_m,
+            position_tolerance_m,
+            position_scale_m,
+        )
         near.sort(key=lambda s: s.cost)
         lines = "; ".join(f"{s.name!r} v{s.version}: " + ", ".join(s.differences) for s in near)
         raise NoMatchError(
@@ -176,8 +230,12 @@ def best_match(candidates: Sequence[Candidate], scene: Sequence[ObjectObservatio
     return MatchResult(best.name, best.version, best.score, best.assignment, tuple(scores))
 
 
-def match(library: TaskLibrary, scene: Sequence[ObjectObservation], size_tolerance_m: float = SIZE_TOLERANCE_M,
-          position_tolerance_m: float = POSITION_TOLERANCE_M) -> MatchResult:
+def match(
+    library: TaskLibrary,
+    scene: Sequence[ObjectObservation],
+    size_tolerance_m: float = SIZE_TOLERANCE_M,
+    position_tolerance_m: float = POSITION_TOLERANCE_M,
+) -> MatchResult:
     """The stored task of ``library`` whose objects match ``scene``, with its Task loaded (``loaded``).
 
     Raises :class:`lfd.errors.NoMatchError` naming the nearest candidates when none matches.
@@ -188,8 +246,12 @@ def match(library: TaskLibrary, scene: Sequence[ObjectObservation], size_toleran
     return replace(result, loaded=library.get(result.task, result.version))
 
 
-def assign(task: Task, scene: Sequence[ObjectObservation], size_tolerance_m: float = SIZE_TOLERANCE_M,
-           position_tolerance_m: float = np.inf) -> dict[str, ObjectObservation]:
+def assign(
+    task: Task,
+    scene: Sequence[ObjectObservation],
+    size_tolerance_m: float = SIZE_TOLERANCE_M,
+    position_tolerance_m: float = np.inf,
+) -> dict[str, ObjectObservation]:
     """The perceived object behind every label of ``task`` (for the executors).
 
     Same assignment as matching, but by default without a position limit:

@@ -44,13 +44,25 @@ from lfd import quaternion as quat
 from lfd.geometry import PlanarMotion, box_yaw_delta, compose, smoothstep, yaw
 from lfd.types import Action, ActionPoint, ObjectObservation, Reproduction, Task
 
-__all__ = ["ROTATION_RADIUS_M", "PIN_RADIUS_M", "arm_actions", "action_points", "pinned_pose", "Keyframe",
-           "keyframes", "adapt_trajectory", "gripper_command", "active_window", "reproduce"]
+__all__ = [
+    "ROTATION_RADIUS_M",
+    "PIN_RADIUS_M",
+    "arm_actions",
+    "action_points",
+    "pinned_pose",
+    "Keyframe",
+    "keyframes",
+    "adapt_trajectory",
+    "gripper_command",
+    "active_window",
+    "reproduce",
+]
 
 #: An object's rotation turns the trajectory within this distance (m), fading out at twice it.
 ROTATION_RADIUS_M = 0.15
 #: The correction that pins an action point fades out over this horizontal distance (m).
 PIN_RADIUS_M = 0.05
+
 
 def arm_actions(task: Task, arm: str, kind: str) -> list[Action]:
     """The ``kind`` actions of ``arm`` in task order."""
@@ -63,8 +75,7 @@ def action_points(task: Task, arm: str) -> list[ActionPoint]:
     return list(points) if len(points) == len(arm_actions(task, arm, "grasp")) else []
 
 
-def pinned_pose(demo: ObjectObservation, seen: ObjectObservation, offset: np.ndarray,
-                lift: float = 0.0) -> np.ndarray:
+def pinned_pose(demo: ObjectObservation, seen: ObjectObservation, offset: np.ndarray, lift: float = 0.0) -> np.ndarray:
     """Gripper pose (7,) at ``offset`` (demonstrated, in ``demo``'s table frame) from the perceived ``seen``.
 
     Heights count from the object's top face, where a suction gripper touches
@@ -73,8 +84,12 @@ def pinned_pose(demo: ObjectObservation, seen: ObjectObservation, offset: np.nda
     carried box is taller than in the demonstrations (for a release on top of ``seen``).
     """
     top_shift = (float(seen.size[2]) - float(demo.size[2])) / 2.0 + lift
-    frame = np.concatenate([seen.pose[:3] + [0.0, 0.0, top_shift], quat.from_axis_angle(
-        np.array([0.0, 0.0, 1.0]), float(yaw(demo.pose[3:])) + box_yaw_delta(demo, seen))])
+    frame = np.concatenate(
+        [
+            seen.pose[:3] + [0.0, 0.0, top_shift],
+            quat.from_axis_angle(np.array([0.0, 0.0, 1.0]), float(yaw(demo.pose[3:])) + box_yaw_delta(demo, seen)),
+        ]
+    )
     return compose(frame, np.asarray(offset, float))
 
 
@@ -88,8 +103,9 @@ class Keyframe:
     pin: np.ndarray | None = None
 
 
-def keyframes(task: Task, arm: str, assignment: Mapping[str, ObjectObservation] | None,
-              pin: bool = True) -> list[Keyframe]:
+def keyframes(
+    task: Task, arm: str, assignment: Mapping[str, ObjectObservation] | None, pin: bool = True
+) -> list[Keyframe]:
     """The start, every action point of ``arm`` and the end, with their objects' motions.
 
     Start and end are the bounds of the learned trajectory's :func:`active_window`.
@@ -138,9 +154,15 @@ def _segments(keys: list[Keyframe], hold_fraction: float):
         yield k0, k1, slice(k0.index, k1.index + 1), smoothstep((index - lo) / max(hi - lo, 1e-9))
 
 
-def adapt_trajectory(task: Task, arm: str, assignment: Mapping[str, ObjectObservation] | None,
-                     hold_fraction: float = 0.3, rotation_radius_m: float = ROTATION_RADIUS_M,
-                     pin: bool = True, pin_radius_m: float = PIN_RADIUS_M) -> np.ndarray:
+def adapt_trajectory(
+    task: Task,
+    arm: str,
+    assignment: Mapping[str, ObjectObservation] | None,
+    hold_fraction: float = 0.3,
+    rotation_radius_m: float = ROTATION_RADIUS_M,
+    pin: bool = True,
+    pin_radius_m: float = PIN_RADIUS_M,
+) -> np.ndarray:
     """The arm's learned poses moved with the perceived objects (see module docstring).
 
     Parameters
@@ -200,7 +222,7 @@ def gripper_command(task: Task, arm: str) -> np.ndarray:
     m = len(task.arms[arm].trajectory.t)
     closed = np.zeros(m, bool)
     for grasp, release in zip(arm_actions(task, arm, "grasp"), arm_actions(task, arm, "release")):
-        closed[grasp.start:release.start] = True
+        closed[grasp.start : release.start] = True
     return closed
 
 
@@ -219,8 +241,13 @@ def active_window(pose: np.ndarray, still_m: float = 0.005, margin: int = 2) -> 
     return start, max(stop, start + 1)
 
 
-def reproduce(task: Task, assignment: Mapping[str, ObjectObservation], adapt: bool = True,
-              hold_fraction: float = 0.3, pin: bool = True) -> Reproduction:
+def reproduce(
+    task: Task,
+    assignment: Mapping[str, ObjectObservation],
+    adapt: bool = True,
+    hold_fraction: float = 0.3,
+    pin: bool = True,
+) -> Reproduction:
     """Build the reproduction of every arm of ``task`` on the perceived objects (``adapt=False``: plain replay)."""
     order = tuple(dict.fromkeys(a.arm for a in task.actions if a.arm in task.arms))
     order += tuple(arm for arm in task.arms if arm not in order)
@@ -234,4 +261,3 @@ def reproduce(task: Task, assignment: Mapping[str, ObjectObservation], adapt: bo
         adapted=adapt,
         window={arm: active_window(poses[arm]) for arm in order},
     )
-

@@ -44,29 +44,33 @@ def iter_blocks(n: int, block_size: int) -> list[Block]:
             f"iter_blocks needs block_size as an int >= 1 (series per block side). Got {block_size!r} instead."
         )
     starts = range(0, int(n), int(block_size))
-    return [(r0, min(r0 + block_size, n), c0, min(c0 + block_size, n))
-            for r0 in starts for c0 in starts if c0 >= r0]
+    return [(r0, min(r0 + block_size, n), c0, min(c0 + block_size, n)) for r0 in starts for c0 in starts if c0 >= r0]
 
 
 def as_series(series: Sequence[np.ndarray]) -> tuple[list[np.ndarray], int]:
     """Check ``series`` (list of (n_i, D)) and return them as float64 arrays with their D."""
     arrays = [np.asarray(s, dtype=np.float64) for s in series]
     if not arrays:
-        raise DataError("compute.pairwise received no series: expected at least one (n_i, D) array, "
-                        "received an empty list. Load some demonstrations first.")
+        raise DataError(
+            "compute.pairwise received no series: expected at least one (n_i, D) array, "
+            "received an empty list. Load some demonstrations first."
+        )
     for i, a in enumerate(arrays):
         if a.ndim != 2 or a.shape[0] == 0:
-            raise DataError(f"compute.pairwise received series {i} of shape {a.shape}: expected a 2-D "
-                            "(n_i, D) array with n_i >= 1. Pass one row per sample, one column per dimension.")
+            raise DataError(
+                f"compute.pairwise received series {i} of shape {a.shape}: expected a 2-D "
+                "(n_i, D) array with n_i >= 1. Pass one row per sample, one column per dimension."
+            )
         if a.shape[1] != arrays[0].shape[1]:
-            raise DataError(f"compute.pairwise received series with different numbers of dimensions: "
-                            f"expected the same D for every series, received D={arrays[0].shape[1]} for "
-                            f"series 0 and D={a.shape[1]} for series {i}. Pass the same columns for every series.")
+            raise DataError(
+                f"compute.pairwise received series with different numbers of dimensions: "
+                f"expected the same D for every series, received D={arrays[0].shape[1]} for "
+                f"series 0 and D={a.shape[1]} for series {i}. Pass the same columns for every series."
+            )
     return arrays, int(arrays[0].shape[1])
 
 
-def block_distances(dtw: DTW, rows: Sequence[np.ndarray], cols: Sequence[np.ndarray],
-                    diagonal: bool) -> np.ndarray:
+def block_distances(dtw: DTW, rows: Sequence[np.ndarray], cols: Sequence[np.ndarray], diagonal: bool) -> np.ndarray:
     """Distances of one block, (R, C, D).
 
     A diagonal block (``rows`` is ``cols``) goes through ``dtw.pairwise`` so that
@@ -111,15 +115,21 @@ def partial_similarity(block: np.ndarray, rows: bool = True, dims: Sequence[int]
     """
     block = np.asarray(block, dtype=np.float64)
     if block.ndim != 3:
-        raise DataError(f"partial_similarity received a block of shape {block.shape}: expected (R, C, D). "
-                        "Pass one block of the per-dimension distance matrices.")
+        raise DataError(
+            f"partial_similarity received a block of shape {block.shape}: expected (R, C, D). "
+            "Pass one block of the per-dimension distance matrices."
+        )
     picked = block if dims is None else block[:, :, list(dims)]
     return picked.sum(axis=(1, 2) if rows else (0, 2))
 
 
-def blockwise_similarity(dtw: DTW, series: Sequence[np.ndarray], block_size: int = 64,
-                         dims: Sequence[int] | None = None,
-                         progress: Callable[[int, int], None] | None = None) -> np.ndarray:
+def blockwise_similarity(
+    dtw: DTW,
+    series: Sequence[np.ndarray],
+    block_size: int = 64,
+    dims: Sequence[int] | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> np.ndarray:
     """The similarity vector (N,) without ever holding the (N, N, D) matrices.
 
     Equal to ``distances[:, :, dims].sum(axis=(1, 2))`` of the full matrices;

@@ -62,8 +62,15 @@ class DaskCompute(Compute):
         "timeout": [Interval(float, 0, None, closed="neither")],
     }
 
-    def __init__(self, address: str | None = None, n_workers: int = 2, threads_per_worker: int = 1,
-                 processes: bool = True, block_size: int = 64, timeout: float = 30.0) -> None:
+    def __init__(
+        self,
+        address: str | None = None,
+        n_workers: int = 2,
+        threads_per_worker: int = 1,
+        processes: bool = True,
+        block_size: int = 64,
+        timeout: float = 30.0,
+    ) -> None:
         self.address = address
         self.n_workers = n_workers
         self.threads_per_worker = threads_per_worker
@@ -71,8 +78,9 @@ class DaskCompute(Compute):
         self.block_size = block_size
         self.timeout = timeout
 
-    def pairwise(self, dtw: DTW, series: Sequence[np.ndarray],
-                 progress: Callable[[int, int], None] | None = None) -> np.ndarray:
+    def pairwise(
+        self, dtw: DTW, series: Sequence[np.ndarray], progress: Callable[[int, int], None] | None = None
+    ) -> np.ndarray:
         """Same result as ``dtw.pairwise(series)``, (N, N, D); ``progress(done, total)`` as blocks finish."""
         self.validate_params()
         distributed = import_distributed()
@@ -83,8 +91,12 @@ class DaskCompute(Compute):
             remote = client.scatter(arrays)  # each series travels once, whatever the number of blocks
             remote_dtw = self._scatter_dtw(client, dtw)
             futures = {
-                client.submit(block_distances, remote_dtw, remote[r0:r1], remote[c0:c1], r0 == c0, pure=False):
-                (r0, r1, c0, c1)
+                client.submit(block_distances, remote_dtw, remote[r0:r1], remote[c0:c1], r0 == c0, pure=False): (
+                    r0,
+                    r1,
+                    c0,
+                    c1,
+                )
                 for r0, r1, c0, c1 in blocks
             }
             for done, future in enumerate(distributed.as_completed(futures, loop=client.loop), 1):
@@ -98,10 +110,16 @@ class DaskCompute(Compute):
     def _client(self, distributed: ModuleType) -> Iterator[Any]:
         if not self.address:
             # dashboard_address=":0": a free port, so that two clusters never fight over 8787
-            with distributed.LocalCluster(n_workers=self.n_workers, threads_per_worker=self.threads_per_worker,
-                                          processes=self.processes, dashboard_address=":0",
-                                          silence_logs=logging.ERROR) as cluster, \
-                    distributed.Client(cluster, set_as_default=False) as client:
+            with (
+                distributed.LocalCluster(
+                    n_workers=self.n_workers,
+                    threads_per_worker=self.threads_per_worker,
+                    processes=self.processes,
+                    dashboard_address=":0",
+                    silence_logs=logging.ERROR,
+                ) as cluster,
+                distributed.Client(cluster, set_as_default=False) as client,
+            ):
                 yield client
             return
         try:

@@ -40,8 +40,9 @@ class LocalCompute(Compute):
         self.block_size = block_size
         self.n_jobs = n_jobs
 
-    def pairwise(self, dtw: DTW, series: Sequence[np.ndarray],
-                 progress: Callable[[int, int], None] | None = None) -> np.ndarray:
+    def pairwise(
+        self, dtw: DTW, series: Sequence[np.ndarray], progress: Callable[[int, int], None] | None = None
+    ) -> np.ndarray:
         """Same result as ``dtw.pairwise(series)``.
 
         Parameters

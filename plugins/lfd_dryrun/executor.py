@@ -54,10 +54,19 @@ class DryRunExecutor(Executor):
         "fps": [Interval(float, 0.0, None, closed="neither")],
     }
 
-    def __init__(self, adapt: bool = True, pin_action_points: bool = True, hold_fraction: float = 0.3,
-                 size_tolerance_m: float = 0.01,
-                 grasp_tolerance_m: float = 0.01, place_tolerance_m: float = 0.02, clearance_m: float = 0.05,
-                 max_shift_m: float = 0.25, max_speed_m_s: float = 1.5, fps: float = 10.0) -> None:
+    def __init__(
+        self,
+        adapt: bool = True,
+        pin_action_points: bool = True,
+        hold_fraction: float = 0.3,
+        size_tolerance_m: float = 0.01,
+        grasp_tolerance_m: float = 0.01,
+        place_tolerance_m: float = 0.02,
+        clearance_m: float = 0.05,
+        max_shift_m: float = 0.25,
+        max_speed_m_s: float = 1.5,
+        fps: float = 10.0,
+    ) -> None:
         self.adapt = adapt
         self.pin_action_points = pin_action_points
         self.hold_fraction = hold_fraction
@@ -81,12 +90,15 @@ class DryRunExecutor(Executor):
     def _predict(self, task: Task, scene: Sequence[ObjectObservation]) -> ExecutionReport:
         self.validate_params()
         assignment = assign(task, scene, self.size_tolerance_m)
-        rep = reproduce(task, assignment, adapt=self.adapt, hold_fraction=self.hold_fraction,
-                           pin=self.pin_action_points)
+        rep = reproduce(
+            task, assignment, adapt=self.adapt, hold_fraction=self.hold_fraction, pin=self.pin_action_points
+        )
         checks: dict[str, bool] = {}
         details: dict[str, float | str | bool | dict] = {
-            "adapted": self.adapt, "pinned": self.adapt and self.pin_action_points,
-            "assignment": {k: v.name for k, v in assignment.items()}}
+            "adapted": self.adapt,
+            "pinned": self.adapt and self.pin_action_points,
+            "assignment": {k: v.name for k, v in assignment.items()},
+        }
         final = {o.name: o for o in scene}  # where every perceived object ends up
         table_z = min(float(o.pose[2] - o.size[2] / 2) for o in scene)  # the boxes stand on the table
         moves = []  # (arm, grasp, release, object name, pose in gripper frame) for the tracks
@@ -97,11 +109,15 @@ class DryRunExecutor(Executor):
             grasped = grasp_gap <= self.grasp_tolerance_m
             checks[f"{p.arm}_grasps_{picked.name}"] = grasped
             held = geo.relative(pose[p.grasp], picked.pose)
-            end = _settle(ObjectObservation(picked.name, geo.compose(pose[p.release], held), picked.size),
-                          [o for n, o in final.items() if n != picked.name], table_z)
+            end = _settle(
+                ObjectObservation(picked.name, geo.compose(pose[p.release], held), picked.size),
+                [o for n, o in final.items() if n != picked.name],
+                table_z,
+            )
             place_error = float(np.linalg.norm(geo.relative(geo.flat_pose(base.pose), end.pose)[:3] - p.offset[:3]))
             checks[f"{picked.name}_{p.relation}_{base.name}"] = bool(
-                grasped and geo.relation(end, base) == p.relation and place_error <= self.place_tolerance_m)
+                grasped and geo.relation(end, base) == p.relation and place_error <= self.place_tolerance_m
+            )
             details[f"{p.arm}_grasp_gap_m"] = grasp_gap
             details[f"{picked.name}_place_error_m"] = place_error
             if grasped:
@@ -115,13 +131,22 @@ class DryRunExecutor(Executor):
             shift = float(np.linalg.norm(pose[:, :3] - task.arms[arm].trajectory.pose[:, :3], axis=1).max())
             checks[f"{arm}_within_workspace"] = shift <= self.max_shift_m
             dt = np.diff(rep.t[arm])
-            speed = float((np.linalg.norm(np.diff(pose[:, :3], axis=0), axis=1) / np.maximum(dt, 1e-9)).max()) \
-                if len(dt) else 0.0
+            speed = (
+                float((np.linalg.norm(np.diff(pose[:, :3], axis=0), axis=1) / np.maximum(dt, 1e-9)).max())
+                if len(dt)
+                else 0.0
+            )
             checks[f"{arm}_speed_ok"] = speed <= self.max_speed_m_s
             details.update({f"{arm}_clearance_m": gap, f"{arm}_max_shift_m": shift, f"{arm}_max_speed_m_s": speed})
         times, arm_tracks, object_tracks = self._tracks(rep, scene, moves)
-        return ExecutionReport(success=all(checks.values()), checks=checks, details=details,
-                               arm_tracks=arm_tracks, object_tracks=object_tracks, frame_times=times)
+        return ExecutionReport(
+            success=all(checks.values()),
+            checks=checks,
+            details=details,
+            arm_tracks=arm_tracks,
+            object_tracks=object_tracks,
+            frame_times=times,
+        )
 
     def _tracks(self, rep: Reproduction, scene: Sequence[ObjectObservation], moves: list) -> tuple:
         """End-effector and object poses at ``fps`` over the arms' sequential timeline (active windows)."""
@@ -144,8 +169,9 @@ class DryRunExecutor(Executor):
         return times, arm_tracks, object_tracks
 
 
-def _settle(obj: ObjectObservation, others: list[ObjectObservation], table_z: float,
-            tolerance_m: float = 0.015) -> ObjectObservation:
+def _settle(
+    obj: ObjectObservation, others: list[ObjectObservation], table_z: float, tolerance_m: float = 0.015
+) -> ObjectObservation:
     """A released upright box falls straight down onto the table or the highest box beneath it.
 
     A box released more than ``tolerance_m`` below that surface (pushed into it) is left where it is.

@@ -71,7 +71,10 @@ class DtaidistanceDTW(DTW):
     """
 
     _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
-        "cost": [Options(("squared", "absolute"))], "parallel": [bool], "use_pruning": [bool]}
+        "cost": [Options(("squared", "absolute"))],
+        "parallel": [bool],
+        "use_pruning": [bool],
+    }
 
     def __init__(self, cost: str = "squared", parallel: bool = True, use_pruning: bool = True) -> None:
         self.cost = cost
@@ -94,8 +97,10 @@ class DtaidistanceDTW(DTW):
                 continue
             options = {"block": block, "parallel": self.parallel, "inner_dist": INNER_DIST[self.cost]}
             full = dtw.distance_matrix_fast(columns, use_pruning=self.use_pruning, **options)
-            if self.use_pruning and not np.isfinite(full[np.triu_indices_from(full, 1)] if symmetric
-                                                    else full[:R, R:]).all():
+            if (
+                self.use_pruning
+                and not np.isfinite(full[np.triu_indices_from(full, 1)] if symmetric else full[:R, R:]).all()
+            ):
                 full = dtw.distance_matrix_fast(columns, use_pruning=False, **options)
             out[:, :, d] = full if symmetric else full[:R, R:]
         return out

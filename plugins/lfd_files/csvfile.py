@@ -126,5 +126,14 @@ def read_csv(path: Path, columns: Sequence[str] | None) -> list[Table]:
                 )
             values[r, c] = number_value
     keep = [c for c in range(width) if c != arm_at]
-    return [Table(path.name, str(path), "csv", 0, [names[c] for c in keep], values[:, keep],
-                  np.array(arms) if arm_at is not None else None)]
+    return [
+        Table(
+            path.name,
+            str(path),
+            "csv",
+            0,
+            [names[c] for c in keep],
+            values[:, keep],
+            np.array(arms) if arm_at is not None else None,
+        )
+    ]

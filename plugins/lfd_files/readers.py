@@ -161,8 +161,7 @@ def _read_numpy(path: Path, fmt: str, columns: Sequence[str] | None) -> list[Tab
     return _array_tables(path, fmt, loaded, columns, "")
 
 
-def _array_tables(path: Path, fmt: str, array: np.ndarray, columns: Sequence[str] | None,
-                  key: str) -> list[Table]:
+def _array_tables(path: Path, fmt: str, array: np.ndarray, columns: Sequence[str] | None, key: str) -> list[Table]:
     """Tables from a (n, C) array (one recording) or a (N, n, C) array (N recordings)."""
     if array.ndim not in (2, 3) or not np.issubdtype(array.dtype, np.number):
         raise DataError(

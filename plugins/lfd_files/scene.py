@@ -44,9 +44,7 @@ def read_scene_json(path: Path) -> tuple[ObjectObservation, ...]:
     try:
         data = json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise DataError(
-            f"Scene file {path} cannot be read as JSON: {exc}. Expected a file like {EXAMPLE}."
-        ) from exc
+        raise DataError(f"Scene file {path} cannot be read as JSON: {exc}. Expected a file like {EXAMPLE}.") from exc
     items = data.get("objects") if isinstance(data, dict) else data
     if not isinstance(items, list) or not items:
         raise DataError(
@@ -82,7 +80,9 @@ class FileScene(ScenePerception):
 
             objects = read_recording(path).objects
             if not objects:
-                raise DataError(f"Recording {path.name} holds no perceived objects: expected at least one. "
-                                "Use a recording made with perception, or a JSON scene file.")
+                raise DataError(
+                    f"Recording {path.name} holds no perceived objects: expected at least one. "
+                    "Use a recording made with perception, or a JSON scene file."
+                )
             return tuple(objects)
         return read_scene_json(path)

@@ -78,9 +78,18 @@ class FilesSource(Source):
         "gripper_threshold": [Interval(float, 0, None, closed="neither")],
     }
 
-    def __init__(self, path: str, format: str = "auto", quaternion: str = "auto", columns: list[str] | None = None,
-                 units: str = "auto", rate_hz: float | str = "auto", arm: str = "left", pattern: str = "*",
-                 gripper_threshold: float = 0.05) -> None:
+    def __init__(
+        self,
+        path: str,
+        format: str = "auto",
+        quaternion: str = "auto",
+        columns: list[str] | None = None,
+        units: str = "auto",
+        rate_hz: float | str = "auto",
+        arm: str = "left",
+        pattern: str = "*",
+        gripper_threshold: float = 0.05,
+    ) -> None:
         self.path = path
         self.format = format
         self.quaternion = quaternion
@@ -135,8 +144,12 @@ class FilesSource(Source):
         units = layout.units if self.units == "auto" else self.units
         rate = layout.rate_hz if self.rate_hz == "auto" else float(self.rate_hz)
         streams = to_streams(
-            table, relabel_quaternion(table.columns, self.quaternion), scale=UNIT_SCALE[units], rate_hz=rate,
-            default_arm=self.arm, gripper_threshold=float(self.gripper_threshold),
+            table,
+            relabel_quaternion(table.columns, self.quaternion),
+            scale=UNIT_SCALE[units],
+            rate_hz=rate,
+            default_arm=self.arm,
+            gripper_threshold=float(self.gripper_threshold),
         )
         meta = {"source": "files", "file": table.file, "format": table.format, "index": table.index}
         return Recording(arms=streams, name=table.name, meta=meta)

@@ -103,8 +103,16 @@ class SyntheticSource(Source):
         "rate_hz": [Interval(float, 0, None, closed="neither")],
     }
 
-    def __init__(self, n_recordings: int = 6, n_samples: int = 300, arms: list[str] | tuple[str, ...] = ("left",),
-                 noise: float = 0.002, n_outliers: int = 1, seed: int = 0, rate_hz: float = 100.0) -> None:
+    def __init__(
+        self,
+        n_recordings: int = 6,
+        n_samples: int = 300,
+        arms: list[str] | tuple[str, ...] = ("left",),
+        noise: float = 0.002,
+        n_outliers: int = 1,
+        seed: int = 0,
+        rate_hz: float = 100.0,
+    ) -> None:
         self.n_recordings = n_recordings
         self.n_samples = n_samples
         self.arms = arms
@@ -145,10 +153,18 @@ class SyntheticSource(Source):
             n = int(rng.integers(lo, hi + 1))
             t = np.arange(n) / float(self.rate_hz)
             streams = {arm: self._stream(rng, t, arm, 0.25 if i in outliers else 0.0) for arm in self.arms}
-            meta = {"source": "synthetic", "index": i, "outlier": i in outliers,
-                    "grasp_phase": GRASP_PHASE, "release_phase": RELEASE_PHASE}
-            recordings.append(Recording(arms=streams, objects=self._objects(), teacher=f"synthetic-{i}",
-                                        name=f"synthetic-{i}", meta=meta))
+            meta = {
+                "source": "synthetic",
+                "index": i,
+                "outlier": i in outliers,
+                "grasp_phase": GRASP_PHASE,
+                "release_phase": RELEASE_PHASE,
+            }
+            recordings.append(
+                Recording(
+                    arms=streams, objects=self._objects(), teacher=f"synthetic-{i}", name=f"synthetic-{i}", meta=meta
+                )
+            )
         check_recordings(recordings)
         return recordings
 
@@ -164,8 +180,12 @@ class SyntheticSource(Source):
         objects = []
         for arm in self.arms:
             pick, place = (base_pose(np.array([p]), arm)[0] for p in (GRASP_PHASE, RELEASE_PHASE))
-            for name, centre in zip(_OBJECTS[arm], (
+            for name, centre in zip(
+                _OBJECTS[arm],
+                (
                     [pick[0], pick[1], BOX[2] / 2],  # on the table, grasped from above
-                    [place[0], place[1], place[2] - BOX[2]])):  # the carried box lands on top of it
+                    [place[0], place[1], place[2] - BOX[2]],
+                ),
+            ):  # the carried box lands on top of it
                 objects.append(ObjectObservation(name, np.r_[centre, 0.0, 0.0, 0.0, 1.0], BOX))
         return tuple(objects)

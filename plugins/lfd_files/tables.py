@@ -116,8 +116,7 @@ def _check_columns(table: Table, columns: Sequence[str]) -> None:
         )
 
 
-def _gripper(table: Table, cols: dict[str, int], data: np.ndarray, scale: float,
-             threshold: float) -> np.ndarray | None:
+def _gripper(table: Table, cols: dict[str, int], data: np.ndarray, scale: float, threshold: float) -> np.ndarray | None:
     """Boolean gripping channel ``(n,)`` from a ``gripper`` or ``gripper_width`` column."""
     if "gripper" in cols:
         values = data[:, cols["gripper"]]
@@ -143,8 +142,9 @@ def _gripper(table: Table, cols: dict[str, int], data: np.ndarray, scale: float,
     return None
 
 
-def to_streams(table: Table, columns: Sequence[str], *, scale: float, rate_hz: float,
-               default_arm: str, gripper_threshold: float) -> dict[str, ArmStream]:
+def to_streams(
+    table: Table, columns: Sequence[str], *, scale: float, rate_hz: float, default_arm: str, gripper_threshold: float
+) -> dict[str, ArmStream]:
     """Convert a table to one :class:`ArmStream` per arm: metres, seconds, scalar-last.
 
     Parameters

@@ -81,8 +81,9 @@ class GripperSegmenter(Segmenter):
         "orientation_weight_m": [Interval(float, 0.0, None)],
     }
 
-    def __init__(self, grasp_tolerance_m: float = 0.05, place_tolerance_m: float = 0.15,
-                 orientation_weight_m: float = 0.02) -> None:
+    def __init__(
+        self, grasp_tolerance_m: float = 0.05, place_tolerance_m: float = 0.15, orientation_weight_m: float = 0.02
+    ) -> None:
         self.grasp_tolerance_m = grasp_tolerance_m
         self.place_tolerance_m = place_tolerance_m
         self.orientation_weight_m = orientation_weight_m
@@ -110,10 +111,14 @@ class GripperSegmenter(Segmenter):
             actions.extend(info["actions"])
             labels.update(info["labels"])
         return Segmentation(
-            objects=tuple(objects), actions=tuple(actions), labels=labels, arm_order=tuple(order),
+            objects=tuple(objects),
+            actions=tuple(actions),
+            labels=labels,
+            arm_order=tuple(order),
             first_grasp_s={arm: per_arm[arm]["first_grasp_s"] for arm in order},
             action_points={arm: tuple(per_arm[arm]["points"]) for arm in order},
-            recordings={arm: tuple(per_arm[arm]["names"]) for arm in order})
+            recordings={arm: tuple(per_arm[arm]["names"]) for arm in order},
+        )
 
     # ------------------------------------------------------------------ per arm
     def _arm(self, recordings: Sequence[Recording], arm: str, result: ArmResult) -> dict:
@@ -155,19 +160,36 @@ class GripperSegmenter(Segmenter):
             for label, name in ((pick, g.pick), (place, g.place)):
                 labels[label] = name
                 objects.append(ObjectObservation(label, perceived[name].pose, perceived[name].size))
-            steps = [("approach", pick, start, on), ("grasp", pick, on, on + 1),
-                     ("carry", place, on + 1, off), ("release", place, off, off + 1)]
+            steps = [
+                ("approach", pick, start, on),
+                ("grasp", pick, on, on + 1),
+                ("carry", place, on + 1, off),
+                ("release", place, off, off + 1),
+            ]
             actions.extend(Action(kind, arm, obj, a, b) for kind, obj, a, b in steps if b > a)
-            points.append(ActionPoint(on, off, pick, place,
-                                      grasp_per_recording=tuple(int(p[k - 1][0]) for p in per_rec),
-                                      release_per_recording=tuple(int(p[k - 1][1]) for p in per_rec),
-                                      **self._offsets(recs, arm, [found[k - 1] for found in grasps])))
+            points.append(
+                ActionPoint(
+                    on,
+                    off,
+                    pick,
+                    place,
+                    grasp_per_recording=tuple(int(p[k - 1][0]) for p in per_rec),
+                    release_per_recording=tuple(int(p[k - 1][1]) for p in per_rec),
+                    **self._offsets(recs, arm, [found[k - 1] for found in grasps]),
+                )
+            )
             start = off + 1
         if start < m:
             actions.append(Action("retreat", arm, f"{arm}_place_{len(ref_grasps)}", start, m))
         first = [float(rec.arms[arm].t[g[0].on] - rec.arms[arm].t[0]) for rec, g in zip(recs, grasps)]
-        return {"objects": objects, "actions": actions, "points": points, "labels": labels,
-                "first_grasp_s": float(np.mean(first)), "names": [rec.name for rec in recs]}
+        return {
+            "objects": objects,
+            "actions": actions,
+            "points": points,
+            "labels": labels,
+            "first_grasp_s": float(np.mean(first)),
+            "names": [rec.name for rec in recs],
+        }
 
     @staticmethod
     def _offsets(recs: list[Recording], arm: str, grasps: list[_Grasp]) -> dict:
@@ -185,8 +207,13 @@ class GripperSegmenter(Segmenter):
             pick, place = objs[g.pick], objs[g.place]
             base, held = flat_pose(place.pose), relative(stream.pose[g.on], flat_pose(pick.pose))
             placed = compose(stream.pose[g.off], held)
-            rows.append([relative(flat_pose(pick.pose), stream.pose[g.on]), relative(base, stream.pose[g.off]),
-                         relative(base, placed)])
+            rows.append(
+                [
+                    relative(flat_pose(pick.pose), stream.pose[g.on]),
+                    relative(base, stream.pose[g.off]),
+                    relative(base, placed),
+                ]
+            )
             rel = rel or relation(ObjectObservation(pick.name, placed, pick.size), place)
         mean = []
         for poses in zip(*rows):
@@ -223,8 +250,19 @@ class GripperSegmenter(Segmenter):
                 "(a source that perceives objects), or add them to the recording."
             )
         found = []
-        picks = [self._nearest(rec, where, stream.pose[on, :3], exclude=None, kind="grasp", sample=int(on),
-                               tolerance=self.grasp_tolerance_m, key="grasp_tolerance_m") for on in ons]
+        picks = [
+            self._nearest(
+                rec,
+                where,
+                stream.pose[on, :3],
+                exclude=None,
+                kind="grasp",
+                sample=int(on),
+                tolerance=self.grasp_tolerance_m,
+                key="grasp_tolerance_m",
+            )
+            for on in ons
+        ]
         by_name = {o.name: o for o in rec.objects}
         k = 0
         while k < len(ons):
@@ -236,8 +274,16 @@ class GripperSegmenter(Segmenter):
                 and self._above(stream.pose[offs[k], :3], by_name[picks[k]])
             ):
                 k += 1
-            place = self._nearest(rec, where, stream.pose[offs[k], :3], exclude=picks[k], kind="release",
-                                  sample=int(offs[k]), tolerance=self.place_tolerance_m, key="place_tolerance_m")
+            place = self._nearest(
+                rec,
+                where,
+                stream.pose[offs[k], :3],
+                exclude=picks[k],
+                kind="release",
+                sample=int(offs[k]),
+                tolerance=self.place_tolerance_m,
+                key="place_tolerance_m",
+            )
             found.append(_Grasp(int(ons[k]), int(offs[k]), picks[k], place))
             k += 1
         return found
@@ -247,8 +293,17 @@ class GripperSegmenter(Segmenter):
         level = np.array([point[0], point[1], box.pose[2]])
         return float(point_box_distance(level, box)) <= self.grasp_tolerance_m
 
-    def _nearest(self, rec: Recording, where: str, point: np.ndarray, exclude: str | None, kind: str,
-                 sample: int, tolerance: float, key: str) -> str:
+    def _nearest(
+        self,
+        rec: Recording,
+        where: str,
+        point: np.ndarray,
+        exclude: str | None,
+        kind: str,
+        sample: int,
+        tolerance: float,
+        key: str,
+    ) -> str:
         """Name of the object nearest to ``point``, within ``tolerance``."""
         candidates = [o for o in rec.objects if o.name != exclude]
         if not candidates:

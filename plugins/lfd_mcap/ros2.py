@@ -36,8 +36,12 @@ def _decoder_factory() -> Any:
 def _wanted(source: Any) -> list[tuple[str, str, str]]:
     """``(topic, role, expected type)`` for every topic the source is configured to read."""
     roles = {
-        "left_pose_topic": POSE_TYPE, "right_pose_topic": POSE_TYPE, "left_gripper_topic": BOOL_TYPE,
-        "right_gripper_topic": BOOL_TYPE, "joint_states_topic": JOINTS_TYPE, "objects_topic": STRING_TYPE,
+        "left_pose_topic": POSE_TYPE,
+        "right_pose_topic": POSE_TYPE,
+        "left_gripper_topic": BOOL_TYPE,
+        "right_gripper_topic": BOOL_TYPE,
+        "joint_states_topic": JOINTS_TYPE,
+        "objects_topic": STRING_TYPE,
     }
     return [(getattr(source, k), k, t) for k, t in roles.items() if getattr(source, k) is not None]
 
@@ -92,9 +96,21 @@ def read_bag(path: Path, contents: Any, source: Any) -> Recording:
     streams = {}
     for arm, topic in arms.items():
         ns = np.array([m[0] for m in messages[topic]], dtype=np.int64)
-        pose = np.array([[p.pose.position.x, p.pose.position.y, p.pose.position.z, p.pose.orientation.x,
-                          p.pose.orientation.y, p.pose.orientation.z, p.pose.orientation.w]
-                         for _, p in messages[topic]], dtype=np.float64)
+        pose = np.array(
+            [
+                [
+                    p.pose.position.x,
+                    p.pose.position.y,
+                    p.pose.position.z,
+                    p.pose.orientation.x,
+                    p.pose.orientation.y,
+                    p.pose.orientation.z,
+                    p.pose.orientation.w,
+                ]
+                for _, p in messages[topic]
+            ],
+            dtype=np.float64,
+        )
         gripper = np.zeros(len(ns), bool)
         grip_topic = getattr(source, f"{arm}_gripper_topic")
         if grip_topic is not None and messages[grip_topic]:
@@ -104,8 +120,9 @@ def read_bag(path: Path, contents: Any, source: Any) -> Recording:
             gripper = np.where(idx >= 0, g_val[np.maximum(idx, 0)], False)
         joints = None
         if source.joint_states_topic is not None:
-            joints = _arm_joints(path, messages[source.joint_states_topic], ns,
-                                 getattr(source, f"{arm}_joint_prefix"), arm)
+            joints = _arm_joints(
+                path, messages[source.joint_states_topic], ns, getattr(source, f"{arm}_joint_prefix"), arm
+            )
         streams[arm] = ArmStream(t=(ns - t0) / 1e9, pose=pose, gripper=gripper, joints=joints)
     objects = _objects(path, messages[source.objects_topic]) if source.objects_topic is not None else ()
     meta = {"source": "ros2", "path": str(path), "topics": {role: topic for topic, role, _ in wanted}}

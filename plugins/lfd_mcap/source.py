@@ -53,16 +53,29 @@ class McapSource(Source):
 
     live: ClassVar[bool] = False
     _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
-        "path": [str], "left_pose_topic": _TOPIC, "right_pose_topic": _TOPIC, "joint_states_topic": _TOPIC,
-        "left_joint_prefix": [str], "right_joint_prefix": [str], "left_gripper_topic": _TOPIC,
-        "right_gripper_topic": _TOPIC, "objects_topic": _TOPIC,
+        "path": [str],
+        "left_pose_topic": _TOPIC,
+        "right_pose_topic": _TOPIC,
+        "joint_states_topic": _TOPIC,
+        "left_joint_prefix": [str],
+        "right_joint_prefix": [str],
+        "left_gripper_topic": _TOPIC,
+        "right_gripper_topic": _TOPIC,
+        "objects_topic": _TOPIC,
     }
 
-    def __init__(self, path: str = "", left_pose_topic: str | None = "/left/ee_pose",
-                 right_pose_topic: str | None = "/right/ee_pose", joint_states_topic: str | None = None,
-                 left_joint_prefix: str = "left_", right_joint_prefix: str = "right_",
-                 left_gripper_topic: str | None = "/left/gripper", right_gripper_topic: str | None = "/right/gripper",
-                 objects_topic: str | None = None) -> None:
+    def __init__(
+        self,
+        path: str = "",
+        left_pose_topic: str | None = "/left/ee_pose",
+        right_pose_topic: str | None = "/right/ee_pose",
+        joint_states_topic: str | None = None,
+        left_joint_prefix: str = "left_",
+        right_joint_prefix: str = "right_",
+        left_gripper_topic: str | None = "/left/gripper",
+        right_gripper_topic: str | None = "/right/gripper",
+        objects_topic: str | None = None,
+    ) -> None:
         self.path = path
         self.left_pose_topic = left_pose_topic
         self.right_pose_topic = right_pose_topic
@@ -84,8 +97,9 @@ class McapSource(Source):
             )
         path = Path(self.path)
         if path.is_dir():
-            found = sorted((p for p in path.iterdir() if p.suffix == ".mcap" and not p.name.startswith(".")),
-                           key=store_order)
+            found = sorted(
+                (p for p in path.iterdir() if p.suffix == ".mcap" and not p.name.startswith(".")), key=store_order
+            )
         else:
             found = [path] if path.is_file() else []
         if not found:

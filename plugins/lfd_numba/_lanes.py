@@ -61,14 +61,16 @@ def absolute(x, y):
 @njit(inline="always")
 def _cell(cost, a, b, diag, up, left):
     """``cost(a - b) + min(diag, up, left)`` lane by lane (min is one vminpd: no NaN can occur)."""
-    return (cost(a[0], b[0]) + min(min(diag[0], up[0]), left[0]),
-            cost(a[1], b[1]) + min(min(diag[1], up[1]), left[1]),
-            cost(a[2], b[2]) + min(min(diag[2], up[2]), left[2]),
-            cost(a[3], b[3]) + min(min(diag[3], up[3]), left[3]),
-            cost(a[4], b[4]) + min(min(diag[4], up[4]), left[4]),
-            cost(a[5], b[5]) + min(min(diag[5], up[5]), left[5]),
-            cost(a[6], b[6]) + min(min(diag[6], up[6]), left[6]),
-            cost(a[7], b[7]) + min(min(diag[7], up[7]), left[7]))
+    return (
+        cost(a[0], b[0]) + min(min(diag[0], up[0]), left[0]),
+        cost(a[1], b[1]) + min(min(diag[1], up[1]), left[1]),
+        cost(a[2], b[2]) + min(min(diag[2], up[2]), left[2]),
+        cost(a[3], b[3]) + min(min(diag[3], up[3]), left[3]),
+        cost(a[4], b[4]) + min(min(diag[4], up[4]), left[4]),
+        cost(a[5], b[5]) + min(min(diag[5], up[5]), left[5]),
+        cost(a[6], b[6]) + min(min(diag[6], up[6]), left[6]),
+        cost(a[7], b[7]) + min(min(diag[7], up[7]), left[7]),
+    )
 
 
 # ----------------------------------------------------------------- one pair
@@ -132,8 +134,8 @@ def _pairs(cost, X, starts, stops, pi, pj, groups, out):
         p = q // groups
         g = q % groups
         buf = np.empty((longest + 1, LANES))
-        a = X[g, starts[pi[p]]:stops[pi[p]]]
-        b = X[g, starts[pj[p]]:stops[pj[p]]]
+        a = X[g, starts[pi[p]] : stops[pi[p]]]
+        b = X[g, starts[pj[p]] : stops[pj[p]]]
         r = _pair(cost, a, b, buf)
         for lane in range(LANES):
             out[p, g * LANES + lane] = r[lane]

@@ -105,8 +105,9 @@ class NumbaDTW(DTW):
         p, _ = _codegen.call(kernel, a, np.ascontiguousarray(b.T))
         return p
 
-    def _pairs(self, X: np.ndarray, starts: np.ndarray, stops: np.ndarray,
-               pi: np.ndarray, pj: np.ndarray) -> np.ndarray:
+    def _pairs(
+        self, X: np.ndarray, starts: np.ndarray, stops: np.ndarray, pi: np.ndarray, pj: np.ndarray
+    ) -> np.ndarray:
         """Accumulated costs (P, G * 8) of the pairs ``(pi, pj)``; imports numba on first use."""
         from lfd_numba import _codegen, _lanes
 

@@ -56,9 +56,16 @@ class NumpyGMM(MixtureEstimator):
         "init": [Options(("time", "motion", "random"))],
     }
 
-    def __init__(self, n_components: int | str = 20, n_components_range: list[int] | tuple[int, int] = (4, 30),
-                 reg_covar: float = DEFAULT_REG_COVAR, max_iter: int = 200, tol: float = 1e-4,
-                 init: str = "motion", random_state: int | None = 0) -> None:
+    def __init__(
+        self,
+        n_components: int | str = 20,
+        n_components_range: list[int] | tuple[int, int] = (4, 30),
+        reg_covar: float = DEFAULT_REG_COVAR,
+        max_iter: int = 200,
+        tol: float = 1e-4,
+        init: str = "motion",
+        random_state: int | None = 0,
+    ) -> None:
         self.n_components = n_components
         self.n_components_range = n_components_range
         self.reg_covar = reg_covar
@@ -96,7 +103,7 @@ class NumpyGMM(MixtureEstimator):
         covs = np.empty((means.shape[0], X.shape[1], X.shape[1]))
         for k in range(means.shape[0]):  # one BLAS product per component (faster than stacked matmul)
             diff = X - means[k]
-            covs[k] = (diff * resp[:, k:k + 1]).T @ diff / nk[k]
+            covs[k] = (diff * resp[:, k : k + 1]).T @ diff / nk[k]
         # eigenvalue floor, not "+ reg_covar * I": the floor keeps EM monotone (see lfd.learning.mixture)
         return MixtureModel(nk / n, means, floor_eigenvalues(covs, self.reg_covar))
 

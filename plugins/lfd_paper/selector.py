@@ -34,8 +34,9 @@ def similarity_vector(distances: np.ndarray, dims: Sequence[int]) -> np.ndarray:
     return distances[:, :, list(dims)].sum(axis=2).sum(axis=1)
 
 
-def align_on_path(a: np.ndarray, b: np.ndarray, path: np.ndarray, t_a: np.ndarray, t_b: np.ndarray
-                  ) -> tuple[np.ndarray, np.ndarray]:
+def align_on_path(
+    a: np.ndarray, b: np.ndarray, path: np.ndarray, t_a: np.ndarray, t_b: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Warp two series along a DTW path onto a common, uniform time base.
 
     The common clock runs from 0 to the mean of the two durations in ``P`` equal
@@ -67,8 +68,9 @@ class PaperSelector(Selector):
     def __init__(self, dims: str = "all") -> None:
         self.dims = dims
 
-    def select(self, series: Sequence[np.ndarray], times: Sequence[np.ndarray],
-               distances: np.ndarray, dtw: DTW) -> Selection:
+    def select(
+        self, series: Sequence[np.ndarray], times: Sequence[np.ndarray], distances: np.ndarray, dtw: DTW
+    ) -> Selection:
         """Eq. 1-2 on ``distances`` (N, N, 7), then align the pair with ``dtw.path``.
 
         Parameters
@@ -95,5 +97,13 @@ class PaperSelector(Selector):
         a, b = series[reference], series[partner]
         path = dtw.path(a[:, list(dims)], b[:, list(dims)])
         aligned, t = align_on_path(a, b, path, times[reference], times[partner])
-        return Selection(distances=distances, similarity=similarity, reference=reference,
-                         partners=(partner,), path=path, aligned=aligned, t=t, dims=dims)
+        return Selection(
+            distances=distances,
+            similarity=similarity,
+            reference=reference,
+            partners=(partner,),
+            path=path,
+            aligned=aligned,
+            t=t,
+            dims=dims,
+        )

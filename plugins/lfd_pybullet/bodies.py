@@ -19,8 +19,7 @@ _DENSITY = 500.0  # kg/m3 for a box the layout does not know: light wood
 Vector: TypeAlias = Sequence[float] | np.ndarray  # a position, size or quaternion: list, tuple or array
 
 
-def box_body(p: Any, size: Vector, mass: float, rgba: Sequence[float],
-             center: Vector, q: Vector = (0, 0, 0, 1)) -> int:
+def box_body(p: Any, size: Vector, mass: float, rgba: Sequence[float], center: Vector, q: Vector = (0, 0, 0, 1)) -> int:
     """A box body (static when ``mass`` is 0) of edge lengths ``size`` (3,); returns its id."""
     half = [float(s) / 2.0 for s in size]
     col = p.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
@@ -35,8 +34,14 @@ def _mass(layout: WorldLayout, name: str, size: np.ndarray) -> float:
     return float(np.prod(size) * _DENSITY)
 
 
-def place_boxes(p: Any, bodies: dict[str, int], sizes: dict[str, np.ndarray],
-                objects: Sequence[ObjectObservation], layout: WorldLayout, rest_on_table: bool) -> None:
+def place_boxes(
+    p: Any,
+    bodies: dict[str, int],
+    sizes: dict[str, np.ndarray],
+    objects: Sequence[ObjectObservation],
+    layout: WorldLayout,
+    rest_on_table: bool,
+) -> None:
     """Make the movable boxes exactly ``objects``: create, resize, remove and place them.
 
     ``bodies`` and ``sizes`` (by name) are updated in place. With ``rest_on_table`` each

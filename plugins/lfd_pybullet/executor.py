@@ -68,11 +68,24 @@ class PybulletExecutor(Executor):
         "table_height": [Interval(float, 0.3, 1.5)],
     }
 
-    def __init__(self, adapt: bool = True, pin_action_points: bool = True, hold_fraction: float = 0.3,
-                 size_tolerance_m: float = 0.01, robot: str = "ur10", gui: bool = False, render: bool = True,
-                 fps: float = 5.0, width: int = 240, height: int = 180, physics_substeps: int = 2,
-                 dwell_s: float = 0.4, settle_s: float = 0.5, clearance_m: float = 0.05,
-                 table_height: float = 0.75) -> None:
+    def __init__(
+        self,
+        adapt: bool = True,
+        pin_action_points: bool = True,
+        hold_fraction: float = 0.3,
+        size_tolerance_m: float = 0.01,
+        robot: str = "ur10",
+        gui: bool = False,
+        render: bool = True,
+        fps: float = 5.0,
+        width: int = 240,
+        height: int = 180,
+        physics_substeps: int = 2,
+        dwell_s: float = 0.4,
+        settle_s: float = 0.5,
+        clearance_m: float = 0.05,
+        table_height: float = 0.75,
+    ) -> None:
         self.adapt = adapt
         self.pin_action_points = pin_action_points
         self.hold_fraction = hold_fraction
@@ -111,8 +124,12 @@ class PybulletExecutor(Executor):
         worlds = self.__dict__.setdefault("_worlds", {})
         if mode not in worlds:
             layout = layout_from_params(None, self.table_height, owner=type(self).__name__)
-            worlds[mode] = World(layout, robot=self.robot, gui=self.gui and mode == "execute",
-                                 timestep=1.0 / (125.0 * self.physics_substeps))
+            worlds[mode] = World(
+                layout,
+                robot=self.robot,
+                gui=self.gui and mode == "execute",
+                timestep=1.0 / (125.0 * self.physics_substeps),
+            )
         return worlds[mode]
 
     # ------------------------------------------------------------------ the run
@@ -122,8 +139,9 @@ class PybulletExecutor(Executor):
         # not from the camera's noisy z (the cell placed them so). x, y and yaw are the perceived ones.
         placed = world.objects()
         assignment = assign(task, placed, self.size_tolerance_m)
-        rep = reproduce(task, assignment, adapt=self.adapt, hold_fraction=self.hold_fraction,
-                           pin=self.pin_action_points)
+        rep = reproduce(
+            task, assignment, adapt=self.adapt, hold_fraction=self.hold_fraction, pin=self.pin_action_points
+        )
         start = world.object_poses()
         rec = _Recorder(world, self, render)
         held_at_release: dict[int, str | None] = {}
@@ -134,16 +152,29 @@ class PybulletExecutor(Executor):
             world.step(self.physics_substeps)
             rec.tick()
         checks, details = self._checks(world, task, rep, assignment, start, held_at_release, lost)
-        details.update({"adapted": self.adapt, "pinned": self.adapt and self.pin_action_points,
-                        "sim_time_s": float(world.time), "robot": world.robot.name,
-                        "assignment": {k: v.name for k, v in assignment.items()}})
+        details.update(
+            {
+                "adapted": self.adapt,
+                "pinned": self.adapt and self.pin_action_points,
+                "sim_time_s": float(world.time),
+                "robot": world.robot.name,
+                "assignment": {k: v.name for k, v in assignment.items()},
+            }
+        )
         return ExecutionReport(success=all(checks.values()), checks=checks, details=details, **rec.result())
 
     def _dt(self, world: Any) -> float:
         return self.physics_substeps * world.timestep
 
-    def _play(self, world: Any, rep: Reproduction, arm: str, rec: _Recorder,
-              held_at_release: dict[int, str | None], lost: list[str]) -> None:
+    def _play(
+        self,
+        world: Any,
+        rep: Reproduction,
+        arm: str,
+        rec: _Recorder,
+        held_at_release: dict[int, str | None],
+        lost: list[str],
+    ) -> None:
         """Drive ``arm`` along its active window at the controller rate, switching the vacuum on the way."""
         lo, hi = rep.window[arm]
         t, pose, grip = rep.t[arm], rep.pose[arm], rep.gripper[arm]
@@ -179,8 +210,16 @@ class PybulletExecutor(Executor):
             world.move_ee(arm, targets[-1], steps=self.physics_substeps)
             rec.tick()
 
-    def _checks(self, world: Any, task: Task, rep: Reproduction, assignment: dict, start: dict,
-                held_at_release: dict, lost: list[str]) -> tuple[dict[str, bool], dict[str, Any]]:
+    def _checks(
+        self,
+        world: Any,
+        task: Task,
+        rep: Reproduction,
+        assignment: dict,
+        start: dict,
+        held_at_release: dict,
+        lost: list[str],
+    ) -> tuple[dict[str, bool], dict[str, Any]]:
         final = {o.name: o for o in world.objects()}
         checks: dict[str, bool] = {}
         details: dict[str, Any] = {}
@@ -240,7 +279,9 @@ class _Recorder:
         self.count += 1
 
     def result(self) -> dict[str, Any]:
-        return {"frames": np.stack(self.frames) if self.frames else None,
-                "frame_times": np.array(self.times),
-                "arm_tracks": {k: np.array(v) for k, v in self.arms.items()},
-                "object_tracks": {k: np.array(v) for k, v in self.boxes.items()}}
+        return {
+            "frames": np.stack(self.frames) if self.frames else None,
+            "frame_times": np.array(self.times),
+            "arm_tracks": {k: np.array(v) for k, v in self.arms.items()},
+            "object_tracks": {k: np.array(v) for k, v in self.boxes.items()},
+        }

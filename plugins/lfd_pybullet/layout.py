@@ -98,10 +98,15 @@ class WorldLayout:
     table_center: np.ndarray = field(default_factory=lambda: np.array([0.75, 0.0]))
     table_size: np.ndarray = field(default_factory=lambda: np.array([0.8, 1.4]))
     torso_size: np.ndarray = field(default_factory=lambda: np.array([0.3, 0.9, 0.95]))
-    arm_mounts: dict[str, np.ndarray] = field(default_factory=lambda: {
-        "left": np.array([0.0, 0.30, 0.95]), "right": np.array([0.0, -0.30, 0.95])})
-    home: dict[str, np.ndarray] = field(default_factory=lambda: {
-        "left": np.array([0.40, 0.55, 1.15, *TOOL_DOWN]), "right": np.array([0.40, -0.55, 1.15, *TOOL_DOWN])})
+    arm_mounts: dict[str, np.ndarray] = field(
+        default_factory=lambda: {"left": np.array([0.0, 0.30, 0.95]), "right": np.array([0.0, -0.30, 0.95])}
+    )
+    home: dict[str, np.ndarray] = field(
+        default_factory=lambda: {
+            "left": np.array([0.40, 0.55, 1.15, *TOOL_DOWN]),
+            "right": np.array([0.40, -0.55, 1.15, *TOOL_DOWN]),
+        }
+    )
 
     def box(self, name: str) -> BoxSpec:
         """The box called ``name``."""
@@ -122,8 +127,9 @@ class WorldLayout:
         return tuple(ObjectObservation(b.name, b.pose(self.table_height), b.size) for b in self.objects)
 
 
-def layout_from_params(objects: Mapping[str, Any] | None = None,
-                       table_height: float = DEFAULT_TABLE_HEIGHT, owner: str = "SimSource") -> WorldLayout:
+def layout_from_params(
+    objects: Mapping[str, Any] | None = None, table_height: float = DEFAULT_TABLE_HEIGHT, owner: str = "SimSource"
+) -> WorldLayout:
     """Build a :class:`WorldLayout` from the YAML-style ``objects`` mapping.
 
     Parameters
@@ -212,13 +218,18 @@ def task_checks(layout: WorldLayout, poses: Mapping[str, np.ndarray]) -> tuple[d
         "B_next_to_C": bool(b_error < 0.03 and b_height < 0.01),
         "C_in_place": bool(c_shift < 0.02),
     }
-    details = {"A_height_error_m": float(height_error), "A_offset_m": float(np.linalg.norm(local_a[:2])),
-               "B_goal_error_m": b_error, "C_shift_m": c_shift}
+    details = {
+        "A_height_error_m": float(height_error),
+        "A_offset_m": float(np.linalg.norm(local_a[:2])),
+        "B_goal_error_m": b_error,
+        "C_shift_m": c_shift,
+    }
     return checks, details
 
 
-def perceive(objects: Sequence[ObjectObservation], rng: np.random.Generator,
-             noise_m: float, noise_deg: float) -> tuple[ObjectObservation, ...]:
+def perceive(
+    objects: Sequence[ObjectObservation], rng: np.random.Generator, noise_m: float, noise_deg: float
+) -> tuple[ObjectObservation, ...]:
     """What the (simulated Kinect) camera reports: true objects plus Gaussian noise.
 
     Positions and sizes get independent noise of standard deviation ``noise_m``; the

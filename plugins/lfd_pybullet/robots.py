@@ -86,8 +86,9 @@ def _pybullet_data() -> Path:
 
 
 def _with_gripper(urdf: str, parent: str, flange: float) -> str:
-    extra = _GRIPPER_URDF.format(parent=parent, flange=flange, half=GRIPPER_LENGTH_M / 2.0,
-                                 length=GRIPPER_LENGTH_M, radius=GRIPPER_RADIUS_M)
+    extra = _GRIPPER_URDF.format(
+        parent=parent, flange=flange, half=GRIPPER_LENGTH_M / 2.0, length=GRIPPER_LENGTH_M, radius=GRIPPER_RADIUS_M
+    )
     head, sep, _ = urdf.rpartition("</robot>")
     return head + extra if sep else urdf
 
@@ -114,9 +115,7 @@ def robot_model(name: str, owner: str = "World") -> RobotModel:
     when ``example-robot-data`` is not installed.
     """
     if name not in ROBOTS:
-        raise ParameterError(
-            f"The 'robot' parameter of {owner} must be one of {list(ROBOTS)}. Got {name!r} instead."
-        )
+        raise ParameterError(f"The 'robot' parameter of {owner} must be one of {list(ROBOTS)}. Got {name!r} instead.")
     if name in ("ur10", "ur5"):
         share = example_robot_data_share()
         if share is not None:
@@ -125,5 +124,7 @@ def robot_model(name: str, owner: str = "World") -> RobotModel:
             f"robot={name!r} needs the UR URDFs of the 'example-robot-data' package, which is not "
             "installed: falling back to robot='kuka_iiwa' from pybullet_data. Install it with "
             "'pip install example-robot-data' to simulate the paper's UR10 arms.",
-            RuntimeWarning, stacklevel=3)
+            RuntimeWarning,
+            stacklevel=3,
+        )
     return _kuka_iiwa()

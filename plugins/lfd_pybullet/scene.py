@@ -20,7 +20,7 @@ from lfd.stages import ScenePerception
 from lfd.types import ObjectObservation
 from lfd_pybullet.layout import DEFAULT_TABLE_HEIGHT, BoxSpec, WorldLayout, layout_from_params, perceive
 
-_GAP_M = 0.005       # smallest free space kept between two boxes
+_GAP_M = 0.005  # smallest free space kept between two boxes
 _ATTEMPTS = 200
 
 
@@ -51,8 +51,9 @@ def _on_table(spec: BoxSpec, layout: WorldLayout) -> bool:
     return bool(np.all(corners >= low) and np.all(corners <= high))
 
 
-def arrange(layout: WorldLayout, rng: np.random.Generator, displacement_m: float, rotation_deg: float,
-            owner: str = "SimScene") -> WorldLayout:
+def arrange(
+    layout: WorldLayout, rng: np.random.Generator, displacement_m: float, rotation_deg: float, owner: str = "SimScene"
+) -> WorldLayout:
     """A new layout with every box displaced and turned at random, none overlapping, all on the table."""
     for _ in range(_ATTEMPTS):
         boxes = []
@@ -61,7 +62,7 @@ def arrange(layout: WorldLayout, rng: np.random.Generator, displacement_m: float
             shift = rng.uniform(0, displacement_m) * np.array([np.cos(angle), np.sin(angle)])
             yaw = spec.yaw_deg + rng.uniform(-rotation_deg, rotation_deg)
             boxes.append(BoxSpec(spec.name, spec.size, spec.position + shift, yaw, spec.mass))
-        clear = all(not footprints_overlap(a, b) for i, a in enumerate(boxes) for b in boxes[i + 1:])
+        clear = all(not footprints_overlap(a, b) for i, a in enumerate(boxes) for b in boxes[i + 1 :])
         if clear and all(_on_table(b, layout) for b in boxes):
             return replace(layout, objects=tuple(boxes))
     raise DataError(
@@ -100,9 +101,16 @@ class SimScene(ScenePerception):
         "table_height": [Interval(float, 0.3, 1.5)],
     }
 
-    def __init__(self, displacement_m: float = 0.0, rotation_deg: float = 0.0, perception_noise_m: float = 0.002,
-                 perception_noise_deg: float = 1.0, seed: int = 0, objects: dict | None = None,
-                 table_height: float = DEFAULT_TABLE_HEIGHT) -> None:
+    def __init__(
+        self,
+        displacement_m: float = 0.0,
+        rotation_deg: float = 0.0,
+        perception_noise_m: float = 0.002,
+        perception_noise_deg: float = 1.0,
+        seed: int = 0,
+        objects: dict | None = None,
+        table_height: float = DEFAULT_TABLE_HEIGHT,
+    ) -> None:
         self.displacement_m = displacement_m
         self.rotation_deg = rotation_deg
         self.perception_noise_m = perception_noise_m

@@ -73,10 +73,20 @@ class SimSource(Source):
         "table_height": [Interval(float, 0.3, 1.5)],
     }
 
-    def __init__(self, n_teachers: int = 5, rate_hz: float = 125.0, robot: str = "ur10", gui: bool = False,
-                 mistake_probability: float = 0.3, perception_noise_m: float = 0.002,
-                 perception_noise_deg: float = 1.0, physics_substeps: int = 2, seed: int = 0,
-                 objects: dict | None = None, table_height: float = DEFAULT_TABLE_HEIGHT) -> None:
+    def __init__(
+        self,
+        n_teachers: int = 5,
+        rate_hz: float = 125.0,
+        robot: str = "ur10",
+        gui: bool = False,
+        mistake_probability: float = 0.3,
+        perception_noise_m: float = 0.002,
+        perception_noise_deg: float = 1.0,
+        physics_substeps: int = 2,
+        seed: int = 0,
+        objects: dict | None = None,
+        table_height: float = DEFAULT_TABLE_HEIGHT,
+    ) -> None:
         self.n_teachers = n_teachers
         self.rate_hz = rate_hz
         self.robot = robot
@@ -126,8 +136,9 @@ class SimSource(Source):
         # the hand plans of both arms, played one after the other (one teacher, two arms)
         plans = []
         for arm, box in TASK:
-            path, events, noisy = arm_path(style, arm, world.home_pose(arm), poses[box], layout.box(box).size,
-                                           goals[box], rng)
+            path, events, noisy = arm_path(
+                style, arm, world.home_pose(arm), poses[box], layout.box(box).size, goals[box], rng
+            )
             plans.append((arm, *retime(path, events, noisy, style, self.rate_hz, rng)))
         n = sum(len(pose) for _, pose, _ in plans)
         log = {arm: (np.empty((n, 7)), np.empty((n, world.n_joints)), np.zeros(n, bool)) for arm in ARMS}
@@ -156,9 +167,17 @@ class SimSource(Source):
             arms[arm] = ArmStream(t=t, pose=pose, gripper=status, joints=joints)
         checks, details = world.checks()
         meta = {
-            "source": "sim", "seed": seed, "teacher_index": index, "robot": world.robot.name,
-            "rate_hz": float(self.rate_hz), "mistake": style.mistake, "mistake_arm": style.mistake_arm,
-            "style": style.to_meta(), "grasped": grasped, "checks": checks, "check_details": details,
+            "source": "sim",
+            "seed": seed,
+            "teacher_index": index,
+            "robot": world.robot.name,
+            "rate_hz": float(self.rate_hz),
+            "mistake": style.mistake,
+            "mistake_arm": style.mistake_arm,
+            "style": style.to_meta(),
+            "grasped": grasped,
+            "checks": checks,
+            "check_details": details,
             "final_objects": {k: v.tolist() for k, v in world.object_poses().items()},
         }
         return Recording(arms=arms, objects=seen, teacher=f"teacher-{index}", name=f"sim-teacher-{index}", meta=meta)

@@ -22,10 +22,10 @@ from lfd.geometry import min_jerk
 from lfd.quaternion import from_axis_angle, multiply, normalize
 
 MISTAKES = ("detour", "regrasp", "overshoot", "jerky")
-_NOMINAL_HZ = 250.0      # grid of the un-timed path
-_SPEED_MPS = 0.3         # mean hand speed of a move at speed 1
-_BLUR_S = 0.08           # rounds polyline corners; shorter than half a dwell
-_CLEARANCE_M = 0.0015    # suction face stops this far above a box top
+_NOMINAL_HZ = 250.0  # grid of the un-timed path
+_SPEED_MPS = 0.3  # mean hand speed of a move at speed 1
+_BLUR_S = 0.08  # rounds polyline corners; shorter than half a dwell
+_CLEARANCE_M = 0.0015  # suction face stops this far above a box top
 
 
 @dataclass(frozen=True)
@@ -68,8 +68,12 @@ class _StyleSpread(TypedDict):
 
 
 STYLE: _StyleSpread = {
-    "approach_height": (0.05, 0.10), "lift_height": (0.12, 0.18), "via_std": (0.025, 0.025, 0.015),
-    "carry_yaw_deg": 8.0, "carry_tilt_deg": 4.0, "retreat_m": 0.01,
+    "approach_height": (0.05, 0.10),
+    "lift_height": (0.12, 0.18),
+    "via_std": (0.025, 0.025, 0.015),
+    "carry_yaw_deg": 8.0,
+    "carry_tilt_deg": 4.0,
+    "retreat_m": 0.01,
 }
 
 
@@ -78,13 +82,18 @@ def sample_style(rng: np.random.Generator, mistake_probability: float) -> Teache
     u = rng.uniform
     n_pauses = int(min(rng.poisson(0.8), 3))
     style = dict(
-        speed=u(0.75, 1.3), retime_amplitude=u(0.1, 0.35),
-        retime_hz=u(0.08, 0.4, 3).tolist(), retime_phase=u(0, 2 * np.pi, 3).tolist(),
-        approach_height=u(*STYLE["approach_height"]), lift_height=u(*STYLE["lift_height"]),
+        speed=u(0.75, 1.3),
+        retime_amplitude=u(0.1, 0.35),
+        retime_hz=u(0.08, 0.4, 3).tolist(),
+        retime_phase=u(0, 2 * np.pi, 3).tolist(),
+        approach_height=u(*STYLE["approach_height"]),
+        lift_height=u(*STYLE["lift_height"]),
         via_offset=(rng.normal(0, 1, 3) * STYLE["via_std"]).tolist(),
-        carry_yaw_deg=u(-STYLE["carry_yaw_deg"], STYLE["carry_yaw_deg"]), carry_tilt_deg=u(0, STYLE["carry_tilt_deg"]),
+        carry_yaw_deg=u(-STYLE["carry_yaw_deg"], STYLE["carry_yaw_deg"]),
+        carry_tilt_deg=u(0, STYLE["carry_tilt_deg"]),
         tremor_mm=u(0.2, 0.8),
-        hesitations=u(0.3, 1.0, n_pauses).tolist(), idle_s=u(0.3, 0.8),
+        hesitations=u(0.3, 1.0, n_pauses).tolist(),
+        idle_s=u(0.3, 0.8),
         grasp_offset={a: u(-0.008, 0.008, 2).tolist() for a in ("left", "right")},
         place_error={a: rng.normal(0, 0.003, 2).tolist() for a in ("left", "right")},
     )
@@ -260,8 +269,14 @@ def arm_path(
     return path.array(), path.events, noisy
 
 
-def retime(path: np.ndarray, events: list[tuple[int, bool]], noisy: list[tuple[int, int]],
-           style: TeacherStyle, rate_hz: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def retime(
+    path: np.ndarray,
+    events: list[tuple[int, bool]],
+    noisy: list[tuple[int, int]],
+    style: TeacherStyle,
+    rate_hz: float,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, np.ndarray]:
     """Play the un-timed path at the teacher's fluctuating speed, with tremor, at ``rate_hz``.
 
     Returns
@@ -290,7 +305,7 @@ def retime(path: np.ndarray, events: list[tuple[int, bool]], noisy: list[tuple[i
     pose[:, 3:] = normalize(pose[:, 3:])
     grip = np.zeros(n, bool)
     for tick, on in events:
-        grip[int(np.searchsorted(s, tick)):] = on
+        grip[int(np.searchsorted(s, tick)) :] = on
     return pose, grip
 
 
@@ -309,9 +324,9 @@ def _yanks(pose: np.ndarray, rng: np.random.Generator, rate_hz: float) -> np.nda
         profile = np.where(u < 1, min_jerk(u), 1 - min_jerk((np.arange(width) - rise) / back))
         direction = np.array([*_unit_circle(rng), rng.uniform(0.0, 0.6)])  # never down, into the table
         direction /= np.linalg.norm(direction)
-        out[begin:begin + width, :3] += np.outer(profile, direction) * rng.uniform(0.03, 0.06)
+        out[begin : begin + width, :3] += np.outer(profile, direction) * rng.uniform(0.03, 0.06)
         twist = from_axis_angle([*_unit_circle(rng), 0.0], np.radians(rng.uniform(4, 8)) * profile)
-        out[begin:begin + width, 3:] = multiply(twist, out[begin:begin + width, 3:])
+        out[begin : begin + width, 3:] = multiply(twist, out[begin : begin + width, 3:])
     return out
 
 

@@ -47,8 +47,9 @@ def gap_to_face(tip: np.ndarray, pose: np.ndarray, size: np.ndarray) -> tuple[fl
     return gap, bool(np.all(np.abs(local[others]) <= half[others] + FOOTPRINT_MARGIN_M))
 
 
-def box_under_tip(tip: np.ndarray, boxes: Mapping[str, tuple[np.ndarray, np.ndarray]],
-                  skip: Iterable[str | None] = ()) -> str | None:
+def box_under_tip(
+    tip: np.ndarray, boxes: Mapping[str, tuple[np.ndarray, np.ndarray]], skip: Iterable[str | None] = ()
+) -> str | None:
     """Name of the box (``{name: (pose (7,), size (3,))}``) the vacuum at ``tip`` seals on, or None."""
     skip = set(skip)
     for name, (pose, size) in boxes.items():
@@ -80,8 +81,9 @@ class VacuumGripper:
         self._constraint: int | None = None
         self._box_body: int | None = None
 
-    def seal(self, tip: np.ndarray, boxes: Mapping[str, tuple[int, np.ndarray, np.ndarray]],
-             skip: Iterable[str | None] = ()) -> bool:
+    def seal(
+        self, tip: np.ndarray, boxes: Mapping[str, tuple[int, np.ndarray, np.ndarray]], skip: Iterable[str | None] = ()
+    ) -> bool:
         """Hold the box under ``tip`` (7,) if there is one; ``boxes`` is ``{name: (body, pose, size)}``."""
         name = box_under_tip(tip, {n: (pose, size) for n, (_, pose, size) in boxes.items()}, skip)
         if name is None:
@@ -91,8 +93,9 @@ class VacuumGripper:
         box_pos, box_q = p.getBasePositionAndOrientation(body)
         inv_pos, inv_q = p.invertTransform(state[4], state[5])
         rel_pos, rel_q = p.multiplyTransforms(inv_pos, inv_q, box_pos, box_q)  # the box in the tip frame
-        self._constraint = p.createConstraint(self._arm, self._tip, body, -1, JOINT_FIXED, [0, 0, 0], rel_pos,
-                                              [0, 0, 0], rel_q, [0, 0, 0, 1])
+        self._constraint = p.createConstraint(
+            self._arm, self._tip, body, -1, JOINT_FIXED, [0, 0, 0], rel_pos, [0, 0, 0], rel_q, [0, 0, 0, 1]
+        )
         p.changeConstraint(self._constraint, maxForce=self._hold_force)
         p.setCollisionFilterPair(self._arm, body, self._cup, -1, 0)  # the sealed cup does not push its box
         self.held, self._box_body = name, body

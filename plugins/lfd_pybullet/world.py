@@ -50,8 +50,20 @@ from lfd_pybullet.layout import (
 from lfd_pybullet.robots import ROBOTS, RobotModel, robot_model
 from lfd_pybullet.vacuum import GRASP_DISTANCE_M, VacuumGripper
 
-__all__ = ["World", "WorldLayout", "BoxSpec", "DEFAULT_OBJECTS", "TOOL_DOWN", "ARMS", "GRASP_DISTANCE_M",
-           "layout_from_params", "goal_poses", "task_checks", "display_available", "ROBOTS"]
+__all__ = [
+    "World",
+    "WorldLayout",
+    "BoxSpec",
+    "DEFAULT_OBJECTS",
+    "TOOL_DOWN",
+    "ARMS",
+    "GRASP_DISTANCE_M",
+    "layout_from_params",
+    "goal_poses",
+    "task_checks",
+    "display_available",
+    "ROBOTS",
+]
 
 ARMS = ("left", "right")
 _HOLD_FORCE_N = 400.0
@@ -88,8 +100,9 @@ class World:
         Simulated seconds since the last :meth:`reset`.
     """
 
-    def __init__(self, layout: WorldLayout | None = None, robot: str = "ur10", gui: bool = False,
-                 timestep: float = 1.0 / 250.0) -> None:
+    def __init__(
+        self, layout: WorldLayout | None = None, robot: str = "ur10", gui: bool = False, timestep: float = 1.0 / 250.0
+    ) -> None:
         if gui and not display_available():
             raise StageUnavailableError(
                 "The pybullet GUI was requested (gui=true) but no display is available: expected the "
@@ -126,8 +139,9 @@ class World:
         lay = self.layout
         self._static_box((0, 0, -0.05), (10, 10, 0.1), (0.6, 0.6, 0.6, 1))  # floor
         table_half = (*lay.table_size / 2.0, lay.table_height / 2.0)
-        self._table = self._static_box((*lay.table_center, lay.table_height / 2.0), np.multiply(table_half, 2),
-                                       (0.55, 0.4, 0.25, 1))
+        self._table = self._static_box(
+            (*lay.table_center, lay.table_height / 2.0), np.multiply(table_half, 2), (0.55, 0.4, 0.25, 1)
+        )
         torso = self._static_box((0, 0, lay.torso_size[2] / 2.0), lay.torso_size, (0.3, 0.3, 0.35, 1))
         urdf = Path(self._tmp.name) / f"{self.robot.name}_vacuum.urdf"
         urdf.write_text(self.robot.urdf_text)
@@ -167,8 +181,9 @@ class World:
         place_boxes(self._client, self._boxes, self._sizes, objects, self.layout, rest_on_table)
 
     # ---- the run ------------------------------------------------------------------
-    def reset(self, objects: Sequence[ObjectObservation] | None = None, rest_on_table: bool = True,
-              settle_s: float = 0.1) -> None:
+    def reset(
+        self, objects: Sequence[ObjectObservation] | None = None, rest_on_table: bool = True, settle_s: float = 0.1
+    ) -> None:
         """Start a new run: grippers off, arms at home, boxes at rest.
 
         Parameters
@@ -210,14 +225,24 @@ class World:
 
     def _ik(self, arm: str, pose: np.ndarray) -> list[float]:
         return self._client.calculateInverseKinematics(
-            self._arms[arm], self._tip[arm], list(pose[:3]), list(pose[3:7]),
-            maxNumIterations=30, residualThreshold=1e-5)
+            self._arms[arm],
+            self._tip[arm],
+            list(pose[:3]),
+            list(pose[3:7]),
+            maxNumIterations=30,
+            residualThreshold=1e-5,
+        )
 
     def set_joint_targets(self, arm: str, q: Vector) -> None:
         """Command the joint position motors of ``arm`` (radians, (n_joints,))."""
         self._client.setJointMotorControlArray(
-            self._arms[arm], self._joints[arm], pybullet.POSITION_CONTROL, targetPositions=list(q),
-            forces=self._forces, positionGains=[0.3] * self.n_joints)
+            self._arms[arm],
+            self._joints[arm],
+            pybullet.POSITION_CONTROL,
+            targetPositions=list(q),
+            forces=self._forces,
+            positionGains=[0.3] * self.n_joints,
+        )
 
     def set_ee_target(self, arm: str, pose: Sequence[float]) -> np.ndarray:
         """Inverse kinematics of a tip pose (7,), clipped to the joint limits, sent to the motors.
@@ -261,8 +286,7 @@ class World:
     def object_poses(self) -> dict[str, np.ndarray]:
         """Current pose (7,) of every box, by name."""
         get = self._client.getBasePositionAndOrientation
-        return {name: np.array([*pos, *q]) for name, (pos, q) in
-                ((n, get(b)) for n, b in self._boxes.items())}
+        return {name: np.array([*pos, *q]) for name, (pos, q) in ((n, get(b)) for n, b in self._boxes.items())}
 
     def objects(self) -> tuple[ObjectObservation, ...]:
         """The true boxes (pose and size) as :class:`ObjectObservation`."""
@@ -301,8 +325,14 @@ class World:
         return self._vacuum[arm].seal(self.ee_pose(arm), boxes, skip=[v.held for v in self._vacuum.values()])
 
     # ---- pictures and shutdown ----------------------------------------------------
-    def render(self, width: int = 320, height: int = 240, eye: Sequence[float] = (2.0, -1.2, 1.9),
-               target: Sequence[float] = (0.55, 0.0, 0.95), fov_deg: float = 50.0) -> np.ndarray:
+    def render(
+        self,
+        width: int = 320,
+        height: int = 240,
+        eye: Sequence[float] = (2.0, -1.2, 1.9),
+        target: Sequence[float] = (0.55, 0.0, 0.95),
+        fov_deg: float = 50.0,
+    ) -> np.ndarray:
         """Picture of the cell (TinyRenderer, works headless): ndarray (height, width, 3) uint8."""
         p = self._client
         view = p.computeViewMatrix(list(eye), list(target), [0, 0, 1])

@@ -49,9 +49,17 @@ class SklearnGMM(MixtureEstimator):
         "init": [Options((*SKLEARN_INITS, "time"))],
     }
 
-    def __init__(self, n_components: int | str = 20, n_components_range: list[int] | tuple[int, int] = (4, 30),
-                 reg_covar: float = DEFAULT_REG_COVAR, max_iter: int = 200, tol: float = 1e-4,
-                 n_init: int = 1, init: str = "kmeans", random_state: int | None = 0) -> None:
+    def __init__(
+        self,
+        n_components: int | str = 20,
+        n_components_range: list[int] | tuple[int, int] = (4, 30),
+        reg_covar: float = DEFAULT_REG_COVAR,
+        max_iter: int = 200,
+        tol: float = 1e-4,
+        n_init: int = 1,
+        init: str = "kmeans",
+        random_state: int | None = 0,
+    ) -> None:
         self.n_components = n_components
         self.n_components_range = n_components_range
         self.reg_covar = reg_covar
@@ -68,10 +76,21 @@ class SklearnGMM(MixtureEstimator):
         extra: dict[str, Any] = {"init_params": self.init, "n_init": self.n_init}
         if self.init == "time":
             start = time_sliced_init(X, n_components, self.reg_covar)
-            extra = {"n_init": 1, "weights_init": start.priors, "means_init": start.means,
-                     "precisions_init": np.linalg.inv(start.covariances)}
-        gm = GaussianMixture(n_components=n_components, covariance_type="full", reg_covar=self.reg_covar,
-                             max_iter=self.max_iter, tol=self.tol, random_state=self.random_state, **extra)
+            extra = {
+                "n_init": 1,
+                "weights_init": start.priors,
+                "means_init": start.means,
+                "precisions_init": np.linalg.inv(start.covariances),
+            }
+        gm = GaussianMixture(
+            n_components=n_components,
+            covariance_type="full",
+            reg_covar=self.reg_covar,
+            max_iter=self.max_iter,
+            tol=self.tol,
+            random_state=self.random_state,
+            **extra,
+        )
         with warnings.catch_warnings():
             # not converging is reported through converged_, not as a warning (stages do no logging)
             warnings.simplefilter("ignore", ConvergenceWarning)

@@ -7,8 +7,11 @@ from lfd.params import Interval, Options, check_param
 
 
 def test_interval_message():
-    with pytest.raises(ParameterError, match=r"The 'n_components' parameter of NumpyGMM must be an int in \[1, inf\) "
-                                             r"or the str 'bic'. Got 0 instead."):
+    with pytest.raises(
+        ParameterError,
+        match=r"The 'n_components' parameter of NumpyGMM must be an int in \[1, inf\) "
+        r"or the str 'bic'. Got 0 instead.",
+    ):
         check_param("NumpyGMM", "n_components", 0, [Interval(int, 1, None), "bic"])
 
 

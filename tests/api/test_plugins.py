@@ -14,8 +14,11 @@ def test_builtin_selector_is_registered_through_entry_points():
 
 
 def test_unknown_name_lists_available():
-    with pytest.raises(PluginError, match=r"Unknown selector implementation 'papr': expected one of \[.*'paper'.*\].*"
-                                          r"Did you mean 'paper'\?"):
+    with pytest.raises(
+        PluginError,
+        match=r"Unknown selector implementation 'papr': expected one of \[.*'paper'.*\].*"
+        r"Did you mean 'paper'\?",
+    ):
         lfd.create("selector", "papr")
 
 
@@ -30,16 +33,22 @@ def test_unknown_parameter_is_refused():
 
 
 def test_parameter_value_is_checked():
-    with pytest.raises(ParameterError, match=r"The 'dims' parameter of PaperSelector must be one of 'all', 'position'. "
-                                             r"Got 'xyz' instead."):
+    with pytest.raises(
+        ParameterError,
+        match=r"The 'dims' parameter of PaperSelector must be one of 'all', 'position'. "
+        r"Got 'xyz' instead.",
+    ):
         lfd.create("selector", "paper", dims="xyz")
 
 
 def test_registry_refuses_wrong_class_and_slot():
     reg = Registry()
     reg._current_plugin = "mine"
-    with pytest.raises(PluginError, match=r"Plugin 'mine' registers 'x' for slot 'dtw' with .*expected a subclass of "
-                                          r"lfd.stages.DTW"):
+    with pytest.raises(
+        PluginError,
+        match=r"Plugin 'mine' registers 'x' for slot 'dtw' with .*expected a subclass of "
+        r"lfd.stages.DTW",
+    ):
         reg.add("dtw", "x", Selector)
     with pytest.raises(PluginError, match=r"unknown slot 'dtww'"):
         reg.add("dtww", "x", Selector)

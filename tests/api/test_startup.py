@@ -14,26 +14,41 @@ import sys
 
 import pytest
 
-HEAVY = ("pybullet", "numba", "llvmlite", "sklearn", "tslearn", "dask", "distributed", "dtaidistance",
-         "matplotlib", "mcap_ros2")
+HEAVY = (
+    "pybullet",
+    "numba",
+    "llvmlite",
+    "sklearn",
+    "tslearn",
+    "dask",
+    "distributed",
+    "dtaidistance",
+    "matplotlib",
+    "mcap_ros2",
+)
 
 
 def run_python(code: str, *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, *(("-c", code) if code else ()), *args],
-                          capture_output=True, text=True, timeout=120)
+    return subprocess.run(
+        [sys.executable, *(("-c", code) if code else ()), *args], capture_output=True, text=True, timeout=120
+    )
 
 
 def test_loading_every_plugin_imports_no_heavy_dependency():
-    code = ("import json, sys, lfd\n"
-            "names = {slot: lfd.available(slot) for slot in ('dtw', 'compute', 'gmm', 'source', 'executor')}\n"
-            "print(json.dumps({'names': names, 'modules': sorted(sys.modules)}))")
+    code = (
+        "import json, sys, lfd\n"
+        "names = {slot: lfd.available(slot) for slot in ('dtw', 'compute', 'gmm', 'source', 'executor')}\n"
+        "print(json.dumps({'names': names, 'modules': sorted(sys.modules)}))"
+    )
     proc = run_python(code)
     assert proc.returncode == 0, proc.stderr
     report = json.loads(proc.stdout)
     assert "local" in report["names"]["compute"]  # the entry points really were loaded
     heavy = sorted(m for m in report["modules"] if m.split(".")[0] in HEAVY)
-    assert heavy == [], (f"`import lfd; lfd.available(...)` imported heavy modules {heavy}: expected none. "
-                         "Move those imports into the methods that use them.")
+    assert heavy == [], (
+        f"`import lfd; lfd.available(...)` imported heavy modules {heavy}: expected none. "
+        "Move those imports into the methods that use them."
+    )
 
 
 def test_import_lfd_alone_loads_no_plugin():

@@ -48,5 +48,12 @@ def test_mixture_model_shapes():
 
 def test_selection_checks_aligned_length():
     with pytest.raises(DataError, match=r"Selection.aligned has the wrong shape: expected \(2, 3, 7\)"):
-        Selection(distances=np.zeros((2, 2, 7)), similarity=[0, 0], reference=0, partners=(1,),
-                  path=np.zeros((3, 2)), aligned=np.zeros((2, 4, 7)), t=np.zeros(3))
+        Selection(
+            distances=np.zeros((2, 2, 7)),
+            similarity=[0, 0],
+            reference=0,
+            partners=(1,),
+            path=np.zeros((3, 2)),
+            aligned=np.zeros((2, 4, 7)),
+            t=np.zeros(3),
+        )

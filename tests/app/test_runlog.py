@@ -53,28 +53,56 @@ def _outputs(seed: int = 0) -> dict[str, dict]:
     p = 30
     path = np.column_stack([np.arange(p) * 25 // p, np.arange(p) * 25 // p])
     aligned = np.stack([np.column_stack([rng.normal(size=(p, 3)), unit_quaternions(rng, p)]) for _ in range(2)])
-    sel = Selection(distances=d, similarity=d.sum(axis=(1, 2)), reference=2, partners=(0,), path=path,
-                    aligned=aligned, t=np.linspace(0, 3, p))
+    sel = Selection(
+        distances=d,
+        similarity=d.sum(axis=(1, 2)),
+        reference=2,
+        partners=(0,),
+        path=path,
+        aligned=aligned,
+        t=np.linspace(0, 3, p),
+    )
     a = rng.normal(size=(3, 8, 8))
-    model = MixtureModel(priors=np.full(3, 1 / 3), means=rng.normal(size=(3, 8)),
-                         covariances=a @ a.transpose(0, 2, 1) + 0.1 * np.eye(8))
+    model = MixtureModel(
+        priors=np.full(3, 1 / 3), means=rng.normal(size=(3, 8)), covariances=a @ a.transpose(0, 2, 1) + 0.1 * np.eye(8)
+    )
     m = 50
-    traj = LearnedTrajectory(t=np.linspace(0, 3, m), pose=np.column_stack([rng.normal(size=(m, 3)),
-                             unit_quaternions(rng, m)]), covariance=np.broadcast_to(0.01 * np.eye(7), (m, 7, 7)))
+    traj = LearnedTrajectory(
+        t=np.linspace(0, 3, m),
+        pose=np.column_stack([rng.normal(size=(m, 3)), unit_quaternions(rng, m)]),
+        covariance=np.broadcast_to(0.01 * np.eye(7), (m, 7, 7)),
+    )
     objects = recs[0].objects
     actions = (Action("grasp", "left", "left_pick_1", 0, 10), Action("release", "left", "left_place_1", 10, 50))
     labels = {"left_pick_1": "A", "left_place_1": "B"}
     points = {"left": (ActionPoint(10, 50, "left_pick_1", "left_place_1", relation="on"),)}
-    task = Task(name="assembly", objects=objects, arms={"left": ArmModel(model, traj)}, actions=actions,
-                provenance={"recordings": ["r1", "r2"], "config": {"seed": 0}}, labels=labels, action_points=points)
+    task = Task(
+        name="assembly",
+        objects=objects,
+        arms={"left": ArmModel(model, traj)},
+        actions=actions,
+        provenance={"recordings": ["r1", "r2"], "config": {"seed": 0}},
+        labels=labels,
+        action_points=points,
+    )
     result = ArmResult("left", (0, 1, 2), sel, model, traj, -1.5, 0.01, 2.0)
     f = 12
-    report = ExecutionReport(success=True, checks={"A_on_C": True}, details={"gap_m": 0.001},
-                             object_tracks={"A": np.tile(objects[0].pose, (f, 1))},
-                             arm_tracks={"left": np.column_stack([rng.normal(size=(f, 3)), unit_quaternions(rng, f)])},
-                             frame_times=np.linspace(10.0, 11.1, f))
-    segmentation = Segmentation(objects=objects, actions=actions, labels=labels, arm_order=("left",),
-                                first_grasp_s={"left": 0.5}, action_points=points)
+    report = ExecutionReport(
+        success=True,
+        checks={"A_on_C": True},
+        details={"gap_m": 0.001},
+        object_tracks={"A": np.tile(objects[0].pose, (f, 1))},
+        arm_tracks={"left": np.column_stack([rng.normal(size=(f, 3)), unit_quaternions(rng, f)])},
+        frame_times=np.linspace(10.0, 11.1, f),
+    )
+    segmentation = Segmentation(
+        objects=objects,
+        actions=actions,
+        labels=labels,
+        arm_order=("left",),
+        first_grasp_s={"left": 0.5},
+        action_points=points,
+    )
     return {
         "load": {"recordings": recs},
         "distances": {"distances": d},
@@ -86,8 +114,13 @@ def _outputs(seed: int = 0) -> dict[str, dict]:
         "store": {"task": task, "version": 3, "path": "/tmp/library.sqlite"},
         "figures": {"files": ["/tmp/run/fig3_left_demonstrations.png"]},
         "perceive": {"scene": objects},
-        "match": {"task": task, "version": 3, "score": 0.93, "assignment": {"left_pick_1": "A", "left_place_1": "B"},
-                  "candidates": [{"task": "assembly", "score": 0.93}]},
+        "match": {
+            "task": task,
+            "version": 3,
+            "score": 0.93,
+            "assignment": {"left_pick_1": "A", "left_place_1": "B"},
+            "candidates": [{"task": "assembly", "score": 0.93}],
+        },
         "preview": {"report": report},
         "confirm": {"decision": "yes"},
         "execute": {"report": report},
@@ -95,9 +128,22 @@ def _outputs(seed: int = 0) -> dict[str, dict]:
 
 
 #: each step's outputs record (lfd.app.steps), and the inputs it declares in lfd.hookspecs.STEPS
-RECORDS = {"load": Loaded, "distances": Distances, "select": Selected, "gmm": Fitted, "gmr": Reproduced,
-           "learn": Learned, "segment": Segmented, "store": Stored, "figures": Figures, "perceive": Perceived,
-           "match": Matched, "preview": Played, "confirm": Decided, "execute": Played}
+RECORDS = {
+    "load": Loaded,
+    "distances": Distances,
+    "select": Selected,
+    "gmm": Fitted,
+    "gmr": Reproduced,
+    "learn": Learned,
+    "segment": Segmented,
+    "store": Stored,
+    "figures": Figures,
+    "perceive": Perceived,
+    "match": Matched,
+    "preview": Played,
+    "confirm": Decided,
+    "execute": Played,
+}
 
 
 def _inputs(name: str, outputs: dict[str, dict]) -> dict:
@@ -221,8 +267,12 @@ def test_message_counts_and_contents(written):
     assert msgs["/match"][0][3]["task"] == "assembly"  # the step hands over the Task; the log names it
     assert msgs["/library"][0][3]["labels"] == outputs["store"]["task"].labels
     assert msgs["/segmentation"][0][3]["action_points"]["left"][0]["relation"] == "on"
-    assert msgs["/learn"][0][3]["left"] == {"reference": 2, "n_components": 3, "rmse_position_m": 0.01,
-                                            "rmse_orientation_deg": 2.0}
+    assert msgs["/learn"][0][3]["left"] == {
+        "reference": 2,
+        "n_components": 3,
+        "rmse_position_m": 0.01,
+        "rmse_orientation_deg": 2.0,
+    }
     # each frame's cube keeps the object's size, known from the scene
     cube = msgs["/preview/scene"][0][3]["entities"][0]["cubes"][0]
     assert [cube["size"][k] for k in "xyz"] == outputs["perceive"]["scene"][0].size.tolist()
@@ -241,9 +291,13 @@ def test_step_events_are_foxglove_logs(written):
 
 def test_timeline_recordings_do_not_overlap(written):
     _, outputs, msgs = written
-    windows = [(min(m[2] for m in msgs[f"/recordings/{i}/left/ee_pose"] + msgs[f"/recordings/{i}/right/ee_pose"]),
-                max(m[2] for m in msgs[f"/recordings/{i}/left/ee_pose"] + msgs[f"/recordings/{i}/right/ee_pose"]))
-               for i in range(3)]
+    windows = [
+        (
+            min(m[2] for m in msgs[f"/recordings/{i}/left/ee_pose"] + msgs[f"/recordings/{i}/right/ee_pose"]),
+            max(m[2] for m in msgs[f"/recordings/{i}/left/ee_pose"] + msgs[f"/recordings/{i}/right/ee_pose"]),
+        )
+        for i in range(3)
+    ]
     assert all(end < nxt for (_, end), (nxt, _) in pairwise(windows))
     gmr = [m[2] for m in msgs["/left/gmr/ee_pose"]]
     assert gmr[0] > windows[-1][1]
@@ -267,7 +321,7 @@ def test_gmm_ellipsoids_match_the_position_covariance(written):
         np.testing.assert_allclose([pos["x"], pos["y"], pos["z"]], model.means[k, 1:4])
         rot = Rotation.from_quat([q["x"], q["y"], q["z"], q["w"]]).as_matrix()
         radii = np.array([sphere["size"][a] for a in "xyz"]) / (2 * N_STD)
-        np.testing.assert_allclose(rot @ np.diag(radii ** 2) @ rot.T, model.covariances[k, 1:4, 1:4], atol=1e-9)
+        np.testing.assert_allclose(rot @ np.diag(radii**2) @ rot.T, model.covariances[k, 1:4, 1:4], atol=1e-9)
 
 
 def test_a_step_the_log_has_no_handler_for_is_logged_generically(tmp_path):
@@ -309,8 +363,9 @@ def test_acquire_writes_paths_and_the_new_recordings(tmp_path):
     recs = [make_recording(4, n=10, name="new")]
     with RunLog(tmp_path / "run.mcap") as log:
         log.lfd_step_start(step="acquire", inputs={"source": "sim"})
-        log.lfd_step_end(step="acquire", inputs={"source": "sim"}, outputs={"recordings": recs,
-                                                                            "paths": ["/x/rec-000001-new.mcap"]})
+        log.lfd_step_end(
+            step="acquire", inputs={"source": "sim"}, outputs={"recordings": recs, "paths": ["/x/rec-000001-new.mcap"]}
+        )
     msgs = read_messages(tmp_path / "run.mcap")
     assert msgs["/acquire"][0][3]["paths"] == ["/x/rec-000001-new.mcap"]
     assert msgs["/acquire"][0][3]["recordings"][0]["name"] == recs[0].name

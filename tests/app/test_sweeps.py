@@ -30,8 +30,19 @@ def require_app_and_backends(*dtw_names: str) -> None:
 def test_joblib_sweep_runs_each_job_in_parallel_with_its_own_summary(tmp_path: Path, lfd_home: Path):
     require_app_and_backends("numba", "dtaidistance")
     sweep_dir = tmp_path / "sweep"
-    cmd = [sys.executable, "-m", "lfd", "-m", "stage=learn", "source=synthetic", "dtw=numba,dtaidistance",
-           "figures=false", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", f"hydra.sweep.dir={sweep_dir}"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "lfd",
+        "-m",
+        "stage=learn",
+        "source=synthetic",
+        "dtw=numba,dtaidistance",
+        "figures=false",
+        "hydra/launcher=joblib",
+        "hydra.launcher.n_jobs=2",
+        f"hydra.sweep.dir={sweep_dir}",
+    ]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     jobs = sorted(p for p in sweep_dir.iterdir() if p.is_dir() and p.name.isdigit())

@@ -24,11 +24,16 @@ def make_recording(seed: int, n: int = 40, name: str = "demo", t0: float = 0.0, 
         t = t0 + np.cumsum(rng.uniform(0.005, 0.02, n))
         pose = np.column_stack([rng.normal(size=(n, 3)), unit_quaternions(rng, n)])
         grip = np.zeros(n, bool)
-        grip[n // 3: 2 * n // 3] = True
-        arms[arm] = ArmStream(t=t, pose=pose, gripper=grip,
-                              joints=rng.normal(size=(n, 7)) if joints and k == 0 else None)
-    objects = tuple(ObjectObservation(o, np.concatenate([rng.normal(size=3), unit_quaternions(rng, 1)[0]]),
-                                      rng.uniform(0.02, 0.1, 3)) for o in ("A", "B"))
+        grip[n // 3 : 2 * n // 3] = True
+        arms[arm] = ArmStream(
+            t=t, pose=pose, gripper=grip, joints=rng.normal(size=(n, 7)) if joints and k == 0 else None
+        )
+    objects = tuple(
+        ObjectObservation(
+            o, np.concatenate([rng.normal(size=3), unit_quaternions(rng, 1)[0]]), rng.uniform(0.02, 0.1, 3)
+        )
+        for o in ("A", "B")
+    )
     meta = {"style": "careful", "mistake": None, "seed": seed, "weights": [0.1, 1 / 3], "nested": {"ok": True}}
     return Recording(arms=arms, objects=objects, teacher=f"teacher-{seed}", name=name, meta=meta)
 
@@ -42,7 +47,8 @@ def read_messages(path: Path) -> dict[str, list[tuple[str, str, int, Any]]]:
         for schema, channel, message in make_reader(f).iter_messages():
             assert channel.message_encoding == "json"
             out.setdefault(channel.topic, []).append(
-                (schema.name, schema.encoding, message.log_time, json.loads(message.data)))
+                (schema.name, schema.encoding, message.log_time, json.loads(message.data))
+            )
     return out
 
 
@@ -63,8 +69,9 @@ def conforms(value: Any, schema: dict[str, Any], where: str = "$") -> list[str]:
     problems: list[str] = []
     if kinds is not None:
         kinds = kinds if isinstance(kinds, list) else [kinds]
-        ok = any(isinstance(value, _TYPES[k]) and not (k in ("integer", "number") and isinstance(value, bool))
-                 for k in kinds)
+        ok = any(
+            isinstance(value, _TYPES[k]) and not (k in ("integer", "number") and isinstance(value, bool)) for k in kinds
+        )
         if not ok:
             return [f"{where}: expected {kinds}, got {type(value).__name__}"]
     if isinstance(value, dict):

@@ -60,7 +60,9 @@ def test_relearning_adds_versions_and_keeps_the_old_ones(tmp_path, synth, assemb
         assert_same_task(lib.get("assembly", 2), other)
         rows = lib.list()
         assert [(r.name, r.version, r.n_objects, r.n_actions, r.arms) for r in rows] == [
-            ("assembly", 1, 4, 10, ("left", "right")), ("assembly", 2, 4, 10, ("left", "right"))]
+            ("assembly", 1, 4, 10, ("left", "right")),
+            ("assembly", 2, 4, 10, ("left", "right")),
+        ]
         assert lib.delete("assembly", 2) == 1
         assert lib.versions("assembly") == [1] and lib.get("assembly").version == 1
         assert lib.delete("assembly") == 1 and len(lib) == 0
@@ -69,11 +71,17 @@ def test_relearning_adds_versions_and_keeps_the_old_ones(tmp_path, synth, assemb
 def test_unknown_task_and_version(tmp_path, assembly):
     with TaskLibrary(tmp_path / "lib.sqlite") as lib:
         lib.add(assembly)
-        with pytest.raises(LibraryError, match=r"Cannot get task 'asembly': expected one of the stored tasks "
-                                               r"\['assembly'\].*Did you mean 'assembly'\?"):
+        with pytest.raises(
+            LibraryError,
+            match=r"Cannot get task 'asembly': expected one of the stored tasks "
+            r"\['assembly'\].*Did you mean 'assembly'\?",
+        ):
             lib.get("asembly")
-        with pytest.raises(LibraryError, match=r"Cannot get task 'assembly' version 7: expected one of its "
-                                               r"versions \[1\], received 7"):
+        with pytest.raises(
+            LibraryError,
+            match=r"Cannot get task 'assembly' version 7: expected one of its "
+            r"versions \[1\], received 7",
+        ):
             lib.get("assembly", 7)
         with pytest.raises(LibraryError, match=r"Cannot delete task 'nothing'"):
             lib.delete("nothing")
@@ -84,16 +92,22 @@ def test_a_newer_schema_is_refused(tmp_path):
     TaskLibrary(path).close()
     with sqlite3.connect(path) as conn:
         conn.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION + 1),))
-    with pytest.raises(LibraryError, match=rf"written by a newer lfd: expected schema version <= {SCHEMA_VERSION}, "
-                                           rf"received schema version {SCHEMA_VERSION + 1}. Upgrade lfd"):
+    with pytest.raises(
+        LibraryError,
+        match=rf"written by a newer lfd: expected schema version <= {SCHEMA_VERSION}, "
+        rf"received schema version {SCHEMA_VERSION + 1}. Upgrade lfd",
+    ):
         TaskLibrary(path)
 
 
 def test_a_corrupt_file_is_refused(tmp_path):
     path = tmp_path / "lib.sqlite"
     path.write_bytes(b"this is not a database, " * 100)
-    with pytest.raises(LibraryError, match=r"Cannot open the task library .*: expected an lfd task library "
-                                           r"\(SQLite\), received a file SQLite cannot read"):
+    with pytest.raises(
+        LibraryError,
+        match=r"Cannot open the task library .*: expected an lfd task library "
+        r"\(SQLite\), received a file SQLite cannot read",
+    ):
         TaskLibrary(path)
 
 
@@ -101,8 +115,11 @@ def test_another_sqlite_file_is_refused(tmp_path):
     path = tmp_path / "other.sqlite"
     with sqlite3.connect(path) as conn:
         conn.execute("CREATE TABLE people (name TEXT)")
-    with pytest.raises(LibraryError, match=r"is an SQLite file but not an lfd task library: expected a 'meta' "
-                                           r"table, received tables \['people'\]"):
+    with pytest.raises(
+        LibraryError,
+        match=r"is an SQLite file but not an lfd task library: expected a 'meta' "
+        r"table, received tables \['people'\]",
+    ):
         TaskLibrary(path)
 
 
@@ -111,8 +128,11 @@ def test_provenance_must_be_json(tmp_path, assembly):
 
     task = dataclasses.replace(assembly, provenance={"when": object()})
     with TaskLibrary(tmp_path / "lib.sqlite") as lib:
-        with pytest.raises(LibraryError, match=r"cannot be stored: expected a JSON-serialisable provenance, "
-                                               r"received a value of type .*object"):
+        with pytest.raises(
+            LibraryError,
+            match=r"cannot be stored: expected a JSON-serialisable provenance, "
+            r"received a value of type .*object",
+        ):
             lib.add(task)
         assert len(lib) == 0  # nothing half-written
 
@@ -132,8 +152,9 @@ def test_concurrent_writer_processes_lose_nothing(tmp_path, monkeypatch):
         assert lib.versions("shared") == list(range(1, workers * n + 1))
         returned = sorted(v for res in results for name, v in res if name == "shared")
         assert returned == list(range(1, workers * n + 1))  # every writer got a distinct version
-        stored = sorted((t.provenance["worker"], t.provenance["i"])
-                        for t in (lib.get("shared", v) for v in lib.versions("shared")))
+        stored = sorted(
+            (t.provenance["worker"], t.provenance["i"]) for t in (lib.get("shared", v) for v in lib.versions("shared"))
+        )
         assert stored == sorted((w, i) for w in range(workers) for i in range(n))
 
 
@@ -145,8 +166,7 @@ def test_match_returns_the_stored_task(tmp_path, synth, assembly):
         assert (result.task, result.version) == ("assembly", 1)
         assert 0.0 < result.score < 1.0
         assert_same_task(result.loaded, assembly)
-        assert result.assignment == {"left_pick_1": "A", "left_place_1": "C", "right_pick_1": "B",
-                                     "right_place_1": "C"}
+        assert result.assignment == {"left_pick_1": "A", "left_place_1": "C", "right_pick_1": "B", "right_place_1": "C"}
         with pytest.raises(NoMatchError, match=r"Nearest candidates: 'assembly' v1"):
             match(lib, synth.scene(0.3, seed=3))
 

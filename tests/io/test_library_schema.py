@@ -28,9 +28,17 @@ CREATE TABLE arms (task_id INTEGER NOT NULL, position INTEGER NOT NULL, arm TEXT
     means BLOB NOT NULL, covariances BLOB NOT NULL, t BLOB NOT NULL, pose BLOB NOT NULL, covariance BLOB NOT NULL,
     PRIMARY KEY (task_id, arm));
 """
-_POINT = {"grasp": 1, "release": 3, "pick": "left_pick_1", "place": "left_place_1",
-          "per_recording": {"grasp": [1, 2], "release": [3, 3]}, "grasp_offset": [0, 0, 0.03, 1, 0, 0, 0],
-          "release_offset": [0, 0, 0.09, 1, 0, 0, 0], "placed_offset": [0, 0, 0.06, 0, 0, 0, 1], "relation": "on"}
+_POINT = {
+    "grasp": 1,
+    "release": 3,
+    "pick": "left_pick_1",
+    "place": "left_place_1",
+    "per_recording": {"grasp": [1, 2], "release": [3, 3]},
+    "grasp_offset": [0, 0, 0.03, 1, 0, 0, 0],
+    "release_offset": [0, 0, 0.09, 1, 0, 0, 0],
+    "placed_offset": [0, 0, 0.06, 0, 0, 0, 1],
+    "relation": "on",
+}
 
 
 def _npy(a: np.ndarray) -> bytes:
@@ -43,20 +51,33 @@ def _schema_1_library(path) -> None:
     conn = sqlite3.connect(path)
     conn.executescript(_V1)
     conn.execute("INSERT INTO meta VALUES ('schema_version', '1'), ('created_by', 'lfd 0.1.0')")
-    provenance = {"labels": {"left_pick_1": "A", "left_place_1": "C"}, "action_points": {"left": [_POINT]},
-                  "recordings": ["r0", "r1"]}
+    provenance = {
+        "labels": {"left_pick_1": "A", "left_place_1": "C"},
+        "action_points": {"left": [_POINT]},
+        "recordings": ["r0", "r1"],
+    }
     actions = [["grasp", "left", "left_pick_1", 1, 2], ["release", "left", "left_place_1", 3, 4]]
-    conn.execute("INSERT INTO tasks VALUES (1, 'assembly', 1, '2026-01-01', '0.1.0', 2, 2, ?, ?, ?)",
-                 (json.dumps(["left"]), json.dumps(actions), json.dumps(provenance)))
-    for i, (label, pos, size) in enumerate([("left_pick_1", [0.6, 0.3, 0.78], [0.06] * 3),
-                                            ("left_place_1", [0.75, 0.0, 0.78], [0.12, 0.12, 0.06])]):
+    conn.execute(
+        "INSERT INTO tasks VALUES (1, 'assembly', 1, '2026-01-01', '0.1.0', 2, 2, ?, ?, ?)",
+        (json.dumps(["left"]), json.dumps(actions), json.dumps(provenance)),
+    )
+    for i, (label, pos, size) in enumerate(
+        [("left_pick_1", [0.6, 0.3, 0.78], [0.06] * 3), ("left_place_1", [0.75, 0.0, 0.78], [0.12, 0.12, 0.06])]
+    ):
         conn.execute("INSERT INTO objects VALUES (1, ?, ?, ?, ?)", (i, label, _npy([*pos, 0, 0, 0, 1]), _npy(size)))
-        conn.execute("INSERT INTO shapes VALUES (1, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                     (i, "AC"[i], label, *pos, *size))
+        conn.execute("INSERT INTO shapes VALUES (1, ?, ?, ?, ?, ?, ?, ?, ?, ?)", (i, "AC"[i], label, *pos, *size))
     t = np.linspace(0, 1, 5)
-    conn.execute("INSERT INTO arms VALUES (1, 0, 'left', ?, ?, ?, ?, ?, ?)",
-                 (_npy(np.ones(1)), _npy(np.zeros((1, 8))), _npy(np.eye(8)[None]), _npy(t),
-                  _npy(np.tile([0, 0, 0, 0, 0, 0, 1.0], (5, 1))), _npy(np.tile(np.eye(7), (5, 1, 1)))))
+    conn.execute(
+        "INSERT INTO arms VALUES (1, 0, 'left', ?, ?, ?, ?, ?, ?)",
+        (
+            _npy(np.ones(1)),
+            _npy(np.zeros((1, 8))),
+            _npy(np.eye(8)[None]),
+            _npy(t),
+            _npy(np.tile([0, 0, 0, 0, 0, 0, 1.0], (5, 1))),
+            _npy(np.tile(np.eye(7), (5, 1, 1))),
+        ),
+    )
     conn.commit()
     conn.close()
 

@@ -14,15 +14,18 @@ def test_truncated_file_is_reported_by_name_with_what_was_read(tmp_path):
     path = saved_recording(tmp_path)
     data = path.read_bytes()
     path.write_bytes(data[: len(data) * 3 // 4])
-    with pytest.raises(DataError, match=r"'.*take\.mcap' is truncated or corrupt.*Could be read: attachment "
-                                        r"'lfd/recording\.json'.*Could not be read: everything after"):
+    with pytest.raises(
+        DataError,
+        match=r"'.*take\.mcap' is truncated or corrupt.*Could be read: attachment "
+        r"'lfd/recording\.json'.*Could not be read: everything after",
+    ):
         load_recordings(path.parent)
 
 
 def test_corrupt_chunk_is_detected(tmp_path):
     path = saved_recording(tmp_path)
     data = bytearray(path.read_bytes())
-    data[len(data) // 2 + 500: len(data) // 2 + 520] = bytes(20)  # inside the compressed message chunk
+    data[len(data) // 2 + 500 : len(data) // 2 + 520] = bytes(20)  # inside the compressed message chunk
     path.write_bytes(bytes(data))
     with pytest.raises(DataError, match=r"take\.mcap' is truncated or corrupt"):
         read_recording(path)

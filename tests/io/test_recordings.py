@@ -21,8 +21,13 @@ def test_round_trip_is_exact(tmp_path):
     # awkward values that a lossy format would change: -0.0, a subnormal, the float after 1.0
     pose = np.array(rec.arms["right"].pose)
     pose[0, :3] = [-0.0, 5e-324, np.nextafter(1.0, 2.0)]
-    rec = Recording(arms={**rec.arms, "right": ArmStream(rec.arms["right"].t, pose, rec.arms["right"].gripper)},
-                    objects=rec.objects, teacher=rec.teacher, name=rec.name, meta=rec.meta)
+    rec = Recording(
+        arms={**rec.arms, "right": ArmStream(rec.arms["right"].t, pose, rec.arms["right"].gripper)},
+        objects=rec.objects,
+        teacher=rec.teacher,
+        name=rec.name,
+        meta=rec.meta,
+    )
     back = read_recording(save_recording(rec, tmp_path / "one.mcap"))
     assert recordings_equal([rec], [back])
     assert back.arms["left"].joints is not None and back.arms["right"].joints is None
@@ -44,9 +49,16 @@ def test_recording_file_is_foxglove_layout(tmp_path):
     rec = make_recording(3)
     path = save_recording(rec, tmp_path / "fox.mcap")
     msgs = read_messages(path)
-    expect = {"/left/ee_pose": "foxglove.PoseInFrame", "/left/path": "foxglove.PosesInFrame",
-              "/scene/objects": "foxglove.SceneUpdate", "/left/gripper": "lfd.Bool", "/left/joints": "lfd.JointState",
-              "/objects": "lfd.Objects", "/lfd/recording": "lfd.Recording", "/right/ee_pose": "foxglove.PoseInFrame"}
+    expect = {
+        "/left/ee_pose": "foxglove.PoseInFrame",
+        "/left/path": "foxglove.PosesInFrame",
+        "/scene/objects": "foxglove.SceneUpdate",
+        "/left/gripper": "lfd.Bool",
+        "/left/joints": "lfd.JointState",
+        "/objects": "lfd.Objects",
+        "/lfd/recording": "lfd.Recording",
+        "/right/ee_pose": "foxglove.PoseInFrame",
+    }
     for topic, schema in expect.items():
         assert msgs[topic][0][0] == schema and msgs[topic][0][1] == "jsonschema"
     assert "/right/joints" not in msgs
@@ -146,8 +158,9 @@ def test_without_the_files_source_the_error_says_so(tmp_path, monkeypatch):
 
     monkeypatch.setattr(plugins, "available", lambda slot: ["mcap", "sim"])
     (tmp_path / "demo.npy").write_bytes(b"")
-    with pytest.raises(PluginError, match=r"demo\.npy': it is not an MCAP file, and the 'files' source .* "
-                                          r"received \['mcap', 'sim'\]"):
+    with pytest.raises(
+        PluginError,
+        match=r"demo\.npy': it is not an MCAP file, and the 'files' source .* "
+        r"received \['mcap', 'sim'\]",
+    ):
         load_recordings(tmp_path / "demo.npy")
-
-

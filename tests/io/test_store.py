@@ -46,9 +46,9 @@ def test_concurrent_appends_from_two_processes_do_not_clobber(tmp_path):
         from tests.io.helpers import make_recording
         import os, time
         seed = int(sys.argv[1])
-        while not os.path.exists({str(tmp_path / 'go')!r}):  # start both writers together
+        while not os.path.exists({str(tmp_path / "go")!r}):  # start both writers together
             time.sleep(0.005)
-        store = RecordingStore({str(tmp_path / 'store')!r})
+        store = RecordingStore({str(tmp_path / "store")!r})
         for k in range(6):
             store.append([make_recording(seed * 100 + k, n=15, name=f"p{{seed}}-{{k}}")])
     """)

@@ -42,8 +42,11 @@ def test_unfitted_use_raises_not_fitted(name, data):
 @pytest.mark.parametrize("name", BACKENDS)
 def test_scoring_data_of_another_width_says_so(name, data):
     gmm = lfd.create("gmm", name, n_components=2).fit(data.two_demos(seed=0))
-    with pytest.raises(DataError, match=rf"{CLASS[name]} was fitted on 8 dimensions: expected X with 8 columns, "
-                                        r"received 7\. Pass samples"):
+    with pytest.raises(
+        DataError,
+        match=rf"{CLASS[name]} was fitted on 8 dimensions: expected X with 8 columns, "
+        r"received 7\. Pass samples",
+    ):
         gmm.score_samples(np.zeros((3, 7)))
 
 
@@ -59,19 +62,31 @@ def test_bic_chooses_the_true_number_of_components(name, data):
 
 
 @pytest.mark.parametrize("name", BACKENDS)
-@pytest.mark.parametrize("params, message", [
-    ({"n_components": 0}, r"The 'n_components' parameter of {cls} must be an int in \[1, inf\) or the str 'bic'\. "
-                          r"Got 0 instead\."),
-    ({"n_components": "aic"}, r"The 'n_components' parameter of {cls} must be .* Got 'aic' instead\."),
-    ({"reg_covar": -1.0}, r"The 'reg_covar' parameter of {cls} must be a float in \[0, inf\)\. Got -1\.0 instead\."),
-    ({"max_iter": 0}, r"The 'max_iter' parameter of {cls} must be an int in \[1, inf\)\. Got 0 instead\."),
-    ({"tol": -1e-3}, r"The 'tol' parameter of {cls} must be a float in \[0, inf\)\. Got -0\.001 instead\."),
-    ({"random_state": "x"}, r"The 'random_state' parameter of {cls} must be an int in \[0, inf\) or None\."),
-    ({"init": "magic"}, r"The 'init' parameter of {cls} must be one of .*'time'.* Got 'magic' instead\."),
-    ({"n_components_range": [5, 2]}, r"The 'n_components_range' parameter of {cls} must be a list \[min, max\] "
-                                     r"of two ints with 1 <= min <= max\. Got \[5, 2\] instead\."),
-    ({"n_components_range": [2]}, r"'n_components_range' parameter of {cls} must be .* Got \[2\] instead\."),
-])
+@pytest.mark.parametrize(
+    "params, message",
+    [
+        (
+            {"n_components": 0},
+            r"The 'n_components' parameter of {cls} must be an int in \[1, inf\) or the str 'bic'\. "
+            r"Got 0 instead\.",
+        ),
+        ({"n_components": "aic"}, r"The 'n_components' parameter of {cls} must be .* Got 'aic' instead\."),
+        (
+            {"reg_covar": -1.0},
+            r"The 'reg_covar' parameter of {cls} must be a float in \[0, inf\)\. Got -1\.0 instead\.",
+        ),
+        ({"max_iter": 0}, r"The 'max_iter' parameter of {cls} must be an int in \[1, inf\)\. Got 0 instead\."),
+        ({"tol": -1e-3}, r"The 'tol' parameter of {cls} must be a float in \[0, inf\)\. Got -0\.001 instead\."),
+        ({"random_state": "x"}, r"The 'random_state' parameter of {cls} must be an int in \[0, inf\) or None\."),
+        ({"init": "magic"}, r"The 'init' parameter of {cls} must be one of .*'time'.* Got 'magic' instead\."),
+        (
+            {"n_components_range": [5, 2]},
+            r"The 'n_components_range' parameter of {cls} must be a list \[min, max\] "
+            r"of two ints with 1 <= min <= max\. Got \[5, 2\] instead\.",
+        ),
+        ({"n_components_range": [2]}, r"'n_components_range' parameter of {cls} must be .* Got \[2\] instead\."),
+    ],
+)
 def test_parameter_errors(name, params, message):
     with pytest.raises(ParameterError, match=message.format(cls=CLASS[name])):
         lfd.create("gmm", name, **params)
@@ -90,8 +105,11 @@ def test_data_errors(name, data):
     X[17, 5] = np.nan
     with pytest.raises(DataError, match=r"expects finite numbers in X, received nan at row 17, column 5\. Drop"):
         gmm.fit(X)
-    with pytest.raises(DataError, match=r"at least as many samples as components: expected n_samples >= 3, "
-                                        r"received 2\. Lower n_components"):
+    with pytest.raises(
+        DataError,
+        match=r"at least as many samples as components: expected n_samples >= 3, "
+        r"received 2\. Lower n_components",
+    ):
         gmm.fit(np.eye(2))
     with pytest.raises(DataError, match=r"expected n_samples >= 10, received 8"):  # the top of the range
         lfd.create("gmm", name, n_components="bic", n_components_range=(2, 10)).fit(

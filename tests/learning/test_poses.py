@@ -35,8 +35,15 @@ def test_reproduction_error_of_a_trajectory_against_the_aligned_demos():
     t = np.linspace(0.0, 1.0, 11)
     demo = turning(11)
     aligned = np.stack([demo, demo + np.r_[0.0, 0.0, 0.003, 0, 0, 0, 0]])  # the partner 3 mm higher
-    sel = Selection(distances=np.zeros((2, 2, 7)), similarity=np.zeros(2), reference=0, partners=(1,),
-                    path=np.stack([np.arange(11)] * 2, 1), aligned=aligned, t=t)
+    sel = Selection(
+        distances=np.zeros((2, 2, 7)),
+        similarity=np.zeros(2),
+        reference=0,
+        partners=(1,),
+        path=np.stack([np.arange(11)] * 2, 1),
+        aligned=aligned,
+        t=t,
+    )
     assert reproduction_error(sel, lambda times: demo) == pytest.approx((0.003 / np.sqrt(2), 0.0), abs=1e-9)
     other_sign = np.column_stack([demo[:, :3], -demo[:, 3:]])  # -q is the same rotation
     pos, deg = reproduction_error(sel, lambda times: other_sign)

@@ -18,8 +18,11 @@ def test_the_task_carries_the_segmentation_and_the_models(synth):
     task = assemble_task("assembly", seg, arms, {"recordings": [r.name for r in recs]})
     assert (task.name, task.objects, task.actions, task.version) == ("assembly", seg.objects, seg.actions, 0)
     assert task.labels == seg.labels and task.action_points == seg.action_points
-    assert task.provenance == {"recordings": [r.name for r in recs], "lfd_version": __version__,
-                               "arm_order": list(seg.arm_order)}
+    assert task.provenance == {
+        "recordings": [r.name for r in recs],
+        "lfd_version": __version__,
+        "arm_order": list(seg.arm_order),
+    }
     assert task.arms == {arm: ArmModel(r.model, r.trajectory) for arm, r in arms.items()}
     # models are taken as they are; the earlier name of the function still works
     again = task_module.task_from_segmentation("assembly", seg, task.arms, task.provenance)
@@ -30,6 +33,7 @@ def test_why_no_task_names_what_is_missing(synth):
     recs = [synth.recording(i) for i in range(2)]
     assert why_no_task(recs) is None
     assert "no perceived objects" in why_no_task([dataclasses.replace(recs[0], objects=()), recs[1]])
-    no_gripper = [dataclasses.replace(r, arms={a: dataclasses.replace(s, gripper=None) for a, s in r.arms.items()})
-                  for r in recs]
+    no_gripper = [
+        dataclasses.replace(r, arms={a: dataclasses.replace(s, gripper=None) for a, s in r.arms.items()}) for r in recs
+    ]
     assert "no gripper events" in why_no_task(no_gripper)

@@ -13,6 +13,7 @@ from lfd.maths import dtw as ref
 
 def all_warping_paths(n: int, m: int):
     """Every path from (0, 0) to (n-1, m-1) with steps (1, 0), (0, 1), (1, 1)."""
+
     def extend(path):
         i, j = path[-1]
         if (i, j) == (n - 1, m - 1):
@@ -21,15 +22,19 @@ def all_warping_paths(n: int, m: int):
         for di, dj in ((1, 0), (0, 1), (1, 1)):
             if i + di < n and j + dj < m:
                 yield from extend(path + [(i + di, j + dj)])
+
     yield from extend([(0, 0)])
 
 
 def delannoy(n: int, m: int) -> int:
     """How many warping paths an (n, m) grid has (the Delannoy number D(n-1, m-1))."""
     a, b = n - 1, m - 1
-    return sum(2**k * int(np.prod(range(a - k + 1, a + 1), dtype=np.int64) // np.prod(range(1, k + 1), dtype=np.int64))
-               * int(np.prod(range(b - k + 1, b + 1), dtype=np.int64) // np.prod(range(1, k + 1), dtype=np.int64))
-               for k in range(min(a, b) + 1))
+    return sum(
+        2**k
+        * int(np.prod(range(a - k + 1, a + 1), dtype=np.int64) // np.prod(range(1, k + 1), dtype=np.int64))
+        * int(np.prod(range(b - k + 1, b + 1), dtype=np.int64) // np.prod(range(1, k + 1), dtype=np.int64))
+        for k in range(min(a, b) + 1)
+    )
 
 
 @pytest.mark.parametrize(("n", "m"), [(1, 1), (1, 4), (3, 2), (4, 4), (5, 3)])
@@ -51,8 +56,10 @@ def test_reference_is_the_minimum_over_all_paths(cost, seed):
     best = ref.path(a, b, cost)
     assert ref.is_warping_path(best, n, m)
     assert ref.path_cost(a, b, best, cost) == pytest.approx(min(costs), rel=1e-12)
-    per_dim = [min(ref.path_cost(a[:, d:d + 1], b[:, d:d + 1], p, cost) for p in all_warping_paths(n, m))
-               for d in range(n_dims)]
+    per_dim = [
+        min(ref.path_cost(a[:, d : d + 1], b[:, d : d + 1], p, cost) for p in all_warping_paths(n, m))
+        for d in range(n_dims)
+    ]
     expected = np.sqrt(per_dim) if cost == "squared" else np.array(per_dim)
     np.testing.assert_allclose(ref.distances(a, b, cost), expected, rtol=1e-12)
 

@@ -12,8 +12,10 @@ def test_motion_slices_spend_few_components_on_a_wait():
     t = np.linspace(0.0, 20.0, 401)
     x = np.minimum(t, 10.0) / 10.0
     X = np.vstack([np.column_stack([t, x + dx, np.zeros_like(t)]) for dx in (0.0, 0.01)])
-    n_waiting = {name: int((init(X, 8, 1e-6).means[:, 0] > 10.0).sum())
-                 for name, init in (("time", time_sliced_init), ("motion", motion_sliced_init))}
+    n_waiting = {
+        name: int((init(X, 8, 1e-6).means[:, 0] > 10.0).sum())
+        for name, init in (("time", time_sliced_init), ("motion", motion_sliced_init))
+    }
     assert n_waiting == {"time": 4, "motion": 2}  # half the progress is time: a quarter of it is the wait
     np.testing.assert_array_equal(
         motion_sliced_init(X[:, :1], 3, 1e-6).means, time_sliced_init(X[:, :1], 3, 1e-6).means

@@ -27,8 +27,7 @@ def loop_reference(model: MixtureModel, points: np.ndarray, ins: list[int], outs
         for pi, mu, s in zip(model.priors, model.means, model.covariances):
             s_ii, s_oi, s_oo = s[np.ix_(ins, ins)], s[np.ix_(outs, ins)], s[np.ix_(outs, outs)]
             r = p - mu[ins]
-            dens.append(pi * np.exp(-0.5 * r @ np.linalg.solve(s_ii, r))
-                        / np.sqrt(np.linalg.det(2 * np.pi * s_ii)))
+            dens.append(pi * np.exp(-0.5 * r @ np.linalg.solve(s_ii, r)) / np.sqrt(np.linalg.det(2 * np.pi * s_ii)))
             cm.append(mu[outs] + s_oi @ np.linalg.solve(s_ii, r))
             cc.append(s_oo - s_oi @ np.linalg.solve(s_ii, s_oi.T))
         alpha = np.array(dens) / np.sum(dens)
@@ -71,8 +70,11 @@ def test_several_inputs_and_chosen_outputs():
 
 def test_stable_far_from_every_component():
     # two components; at t = 1e4 every density underflows to 0 in linear space
-    model = MixtureModel(np.array([0.5, 0.5]), np.array([[0.0, 0.0], [1.0, 5.0]]),
-                         np.array([[[1.0, 0.5], [0.5, 1.0]], [[4.0, 0.0], [0.0, 1.0]]]))
+    model = MixtureModel(
+        np.array([0.5, 0.5]),
+        np.array([[0.0, 0.0], [1.0, 5.0]]),
+        np.array([[[1.0, 0.5], [0.5, 1.0]], [[4.0, 0.0], [0.0, 1.0]]]),
+    )
     mean, cov = gmr(model, np.array([1e4, -1e4]))
     assert np.isfinite(mean).all() and np.isfinite(cov).all()
     # the wider component's tail dominates both far ends: its conditional (no correlation) is 5 +- 1
@@ -82,8 +84,9 @@ def test_stable_far_from_every_component():
 
 def test_covariance_includes_the_spread_of_the_means():
     # two equal components, same t, different outputs: at the mid point the outputs disagree by 2
-    model = MixtureModel(np.array([0.5, 0.5]), np.array([[0.0, -1.0], [0.0, 1.0]]),
-                         np.tile(np.diag([1.0, 0.01]), (2, 1, 1)))
+    model = MixtureModel(
+        np.array([0.5, 0.5]), np.array([[0.0, -1.0], [0.0, 1.0]]), np.tile(np.diag([1.0, 0.01]), (2, 1, 1))
+    )
     mean, cov = gmr(model, np.array([0.0]))
     assert mean[0, 0] == pytest.approx(0.0)
     assert cov[0, 0, 0] == pytest.approx(0.01 + 1.0)  # within-component 0.01 + spread of means 1
@@ -129,6 +132,7 @@ def test_quaternion_covariance_is_propagated_through_the_normalisation():
 
     def unit(v):
         return v / np.linalg.norm(v)
+
     eps = 1e-6
     jac = np.column_stack([(unit(q + eps * e) - unit(q - eps * e)) / (2 * eps) for e in np.eye(4)])
     np.testing.assert_allclose(traj.covariance[0, 3:, 3:], jac @ cov[0, 3:, 3:] @ jac.T, rtol=1e-6, atol=1e-9)
@@ -139,8 +143,11 @@ def test_quaternion_covariance_is_propagated_through_the_normalisation():
 
 def test_gmr_errors():
     model = random_model(seed=5, k=2, d=3)
-    with pytest.raises(DataError, match=r"in_dims must be distinct dimension indices .* values in \[0, 2\], "
-                                        r"received \[3\]"):
+    with pytest.raises(
+        DataError,
+        match=r"in_dims must be distinct dimension indices .* values in \[0, 2\], "
+        r"received \[3\]",
+    ):
         gmr(model, np.zeros(4), in_dims=(3,))
     with pytest.raises(DataError, match=r"in_dims \[0\] and out_dims \[0, 1\] overlap: expected disjoint"):
         gmr(model, np.zeros(4), out_dims=(0, 1))

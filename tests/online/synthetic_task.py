@@ -74,9 +74,16 @@ def _waypoints(plan: tuple, objects: dict[str, ObjectObservation], home: np.ndar
     return pts, events
 
 
-def recording(seed: int, name: str | None = None, objects: dict[str, ObjectObservation] | None = None,
-              noise_m: float = 0.004, time_jitter: float = 0.05, skip_grasp: str | None = None,
-              plan: dict | None = None, order: tuple[str, str] = ("left", "right")) -> Recording:
+def recording(
+    seed: int,
+    name: str | None = None,
+    objects: dict[str, ObjectObservation] | None = None,
+    noise_m: float = 0.004,
+    time_jitter: float = 0.05,
+    skip_grasp: str | None = None,
+    plan: dict | None = None,
+    order: tuple[str, str] = ("left", "right"),
+) -> Recording:
     """One demonstration of both arms with seeded teacher noise.
 
     ``skip_grasp="left"`` makes that arm's gripper never close (for the error tests);
@@ -103,8 +110,9 @@ def recording(seed: int, name: str | None = None, objects: dict[str, ObjectObser
         if skip_grasp == arm:
             grip[:] = False
         arms[arm] = ArmStream(t=t, pose=np.hstack([pos, np.tile(DOWN, (len(t), 1))]), gripper=grip)
-    return Recording(arms=arms, objects=tuple(seen.values()), teacher=f"synthetic-{seed}",
-                     name=name or f"synthetic-{seed}")
+    return Recording(
+        arms=arms, objects=tuple(seen.values()), teacher=f"synthetic-{seed}", name=name or f"synthetic-{seed}"
+    )
 
 
 def learned(streams: list[ArmStream], n_points: int = 200) -> LearnedTrajectory:
@@ -116,8 +124,9 @@ def learned(streams: list[ArmStream], n_points: int = 200) -> LearnedTrajectory:
     return LearnedTrajectory(t, pose, cov)
 
 
-def arm_results(recordings: list[Recording], selected: tuple[int, int] = (0, 1),
-                n_points: int = 200) -> dict[str, ArmResult]:
+def arm_results(
+    recordings: list[Recording], selected: tuple[int, int] = (0, 1), n_points: int = 200
+) -> dict[str, ArmResult]:
     """Per arm an ArmResult that selected ``selected`` (indices in ``recordings``)."""
     out = {}
     n = len(recordings)
@@ -126,9 +135,15 @@ def arm_results(recordings: list[Recording], selected: tuple[int, int] = (0, 1),
         streams = [recordings[i].arms[arm] for i in selected]
         traj = learned(streams, n_points)
         p = len(traj.t)
-        sel = Selection(distances=np.zeros((n, n, 7)), similarity=np.zeros(n), reference=ids.index(selected[0]),
-                        partners=tuple(ids.index(i) for i in selected[1:]), path=np.stack([np.arange(p)] * 2, 1),
-                        aligned=np.stack([traj.pose] * len(selected)), t=traj.t)
+        sel = Selection(
+            distances=np.zeros((n, n, 7)),
+            similarity=np.zeros(n),
+            reference=ids.index(selected[0]),
+            partners=tuple(ids.index(i) for i in selected[1:]),
+            path=np.stack([np.arange(p)] * 2, 1),
+            aligned=np.stack([traj.pose] * len(selected)),
+            t=traj.t,
+        )
         model = MixtureModel(np.ones(1), np.zeros((1, 8)), np.eye(8)[None])
         out[arm] = ArmResult(arm, ids, sel, model, traj, 0.0)
     return out

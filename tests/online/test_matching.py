@@ -20,7 +20,10 @@ def _candidates(*tasks):
 def test_distinct_objects_use_the_segmenter_labels(assembly):
     objs = distinct_objects(assembly.objects, assembly.labels)
     assert sorted((o.perceived, o.labels) for o in objs) == [
-        ("A", ("left_pick_1",)), ("B", ("right_pick_1",)), ("C", ("left_place_1", "right_place_1"))]
+        ("A", ("left_pick_1",)),
+        ("B", ("right_pick_1",)),
+        ("C", ("left_place_1", "right_place_1")),
+    ]
 
 
 def test_distinct_objects_without_labels_group_by_geometry(assembly):
@@ -61,16 +64,22 @@ def test_an_extra_scene_object_lowers_the_score(synth, assembly):
 def test_a_size_mismatch_is_named(synth, assembly):
     scene = list(synth.scene(0.0))
     scene[1] = dataclasses.replace(scene[1], size=scene[1].size + [0.03, 0.0, 0.0])  # B is 3 cm longer
-    with pytest.raises(NoMatchError, match=r"Nearest candidates: 'assembly' v1: right_pick_1 \(B, size "
-                                           r"0\.080x0\.080x0\.060 m\) vs scene object 'B' differs in size by "
-                                           r"0\.030 m \(size_tolerance_m=0\.01\)"):
+    with pytest.raises(
+        NoMatchError,
+        match=r"Nearest candidates: 'assembly' v1: right_pick_1 \(B, size "
+        r"0\.080x0\.080x0\.060 m\) vs scene object 'B' differs in size by "
+        r"0\.030 m \(size_tolerance_m=0\.01\)",
+    ):
         best_match(_candidates(assembly), scene)
 
 
 def test_a_position_beyond_tolerance_is_named(synth, assembly):
     scene = [synth.box("A", (0.65, 0.55)), synth.box("B"), synth.box("C")]  # A 25 cm off
-    with pytest.raises(NoMatchError, match=r"left_pick_1 \(A, .*\) vs scene object 'A' differs in position by "
-                                           r"0\.25\d m \(position_tolerance_m=0\.1\)"):
+    with pytest.raises(
+        NoMatchError,
+        match=r"left_pick_1 \(A, .*\) vs scene object 'A' differs in position by "
+        r"0\.25\d m \(position_tolerance_m=0\.1\)",
+    ):
         best_match(_candidates(assembly), scene)
     # Within a wider tolerance it matches.
     assert best_match(_candidates(assembly), scene, position_tolerance_m=0.3).task == "assembly"
@@ -78,8 +87,11 @@ def test_a_position_beyond_tolerance_is_named(synth, assembly):
 
 def test_a_missing_object_is_named(synth, assembly):
     scene = [synth.box("A"), synth.box("C")]
-    with pytest.raises(NoMatchError, match=r"the task needs 3 objects, the scene has 2, right_pick_1 \(B, size "
-                                           r"0\.080x0\.080x0\.060 m\) is missing from the scene"):
+    with pytest.raises(
+        NoMatchError,
+        match=r"the task needs 3 objects, the scene has 2, right_pick_1 \(B, size "
+        r"0\.080x0\.080x0\.060 m\) is missing from the scene",
+    ):
         best_match(_candidates(assembly), scene)
 
 
@@ -92,10 +104,17 @@ def test_empty_library_and_empty_scene(synth, assembly):
 
 def test_assign_follows_objects_anywhere_and_breaks_size_ties_by_position(synth):
     twins = synth.simple_task("twins", [synth.box("A", (0.5, 0.2)), synth.box("A", (0.5, -0.2))])
-    twins = dataclasses.replace(twins, objects=(dataclasses.replace(twins.objects[0], name="first"),
-                                                dataclasses.replace(twins.objects[1], name="second")))
-    scene = [dataclasses.replace(synth.box("A", (0.9, -0.3)), name="right_one"),
-             dataclasses.replace(synth.box("A", (0.9, 0.3)), name="left_one")]
+    twins = dataclasses.replace(
+        twins,
+        objects=(
+            dataclasses.replace(twins.objects[0], name="first"),
+            dataclasses.replace(twins.objects[1], name="second"),
+        ),
+    )
+    scene = [
+        dataclasses.replace(synth.box("A", (0.9, -0.3)), name="right_one"),
+        dataclasses.replace(synth.box("A", (0.9, 0.3)), name="left_one"),
+    ]
     got = assign(twins, scene)
     assert {k: v.name for k, v in got.items()} == {"first": "left_one", "second": "right_one"}
     np.testing.assert_array_equal(got["first"].pose, scene[1].pose)

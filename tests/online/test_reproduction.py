@@ -13,8 +13,9 @@ from lfd.online.matching import assign
 
 def test_plain_replay_is_the_learned_trajectory(assembly):
     for arm in assembly.arms:
-        np.testing.assert_allclose(rep.adapt_trajectory(assembly, arm, None), assembly.arms[arm].trajectory.pose,
-                                   atol=1e-12)
+        np.testing.assert_allclose(
+            rep.adapt_trajectory(assembly, arm, None), assembly.arms[arm].trajectory.pose, atol=1e-12
+        )
 
 
 def test_unmoved_objects_leave_the_trajectory_alone_unless_pinned(assembly):
@@ -79,15 +80,17 @@ def test_pinned_heights_follow_the_perceived_top_faces(assembly):
 
     demo = {o.name: o for o in assembly.objects}
     # perceived height minus demonstrated height, per labelled object (left_pick_1, left_place_1, ...)
-    taller = {name: {"pick": 0.004, "place": -0.003}[name.split("_")[1]] * (1 if "left" in name else -1.5)
-              for name in demo}
+    taller = {
+        name: {"pick": 0.004, "place": -0.003}[name.split("_")[1]] * (1 if "left" in name else -1.5) for name in demo
+    }
     scene = {name: dataclasses.replace(o, size=o.size + [0.0, 0.0, taller[name]]) for name, o in demo.items()}
     for arm in assembly.arms:
         same = rep.adapt_trajectory(assembly, arm, demo)
         seen = rep.adapt_trajectory(assembly, arm, scene)
         held = None
-        for a in sorted((a for a in assembly.actions if a.arm == arm and a.kind in ("grasp", "release")),
-                        key=lambda a: a.start):
+        for a in sorted(
+            (a for a in assembly.actions if a.arm == arm and a.kind in ("grasp", "release")), key=lambda a: a.start
+        ):
             want = taller[a.object_id] / 2 if a.kind == "grasp" else taller[a.object_id] / 2 + taller[held]
             assert seen[a.start, 2] - same[a.start, 2] == pytest.approx(want, abs=1e-9), (arm, a.kind)
             held = a.object_id if a.kind == "grasp" else None

@@ -131,8 +131,11 @@ def test_invalid_series_are_rejected(name):
 
 @pytest.mark.parametrize("name", BACKENDS)
 def test_invalid_cost_parameter(name):
-    with pytest.raises(ParameterError, match=r"The 'cost' parameter of \w+DTW must be one of 'squared', 'absolute'\. "
-                                             r"Got 'cubic' instead\."):
+    with pytest.raises(
+        ParameterError,
+        match=r"The 'cost' parameter of \w+DTW must be one of 'squared', 'absolute'\. "
+        r"Got 'cubic' instead\.",
+    ):
         lfd.create("dtw", name, cost="cubic")
     dtw = lfd.create("dtw", name)
     dtw.cost = "l1"  # set after construction: checked again when used
@@ -143,8 +146,11 @@ def test_invalid_cost_parameter(name):
 
 
 def test_dtaidistance_parallel_parameter():
-    with pytest.raises(ParameterError, match=r"The 'parallel' parameter of DtaidistanceDTW must be a bool\. "
-                                             r"Got 'yes' instead\."):
+    with pytest.raises(
+        ParameterError,
+        match=r"The 'parallel' parameter of DtaidistanceDTW must be a bool\. "
+        r"Got 'yes' instead\.",
+    ):
         lfd.create("dtw", "dtaidistance", parallel="yes")
     rng = np.random.default_rng(5)
     series = walks(rng, [30, 40, 25])
@@ -162,7 +168,8 @@ def test_dtaidistance_pruning_keeps_the_distances_exact(cost):
         pruned = lfd.create("dtw", "dtaidistance", cost=cost, use_pruning=True)
         plain = lfd.create("dtw", "dtaidistance", cost=cost, use_pruning=False)
         np.testing.assert_array_equal(pruned.pairwise(series), plain.pairwise(series))
-        np.testing.assert_array_equal(pruned.pairwise_block(series[:2], series[2:]),
-                                      plain.pairwise_block(series[:2], series[2:]))
+        np.testing.assert_array_equal(
+            pruned.pairwise_block(series[:2], series[2:]), plain.pairwise_block(series[:2], series[2:])
+        )
     with pytest.raises(ParameterError, match=r"The 'use_pruning' parameter of DtaidistanceDTW must be a bool"):
         lfd.create("dtw", "dtaidistance", use_pruning=1.5)

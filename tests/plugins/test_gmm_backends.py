@@ -110,9 +110,11 @@ def test_real_demonstrations_fit(name, data):
 
 
 def test_registration_does_not_import_sklearn():
-    code = ("import sys, lfd_sklearn, lfd_numpy_gmm\n"
-            "from lfd.plugins import Registry\n"
-            "r = Registry(); lfd_sklearn.lfd_register(r); lfd_numpy_gmm.lfd_register(r)\n"
-            "assert r.names('gmm') == ['numpy', 'sklearn'], r.names('gmm')\n"
-            "assert 'sklearn' not in sys.modules\n")
+    code = (
+        "import sys, lfd_sklearn, lfd_numpy_gmm\n"
+        "from lfd.plugins import Registry\n"
+        "r = Registry(); lfd_sklearn.lfd_register(r); lfd_numpy_gmm.lfd_register(r)\n"
+        "assert r.names('gmm') == ['numpy', 'sklearn'], r.names('gmm')\n"
+        "assert 'sklearn' not in sys.modules\n"
+    )
     subprocess.run([sys.executable, "-c", code], check=True)

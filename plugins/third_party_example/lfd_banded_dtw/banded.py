@@ -20,7 +20,7 @@ def _accumulated(a: np.ndarray, b: np.ndarray, cost: str, window: int | None, pe
     n, m = len(a), len(b)
     local = np.abs(a[:, None, :] - b[None, :, :])
     if cost == "squared":
-        local = local ** 2
+        local = local**2
     if not per_dim:
         local = local.sum(axis=2, keepdims=True)
     acc = np.full((n + 1, m + 1, local.shape[2]), np.inf)

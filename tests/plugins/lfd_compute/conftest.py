@@ -44,7 +44,8 @@ class ToyDTW(DTW):
 
     def _block(self, rows: Sequence[np.ndarray], cols: Sequence[np.ndarray]) -> np.ndarray:
         return np.array([[dtw_per_dimension(a, b) for b in cols] for a in rows]).reshape(
-            len(rows), len(cols), rows[0].shape[1])
+            len(rows), len(cols), rows[0].shape[1]
+        )
 
     def path(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         raise NotImplementedError("the compute tests need no warping path")

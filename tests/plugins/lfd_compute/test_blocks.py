@@ -21,16 +21,20 @@ def test_blocks_cover_each_upper_pair_exactly_once(n, block_size):
     upper = np.triu(np.ones((n, n), int))
     np.testing.assert_array_equal(np.triu(seen), upper)
     # off-diagonal blocks never reach below the diagonal
-    assert np.tril(seen, -1).sum() == sum((r1 - r0) * (r1 - r0 - 1) // 2
-                                          for r0, r1, c0, _ in iter_blocks(n, block_size) if r0 == c0)
+    assert np.tril(seen, -1).sum() == sum(
+        (r1 - r0) * (r1 - r0 - 1) // 2 for r0, r1, c0, _ in iter_blocks(n, block_size) if r0 == c0
+    )
 
 
-@pytest.mark.parametrize("n, block_size, match", [
-    (-1, 4, r"number of series as an int >= 0\. Got n=-1"),
-    (3.0, 4, r"number of series as an int >= 0\. Got n=3\.0"),
-    (5, 0, r"block_size as an int >= 1 \(series per block side\)\. Got 0"),
-    (5, True, r"block_size as an int >= 1 .* Got True"),
-])
+@pytest.mark.parametrize(
+    "n, block_size, match",
+    [
+        (-1, 4, r"number of series as an int >= 0\. Got n=-1"),
+        (3.0, 4, r"number of series as an int >= 0\. Got n=3\.0"),
+        (5, 0, r"block_size as an int >= 1 \(series per block side\)\. Got 0"),
+        (5, True, r"block_size as an int >= 1 .* Got True"),
+    ],
+)
 def test_iter_blocks_rejects_bad_arguments(n, block_size, match):
     with pytest.raises(ParameterError, match=match):
         iter_blocks(n, block_size)
@@ -60,16 +64,22 @@ def test_as_series_explains_bad_input(series):
         as_series([])
     with pytest.raises(DataError, match=r"series 1 of shape \(5,\): expected a 2-D \(n_i, D\) array"):
         as_series([series[0], np.zeros(5)])
-    with pytest.raises(DataError, match=r"expected the same D for every series, received D=7 for series 0 "
-                                        r"and D=3 for series 2"):
+    with pytest.raises(
+        DataError,
+        match=r"expected the same D for every series, received D=7 for series 0 "
+        r"and D=3 for series 2",
+    ):
         as_series([series[0], series[1], series[2][:, :3]])
 
 
 def test_place_block_rejects_wrong_shape_naming_the_backend(toy_dtw):
     out = np.zeros((6, 6, 7))
-    with pytest.raises(PluginError, match=r"ToyDTW returned a block of shape \(3, 2, 7\) for rows 0:2 and "
-                                          r"columns 3:5: expected \(2, 2, 7\) \(rows, columns, dimensions\)\. "
-                                          r"Fix its pairwise_block"):
+    with pytest.raises(
+        PluginError,
+        match=r"ToyDTW returned a block of shape \(3, 2, 7\) for rows 0:2 and "
+        r"columns 3:5: expected \(2, 2, 7\) \(rows, columns, dimensions\)\. "
+        r"Fix its pairwise_block",
+    ):
         place_block(out, (0, 2, 3, 5), np.zeros((3, 2, 7)), toy_dtw)
 
 

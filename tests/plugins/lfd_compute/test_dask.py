@@ -21,8 +21,9 @@ distributed = pytest.importorskip("distributed", reason="compute=dask needs the 
 @pytest.fixture(scope="module")
 def cluster():
     """Two real worker processes, shared by the tests of this module (starting one takes ~1 s)."""
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=":0", silence_logs=logging.ERROR) as c:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.ERROR
+    ) as c:
         yield c
 
 
@@ -41,7 +42,8 @@ def picklable_toy(toy_dtw):
 def test_cluster_result_equals_single_machine(cluster, picklable_toy, series, block_size):
     reports = []
     got = DaskCompute(address=cluster.scheduler_address, block_size=block_size).pairwise(
-        picklable_toy, series, progress=lambda done, total: reports.append((done, total)))
+        picklable_toy, series, progress=lambda done, total: reports.append((done, total))
+    )
     expected = LocalCompute(block_size=block_size).pairwise(picklable_toy, series)
     np.testing.assert_allclose(got, expected, rtol=1e-12, atol=0)
     np.testing.assert_allclose(got, picklable_toy.pairwise(series), rtol=1e-12, atol=0)
@@ -70,35 +72,47 @@ def test_backend_class_unknown_to_the_workers_is_explained(cluster, toy_dtw, ser
     ghost_cls = type("GhostDTW", (type(toy_dtw),), {"__module__": "lfd_ghost_backend"})
     ghost.GhostDTW = ghost_cls
     monkeypatch.setitem(sys.modules, "lfd_ghost_backend", ghost)
-    with pytest.raises(StageUnavailableError, match=r"cannot send the DTW backend GhostDTW \(module "
-                                                    r"'lfd_ghost_backend'\) to the workers: expected its class to "
-                                                    r"be importable there, received .*lfd_ghost_backend.*"
-                                                    r"Install the package that provides it"):
+    with pytest.raises(
+        StageUnavailableError,
+        match=r"cannot send the DTW backend GhostDTW \(module "
+        r"'lfd_ghost_backend'\) to the workers: expected its class to "
+        r"be importable there, received .*lfd_ghost_backend.*"
+        r"Install the package that provides it",
+    ):
         DaskCompute(address=cluster.scheduler_address).pairwise(ghost_cls(), series)
 
 
 def test_unreachable_scheduler_is_explained(toy_dtw, series):
     with socket_free_port() as port:
         compute = DaskCompute(address=f"tcp://127.0.0.1:{port}", timeout=0.5)
-        with pytest.raises(StageUnavailableError, match=rf"cannot reach the Dask scheduler at 'tcp://127\.0\.0\.1:"
-                                                        rf"{port}': expected a running scheduler within 0\.5 s, "
-                                                        r"received .*Start one \(`dask scheduler`"):
+        with pytest.raises(
+            StageUnavailableError,
+            match=rf"cannot reach the Dask scheduler at 'tcp://127\.0\.0\.1:"
+            rf"{port}': expected a running scheduler within 0\.5 s, "
+            r"received .*Start one \(`dask scheduler`",
+        ):
             compute.pairwise(toy_dtw, series)
 
 
 def test_missing_extra_names_it(toy_dtw, series, monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)  # what `import distributed` sees without the extra
-    with pytest.raises(StageUnavailableError, match=r"compute=dask needs Dask distributed: expected the "
-                                                    r"'distributed' package to be importable, received "
-                                                    r"(ModuleNotFound|Import)Error: .*`pip install lfd\[dask\]`"):
+    with pytest.raises(
+        StageUnavailableError,
+        match=r"compute=dask needs Dask distributed: expected the "
+        r"'distributed' package to be importable, received "
+        r"(ModuleNotFound|Import)Error: .*`pip install lfd\[dask\]`",
+    ):
         DaskCompute().pairwise(toy_dtw, series)
 
 
-@pytest.mark.parametrize("params, match", [
-    ({"timeout": 0}, r"The 'timeout' parameter of DaskCompute must be a float in \(0, inf\)\. Got 0 instead\."),
-    ({"address": 8786}, r"The 'address' parameter of DaskCompute must be a str or None\. Got 8786 instead\."),
-    ({"processes": "yes"}, r"The 'processes' parameter of DaskCompute must be a bool\. Got 'yes' instead\."),
-])
+@pytest.mark.parametrize(
+    "params, match",
+    [
+        ({"timeout": 0}, r"The 'timeout' parameter of DaskCompute must be a float in \(0, inf\)\. Got 0 instead\."),
+        ({"address": 8786}, r"The 'address' parameter of DaskCompute must be a str or None\. Got 8786 instead\."),
+        ({"processes": "yes"}, r"The 'processes' parameter of DaskCompute must be a bool\. Got 'yes' instead\."),
+    ],
+)
 def test_bad_parameters_are_explained(params, match):
     with pytest.raises(ParameterError, match=match):
         lfd.create("compute", "dask", **params)

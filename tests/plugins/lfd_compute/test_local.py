@@ -23,7 +23,8 @@ def test_equals_dtw_pairwise(toy_dtw, series, block_size, n_jobs):
     expected = toy_dtw.pairwise(series)
     reports = []
     got = LocalCompute(block_size=block_size, n_jobs=n_jobs).pairwise(
-        toy_dtw, series, progress=lambda done, total: reports.append((done, total)))
+        toy_dtw, series, progress=lambda done, total: reports.append((done, total))
+    )
     assert got.shape == (13, 13, 7) and got.dtype == np.float64
     np.testing.assert_allclose(got, expected, rtol=1e-12, atol=0)
     np.testing.assert_array_equal(got, got.transpose(1, 0, 2))
@@ -35,8 +36,14 @@ def test_equals_dtw_pairwise(toy_dtw, series, block_size, n_jobs):
 def test_asks_the_backend_for_the_upper_triangle_only(toy_dtw, series):
     LocalCompute(block_size=5).pairwise(toy_dtw, series)
     # 13 series in blocks of 5, 5, 3: diagonal blocks through pairwise() (a backend may use symmetry)
-    assert toy_dtw.calls == [("pairwise", 5, 5), ("block", 5, 5), ("block", 5, 3),
-                             ("pairwise", 5, 5), ("block", 5, 3), ("pairwise", 3, 3)]
+    assert toy_dtw.calls == [
+        ("pairwise", 5, 5),
+        ("block", 5, 5),
+        ("block", 5, 3),
+        ("pairwise", 5, 5),
+        ("block", 5, 3),
+        ("pairwise", 3, 3),
+    ]
 
 
 def test_holds_no_more_than_the_output_and_a_block(toy_dtw, series_factory):
@@ -62,10 +69,16 @@ def test_backend_error_reaches_the_caller_from_the_thread_pool(toy_dtw, series):
         LocalCompute(block_size=4, n_jobs=2).pairwise(Broken(), series)
 
 
-@pytest.mark.parametrize("params, match", [
-    ({"block_size": 0}, r"The 'block_size' parameter of LocalCompute must be an int in \[1, inf\)\. Got 0 instead\."),
-    ({"n_jobs": 1.5}, r"The 'n_jobs' parameter of LocalCompute must be an int in \[1, inf\)\. Got 1\.5 instead\."),
-])
+@pytest.mark.parametrize(
+    "params, match",
+    [
+        (
+            {"block_size": 0},
+            r"The 'block_size' parameter of LocalCompute must be an int in \[1, inf\)\. Got 0 instead\.",
+        ),
+        ({"n_jobs": 1.5}, r"The 'n_jobs' parameter of LocalCompute must be an int in \[1, inf\)\. Got 1\.5 instead\."),
+    ],
+)
 def test_bad_parameters_are_explained(toy_dtw, series, params, match):
     with pytest.raises(ParameterError, match=match):
         lfd.create("compute", "local", **params)
@@ -94,5 +107,10 @@ def test_real_backends_give_their_own_pairwise(series_factory):
     series = series_factory(11, seed=11, lengths=(20, 40))
     for name in names:
         dtw = lfd.create("dtw", name)
-        np.testing.assert_allclose(LocalCompute(block_size=4).pairwise(dtw, series), dtw.pairwise(series),
-                                   rtol=1e-9, atol=1e-12, err_msg=f"dtw={name}")
+        np.testing.assert_allclose(
+            LocalCompute(block_size=4).pairwise(dtw, series),
+            dtw.pairwise(series),
+            rtol=1e-9,
+            atol=1e-12,
+            err_msg=f"dtw={name}",
+        )

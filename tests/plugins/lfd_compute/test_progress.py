@@ -29,8 +29,12 @@ def test_draws_a_bar_through_the_hook_on_a_terminal():
     for done in range(1, 5):
         pm.hook.lfd_progress(task="dtw left", done=done, total=4)
     frames = term.getvalue().split("\r")[1:]
-    assert frames == ["dtw left [##........] 1/4  25%", "dtw left [#####.....] 2/4  50%",
-                      "dtw left [#######...] 3/4  75%", "dtw left [##########] 4/4 100%\n"]
+    assert frames == [
+        "dtw left [##........] 1/4  25%",
+        "dtw left [#####.....] 2/4  50%",
+        "dtw left [#######...] 3/4  75%",
+        "dtw left [##########] 4/4 100%\n",
+    ]
 
 
 def test_silent_when_not_a_terminal():
@@ -52,7 +56,8 @@ def test_follows_a_real_blockwise_computation(toy_dtw, series):
     term = FakeTerminal()
     pm = manager_with(ProgressBar(stream=term, width=6))
     LocalCompute(block_size=5).pairwise(
-        toy_dtw, series, progress=lambda done, total: pm.hook.lfd_progress(task="dtw right", done=done, total=total))
+        toy_dtw, series, progress=lambda done, total: pm.hook.lfd_progress(task="dtw right", done=done, total=total)
+    )
     assert term.getvalue().split("\r")[-1] == "dtw right [######] 6/6 100%\n"
 
 

@@ -12,8 +12,9 @@ from lfd.errors import NoMatchError
 def test_adapted_reproduction_succeeds_on_moved_and_turned_objects(synth, assembly):
     report = lfd.create("executor", "dryrun").execute(assembly, synth.scene(0.05, 20.0, seed=1))
     assert report.success, report.failed
-    assert {"left_grasps_A", "A_on_C", "right_grasps_B", "B_next_to_C", "left_retreated",
-            "right_retreated"} <= set(report.checks)
+    assert {"left_grasps_A", "A_on_C", "right_grasps_B", "B_next_to_C", "left_retreated", "right_retreated"} <= set(
+        report.checks
+    )
 
 
 def test_plain_replay_fails_on_moved_objects_and_names_the_checks(synth, assembly):

@@ -31,6 +31,9 @@ def test_dtaidistance_without_its_c_library(monkeypatch):
     from dtaidistance import dtw as dtai
 
     monkeypatch.setattr(dtai, "try_import_c", lambda verbose=False: False)
-    with pytest.raises(StageUnavailableError, match=r"needs dtaidistance's compiled C library: expected "
-                                                    r"dtaidistance.dtw_cc, .* \(pip install --force-reinstall"):
+    with pytest.raises(
+        StageUnavailableError,
+        match=r"needs dtaidistance's compiled C library: expected "
+        r"dtaidistance.dtw_cc, .* \(pip install --force-reinstall",
+    ):
         lfd.create("dtw", "dtaidistance").pairwise(SERIES)

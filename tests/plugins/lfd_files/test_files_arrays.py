@@ -88,6 +88,7 @@ def test_mat_struct_in_baxter_layout(tmp_path):
 
 # --- bad files -----------------------------------------------------------------------------------
 
+
 def test_wrong_number_of_columns(tmp_path):
     np.save(tmp_path / "five.npy", np.zeros((10, 5)))
     with pytest.raises(

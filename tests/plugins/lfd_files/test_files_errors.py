@@ -18,6 +18,7 @@ def load(path, **params):
 
 # --- content checks (lfd.checks), reached through real CSV files -------------------------
 
+
 def test_nan_sample_names_the_recording_and_the_sample(write_csv, pose_rows):
     rows = pose_rows(10).astype(object)
     rows[6, 2] = "nan"
@@ -80,6 +81,7 @@ def test_too_few_demonstrations_for_an_arm(write_csv, pose_rows, tmp_path):
 
 # --- paths and folders ---------------------------------------------------------------------------
 
+
 def test_nonexistent_path(tmp_path):
     with pytest.raises(DataError, match=r"source.path '.*nowhere' does not exist.*absolute path"):
         load(tmp_path / "nowhere")
@@ -124,6 +126,7 @@ def test_format_that_does_not_fit_the_file(write_csv, pose_rows):
 
 
 # --- CSV layout --------------------------------------------------------------------------------
+
 
 def test_header_without_xyz(write_csv, pose_rows):
     path = write_csv("noxyz.csv", ["t", "px", "py", "pz", "qx", "qy", "qz", "qw"], pose_rows(6))
@@ -208,14 +211,18 @@ def test_csv_that_is_not_text(tmp_path):
 
 # --- parameters ----------------------------------------------------------------------------------
 
-@pytest.mark.parametrize(("key", "value", "text"), [
-    ("format", "xls", r"'format' parameter of FilesSource must be one of 'auto', 'robottasks9'"),
-    ("quaternion", "zyxw", r"'quaternion' parameter of FilesSource must be one of 'auto', 'xyzw', 'wxyz'"),
-    ("units", "inch", r"'units' parameter of FilesSource must be one of 'auto', 'm', 'cm', 'mm'"),
-    ("rate_hz", 0.0, r"'rate_hz' parameter of FilesSource must be a float in \(0, inf\) or the str 'auto'"),
-    ("arm", "both", r"'arm' parameter of FilesSource must be one of 'left', 'right'"),
-    ("gripper_threshold", -1.0, r"'gripper_threshold' parameter of FilesSource must be a float in \(0, inf\)"),
-])
+
+@pytest.mark.parametrize(
+    ("key", "value", "text"),
+    [
+        ("format", "xls", r"'format' parameter of FilesSource must be one of 'auto', 'robottasks9'"),
+        ("quaternion", "zyxw", r"'quaternion' parameter of FilesSource must be one of 'auto', 'xyzw', 'wxyz'"),
+        ("units", "inch", r"'units' parameter of FilesSource must be one of 'auto', 'm', 'cm', 'mm'"),
+        ("rate_hz", 0.0, r"'rate_hz' parameter of FilesSource must be a float in \(0, inf\) or the str 'auto'"),
+        ("arm", "both", r"'arm' parameter of FilesSource must be one of 'left', 'right'"),
+        ("gripper_threshold", -1.0, r"'gripper_threshold' parameter of FilesSource must be a float in \(0, inf\)"),
+    ],
+)
 def test_bad_parameters(tmp_path, key, value, text):
     with pytest.raises(ParameterError, match=text):
         lfd.create("source", "files", path=str(tmp_path), **{key: value})

@@ -61,8 +61,14 @@ def test_yaml_holds_every_constructor_keyword_with_its_default(name):
 
 def _run(cfg, tmp_path) -> Run:
     """A run of ``cfg`` that builds stages only (no observers, nothing written)."""
-    return Run(cfg, tmp_path / "run", None, RunSummary(stage="learn", paths={}), tmp_path / "recordings",
-               tmp_path / "library.sqlite")
+    return Run(
+        cfg,
+        tmp_path / "run",
+        None,
+        RunSummary(stage="learn", paths={}),
+        tmp_path / "recordings",
+        tmp_path / "library.sqlite",
+    )
 
 
 def test_compose_and_build_both_options(tmp_path, pose_rows, write_csv):

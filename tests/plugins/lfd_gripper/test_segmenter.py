@@ -82,7 +82,7 @@ def test_a_regrasped_box_is_one_grasp(synth):
     left = rec.arms["left"]
     on = int(np.flatnonzero(np.diff(left.gripper.astype(int)) == 1)[0]) + 1
     grip = left.gripper.copy()
-    grip[on + 1:on + 3] = False  # the box slips right after the grasp and is grasped again
+    grip[on + 1 : on + 3] = False  # the box slips right after the grasp and is grasped again
     broken = dataclasses.replace(rec, arms={**rec.arms, "left": ArmStream(left.t, left.pose, grip)})
     seg, _ = _segment(synth, [broken, synth.recording(1)])
     assert [a.kind for a in seg.actions if a.arm == "left"].count("grasp") == 1
@@ -120,8 +120,11 @@ def test_grasp_without_an_object_nearby(synth):
     rec = synth.recording(0)
     far = tuple(synth.box(o.name, o.pose[:2] + [0.0, 0.5] if o.name == "A" else o.pose[:2]) for o in rec.objects)
     recs = [dataclasses.replace(rec, objects=far), synth.recording(1)]
-    with pytest.raises(DataError, match=r"grasp at sample \d+ has no object within grasp_tolerance_m=0.05 m: "
-                                        r".*the nearest, 'C', 0\.\d+ m away from the gripper"):
+    with pytest.raises(
+        DataError,
+        match=r"grasp at sample \d+ has no object within grasp_tolerance_m=0.05 m: "
+        r".*the nearest, 'C', 0\.\d+ m away from the gripper",
+    ):
         _segment(synth, recs)
 
 
@@ -135,8 +138,11 @@ def test_selected_recordings_showing_different_tasks(synth):
     rec = synth.recording(1)
     swapped = tuple(dataclasses.replace(o, name={"A": "B", "B": "A"}.get(o.name, o.name)) for o in rec.objects)
     recs = [synth.recording(0), dataclasses.replace(rec, objects=swapped)]
-    with pytest.raises(DataError, match=r"Grasp 1 of arm 'left' moves 'B' to 'C' in recording 'synthetic-1': "
-                                        r"expected 'A' to 'C'"):
+    with pytest.raises(
+        DataError,
+        match=r"Grasp 1 of arm 'left' moves 'B' to 'C' in recording 'synthetic-1': "
+        r"expected 'A' to 'C'",
+    ):
         _segment(synth, recs)
 
 
@@ -149,8 +155,11 @@ def test_release_with_no_other_object(synth):
     rec = synth.recording(0)
     only_a = tuple(o for o in rec.objects if o.name == "A")
     recs = [dataclasses.replace(rec, objects=only_a), synth.recording(1)]
-    with pytest.raises(DataError, match=r"release at sample \d+: expected another object besides 'A' to place it "
-                                        r"with, received only \['A'\]"):
+    with pytest.raises(
+        DataError,
+        match=r"release at sample \d+: expected another object besides 'A' to place it "
+        r"with, received only \['A'\]",
+    ):
         _segment(synth, recs)
 
 
@@ -171,8 +180,8 @@ def test_a_box_dropped_from_high_above_its_place_and_regrasped_is_one_grasp(synt
     grip = left.gripper.copy()
     on = int(np.flatnonzero(np.diff(grip.astype(int)) == 1)[0]) + 1
     pose = left.pose.copy()
-    pose[on + 1:on + 4, 2] += 0.10  # lifted 10 cm, the box drops, the teacher goes back down for it
-    grip[on + 2:on + 4] = False
+    pose[on + 1 : on + 4, 2] += 0.10  # lifted 10 cm, the box drops, the teacher goes back down for it
+    grip[on + 2 : on + 4] = False
     broken = dataclasses.replace(rec, arms={**rec.arms, "left": ArmStream(left.t, pose, grip)})
     seg, _ = _segment(synth, [broken, synth.recording(1)])
     assert [a.kind for a in seg.actions if a.arm == "left"].count("grasp") == 1

@@ -22,13 +22,40 @@ from tests.io.helpers import make_recording, unit_quaternions
 SEP = "=" * 80
 TIME = "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec"
 HEADER = f"MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n{SEP}\n{TIME}"
-POSE_STAMPED = "\n".join([
-    "std_msgs/Header header", "geometry_msgs/Pose pose", SEP, HEADER, SEP,
-    "MSG: geometry_msgs/Pose", "Point position", "Quaternion orientation", SEP,
-    "MSG: geometry_msgs/Point", "float64 x", "float64 y", "float64 z", SEP,
-    "MSG: geometry_msgs/Quaternion", "float64 x 0", "float64 y 0", "float64 z 0", "float64 w 1"])
-JOINT_STATE = "\n".join(["std_msgs/Header header", "string[] name", "float64[] position", "float64[] velocity",
-                         "float64[] effort", SEP, HEADER])
+POSE_STAMPED = "\n".join(
+    [
+        "std_msgs/Header header",
+        "geometry_msgs/Pose pose",
+        SEP,
+        HEADER,
+        SEP,
+        "MSG: geometry_msgs/Pose",
+        "Point position",
+        "Quaternion orientation",
+        SEP,
+        "MSG: geometry_msgs/Point",
+        "float64 x",
+        "float64 y",
+        "float64 z",
+        SEP,
+        "MSG: geometry_msgs/Quaternion",
+        "float64 x 0",
+        "float64 y 0",
+        "float64 z 0",
+        "float64 w 1",
+    ]
+)
+JOINT_STATE = "\n".join(
+    [
+        "std_msgs/Header header",
+        "string[] name",
+        "float64[] position",
+        "float64[] velocity",
+        "float64[] effort",
+        SEP,
+        HEADER,
+    ]
+)
 BOOL, STRING = "bool data", "string data"
 T0_NS = 1_700_000_000_000_000_000
 
@@ -37,8 +64,14 @@ def _header(ns: int) -> dict:
     return {"stamp": {"sec": ns // 10**9, "nanosec": ns % 10**9}, "frame_id": "world"}
 
 
-def write_bag(path: Path, seed: int = 0, n: int = 30, skip: tuple[str, ...] = (), objects: str | None = None,
-              empty: tuple[str, ...] = ()) -> dict:
+def write_bag(
+    path: Path,
+    seed: int = 0,
+    n: int = 30,
+    skip: tuple[str, ...] = (),
+    objects: str | None = None,
+    empty: tuple[str, ...] = (),
+) -> dict:
     """A dual-arm bag: poses every 10 ms, grippers closing at sample 10 (left) and 20 (right),
     joint states for both arms every 20 ms and one with the left arm only. Returns what was written."""
     from mcap_ros2.writer import Writer
@@ -47,10 +80,12 @@ def write_bag(path: Path, seed: int = 0, n: int = 30, skip: tuple[str, ...] = ()
     truth: dict = {"ns": T0_NS + 5_000_000 + np.arange(n, dtype=np.int64) * 10_000_000}
     with open(path, "wb") as f:
         w = Writer(f)
-        schemas = {"pose": w.register_msgdef("geometry_msgs/msg/PoseStamped", POSE_STAMPED),
-                   "bool": w.register_msgdef("std_msgs/msg/Bool", BOOL),
-                   "joints": w.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE),
-                   "string": w.register_msgdef("std_msgs/msg/String", STRING)}
+        schemas = {
+            "pose": w.register_msgdef("geometry_msgs/msg/PoseStamped", POSE_STAMPED),
+            "bool": w.register_msgdef("std_msgs/msg/Bool", BOOL),
+            "joints": w.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE),
+            "string": w.register_msgdef("std_msgs/msg/String", STRING),
+        }
         for topic in empty:  # a channel without messages
             w._writer.register_channel(topic, "cdr", schemas["pose"].id)
         for arm, closes in (("left", 10), ("right", 20)):
@@ -58,30 +93,47 @@ def write_bag(path: Path, seed: int = 0, n: int = 30, skip: tuple[str, ...] = ()
             truth[arm] = pose
             if f"/{arm}/ee_pose" not in skip:
                 for ns, p in zip(truth["ns"], pose):
-                    w.write_message(f"/{arm}/ee_pose", schemas["pose"], {"header": _header(int(ns)), "pose": {
-                        "position": dict(zip("xyz", p[:3])), "orientation": dict(zip("xyzw", p[3:]))}},
-                        log_time=int(ns))
+                    w.write_message(
+                        f"/{arm}/ee_pose",
+                        schemas["pose"],
+                        {
+                            "header": _header(int(ns)),
+                            "pose": {"position": dict(zip("xyz", p[:3])), "orientation": dict(zip("xyzw", p[3:]))},
+                        },
+                        log_time=int(ns),
+                    )
             if f"/{arm}/gripper" not in skip:
                 for k, value in ((3, False), (closes, True)):  # nothing before sample 3: held as open
-                    w.write_message(f"/{arm}/gripper", schemas["bool"], {"data": value},
-                                    log_time=int(truth["ns"][k]) - 1000)
+                    w.write_message(
+                        f"/{arm}/gripper", schemas["bool"], {"data": value}, log_time=int(truth["ns"][k]) - 1000
+                    )
         names = [f"{a}_joint_{j}" for a in ("right", "left") for j in range(3)]
         truth["joints"] = rng.normal(size=(n // 2, 6))
         for k, q in enumerate(truth["joints"]):
-            w.write_message("/joint_states", schemas["joints"], {"header": _header(0), "name": names,
-                            "position": q.tolist(), "velocity": [], "effort": []},
-                            log_time=T0_NS + k * 20_000_000)
-        w.write_message("/joint_states", schemas["joints"], {"header": _header(0), "name": names[3:],
-                        "position": [9.0, 9.0, 9.0], "velocity": [], "effort": []},
-                        log_time=T0_NS + 1_000_000)  # left only: not held for the right arm
+            w.write_message(
+                "/joint_states",
+                schemas["joints"],
+                {"header": _header(0), "name": names, "position": q.tolist(), "velocity": [], "effort": []},
+                log_time=T0_NS + k * 20_000_000,
+            )
+        w.write_message(
+            "/joint_states",
+            schemas["joints"],
+            {"header": _header(0), "name": names[3:], "position": [9.0, 9.0, 9.0], "velocity": [], "effort": []},
+            log_time=T0_NS + 1_000_000,
+        )  # left only: not held for the right arm
         if objects is not None:
             w.write_message("/objects", schemas["string"], {"data": objects}, log_time=T0_NS)
         w.finish()
     return truth
 
 
-OBJECTS = json.dumps([{"name": "A", "pose": [0.1, 0.2, 0.3, 0, 0, 0, 1], "size": [0.05, 0.05, 0.1]},
-                      {"name": "C", "pose": [0.4, 0.0, 0.0, 0, 0, 0, 1], "size": [0.2, 0.2, 0.02]}])
+OBJECTS = json.dumps(
+    [
+        {"name": "A", "pose": [0.1, 0.2, 0.3, 0, 0, 0, 1], "size": [0.05, 0.05, 0.1]},
+        {"name": "C", "pose": [0.4, 0.0, 0.0, 0, 0, 0, 1], "size": [0.2, 0.2, 0.02]},
+    ]
+)
 
 
 def bag_source(path: Path, **params) -> object:
@@ -141,15 +193,21 @@ def test_a_single_arm_bag_with_the_other_arm_switched_off(tmp_path):
 
 def test_a_missing_topic_lists_the_topics_of_the_bag(tmp_path):
     write_bag(tmp_path / "bag.mcap", skip=("/right/ee_pose",))
-    with pytest.raises(DataError, match=r"bag\.mcap' has no topic '/right/ee_pose' \(source\.right_pose_topic\).*"
-                                        r"/joint_states \(sensor_msgs/msg/JointState\), /left/ee_pose .*or to null"):
+    with pytest.raises(
+        DataError,
+        match=r"bag\.mcap' has no topic '/right/ee_pose' \(source\.right_pose_topic\).*"
+        r"/joint_states \(sensor_msgs/msg/JointState\), /left/ee_pose .*or to null",
+    ):
         bag_source(tmp_path / "bag.mcap").load()
 
 
 def test_a_topic_of_the_wrong_type(tmp_path):
     write_bag(tmp_path / "bag.mcap")
-    with pytest.raises(DataError, match=r"topic '/left/gripper' \(source\.left_pose_topic\) has the type "
-                                        r"std_msgs/msg/Bool: expected geometry_msgs/msg/PoseStamped"):
+    with pytest.raises(
+        DataError,
+        match=r"topic '/left/gripper' \(source\.left_pose_topic\) has the type "
+        r"std_msgs/msg/Bool: expected geometry_msgs/msg/PoseStamped",
+    ):
         bag_source(tmp_path / "bag.mcap", left_pose_topic="/left/gripper").load()
 
 
@@ -172,7 +230,7 @@ def test_joint_prefix_that_matches_nothing(tmp_path):
 
 
 def test_objects_that_are_not_lfd_json(tmp_path):
-    write_bag(tmp_path / "bag.mcap", objects="[{\"name\": \"A\"}]")
+    write_bag(tmp_path / "bag.mcap", objects='[{"name": "A"}]')
     with pytest.raises(DataError, match=r"objects message is not lfd's JSON list \(KeyError.*objects_topic=null"):
         bag_source(tmp_path / "bag.mcap", objects_topic="/objects").load()
 
@@ -199,9 +257,11 @@ def test_parameter_checks():
 
 
 def test_registration_does_not_import_mcap():
-    code = ("import sys, lfd_mcap\n"
-            "class R:\n    def add(self, *a): self.added = a\n"
-            "r = R(); lfd_mcap.lfd_register(registry=r)\n"
-            "print(r.added[:2], [m for m in ('mcap', 'mcap_ros2') if m in sys.modules])")
+    code = (
+        "import sys, lfd_mcap\n"
+        "class R:\n    def add(self, *a): self.added = a\n"
+        "r = R(); lfd_mcap.lfd_register(registry=r)\n"
+        "print(r.added[:2], [m for m in ('mcap', 'mcap_ros2') if m in sys.modules])"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=REPO)
     assert out.stdout.strip() == "('source', 'mcap') []"

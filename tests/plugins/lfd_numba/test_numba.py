@@ -23,8 +23,9 @@ def run_python(code: str, **env: str) -> dict:
     """Run ``code`` in a fresh interpreter (cwd = repository) and return the JSON it prints last."""
     import os
 
-    proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True,
-                          timeout=300, env={**os.environ, **env})
+    proc = subprocess.run(
+        [sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=300, env={**os.environ, **env}
+    )
     assert proc.returncode == 0, proc.stderr
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
@@ -80,10 +81,12 @@ def test_numba_config_is_restored_after_use():
 
 
 def test_creating_the_stage_does_not_import_numba():
-    code = ("import json, sys, lfd\n"
-            "dtw = lfd.create('dtw', 'numba'); lfd.create('dtw', 'dtaidistance'); lfd.create('dtw', 'tslearn')\n"
-            "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in "
-            "('numba', 'llvmlite', 'dtaidistance', 'tslearn'))))")
+    code = (
+        "import json, sys, lfd\n"
+        "dtw = lfd.create('dtw', 'numba'); lfd.create('dtw', 'dtaidistance'); lfd.create('dtw', 'tslearn')\n"
+        "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in "
+        "('numba', 'llvmlite', 'dtaidistance', 'tslearn'))))"
+    )
     assert run_python(code) == []
 
 
@@ -114,8 +117,9 @@ def _check_results(report: dict) -> None:
         D, p = report[cost]
         np.testing.assert_allclose(np.array(D), ref.pairwise_block(s, s, cost), rtol=1e-12, atol=1e-12)
         if p is not None:
-            assert ref.path_cost(s[0], s[1], np.array(p), cost) == pytest.approx(ref.optimal_cost(s[0], s[1], cost),
-                                                                                 rel=1e-12)
+            assert ref.path_cost(s[0], s[1], np.array(p), cost) == pytest.approx(
+                ref.optimal_cost(s[0], s[1], cost), rel=1e-12
+            )
 
 
 @pytest.mark.slow

@@ -21,8 +21,16 @@ def executor():
 def test_adapted_execution_follows_moved_objects(executor, synth, assembly):
     report = executor.execute(assembly, synth.scene(0.04, 15.0, seed=3))
     assert report.success, (report.failed, report.details)
-    assert set(report.checks) == {"left_grasps_A", "A_on_C", "right_grasps_B", "B_next_to_C", "C_in_place",
-                                  "left_retreated", "right_retreated", "nothing_dropped"}
+    assert set(report.checks) == {
+        "left_grasps_A",
+        "A_on_C",
+        "right_grasps_B",
+        "B_next_to_C",
+        "C_in_place",
+        "left_retreated",
+        "right_retreated",
+        "nothing_dropped",
+    }
     assert report.frames is None and report.details["adapted"] is True
 
 

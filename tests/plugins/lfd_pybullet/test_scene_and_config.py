@@ -55,7 +55,7 @@ def test_displacement_and_rotation_stay_within_their_limits_without_overlap():
             base = DEFAULT.box(a.name)
             shifts.append(np.linalg.norm(a.position - base.position))
             turns.append(abs(a.yaw_deg - base.yaw_deg))
-            assert all(not footprints_overlap(a, b) for b in truth.objects[i + 1:])
+            assert all(not footprints_overlap(a, b) for b in truth.objects[i + 1 :])
         seen = scene.perceive(seed=seed)
         for obj, true in zip(seen, truth.observations()):
             assert np.linalg.norm(obj.pose[:3] - true.pose[:3]) < 0.015
@@ -119,9 +119,11 @@ def test_yaml_lists_every_parameter_with_its_default(group, cls):
 
 
 def test_registering_does_not_import_pybullet():
-    code = ("import sys, lfd; from lfd.plugins import get_plugin_manager; get_plugin_manager(); "
-            "import lfd_pybullet; print(lfd.available('source'), lfd.available('scene')); "
-            "print(sorted(m for m in ('pybullet', 'pybullet_data', 'lfd_pybullet.world') if m in sys.modules))")
+    code = (
+        "import sys, lfd; from lfd.plugins import get_plugin_manager; get_plugin_manager(); "
+        "import lfd_pybullet; print(lfd.available('source'), lfd.available('scene')); "
+        "print(sorted(m for m in ('pybullet', 'pybullet_data', 'lfd_pybullet.world') if m in sys.modules))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert "'sim'" in out.splitlines()[0]
     assert out.splitlines()[1] == "[]"

@@ -137,17 +137,26 @@ def test_meta_marks_a_mistake_and_the_recording_shows_it():
     assert rec.meta["grasped"][arm] == ["A" if arm == "left" else "B"] * 2
 
 
-@pytest.mark.parametrize(("params", "match"), [
-    ({"n_teachers": 0}, r"The 'n_teachers' parameter of SimSource must be an int in \[1, inf\). Got 0"),
-    ({"robot": "ur3"}, r"The 'robot' parameter of SimSource must be one of 'ur10', 'ur5', 'kuka_iiwa'. Got 'ur3'"),
-    ({"mistake_probability": 1.5}, r"'mistake_probability' parameter of SimSource must be a float in \[0, 1\]"),
-    ({"objects": {"A": DEFAULT_OBJECTS["A"], "B": DEFAULT_OBJECTS["B"]}},
-     r"must describe the boxes 'A', 'B' and 'C'.*received \['A', 'B'\]. Add the missing boxes"),
-    ({"objects": {**DEFAULT_OBJECTS, "C": {"size": [0.1, 0.1, 0.1], "position": [0.7, 0.0]}}},
-     r"malformed entry 'C': expected the keys .*missing \['yaw_deg', 'mass'\]"),
-    ({"objects": {**DEFAULT_OBJECTS, "C": {**DEFAULT_OBJECTS["C"], "mass": -1.0}}},
-     r"invalid box 'C': expected a positive size.*mass -1.0. Fix that entry"),
-])
+@pytest.mark.parametrize(
+    ("params", "match"),
+    [
+        ({"n_teachers": 0}, r"The 'n_teachers' parameter of SimSource must be an int in \[1, inf\). Got 0"),
+        ({"robot": "ur3"}, r"The 'robot' parameter of SimSource must be one of 'ur10', 'ur5', 'kuka_iiwa'. Got 'ur3'"),
+        ({"mistake_probability": 1.5}, r"'mistake_probability' parameter of SimSource must be a float in \[0, 1\]"),
+        (
+            {"objects": {"A": DEFAULT_OBJECTS["A"], "B": DEFAULT_OBJECTS["B"]}},
+            r"must describe the boxes 'A', 'B' and 'C'.*received \['A', 'B'\]. Add the missing boxes",
+        ),
+        (
+            {"objects": {**DEFAULT_OBJECTS, "C": {"size": [0.1, 0.1, 0.1], "position": [0.7, 0.0]}}},
+            r"malformed entry 'C': expected the keys .*missing \['yaw_deg', 'mass'\]",
+        ),
+        (
+            {"objects": {**DEFAULT_OBJECTS, "C": {**DEFAULT_OBJECTS["C"], "mass": -1.0}}},
+            r"invalid box 'C': expected a positive size.*mass -1.0. Fix that entry",
+        ),
+    ],
+)
 def test_bad_parameters_are_reported_before_simulating(params, match):
     with pytest.raises(ParameterError, match=match):
         SimSource(**params).load()

@@ -18,8 +18,9 @@ def hand(style, arm="left", seed=0):
     """(pose (n, 7), grip (n,)) of one arm's hand for ``style``, deterministic in ``seed``."""
     box = "A" if arm == "left" else "B"
     rng = np.random.default_rng(seed)
-    path, events, noisy = arm_path(style, arm, LAYOUT.home[arm], LAYOUT.poses()[box], LAYOUT.box(box).size,
-                                   goal_poses(LAYOUT)[box], rng)
+    path, events, noisy = arm_path(
+        style, arm, LAYOUT.home[arm], LAYOUT.poses()[box], LAYOUT.box(box).size, goal_poses(LAYOUT)[box], rng
+    )
     return retime(path, events, noisy, style, RATE, rng)
 
 

@@ -106,8 +106,10 @@ def test_reset_restores_the_start_exactly(world):
 def test_reset_with_perceived_objects_resizes_and_stands_them_on_the_table(world):
     tilted = np.r_[0.7, 0.2, 0.9, 0.0, 0.05, 0.0, 1.0]
     tilted[3:] /= np.linalg.norm(tilted[3:])
-    scene = (ObjectObservation("A", tilted, [0.05, 0.05, 0.08]),
-             ObjectObservation("C", [0.75, 0.0, 0.78, 0, 0, 0, 1], [0.12, 0.12, 0.06]))
+    scene = (
+        ObjectObservation("A", tilted, [0.05, 0.05, 0.08]),
+        ObjectObservation("C", [0.75, 0.0, 0.78, 0, 0, 0, 1], [0.12, 0.12, 0.06]),
+    )
     world.reset(scene)
     poses = world.object_poses()
     assert set(poses) == {"A", "C"}
