@@ -35,7 +35,9 @@ def _conditional(mu: np.ndarray, cov: np.ndarray, ins: list[int], outs: list[int
 
 
 @settings(PROPERTY, max_examples=100)
-@given(seed=st.integers(0, 2**32 - 1), d=st.integers(2, 6), m=st.integers(1, 30), scale=st.sampled_from([1e-3, 1.0, 1e3]))
+@given(
+    seed=st.integers(0, 2**32 - 1), d=st.integers(2, 6), m=st.integers(1, 30), scale=st.sampled_from([1e-3, 1.0, 1e3])
+)
 def test_gmr_with_one_component_is_the_conditional_gaussian(seed: int, d: int, m: int, scale: float):
     rng = np.random.default_rng(seed)
     mu = rng.uniform(-10.0, 10.0, d) * scale
