@@ -1,12 +1,18 @@
 """MCAP files: a JSON message writer, a damage-tolerant scanner, readers, and exact ``.npy`` arrays.
 
 Messages are JSON under the schemas of :mod:`lfd.io.foxglove`. Exact arrays travel
-as ``.npy`` attachments (:func:`npy_bytes`, never pickled).
+as ``.npy`` attachments (:func:`npy_bytes`, never pickled; read back by
+:func:`npy_array`, which checks the header before making any array).
+
+Every reader here inflates chunks through :mod:`lfd.io.mcap_records`, bounded by
+:data:`LIMITS` (``LIMITS["chunk_bytes"]``, 256 MiB by default: the largest
+uncompressed chunk read; ``LIMITS["manifest_bytes"]``, 16 MiB: the largest
+recording manifest parsed), so that no file can make a reader inflate more than
+that, whatever its headers say.
 """
 
 from __future__ import annotations
 
-import io
 import json
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
@@ -18,8 +24,11 @@ import numpy as np
 from lfd._version import __version__
 from lfd.errors import DataError
 from lfd.io.foxglove import schema_bytes, to_ns
+from lfd.io.mcap_records import LIMITS, McapDamage, messages, records
+from lfd.io.npy import npy_bytes, read_npy
 
 __all__ = [
+    "LIMITS",
     "npy_bytes",
     "npy_array",
     "JsonMcapWriter",
@@ -28,20 +37,14 @@ __all__ = [
     "iter_json",
     "iter_decoded",
     "check_readable",
+    "not_a_file",
 ]
 
 
 # ------------------------------------------------------------------ npy bytes
-def npy_bytes(array: np.ndarray) -> bytes:
-    """``.npy`` bytes of ``array`` (exact dtype and values, no pickle)."""
-    buf = io.BytesIO()
-    np.save(buf, np.asarray(array), allow_pickle=False)
-    return buf.getvalue()
-
-
-def npy_array(data: bytes) -> np.ndarray:
-    """Inverse of :func:`npy_bytes`; refuses pickled object arrays."""
-    return np.load(io.BytesIO(data), allow_pickle=False)
+def npy_array(data: bytes, what: str = "the array") -> np.ndarray:
+    """Inverse of :func:`npy_bytes`: :class:`DataError` naming ``what`` for anything but a plain numeric array."""
+    return read_npy(data, what)
 
 
 # -------------------------------------------------------------------- writing
@@ -120,45 +123,53 @@ def scan(path: Path) -> McapContents:
 
     Never raises for damaged files: ``complete`` is False and ``problem`` says why
     (mcap's stream reader only stops at the footer, so a truncated file always raises).
+    A chunk outside :data:`LIMITS` is damage too: it is refused before it is inflated.
     """
-    from mcap import records
-    from mcap.stream_reader import StreamReader
+    from mcap import records as rec
 
     out = McapContents()
-    schemas: dict[int, records.Schema] = {}
-    channels: dict[int, records.Channel] = {}
+    schemas: dict[int, Any] = {}
+    channels: dict[int, Any] = {}
     try:
-        with open(path, "rb") as f:
-            for rec in StreamReader(f, skip_magic=False, emit_chunks=False, validate_crcs=True).records:
-                if isinstance(rec, records.Header):
-                    out.profile = rec.profile
-                elif isinstance(rec, records.Schema):
-                    schemas[rec.id] = rec
-                    out.schemas[rec.name] = rec.encoding
-                elif isinstance(rec, records.Channel):
-                    channels[rec.id] = rec
-                    sch = schemas.get(rec.schema_id)
-                    out.topics[rec.topic] = sch.name if sch else ""
-                elif isinstance(rec, records.Message) and rec.channel_id in channels:
-                    topic = channels[rec.channel_id].topic
-                    out.counts[topic] = out.counts.get(topic, 0) + 1
-                elif isinstance(rec, records.Attachment):
-                    out.attachments[rec.name] = rec.data
-                elif isinstance(rec, records.Metadata):
-                    out.metadata[rec.name] = dict(rec.metadata)
-    except Exception as exc:  # mcap raises several types for damage (McapError, struct.error, EOF...)
+        for record in records(path):
+            if isinstance(record, rec.Header):
+                out.profile = record.profile
+            elif isinstance(record, rec.Schema):
+                schemas[record.id] = record
+                out.schemas[record.name] = record.encoding
+            elif isinstance(record, rec.Channel):
+                channels[record.id] = record
+                sch = schemas.get(record.schema_id)
+                out.topics[record.topic] = sch.name if sch else ""
+            elif isinstance(record, rec.Message) and record.channel_id in channels:
+                topic = channels[record.channel_id].topic
+                out.counts[topic] = out.counts.get(topic, 0) + 1
+            elif isinstance(record, rec.Attachment):
+                out.attachments[record.name] = record.data
+            elif isinstance(record, rec.Metadata):
+                out.metadata[record.name] = dict(record.metadata)
+    except McapDamage as exc:
+        out.complete, out.problem = False, str(exc)
+    except (
+        Exception
+    ) as exc:  # mcap raises several types for damage (McapError, struct.error, EOF, UnicodeDecodeError...)
         out.complete, out.problem = False, f"{type(exc).__name__}: {exc}"
     return out
 
 
 def iter_json(path: Path, topics: Sequence[str] | None = None) -> Iterator[tuple[str, int, Any]]:
-    """``(topic, log_time_ns, decoded JSON)`` of the JSON channels of ``path``, in log-time order."""
-    from mcap.reader import make_reader
+    """``(topic, log_time_ns, decoded JSON)`` of the JSON channels of ``path``, in log-time order.
 
-    with open(path, "rb") as f:
-        for _schema, channel, message in make_reader(f).iter_messages(topics=topics):
-            if channel.message_encoding == "json":
-                yield channel.topic, message.log_time, json.loads(message.data)
+    Reads ``path`` whole first (chunks bounded by :data:`LIMITS`); :class:`DataError` naming
+    the file when it is damaged or a message is not JSON.
+    """
+    for _schema, channel, message in _messages(path, topics):
+        if channel.message_encoding == "json":
+            try:
+                value = json.loads(message.data)
+            except (ValueError, RecursionError) as exc:
+                raise DataError(_undecodable(path, channel.topic, message.log_time, "JSON", exc)) from exc
+            yield channel.topic, message.log_time, value
 
 
 def iter_decoded(
@@ -166,17 +177,59 @@ def iter_decoded(
     decoder_factories: Sequence[Any],
     topics: Sequence[str] | None = None,
 ) -> Iterator[tuple[str, int, Any]]:
-    """``(topic, log_time_ns, decoded message)`` using the given mcap decoder factories (ROS 2 bags)."""
-    from mcap.reader import make_reader
+    """``(topic, log_time_ns, decoded message)`` using the given mcap decoder factories (ROS 2 bags).
 
-    with open(path, "rb") as f:
-        reader = make_reader(f, decoder_factories=decoder_factories)
-        for _schema, channel, message, decoded in reader.iter_decoded_messages(topics=topics):
-            yield channel.topic, message.log_time, decoded
+    :class:`DataError` naming the file and topic when no factory decodes a channel or a message does not decode.
+    """
+    decoders: dict[int, Any] = {}
+    for schema, channel, message in _messages(path, topics):
+        if channel.id not in decoders:
+            decoders[channel.id] = next(
+                (d for f in decoder_factories if (d := f.decoder_for(channel.message_encoding, schema)) is not None),
+                None,
+            )
+        decoder = decoders[channel.id]
+        what = schema.name if schema is not None else "(no schema)"
+        if decoder is None:
+            raise DataError(
+                f"MCAP file {str(path)!r}: no decoder for topic {channel.topic!r}: expected a message encoding "
+                f"lfd can decode (ROS 2 'cdr'), received {channel.message_encoding!r} with schema {what}. "
+                "Point the source's topics at ROS 2 topics."
+            )
+        try:
+            decoded = decoder(message.data)
+        except Exception as exc:  # third-party decoders raise anything for malformed bytes
+            raise DataError(_undecodable(path, channel.topic, message.log_time, what, exc)) from exc
+        yield channel.topic, message.log_time, decoded
+
+
+def _messages(path: Path, topics: Sequence[str] | None) -> list[tuple[Any, Any, Any]]:
+    try:
+        return messages(path, topics)
+    except Exception as exc:  # damage, as in scan()
+        problem = str(exc) if isinstance(exc, McapDamage) else f"{type(exc).__name__}: {exc}"
+        raise DataError(
+            f"MCAP file {str(path)!r} is truncated or corrupt: expected a complete MCAP file, received one whose "
+            f"messages cannot be read ({problem}). Re-record or re-copy the file, or remove it from the folder."
+        ) from exc
+
+
+def _undecodable(path: Path, topic: str, log_ns: int, what: str, exc: BaseException) -> str:
+    return (
+        f"MCAP file {str(path)!r}: the message on topic {topic!r} at log time {log_ns} ns cannot be decoded: "
+        f"expected a valid {what} message, received bytes that fail with {type(exc).__name__}: {str(exc)[:200]}. "
+        "Re-record or re-copy the file, or set the source's topic for it to null."
+    )
 
 
 def check_readable(path: Path) -> McapContents:
     """The contents of ``path``; :class:`DataError` naming the file when it is damaged or not MCAP."""
+    odd = not_a_file(path)
+    if odd:
+        raise DataError(
+            f"Cannot read the MCAP file {str(path)!r}: expected a regular file, received {odd}. "
+            "Point the path at an .mcap file, or move this entry out of the folder."
+        )
     contents = scan(path)
     if not contents.complete:
         raise DataError(
@@ -186,3 +239,18 @@ def check_readable(path: Path) -> McapContents:
             "or remove it from the folder."
         )
     return contents
+
+
+def not_a_file(path: Path) -> str:
+    """What ``path`` is when it is not a regular file one can open (``""`` when it is one)."""
+    import os
+    import stat
+
+    try:
+        mode = os.stat(path).st_mode
+    except OSError as exc:  # a missing file, a symlink loop, no permission
+        return f"a path that cannot be opened ({type(exc).__name__}: {exc.strerror or exc})"
+    if stat.S_ISREG(mode):
+        return ""
+    kinds = {stat.S_ISDIR: "a directory", stat.S_ISFIFO: "a FIFO (named pipe)", stat.S_ISSOCK: "a socket"}
+    return next((what for test, what in kinds.items() if test(mode)), "a device or other special file")

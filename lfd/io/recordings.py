@@ -15,8 +15,12 @@ channel                     schema                   content
 ==========================  =======================  ===========================================
 
 The exact float64 arrays travel as ``.npy`` attachments (``arms/<arm>/t.npy``, ...)
-listed with their SHA-256 in the ``lfd/recording.json`` attachment, so that
-``read_recording(write_recording(rec))`` equals ``rec`` bit for bit. Log times
+listed with their SHA-256 in the ``lfd/recording.json`` attachment (the manifest),
+so that ``read_recording(write_recording(rec))`` equals ``rec`` bit for bit. The
+manifest's own SHA-256 is in the metadata record ``lfd/recording``. Reading checks
+both digests, every key of the manifest, every array's header, dtype and shape
+(:mod:`lfd.io.manifest`, :mod:`lfd.io.npy`): a damaged or forged file ends in one
+:class:`~lfd.errors.DataError` that names the file and the recording. Log times
 are ``t`` in nanoseconds, shifted by ``-min(t)`` only if a recording has negative times.
 ``meta`` must be plain JSON (str keys; tuples come back as lists).
 """
@@ -28,13 +32,14 @@ import json
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 import numpy as np
 
 from lfd import _version
 from lfd.errors import DataError
 from lfd.io import foxglove, mcap
+from lfd.io.manifest import DIGEST_METADATA, MANIFEST, SCHEMA_VERSION, Manifest, digest, parse_manifest
 from lfd.types import ArmStream, ObjectObservation, Recording
 
 __all__ = [
@@ -48,8 +53,6 @@ __all__ = [
     "recordings_equal",
 ]
 
-SCHEMA_VERSION = 1
-MANIFEST = "lfd/recording.json"
 _OBJECT_COLOR = foxglove.color(0.9, 0.6, 0.1, 0.8)
 
 
@@ -88,7 +91,9 @@ def write_recording(rec: Recording, stream: IO[bytes]) -> None:
     }
 
     w = mcap.JsonMcapWriter(stream)
-    w.attach(MANIFEST, json.dumps(manifest).encode(), "application/json")
+    manifest_bytes = json.dumps(manifest).encode()
+    w.attach(MANIFEST, manifest_bytes, "application/json")
+    w.metadata(DIGEST_METADATA, {"manifest_sha256": digest(manifest_bytes)})
     for name, blob in blobs.items():
         w.attach(name, blob, "application/x-npy")
     # MCAP log times are unsigned: shift only recordings that have negative times
@@ -137,45 +142,62 @@ def read_recording(path: str | os.PathLike[str]) -> Recording:
 
 
 def decode_recording(path: Path, contents: mcap.McapContents) -> Recording:
-    """The recording in the already scanned lfd recording file ``path``."""
+    """The recording in the already scanned lfd recording file ``path`` (every part checked, see the module)."""
     if MANIFEST not in contents.attachments:
         raise DataError(
             f"MCAP file {str(path)!r} is not an lfd recording: expected the attachment {MANIFEST!r}, received "
             f"the topics {sorted(contents.topics)} and attachments {sorted(contents.attachments)}. Read ROS 2 bags "
             "with the 'mcap' source (source=mcap) and write lfd recordings with lfd.io.recordings.save_recording."
         )
-    man = json.loads(contents.attachments[MANIFEST])
-    if man.get("schema_version", 0) > SCHEMA_VERSION:
-        raise DataError(
-            f"Recording file {str(path)!r} has schema version {man.get('schema_version')}: expected at most "
-            f"{SCHEMA_VERSION}, received a newer file. Upgrade lfd to read it."
-        )
+    man = parse_manifest(path, contents.attachments[MANIFEST], contents.metadata)
+    where = f"Recording file {str(path)!r} (recording {man.name!r})"
 
-    def array(name: str) -> np.ndarray:
+    def array(name: str, kind: str, shape: tuple[int | None, ...], why: str = "") -> np.ndarray:
         blob = contents.attachments.get(name)
-        if blob is None or hashlib.sha256(blob).hexdigest() != man["sha256"].get(name):
-            why = "missing" if blob is None else "its SHA-256 does not match the manifest (corrupt)"
+        if blob is None or hashlib.sha256(blob).hexdigest() != man.sha256[name]:
+            problem = "missing" if blob is None else "corrupt: its SHA-256 does not match the manifest"
             raise DataError(
-                f"Recording file {str(path)!r}: the array {name!r} is {why}: expected the exact array listed "
-                f"in {MANIFEST}, received {'nothing' if blob is None else f'{len(blob)} other bytes'}. Re-copy or "
-                "re-record the file."
+                f"{where}: the array {name!r} is {problem}: expected the exact array listed in {MANIFEST}, "
+                f"received {'nothing' if blob is None else f'{len(blob)} other bytes'}. Re-copy or re-record the file."
             )
-        return mcap.npy_array(blob)
+        arr = mcap.npy_array(blob, f"{where}: the array {name!r}")
+        ok = arr.ndim == len(shape) and all(s is None or s == d for s, d in zip(shape, arr.shape))
+        if arr.dtype.kind != kind or not ok:
+            want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
+            dtype = {"f": "float", "b": "bool"}[kind]
+            raise DataError(
+                f"{where}: the array {name!r} has the wrong dtype or shape: expected a {dtype} array of shape "
+                f"{want}{why}, received {arr.dtype} of shape {arr.shape}. Re-copy or re-record the file."
+            )
+        return arr
 
+    try:
+        return _recording(man, array)
+    except DataError as exc:  # the data types' own checks: say which file
+        if where in str(exc):
+            raise
+        raise DataError(f"{where}: {exc}") from exc
+
+
+def _recording(man: Manifest, array: Any) -> Recording:
     arms = {}
-    for arm in man["arms"]:
-        joints = array(f"arms/{arm}/joints.npy") if f"arms/{arm}/joints.npy" in man["sha256"] else None
+    for arm in man.arms:
+        t = array(f"arms/{arm}/t.npy", "f", (None,))
+        n, why = len(t), f" with n = {len(t)} (the samples of 'arms/{arm}/t.npy')"
+        joints_name = f"arms/{arm}/joints.npy"
+        joints = array(joints_name, "f", (n, None), why) if joints_name in man.sha256 else None
         arms[arm] = ArmStream(
-            t=array(f"arms/{arm}/t.npy"),
-            pose=array(f"arms/{arm}/pose.npy"),
-            gripper=array(f"arms/{arm}/gripper.npy"),
+            t=t,
+            pose=array(f"arms/{arm}/pose.npy", "f", (n, 7), why),
+            gripper=array(f"arms/{arm}/gripper.npy", "b", (n,), why),
             joints=joints,
         )
     objects: tuple[ObjectObservation, ...] = ()
-    if man["objects"]:
-        poses, sizes = array("objects/pose.npy"), array("objects/size.npy")
-        objects = tuple(ObjectObservation(n, poses[i], sizes[i]) for i, n in enumerate(man["objects"]))
-    return Recording(arms=arms, objects=objects, teacher=man["teacher"], name=man["name"], meta=man["meta"])
+    if man.objects:
+        k, why = len(man.objects), f" with n = {len(man.objects)} (the objects the manifest names)"
+        poses, sizes = array("objects/pose.npy", "f", (k, 7), why), array("objects/size.npy", "f", (k, 3), why)
+        objects = tuple(ObjectObservation(o, poses[i], sizes[i]) for i, o in enumerate(man.objects))
+    return Recording(arms=arms, objects=objects, teacher=man.teacher, name=man.name, meta=man.meta)
 
 
 def is_lfd_recording(contents: mcap.McapContents) -> bool:

@@ -111,19 +111,36 @@ class McapSource(Source):
         return found
 
     def load(self, *, seed: int = 0, start: int = 0) -> list[Recording]:
-        """Read every file (``seed`` and ``start`` are unused: nothing is random or numbered here)."""
+        """Read every file (``seed`` and ``start`` are unused: nothing is random or numbered here).
+
+        In a folder, a file that cannot be read or learned from is skipped with a logged
+        warning, as in the recordings store (:func:`lfd.io.store.read_each`); a file named
+        by ``path`` itself is never skipped.
+        """
+        from lfd.io.store import read_each
+
+        files = self.files()
+        folder = Path(self.path)
+        if not folder.is_dir():
+            return [self._read(files[0])]
+        recordings, self.skipped_ = read_each(files, self._read, folder)
+        return recordings
+
+    def _read(self, path: Path) -> Recording:
+        """One file as one checked recording; errors name the file."""
         from lfd.checks import check_recordings
         from lfd.io import mcap
         from lfd.io.recordings import decode_recording, is_lfd_recording
 
-        recordings = []
-        for path in self.files():
-            contents = mcap.check_readable(path)
-            if is_lfd_recording(contents) or not contents.is_ros2:
-                recordings.append(decode_recording(path, contents))  # explains what a non-lfd file holds
-            else:
-                from lfd_mcap.ros2 import read_bag
+        contents = mcap.check_readable(path)
+        if is_lfd_recording(contents) or not contents.is_ros2:
+            rec = decode_recording(path, contents)  # explains what a non-lfd file holds
+        else:
+            from lfd_mcap.ros2 import read_bag
 
-                recordings.append(read_bag(path, contents, self))
-        check_recordings(recordings)
-        return recordings
+            rec = read_bag(path, contents, self)
+        try:
+            check_recordings([rec])
+        except DataError as exc:
+            raise DataError(f"MCAP file {str(path)!r}: {exc}") from exc
+        return rec

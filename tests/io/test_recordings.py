@@ -104,7 +104,11 @@ def test_flipped_bytes_in_an_array_are_detected(tmp_path):
     assert at > 0
     data[at + len(blob) // 2] ^= 0xFF
     path.write_bytes(bytes(data))
-    with pytest.raises(DataError, match=r"the array 'arms/left/pose\.npy' is its SHA-256 does not match.*Re-copy"):
+    with pytest.raises(
+        DataError,
+        match=r"take\.mcap' \(recording 'demo'\): the array 'arms/left/pose\.npy' is corrupt: its SHA-256 does not "
+        r"match.*Re-copy",
+    ):
         read_recording(path)
 
 

@@ -1,0 +1,148 @@
+"""The records of an MCAP file, read with bounded memory: every chunk is inflated under :data:`LIMITS`.
+
+mcap's own readers trust a chunk's header: ``zstandard.decompress`` allocates what
+the compressed frame declares, whatever the chunk says, so a 33 KB file can ask for
+gigabytes (a "zstd bomb"), and lz4 chunks are inflated without any bound. Here a
+chunk is inflated only when its declared ``uncompressed_size`` is within
+``LIMITS["chunk_bytes"]``, by a streaming decompressor that stops one byte past the
+declared size, and it is refused when its real size differs from the declaration
+(or its CRC from the recorded one). No record may be longer than the file itself.
+So reading one MCAP file holds at most one chunk's compressed bytes, one inflated
+chunk of at most ``LIMITS["chunk_bytes"]``, and the records the caller keeps.
+
+Raise the limit for files with bigger chunks (mcap's writers use 1 MiB, rosbag2 a
+few MiB; one message bigger than the chunk size makes a chunk of its own)::
+
+    import lfd.io.mcap_records
+    lfd.io.mcap_records.LIMITS["chunk_bytes"] = 1 << 30
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import stat
+import zlib
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+__all__ = ["LIMITS", "McapDamage", "records", "inflate", "messages"]
+
+LIMITS: dict[str, int] = {
+    # the largest uncompressed chunk any reader of lfd inflates (declared and real size)
+    "chunk_bytes": 256 * 2**20,
+    # the largest lfd/recording.json manifest attachment that is parsed
+    "manifest_bytes": 16 * 2**20,
+}
+
+
+class McapDamage(Exception):
+    """An MCAP file that breaks a bound or its own declarations (turned into a DataError by the callers)."""
+
+
+def inflate(chunk: Any, limit: int | None = None) -> bytes:
+    """The uncompressed bytes of an mcap ``Chunk`` record, never more than ``limit`` bytes in memory.
+
+    Raises :class:`McapDamage` when the declared size is over the limit, when the real
+    size differs from the declared one, or when the CRC of the inflated bytes differs.
+    """
+    limit = LIMITS["chunk_bytes"] if limit is None else limit
+    declared = int(chunk.uncompressed_size)
+    if declared > limit:
+        raise McapDamage(
+            f"a chunk declares {declared} uncompressed bytes, more than the limit of {limit} bytes "
+            '(lfd.io.mcap_records.LIMITS["chunk_bytes"]); refused before inflating it'
+        )
+    if chunk.compression == "":
+        data = bytes(chunk.data)
+    elif chunk.compression == "zstd":
+        import zstandard
+
+        reader = zstandard.ZstdDecompressor().stream_reader(io.BytesIO(chunk.data), read_across_frames=True)
+        data = _read_at_most(reader.read, declared + 1)
+    elif chunk.compression == "lz4":
+        import lz4.frame  # type: ignore[import-untyped]
+
+        decompressor = lz4.frame.LZ4FrameDecompressor()
+        data = decompressor.decompress(chunk.data, max_length=declared + 1)
+    else:
+        raise McapDamage(f"a chunk uses the compression {chunk.compression!r}: expected '', 'zstd' or 'lz4'")
+    if len(data) != declared:
+        more = "more than" if len(data) > declared else f"{len(data)}, not"
+        raise McapDamage(
+            f"a chunk inflates to {more} the {declared} bytes its header declares (a corrupt or forged chunk)"
+        )
+    if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
+        raise McapDamage("a chunk's CRC does not match its contents (corrupt)")
+    return data
+
+
+def _read_at_most(read: Any, n: int) -> bytes:
+    parts, have = [], 0
+    while have < n:
+        part = read(n - have)
+        if not part:
+            break
+        parts.append(part)
+        have += len(part)
+    return b"".join(parts)
+
+
+def records(path: Path) -> Iterator[Any]:
+    """Every record of ``path`` in file order, the records inside chunks in place of the chunks.
+
+    Raises whatever mcap raises for damage (``McapError``, ``struct.error``, ...) and
+    :class:`McapDamage` for a chunk outside :data:`LIMITS`; :func:`lfd.io.mcap.scan` turns
+    both into a description of how far the file could be read.
+    """
+    from mcap import records as rec
+    from mcap.stream_reader import StreamReader, breakup_chunk
+
+    info = os.stat(path)
+    if not stat.S_ISREG(info.st_mode):  # opening a FIFO would block
+        raise McapDamage(f"{str(path)!r} is not a regular file")
+    size = info.st_size
+    with open(path, "rb") as f:
+        reader = StreamReader(f, skip_magic=False, emit_chunks=True, validate_crcs=True, record_size_limit=size)
+        for record in reader.records:
+            if isinstance(record, rec.Chunk):
+                plain = rec.Chunk(
+                    compression="",
+                    data=inflate(record),
+                    message_end_time=record.message_end_time,
+                    message_start_time=record.message_start_time,
+                    uncompressed_crc=0,  # checked by inflate
+                    uncompressed_size=record.uncompressed_size,
+                )
+                yield from breakup_chunk(plain, validate_crc=False)
+            else:
+                yield record
+
+
+def messages(path: Path, topics: Sequence[str] | None = None) -> list[tuple[Any, Any, Any]]:
+    """``(schema, channel, message)`` of the messages on ``topics`` (all when None), in log-time order.
+
+    Messages with equal log times keep their order in the file.
+    """
+    from mcap import records as rec
+
+    schemas: dict[int, Any] = {}
+    channels: dict[int, Any] = {}
+    wanted = None if topics is None else set(topics)
+    found: list[tuple[int, int, Any]] = []
+    for record in records(path):
+        if isinstance(record, rec.Schema):
+            schemas[record.id] = record
+        elif isinstance(record, rec.Channel):
+            channels[record.id] = record
+        elif isinstance(record, rec.Message):
+            channel = channels.get(record.channel_id)
+            if channel is not None and (wanted is None or channel.topic in wanted):
+                found.append((record.log_time, len(found), record))
+    found.sort(key=lambda item: (item[0], item[1]))
+    out = []
+    for _, _, message in found:
+        channel = channels[message.channel_id]
+        out.append((schemas.get(channel.schema_id), channel, message))
+    return out
