@@ -81,6 +81,11 @@ def main() -> None:
 
         print(f"lfd {__version__}")
         return
+    if sys.argv[1:] in (["--help"], ["-h"]):  # Hydra's page without Hydra's slow group listing (lfd.app.help)
+        from lfd.app.help import fast_help
+
+        if fast_help(sys.argv[1:]):
+            return
     import hydra
 
     from lfd.app.config import register_configs
