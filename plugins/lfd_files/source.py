@@ -7,12 +7,26 @@
 
 Everything is converted at the border to lfd's convention: metres, seconds,
 scalar-last unit quaternions, sign-continuous within a recording. The layouts
-and how they are detected are described in :mod:`lfd_files.readers`, the column
-names in :mod:`lfd_files.tables`, the CSV rules in :mod:`lfd_files.csvfile`.
+and how they are detected are described in :mod:`lfd_files.readers` (the units
+evidence in :mod:`lfd_files.detect`), the column names in :mod:`lfd_files.tables`,
+the CSV rules in :mod:`lfd_files.csvfile`, the memory bounds in :mod:`lfd_files.limits`.
+
+What was detected, and why, is logged once per file (logger ``lfd.files``, level INFO)
+and kept in every recording's ``meta["detected"]``:
+
+.. code-block:: python
+
+    {"format": "robottasks9", "units": "cm", "quaternion": "wxyz",
+     "why": "format robottasks9: .npy (N, n, 7) stack (9, 1000, 7) with every sample ... ; "
+            "units cm: the robottasks9 layout's; quaternion wxyz: the robottasks9 layout's order; "
+            "clock: 60 Hz, the robottasks9 layout's rate"}
+
+``quaternion`` is the order of the four quaternion columns as they appear in the file.
 """
 
 from __future__ import annotations
 
+import logging
 import os
 from pathlib import Path
 from typing import Any, ClassVar
@@ -22,8 +36,11 @@ from lfd.errors import DataError
 from lfd.params import Interval, Options
 from lfd.stages import Source
 from lfd.types import ARMS, Recording
+from lfd_files.detect import check_reach
 from lfd_files.readers import EXTENSIONS, FORMATS, LAYOUTS, read_file
-from lfd_files.tables import UNIT_SCALE, Table, relabel_quaternion, to_streams
+from lfd_files.tables import QUATERNION, UNIT_SCALE, Table, relabel_quaternion, to_streams
+
+logger = logging.getLogger("lfd.files")
 
 
 class FilesSource(Source):
@@ -109,11 +126,32 @@ class FilesSource(Source):
         -------
         list of Recording
             In file-name order, then in-file order. ``meta`` holds ``source``, ``file``,
-            ``format`` (the layout used) and ``index`` (position inside the file).
+            ``format`` (the layout used), ``index`` (position inside the file) and
+            ``detected`` (format, units, quaternion order and why; see the module docstring).
+
+        Raises
+        ------
+        DataError
+            For a file that cannot be read as it says, an ambiguous one, or when the
+            files hold no recording at all.
         """
         self.validate_params()
-        tables = [table for path in self.files() for table in read_file(path, self.format, self.columns)]
-        recordings = [self._recording(table) for table in tables]
+        files = self.files()
+        recordings = []
+        for path in files:
+            logged = None
+            for table in read_file(path, self.format, self.columns):
+                recording = self._recording(table)
+                if recording.meta["detected"] != logged:
+                    logged = recording.meta["detected"]
+                    logger.info("%s: %s", table.file, logged["why"])
+                recordings.append(recording)
+        if not recordings:  # the readers refuse empty files; this is the last guard
+            raise DataError(
+                f"source.path {str(self.path)!r} holds no recordings: expected at least one, received "
+                f"{len(files)} file(s) that hold none ({[p.name for p in files][:5]}). Point source.path at "
+                "files with demonstrations."
+            )
         check_recordings(recordings)
         return recordings
 
@@ -143,13 +181,44 @@ class FilesSource(Source):
         layout = LAYOUTS[table.format]
         units = layout.units if self.units == "auto" else self.units
         rate = layout.rate_hz if self.rate_hz == "auto" else float(self.rate_hz)
+        columns = relabel_quaternion(table.columns, self.quaternion)
+        if self.units == "auto":
+            check_reach(table, columns, units, UNIT_SCALE[units])
         streams = to_streams(
             table,
-            relabel_quaternion(table.columns, self.quaternion),
+            columns,
             scale=UNIT_SCALE[units],
             rate_hz=rate,
             default_arm=self.arm,
             gripper_threshold=float(self.gripper_threshold),
         )
-        meta = {"source": "files", "file": table.file, "format": table.format, "index": table.index}
+        meta = {
+            "source": "files",
+            "file": table.file,
+            "format": table.format,
+            "index": table.index,
+            "detected": self._detected(table, columns, units, rate),
+        }
         return Recording(arms=streams, name=table.name, meta=meta)
+
+    def _detected(self, table: Table, columns: list[str], units: str, rate: float) -> dict[str, str]:
+        """``meta["detected"]``: the layout, units and quaternion order used, and why, in words."""
+        fmt = table.format
+        order = "".join(c[1] for c in columns if c in QUATERNION)
+        units_why = f"source.units={units}" if self.units != "auto" else f"the {fmt} layout's"
+        if self.quaternion != "auto":
+            quat_why = f"source.quaternion={self.quaternion}"
+        elif self.columns is not None:
+            quat_why = "as named by source.columns"
+        elif fmt == "csv" and table.columns != list(LAYOUTS["csv"].columns):
+            quat_why = "as named by the header"
+        else:
+            quat_why = f"the {fmt} layout's order (source.quaternion=xyzw|wxyz to state it)"
+        if "t" in columns:
+            clock = "the file's t column"
+        elif self.rate_hz != "auto":
+            clock = f"{rate:g} Hz, source.rate_hz"
+        else:
+            clock = f"{rate:g} Hz, the {fmt} layout's rate"
+        why = f"format {fmt}: {table.why}; units {units}: {units_why}; quaternion {order}: {quat_why}; clock: {clock}"
+        return {"format": fmt, "units": units, "quaternion": order, "why": why}

@@ -61,6 +61,8 @@ class Table:
     data : ndarray, shape (n, C)
     arms : ndarray of str, shape (n,), optional
         Per-row arm label (the long CSV format); None means one arm for the whole table.
+    why : str
+        How the reader chose the layout (``"source.format=npy"``, ``"the .csv extension: ..."``).
     """
 
     name: str
@@ -70,6 +72,7 @@ class Table:
     columns: list[str]
     data: np.ndarray
     arms: np.ndarray | None = None
+    why: str = ""
 
 
 def relabel_quaternion(columns: Sequence[str], order: str) -> list[str]:

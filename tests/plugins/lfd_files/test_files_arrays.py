@@ -97,12 +97,20 @@ def test_wrong_number_of_columns(tmp_path):
         load(tmp_path / "five.npy")
 
 
-@pytest.mark.parametrize("array", [np.zeros(10), np.zeros((2, 3, 4, 7)), np.array([["a"] * 7] * 6)])
+@pytest.mark.parametrize("array", [np.zeros(10), np.zeros((2, 3, 4, 7))])
 def test_array_of_unknown_layout(tmp_path, array):
     np.save(tmp_path / "odd.npy", array)
     with pytest.raises(
-        DataError, match=r"'.*odd.npy' has an unknown layout: expected a numeric array of shape \(n, 7\) or \(N, n, 7\)"
+        DataError,
+        match=r"'.*odd.npy' has an unknown layout: expected a real numeric array of shape \(n, C\) \(one recording\) "
+        r"or \(N, n, C\)",
     ):
+        load(tmp_path / "odd.npy")
+
+
+def test_text_array_is_not_numbers(tmp_path):
+    np.save(tmp_path / "odd.npy", np.array([["a"] * 7] * 6))
+    with pytest.raises(DataError, match=r"'.*odd.npy' holds text \(dtype <U1\): expected real numbers"):
         load(tmp_path / "odd.npy")
 
 

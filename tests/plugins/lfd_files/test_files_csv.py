@@ -23,7 +23,12 @@ def test_header_decides_the_column_order(write_csv, pose_rows, tmp_path):
     np.testing.assert_allclose(stream.t, rows[:, 0])
     np.testing.assert_allclose(stream.pose, rows[:, 1:], atol=1e-12)
     assert rec.name == "shuffled.csv"
+    detected = rec.meta.pop("detected")
     assert rec.meta == {"source": "files", "file": str(tmp_path / "shuffled.csv"), "format": "csv", "index": 0}
+    assert detected["format"] == "csv" and detected["units"] == "m"
+    assert detected["quaternion"] == "wxzy"  # the header's order: qw, qx, (t, z, x,) qz, (y,) qy
+    assert "quaternion wxzy: as named by the header" in detected["why"]
+    assert "clock: the file's t column" in detected["why"]
     assert not stream.has_gripper_events and stream.joints is None
 
 

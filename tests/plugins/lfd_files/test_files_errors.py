@@ -171,7 +171,7 @@ def test_ragged_line(write_csv, pose_rows):
 def test_text_in_a_number_column(write_csv, pose_rows):
     rows = pose_rows(6).astype(object)
     rows[1, 2] = "abc"
-    with pytest.raises(DataError, match=r"line 3 \(sample 1\), column 'y' holds 'abc': expected a number"):
+    with pytest.raises(DataError, match=r"line 3 \(sample 1\), column 'y' holds 'abc': expected a plain ASCII decimal"):
         load(write_csv("text.csv", HEADER, rows))
 
 

@@ -64,7 +64,16 @@ def test_baxter_valve_demos():
         np.testing.assert_allclose(
             stream.pose[:, 3:] * sign[:, None], w_first[:, [1, 2, 3, 0]], atol=1e-5
         )  # normalised
+        detected = rec.meta.pop("detected")
         assert rec.meta == {"source": "files", "file": str(path), "format": "baxter_valve", "index": i}
+        assert detected == {
+            "format": "baxter_valve",
+            "units": "m",
+            "quaternion": "wxyz",
+            "why": "format baxter_valve: .mat file with a struct array 's' with a 'Data0' field (the baxter_valve "
+            "layout); units m: the baxter_valve layout's; quaternion wxyz: the baxter_valve layout's order "
+            "(source.quaternion=xyzw|wxyz to state it); clock: the file's t column",
+        }
 
 
 def test_tud_franka_gripper_events():
