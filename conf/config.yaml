@@ -17,8 +17,9 @@ defaults:
 stage: all
 # one seed for every random part of a run
 seed: 0
-# the name the learned task is stored under in the Task Robot Library
-task: assembly
+# the name the learned task is stored under in the Task Robot Library; null: derived from the
+# source (sim and the recordings store -> assembly, source.path -> its stem, e.g. pouring)
+task: null
 # write the paper's figures (PNG) into the run directory
 figures: true
 # samples of the learned (GMR) trajectory
@@ -39,7 +40,8 @@ cell:
     B: {size: [0.08, 0.08, 0.06], position: [0.65, -0.30], yaw_deg: 0.0, mass: 0.3}
     C: {size: [0.12, 0.12, 0.06], position: [0.75, 0.0], yaw_deg: 0.0, mass: 1.0}
 
-# stage=library: list | show | delete, with library.task and library.version
+# stage=library: list | show | delete | activate, with library.task and library.version
+# (activate: the version that matching in stage=online uses for that task)
 library:
   action: list
   task: null

@@ -30,9 +30,12 @@ class StageName(str, Enum):
 
 
 class LibraryAction(str, Enum):
+    """``stage=library library.action=...``; ``activate`` makes ``library.version`` the one matching uses."""
+
     list = "list"
     show = "show"
     delete = "delete"
+    activate = "activate"
 
 
 class ConfirmMode(str, Enum):
@@ -71,7 +74,7 @@ class LfdConfig:
 
     stage: StageName = StageName.all
     seed: int = 0
-    task: str = "assembly"
+    task: str | None = None  # None: derived from the source (sim -> assembly, files -> the file's stem, ...)
     figures: bool = True
     n_points: int = 400
     paths: PathsConfig = field(default_factory=PathsConfig)

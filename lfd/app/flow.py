@@ -146,9 +146,13 @@ def learn(run: Run, recordings: list[Recording]) -> Task | None:
         segmentation = step(
             run.hook, "segment", segment, recordings=recordings, results=results, segmenter=run.build("segmenter")
         ).segmentation
-        learned = assemble_task(str(cfg.task), segmentation, results, provenance(cfg, recordings, results))
-        task = step(run.hook, "store", store, task=learned, path=run.library_path).task
-        run.summary.task = task_summary(task)
+        from lfd.app.library_command import default_task_name, sweep_job
+
+        activate = not sweep_job()  # a -m sweep's jobs never replace the task that stage=online uses
+        name = default_task_name(cfg)  # task=<name>, else derived from the source
+        learned = assemble_task(name, segmentation, results, provenance(cfg, recordings, results))
+        task = step(run.hook, "store", store, task=learned, path=run.library_path, activate=activate).task
+        run.summary.task = {**task_summary(task), "activated": activate}
     else:
         run.summary.task = {"stored": False, "why": why}
     if cfg.figures:

@@ -1,7 +1,13 @@
-"""``python -m lfd stage=library library.action=list|show|delete``: manage the Task Robot Library."""
+"""``python -m lfd stage=library library.action=list|show|delete|activate``: manage the Task Robot Library.
+
+Also the two decisions of a learn stage about the library: the task's default name
+(:func:`default_task_name`) and whether the stored version becomes the active one
+(:func:`sweep_job`: the jobs of a ``-m`` sweep store without activating).
+"""
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -10,36 +16,88 @@ from lfd.errors import LibraryError
 from lfd.io.library import TaskLibrary
 from lfd.types import Task
 
-__all__ = ["library_command", "format_listing", "format_task"]
+__all__ = ["library_command", "default_task_name", "sweep_job", "format_listing", "format_task"]
+
+_NEEDS_TASK = ("show", "delete", "activate")
 
 
 def library_command(run: Any) -> int:
-    """List, show or delete tasks of the library at ``paths.library``."""
+    """List, show, delete or activate tasks of the library at ``paths.library``.
+
+    list and show open the library read-only where it cannot be written (a read-only
+    folder or file); delete and activate need write access and say so.
+    """
     cfg = run.cfg.library
     action = cfg.action.value if hasattr(cfg.action, "value") else str(cfg.action)
-    if not run.library_path.exists():
+    if not run.library_path.exists() and not run.library_path.is_symlink():
         raise LibraryError(
             f"No task library at {run.library_path}: expected a library file written by a learn stage, "
             "received a path that does not exist. Run `python -m lfd` (or stage=learn) first, "
             "or point paths.library at an existing library."
         )
+    if action in _NEEDS_TASK and not cfg.task:
+        raise LibraryError(
+            f"library.action={action} needs a task name: expected library.task=<name>, received none. "
+            "List the tasks with stage=library library.action=list."
+        )
+    if action == "activate" and cfg.version is None:
+        raise LibraryError(
+            f"library.action=activate needs a version: expected library.version=<n>, received none. "
+            f"List the versions of {cfg.task!r} with stage=library library.action=list."
+        )
     with TaskLibrary(run.library_path) as lib:
         if action == "list":
             print(format_listing(lib))
-        elif action in ("show", "delete"):
-            if not cfg.task:
-                raise LibraryError(
-                    f"library.action={action} needs a task name: expected library.task=<name>, received none. "
-                    "List the tasks with stage=library library.action=list."
-                )
-            if action == "show":
-                print(format_task(lib.get(cfg.task, cfg.version)))
-            else:
-                lib.delete(cfg.task, cfg.version)
-                which = f"version {cfg.version}" if cfg.version is not None else "all versions"
-                print(f"deleted task {cfg.task!r} ({which}) from {run.library_path}")
+        elif action == "show":
+            print(format_task(lib.get(cfg.task, cfg.version), lib.active_version(cfg.task)))
+        elif action == "delete":
+            before = lib.active_version(cfg.task)
+            lib.delete(cfg.task, cfg.version)
+            which = f"version {cfg.version}" if cfg.version is not None else "all versions"
+            print(f"deleted task {cfg.task!r} ({which}) from {run.library_path}")
+            after = lib.active_version(cfg.task)
+            if cfg.version is not None and before == cfg.version and after is not None:
+                print(f"version {cfg.version} was the active one: matching now uses version {after} (the newest)")
+        else:
+            lib.activate(cfg.task, cfg.version)
+            print(f"task {cfg.task!r} version {cfg.version} is now the active one in {run.library_path}")
     run.summary.library = {"action": action, "task": cfg.task, "version": cfg.version}
     return 0
+
+
+def default_task_name(cfg: Any) -> str:
+    """The name a learned task is stored under: ``task`` when set, else derived from the source.
+
+    ``source=sim``, and ``source=mcap`` reading the recordings store (``paths.recordings``),
+    teach the assembly: ``"assembly"``. A source reading a path (``files``, ``mcap`` elsewhere)
+    gives the file's or folder's stem (``.../robottasks9/pouring.npy`` -> ``"pouring"``). Any
+    other source gives its own name (``source=synthetic`` -> ``"synthetic"``).
+    """
+    if cfg.get("task"):
+        return str(cfg.task)
+    source = cfg.source
+    name = str(source.get("name", "") or "")
+    path = source.get("path") if hasattr(source, "get") else None
+    if name == "sim" or not name:
+        return "assembly"
+    if path:
+        store = cfg.get("paths", {}).get("recordings") if hasattr(cfg, "get") else None
+        if name == "mcap" and store and Path(str(path)).absolute() == Path(str(store)).absolute():
+            return "assembly"
+        stem = Path(str(path).rstrip("/\\")).stem
+        return stem or name
+    return name
+
+
+def sweep_job() -> bool:
+    """True inside a job of a ``-m`` sweep (Hydra's mode is MULTIRUN); False otherwise, also without Hydra."""
+    try:
+        from hydra.core.hydra_config import HydraConfig
+        from hydra.types import RunMode
+
+        return bool(HydraConfig.get().mode == RunMode.MULTIRUN)
+    except (ImportError, ValueError):  # ValueError: HydraConfig is not set (compose API, plain Python)
+        return False
 
 
 # ---------------------------------------------------------------------- text for the CLI
@@ -48,20 +106,31 @@ def format_listing(lib: TaskLibrary) -> str:
     rows = lib.list()
     if not rows:
         return f"Task library {str(lib.path)!r}: empty. Teach a task with: python -m lfd"
-    head = ("name", "version", "created (UTC)", "objects", "actions", "arms")
+    head = ("name", "version", "created (UTC)", "objects", "actions", "arms", "active")
     body = [
-        (r.name, str(r.version), r.created[:19].replace("T", " "), str(r.n_objects), str(r.n_actions), ",".join(r.arms))
+        (
+            r.name,
+            str(r.version),
+            r.created[:19].replace("T", " "),
+            str(r.n_objects),
+            str(r.n_actions),
+            ",".join(r.arms),
+            "yes" if r.active else "",
+        )
         for r in rows
     ]
     widths = [max(len(x) for x in col) for col in zip(head, *body)]
     lines = ["  ".join(x.ljust(w) for x, w in zip(line, widths)).rstrip() for line in (head, *body)]
-    return f"Task library {str(lib.path)!r}: {len(rows)} task version(s)\n" + "\n".join(lines)
+    note = " (read-only)" if lib.read_only else ""
+    title = f"Task library {str(lib.path)!r}{note}: {len(rows)} task version(s); matching uses the active ones"
+    return title + "\n" + "\n".join(lines)
 
 
-def format_task(task: Task) -> str:
-    """A readable description of one task (``library.action=show``)."""
+def format_task(task: Task, active: int | None = None) -> str:
+    """A readable description of one task (``library.action=show``); ``active``: the name's active version."""
     labels = task.labels
-    out = [f"Task {task.name!r} version {task.version}"]
+    mark = "" if active is None else (" (active)" if active == task.version else f" (the active version is {active})")
+    out = [f"Task {task.name!r} version {task.version}{mark}"]
     for key in ("lfd_version", "recordings", "selected"):
         if key in task.provenance:
             out.append(f"  {key}: {task.provenance[key]}")

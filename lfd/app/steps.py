@@ -169,12 +169,20 @@ def figures(run_dir: Path, recordings: list[Recording], results: dict[str, ArmRe
     return Figures(save_learning_figures(run_dir, recordings, results, task))
 
 
-def store(task: Task, path: Path) -> Stored:
+def store(task: Task, path: Path, activate: bool = True) -> Stored:
+    """Add ``task`` as a new version; ``activate=False`` (a sweep job) keeps the version matching uses, and says so."""
     from lfd.io.library import TaskLibrary
 
     with TaskLibrary(path) as lib:
-        version = lib.add(task)
+        version = lib.add(task, activate=activate)
         stored = lib.get(task.name, version)
+        active = lib.active_version(task.name)
+    if active != version:
+        print(
+            f"stored task {task.name!r} as version {version} without activating it (a job of a -m sweep): "
+            f"stage=online keeps using version {active}. To use this one: python -m lfd stage=library "
+            f"library.action=activate library.task={task.name} library.version={version}"
+        )
     return Stored(stored, version, str(path))
 
 

@@ -3,27 +3,29 @@
 .. code-block:: python
 
     with lfd.TaskLibrary("~/.lfd/library.sqlite") as lib:
-        version = lib.add(task)                 # relearning a name adds a version
-        task = lib.get("stack")                 # latest version; get("stack", 1) for an older one
+        version = lib.add(task)                 # relearning a name adds a version, and makes it the active one
+        task = lib.get("stack")                 # the active version; get("stack", 1) for another one
+        lib.activate("stack", 1)                # matching (lfd.online.matching.match) now uses version 1
 
-Storage, with no pickles anywhere:
+Versions: each name's versions are numbered 1, 2, ... and a number is never
+given twice, even after a delete (``names.last_version``). Matching considers one
+version per name, the *active* one: the version the last normal run stored, or
+the one :meth:`TaskLibrary.activate` chose (``python -m lfd stage=library
+library.action=activate library.task=<name> library.version=<n>``); a name without
+an active marker (or whose active version was deleted) uses its newest version.
+``add(task, activate=False)`` (what the jobs of a ``-m`` sweep do) stores a version
+without changing what matching uses.
 
-- ``meta``: ``schema_version`` (a file written by a newer lfd is refused with
-  a clear :class:`LibraryError`, never misread) and the creating lfd version;
-- ``tasks``: one row per (name, version): creation time, lfd version, counts,
-  and as JSON the actions, the provenance, the labels and the action points
-  (schema versions and migrations: :mod:`lfd.io.library_schema`);
-- ``objects``: the labelled objects, poses and sizes as ``.npy`` bytes;
-- ``shapes``: the distinct perceived objects (centre, size) in plain columns,
-  so that matching reads one small table and deserialises no trajectory;
-- ``arms``: per arm the mixture model and the learned trajectory with its
-  covariance, as ``.npy`` bytes (exact float64 round trip).
+Storage, with no pickles anywhere: the tables of :mod:`lfd.io.library_schema`.
 
 Every write is one ``BEGIN IMMEDIATE`` transaction; the file is in WAL mode
 with a busy timeout, so concurrent writers (processes of a sweep) queue
 instead of failing, and each new version number is taken inside the writer's
-transaction. Provenance must be JSON-serialisable (numpy scalars and arrays
-are converted to numbers and lists; tuples come back as lists).
+transaction. A file is inspected read-only before anything is written
+(:mod:`lfd.io.library_open`): a file lfd did not create is never changed, and a
+library that cannot be written (a read-only file or folder) opens read-only, for
+listing, showing and matching. Provenance must be JSON-serialisable (numpy
+scalars and arrays are converted to numbers and lists; tuples come back as lists).
 """
 
 from __future__ import annotations
@@ -35,41 +37,30 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import NamedTuple
-
-import numpy as np
 
 from lfd._version import __version__
 from lfd.errors import LibraryError
-from lfd.geometry import distinct_objects
 from lfd.io import library_schema as schema
-from lfd.io.library_schema import SCHEMA_VERSION, array, npy
-from lfd.types import (
-    Action,
-    ArmModel,
-    Candidate,
-    LearnedTrajectory,
-    MixtureModel,
-    ObjectObservation,
-    StoredObject,
-    Task,
+from lfd.io.library_open import open_library
+from lfd.io.library_rows import (
+    CHOSEN,
+    CHOSEN_WITHOUT_NAMES,
+    TaskSummary,
+    decode_candidates,
+    decode_summary,
+    decode_task,
+    decoding,
+    insert_task,
+    next_version,
+    version_arg,
 )
+from lfd.io.library_schema import SCHEMA_VERSION
+from lfd.types import Candidate, Task
 
 __all__ = ["SCHEMA_VERSION", "BUSY_TIMEOUT_S", "TaskSummary", "TaskLibrary"]
 
 BUSY_TIMEOUT_S = 60.0
 _TASK_COLUMNS = "id, version, actions, provenance, labels, action_points"
-
-
-class TaskSummary(NamedTuple):
-    """One row of :meth:`TaskLibrary.list`."""
-
-    name: str
-    version: int
-    created: str
-    n_objects: int
-    n_actions: int
-    arms: tuple[str, ...]
 
 
 class TaskLibrary:
@@ -80,46 +71,56 @@ class TaskLibrary:
     path : str or Path
     timeout_s : float
         How long a writer waits for another writer before giving up.
+    read_only : bool or None
+        True: never write (add, delete and activate raise LibraryError). None (the
+        default): read-only when the file or its folder is not writable.
     """
 
-    def __init__(self, path: str | Path, timeout_s: float = BUSY_TIMEOUT_S) -> None:
+    def __init__(self, path: str | Path, timeout_s: float = BUSY_TIMEOUT_S, read_only: bool | None = None) -> None:
         self.path = Path(path).expanduser()
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._conn = sqlite3.connect(str(self.path), timeout=timeout_s, isolation_level=None)
-        try:
-            self._conn.execute(f"PRAGMA busy_timeout = {int(timeout_s * 1000)}")
-            self._wal(timeout_s)
-            self._init_schema()
-        except sqlite3.DatabaseError as exc:
-            self._conn.close()
-            raise LibraryError(
-                f"Cannot open the task library {str(self.path)!r}: expected an lfd task library (SQLite), "
-                f"received a file SQLite cannot read ({exc}). Move the file away or point paths.library "
-                "at another file; a new library is created where none exists."
-            ) from exc
-        except LibraryError:
-            self._conn.close()
-            raise
+        self._writes = 0
+        self._conn, self._version, self._read_only = open_library(self.path, timeout_s, read_only, f"lfd {__version__}")
 
-    def _wal(self, timeout_s: float) -> None:
-        schema.enable_wal(self._conn, timeout_s)
-
-    def _init_schema(self) -> None:
-        with self._write() as cur:
-            schema.check_or_create(cur, self.path, f"lfd {__version__}")
+    @property
+    def read_only(self) -> bool:
+        """True when this library was opened read-only (see ``read_only``)."""
+        return bool(self._read_only)
 
     @contextmanager
-    def _write(self) -> Iterator[sqlite3.Cursor]:
-        """One transaction holding the write lock from its start (no lock upgrade deadlocks)."""
-        self._writes = getattr(self, "_writes", 0) + 1
-        cur = self._conn.cursor()
-        cur.execute("BEGIN IMMEDIATE")
+    def _sqlite(self, action: str) -> Iterator[None]:
+        """SQLite's own errors (locked for too long, a disk I/O error, a malformed file) as LibraryError."""
         try:
-            yield cur
-        except BaseException:
-            cur.execute("ROLLBACK")
-            raise
-        cur.execute("COMMIT")
+            yield
+        except sqlite3.Error as exc:
+            hint = (
+                "another process held the write lock for longer than timeout_s; try again"
+                if "locked" in str(exc)
+                else "check the disk and the file's permissions, or restore the library from a backup"
+            )
+            raise LibraryError(
+                f"The task library {str(self.path)!r} cannot {action}: expected SQLite to complete it, received "
+                f"{type(exc).__name__}: {exc}. {hint.capitalize()}."
+            ) from exc
+
+    @contextmanager
+    def _write(self, action: str) -> Iterator[sqlite3.Cursor]:
+        """One transaction holding the write lock from its start (no lock upgrade deadlocks)."""
+        if self._read_only:
+            raise LibraryError(
+                f"Cannot {action}: the task library {str(self.path)!r} is open read-only ({self._read_only}): "
+                "expected a writable library, received a read-only one. Listing, showing and matching work; to "
+                "learn, delete or activate, make the file and its folder writable or point paths.library elsewhere."
+            )
+        self._writes += 1
+        with self._sqlite(action):
+            cur = self._conn.cursor()
+            cur.execute("BEGIN IMMEDIATE")
+            try:
+                yield cur
+            except BaseException:
+                cur.execute("ROLLBACK")
+                raise
+            cur.execute("COMMIT")
 
     def close(self) -> None:
         self._conn.close()
@@ -134,9 +135,11 @@ class TaskLibrary:
         return f"TaskLibrary({str(self.path)!r})"
 
     # ------------------------------------------------------------------ writing
-    def add(self, task: Task) -> int:
-        """Store ``task`` as the next version of its name; return that version (1, 2, ...)."""
+    def add(self, task: Task, activate: bool = True) -> int:
+        """Store ``task`` as the next version of its name; return that version (1, 2, ...).
 
+        ``activate=False`` keeps what matching uses for the name (a sweep job's result).
+        """
         try:
             provenance = schema.to_json(task.provenance)
         except (TypeError, ValueError) as exc:
@@ -146,67 +149,23 @@ class TaskLibrary:
             ) from exc
         actions = json.dumps([[a.kind, a.arm, a.object_id, int(a.start), int(a.stop)] for a in task.actions])
         created = datetime.now(UTC).isoformat(timespec="microseconds")
-        with self._write() as cur:
-            (latest,) = cur.execute(
-                "SELECT COALESCE(MAX(version), 0) FROM tasks WHERE name = ?", (task.name,)
-            ).fetchone()
-            version = int(latest) + 1
-            cur.execute(
-                "INSERT INTO tasks (name, version, created, lfd_version, n_objects, n_actions, arms, "
-                "actions, provenance, labels, action_points) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (
-                    task.name,
-                    version,
-                    created,
-                    __version__,
-                    len(task.objects),
-                    len(task.actions),
-                    json.dumps(list(task.arms)),
-                    actions,
-                    provenance,
-                    json.dumps(task.labels),
-                    schema.action_points_json(task.action_points),
-                ),
-            )
-            tid = cur.lastrowid
-            cur.executemany(
-                "INSERT INTO objects VALUES (?, ?, ?, ?, ?)",
-                [(tid, i, o.name, npy(o.pose), npy(o.size)) for i, o in enumerate(task.objects)],
-            )
-            cur.executemany(
-                "INSERT INTO shapes VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                [
-                    (tid, i, s.perceived, "\n".join(s.labels), *map(float, s.position), *map(float, s.size))
-                    for i, s in enumerate(distinct_objects(task.objects, task.labels))
-                ],
-            )
-            cur.executemany(
-                "INSERT INTO arms VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                [
-                    (
-                        tid,
-                        i,
-                        arm,
-                        npy(m.model.priors),
-                        npy(m.model.means),
-                        npy(m.model.covariances),
-                        npy(m.trajectory.t),
-                        npy(m.trajectory.pose),
-                        npy(m.trajectory.covariance),
-                    )
-                    for i, (arm, m) in enumerate(task.arms.items())
-                ],
-            )
+        with self._write(f"store task {task.name!r}") as cur:
+            version = next_version(cur, self.path, task.name, activate)
+            insert_task(cur, task, version, created, actions, provenance)
         return version
 
     def delete(self, name: str, version: int | None = None) -> int:
-        """Delete one version of a task, or every version when ``version`` is None; return how many."""
-        with self._write() as cur:
+        """Delete one version of a task, or every version when ``version`` is None; return how many.
+
+        The numbers stay taken. Deleting the active version makes the newest remaining one active.
+        """
+        version = version_arg(version)
+        with self._write(f"delete task {name!r}") as cur:
             ids = [
                 r[0]
                 for r in cur.execute(
                     "SELECT id FROM tasks WHERE name = ?" + ("" if version is None else " AND version = ?"),
-                    (name,) if version is None else (name, int(version)),
+                    (name,) if version is None else (name, version),
                 )
             ]
             if not ids:
@@ -215,86 +174,112 @@ class TaskLibrary:
             for table in schema.TABLES:
                 cur.execute(f"DELETE FROM {table} WHERE task_id IN ({marks})", ids)
             cur.execute(f"DELETE FROM tasks WHERE id IN ({marks})", ids)
+            cur.execute(
+                "UPDATE names SET active_version = NULL WHERE name = ? AND (? IS NULL OR active_version = ?)",
+                (name, version, version),
+            )
         return len(ids)
 
+    def activate(self, name: str, version: int) -> None:
+        """Make ``version`` the one matching uses for ``name`` (it must be stored)."""
+        checked = version_arg(version)
+        with self._write(f"activate task {name!r}") as cur:
+            stored = cur.execute("SELECT 1 FROM tasks WHERE name = ? AND version = ?", (name, checked)).fetchone()
+            if stored is None or checked is None:
+                raise LibraryError(schema.missing_task(cur, self.path, name, checked, "activate"))
+            cur.execute(
+                "INSERT INTO names (name, last_version, active_version) SELECT ?, MAX(version), ? FROM tasks "
+                "WHERE name = ? ON CONFLICT (name) DO UPDATE SET active_version = excluded.active_version",
+                (name, checked, name),
+            )
+
     # ------------------------------------------------------------------ reading
+    def _chosen(self) -> str:
+        return CHOSEN if self._version >= 3 else CHOSEN_WITHOUT_NAMES
+
+    def active_version(self, name: str) -> int | None:
+        """The version of ``name`` that matching uses (None when no version of it is stored)."""
+        if self._version == 0:
+            return None
+        with self._sqlite("read the active versions"):
+            row = self._conn.execute(f"SELECT version FROM ({self._chosen()}) WHERE name = ?", (name,)).fetchone()
+        return None if row is None else int(row[0])
+
     def versions(self, name: str) -> list[int]:
         """The stored versions of ``name``, oldest first (empty when unknown)."""
-        return [r[0] for r in self._conn.execute("SELECT version FROM tasks WHERE name = ? ORDER BY version", (name,))]
+        if self._version == 0:
+            return []
+        with self._sqlite("list versions"):
+            rows = self._conn.execute("SELECT version FROM tasks WHERE name = ? ORDER BY version", (name,)).fetchall()
+        return [r[0] for r in rows]
 
     def list(self) -> list[TaskSummary]:
-        """Every stored task version, by name then version."""
-        rows = self._conn.execute(
-            "SELECT name, version, created, n_objects, n_actions, arms FROM tasks ORDER BY name, version"
-        )
-        return [TaskSummary(n, v, c, no, na, tuple(json.loads(a))) for n, v, c, no, na, a in rows]
+        """Every stored task version, by name then version; ``active`` marks the version matching uses."""
+        if self._version == 0:
+            return []
+        with self._sqlite("list its tasks"), decoding(self.path, "listing"):
+            active = set(self._conn.execute(self._chosen()).fetchall())
+            rows = self._conn.execute(
+                "SELECT name, version, created, n_objects, n_actions, arms FROM tasks ORDER BY name, version"
+            ).fetchall()
+        out = []
+        for row in rows:
+            with decoding(self.path, "listing", row[0], row[1]):
+                out.append(decode_summary(row, (row[0], row[1]) in active))
+        return out
 
     def __len__(self) -> int:
-        return int(self._conn.execute("SELECT COUNT(*) FROM tasks").fetchone()[0])
+        if self._version == 0:
+            return 0
+        with self._sqlite("count its tasks"):
+            return int(self._conn.execute("SELECT COUNT(*) FROM tasks").fetchone()[0])
 
     def get(self, name: str, version: int | None = None) -> Task:
-        """The task ``name`` at ``version`` (the latest when None)."""
-        cur = self._conn.cursor()
-        if version is None:
-            row = cur.execute(
-                f"SELECT {_TASK_COLUMNS} FROM tasks WHERE name = ? ORDER BY version DESC LIMIT 1", (name,)
-            ).fetchone()
-        else:
-            row = cur.execute(
-                f"SELECT {_TASK_COLUMNS} FROM tasks WHERE name = ? AND version = ?", (name, int(version))
-            ).fetchone()
-        if row is None:
-            raise LibraryError(schema.missing_task(cur, self.path, name, version, "get"))
-        tid, stored_version, actions, provenance, labels, points = row
-        objects = tuple(
-            ObjectObservation(label, array(p), array(s))
-            for label, p, s in cur.execute(
-                "SELECT label, pose, size FROM objects WHERE task_id = ? ORDER BY position", (tid,)
-            )
-        )
-        arms = {}
-        for arm, pri, mu, cov, t, pose, pcov in cur.execute(
-            "SELECT arm, priors, means, covariances, t, pose, covariance FROM arms WHERE task_id = ? ORDER BY position",
-            (tid,),
-        ):
-            arms[arm] = ArmModel(
-                MixtureModel(array(pri), array(mu), array(cov)), LearnedTrajectory(array(t), array(pose), array(pcov))
-            )
-        return Task(
-            name=name,
-            objects=objects,
-            arms=arms,
-            actions=tuple(Action(k, a, o, s, e) for k, a, o, s, e in json.loads(actions)),
-            provenance=json.loads(provenance),
-            version=int(stored_version),
-            labels=json.loads(labels),
-            action_points=schema.action_points_from_json(points),
-        )
+        """The task ``name`` at ``version`` (the active version when None: the newest unless another was activated)."""
+        version = version_arg(version)
+        if self._version == 0:
+            raise LibraryError(f"Cannot get task {name!r}: the task library {str(self.path)!r} is empty.")
+        with self._sqlite(f"read task {name!r}"):
+            cur = self._conn.cursor()
+            if version is None:
+                row = cur.execute(
+                    f"SELECT {_TASK_COLUMNS} FROM tasks WHERE name = ? AND version = "
+                    f"(SELECT version FROM ({self._chosen()}) WHERE name = ?)",
+                    (name, name),
+                ).fetchone()
+            else:
+                row = cur.execute(
+                    f"SELECT {_TASK_COLUMNS} FROM tasks WHERE name = ? AND version = ?", (name, version)
+                ).fetchone()
+            if row is None:
+                raise LibraryError(schema.missing_task(cur, self.path, name, version, "get"))
+            objects = cur.execute(
+                "SELECT label, pose, size FROM objects WHERE task_id = ? ORDER BY position", (row[0],)
+            ).fetchall()
+            arms = cur.execute(
+                "SELECT arm, priors, means, covariances, t, pose, covariance FROM arms WHERE task_id = ? "
+                "ORDER BY position",
+                (row[0],),
+            ).fetchall()
+        with decoding(self.path, "reading it", name, row[1]):
+            return decode_task(name, row, objects, arms)
 
     def candidates(self) -> builtins.list[Candidate]:  # builtins: the method list() shadows the type here
-        """The latest version of every task as :class:`lfd.types.Candidate` (no trajectory read).
+        """The active version of every task as :class:`lfd.types.Candidate` (no trajectory read).
 
         Kept between calls until this or another connection changes the file
         (SQLite's ``data_version`` and this object's own writes tell).
         """
-        key = (self._conn.execute("PRAGMA data_version").fetchone()[0], self._writes)
-        if getattr(self, "_cached", (None,))[0] != key:
-            self._cached = (key, self._read_candidates())
-        return list(self._cached[1])
-
-    def _read_candidates(self) -> builtins.list[Candidate]:
-        rows = self._conn.execute(
-            "SELECT t.name, t.version, s.task_id, s.perceived, s.labels, s.x, s.y, s.z, s.sx, s.sy, s.sz "
-            "FROM shapes s JOIN tasks t ON t.id = s.task_id "
-            "JOIN (SELECT name, MAX(version) AS latest FROM tasks GROUP BY name) l "
-            "ON l.name = t.name AND l.latest = t.version ORDER BY s.task_id, s.position"
-        ).fetchall()
-        if not rows:
+        if self._version == 0:
             return []
-        nums = np.array([r[5:] for r in rows], dtype=float)  # one array; the objects hold views of it
-        grouped: dict[int, tuple[str, int, list]] = {}
-        for i, (name, version, tid, perceived, labels, *_) in enumerate(rows):
-            grouped.setdefault(tid, (name, version, []))[2].append(
-                StoredObject(tuple(labels.split("\n")), perceived, nums[i, :3], nums[i, 3:])
-            )
-        return [Candidate(name, version, tuple(objs)) for name, version, objs in grouped.values()]
+        with self._sqlite("read its tasks for matching"):
+            key = (self._conn.execute("PRAGMA data_version").fetchone()[0], self._writes)
+            if getattr(self, "_cached", (None,))[0] != key:
+                rows = self._conn.execute(
+                    "SELECT t.name, t.version, s.task_id, s.perceived, s.labels, s.x, s.y, s.z, s.sx, s.sy, s.sz "
+                    f"FROM shapes s JOIN tasks t ON t.id = s.task_id JOIN ({self._chosen()}) c "
+                    "ON c.name = t.name AND c.version = t.version ORDER BY s.task_id, s.position"
+                ).fetchall()
+                with decoding(self.path, "matching"):
+                    self._cached = (key, decode_candidates(rows))
+        return list(self._cached[1])

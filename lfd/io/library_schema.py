@@ -1,5 +1,18 @@
 """The task library's SQLite schema, its migrations, and the encodings of its columns (``.npy`` bytes, JSON).
 
+Tables (no pickles anywhere):
+
+- ``meta``: ``schema_version`` (a file written by a newer lfd is refused with
+  a clear :class:`LibraryError`, never misread) and the creating lfd version;
+- ``tasks``: one row per (name, version): creation time, lfd version, counts,
+  and as JSON the actions, the provenance, the labels and the action points;
+- ``names``: per name the highest version ever given and the active version;
+- ``objects``: the labelled objects, poses and sizes as ``.npy`` bytes;
+- ``shapes``: the distinct perceived objects (centre, size) in plain columns,
+  so that matching reads one small table and deserialises no trajectory;
+- ``arms``: per arm the mixture model and the learned trajectory with its
+  covariance, as ``.npy`` bytes (exact float64 round trip).
+
 Schema versions
 ---------------
 1. lfd 0.1: the segmenter's labels and action points inside the provenance JSON.
@@ -7,26 +20,39 @@ Schema versions
    (arm -> list of :meth:`lfd.types.ActionPoint.to_json` records) are columns of
    their own. A version-1 file is migrated in place, in one transaction, when it
    is opened: the two keys move out of the provenance; nothing else changes.
+3. ``names``: per task name the highest version ever given (``last_version``, so
+   that a version number is never given twice, even after a delete) and the
+   version matching uses (``active_version``; NULL: the newest stored one). A
+   version-2 file is migrated when opened for writing: each name gets its highest
+   stored version and no active marker, so matching behaves as before.
+
+A file is an lfd library when its ``meta`` table says ``created_by = 'lfd ...'``
+and has a ``schema_version``; :func:`identify` checks that, the version, and the
+tables and columns that version has, on a read-only connection, before anything
+is written (a file lfd did not create is never changed).
 """
 
 from __future__ import annotations
 
-import io
 import json
+import re
 import sqlite3
-import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from lfd.errors import LibraryError
+from lfd.io.npy import npy_bytes, read_npy
 from lfd.types import ActionPoint
 
 __all__ = [
     "SCHEMA_VERSION",
     "TABLES",
+    "MAX_VERSION",
     "create",
+    "identify",
+    "foreign",
     "migrate",
     "npy",
     "array",
@@ -35,8 +61,31 @@ __all__ = [
     "action_points_from_json",
 ]
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 TABLES = ("objects", "shapes", "arms")  # the tables of a task's rows besides ``tasks``
+MAX_VERSION = 2**62  # far beyond any real count; SQLite's integers end at 2**63 - 1
+_REQUIRED: dict[int, dict[str, set[str]]] = {  # schema version -> the tables and columns it adds
+    1: {
+        "meta": {"key", "value"},
+        "tasks": {
+            "id",
+            "name",
+            "version",
+            "created",
+            "lfd_version",
+            "n_objects",
+            "n_actions",
+            "arms",
+            "actions",
+            "provenance",
+        },
+        "objects": {"task_id", "position", "label", "pose", "size"},
+        "shapes": {"task_id", "position", "perceived", "labels", "x", "y", "z", "sx", "sy", "sz"},
+        "arms": {"task_id", "position", "arm", "priors", "means", "covariances", "t", "pose", "covariance"},
+    },
+    2: {"tasks": {"labels", "action_points"}},
+    3: {"names": {"name", "last_version", "active_version"}},
+}
 
 _DDL = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -57,6 +106,7 @@ CREATE TABLE arms (
     task_id INTEGER NOT NULL, position INTEGER NOT NULL, arm TEXT NOT NULL,
     priors BLOB NOT NULL, means BLOB NOT NULL, covariances BLOB NOT NULL,
     t BLOB NOT NULL, pose BLOB NOT NULL, covariance BLOB NOT NULL, PRIMARY KEY (task_id, arm));
+CREATE TABLE names (name TEXT PRIMARY KEY, last_version INTEGER NOT NULL, active_version INTEGER);
 """
 
 
@@ -67,44 +117,65 @@ def create(cur: sqlite3.Cursor, created_by: str) -> None:
     cur.execute("INSERT INTO meta VALUES ('schema_version', ?), ('created_by', ?)", (str(SCHEMA_VERSION), created_by))
 
 
-def enable_wal(conn: sqlite3.Connection, timeout_s: float) -> None:
-    """Switch to WAL; the switch needs a brief exclusive lock, so several processes opening a new file retry."""
-    deadline = time.monotonic() + timeout_s
-    while True:
-        try:
-            conn.execute("PRAGMA journal_mode = WAL")
-            return
-        except sqlite3.OperationalError as exc:
-            if "locked" not in str(exc) or time.monotonic() > deadline:
-                raise
-            time.sleep(0.05)
+def foreign(path: Path, expected: str, received: str) -> LibraryError:
+    return LibraryError(
+        f"{str(path)!r} is an SQLite file but not an lfd task library: expected {expected}, received {received}. "
+        "lfd left it unchanged. Point paths.library at another file (a new library is created where none exists)."
+    )
 
 
-def check_or_create(cur: sqlite3.Cursor, path: Path, created_by: str) -> None:
-    """Create the tables of an empty file, migrate an older library, refuse anything else (inside a transaction)."""
-    tables = {r[0] for r in cur.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
-    if tables and "meta" not in tables:
-        raise LibraryError(
-            f"{str(path)!r} is an SQLite file but not an lfd task library: expected a 'meta' table, "
-            f"received tables {sorted(tables)}. Point paths.library at another file."
-        )
+def _tampered(path: Path, what: str, expected: str, received: str) -> LibraryError:
+    return LibraryError(
+        f"The task library {str(path)!r} is damaged or was edited by hand: {what}: expected {expected}, received "
+        f"{received}. lfd left it unchanged. Restore it from a backup, or move it away to start a new library."
+    )
+
+
+def identify(conn: sqlite3.Connection | sqlite3.Cursor, path: Path) -> int | None:
+    """The schema version of the lfd library behind ``conn``; None for a database without tables.
+
+    Reads only. Raises :class:`LibraryError` for a file lfd did not create, an odd
+    ``schema_version``, a newer schema, or missing tables or columns.
+    """
+    tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
     if not tables:
-        create(cur, created_by)
-        return
-    row = cur.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
-    if row is None:
-        raise LibraryError(
-            f"{str(path)!r} is an SQLite file but not an lfd task library: expected a schema_version in "
-            "its 'meta' table, received none. Point paths.library at another file."
-        )
-    if int(row[0]) < SCHEMA_VERSION:
-        migrate(cur, int(row[0]))
-    elif int(row[0]) > SCHEMA_VERSION:
+        return None
+    if "meta" not in tables:
+        raise foreign(path, "a 'meta' table", f"tables {sorted(tables)[:20]}")
+    try:
+        meta = dict(conn.execute("SELECT key, value FROM meta WHERE key IN ('schema_version', 'created_by')"))
+    except sqlite3.DatabaseError as exc:
+        raise foreign(path, "lfd's 'meta' table (key, value)", f"a 'meta' table that differs ({exc})") from exc
+    if "schema_version" not in meta:
+        raise foreign(path, "a schema_version in its 'meta' table", "none")
+    created_by = meta.get("created_by")
+    if not (isinstance(created_by, str) and created_by.startswith("lfd")):
+        raise foreign(path, "meta.created_by = 'lfd <version>'", repr(created_by)[:80])
+    raw = meta["schema_version"]
+    text = str(raw).strip() if isinstance(raw, (str, int)) and not isinstance(raw, bool) else ""
+    if not re.fullmatch(r"[0-9]{1,18}", text) or int(text) < 1:
+        raise _tampered(path, "its schema_version", f"an integer in [1, {SCHEMA_VERSION}]", repr(raw)[:80])
+    version = int(text)
+    if version > SCHEMA_VERSION:
         raise LibraryError(
             f"The task library {str(path)!r} was written by a newer lfd: expected schema version "
-            f"<= {SCHEMA_VERSION}, received schema version {int(row[0])}. Upgrade lfd "
+            f"<= {SCHEMA_VERSION}, received schema version {version}. Upgrade lfd "
             "(pip install -U lfd) or use another library file."
         )
+    needed: dict[str, set[str]] = {}
+    for v in range(1, version + 1):
+        for table, columns in _REQUIRED[v].items():
+            needed.setdefault(table, set()).update(columns)
+    missing = sorted(set(needed) - tables)
+    if missing:
+        raise _tampered(path, "tables are missing", f"the tables {sorted(needed)}", f"none named {missing}")
+    for table, columns in needed.items():
+        have = {r[1] for r in conn.execute(f"PRAGMA table_info({table})")}
+        if not columns <= have:
+            raise _tampered(
+                path, f"the table {table!r} lacks columns", f"the columns {sorted(columns)}", f"{sorted(have)}"
+            )
+    return version
 
 
 def migrate(cur: sqlite3.Cursor, from_version: int) -> None:
@@ -123,6 +194,9 @@ def migrate(cur: sqlite3.Cursor, from_version: int) -> None:
                 "UPDATE tasks SET provenance = ?, labels = ?, action_points = ? WHERE id = ?",
                 (json.dumps(provenance), json.dumps(labels), json.dumps(points), tid),
             )
+    if from_version < 3:
+        cur.execute("CREATE TABLE names (name TEXT PRIMARY KEY, last_version INTEGER NOT NULL, active_version INTEGER)")
+        cur.execute("INSERT INTO names SELECT name, MAX(version), NULL FROM tasks GROUP BY name")
     cur.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),))
 
 
@@ -148,13 +222,16 @@ def missing_task(cur: sqlite3.Cursor, path: Path, name: str, version: int | None
 
 def npy(arr: np.ndarray) -> bytes:
     """``.npy`` bytes of an array (exact float64 round trip, no pickle)."""
-    buf = io.BytesIO()
-    np.save(buf, np.ascontiguousarray(arr), allow_pickle=False)
-    return buf.getvalue()
+    return npy_bytes(arr)
 
 
-def array(blob: bytes) -> np.ndarray:
-    return np.load(io.BytesIO(blob), allow_pickle=False)
+def array(blob: bytes, what: str = "an array of the task library") -> np.ndarray:
+    """The array in ``.npy`` bytes, header checked first (:func:`lfd.io.npy.read_npy`; raises DataError)."""
+    if not isinstance(blob, bytes):
+        from lfd.errors import DataError
+
+        raise DataError(f"{what} is not .npy bytes: expected a BLOB, received {type(blob).__name__}")
+    return read_npy(blob, what)
 
 
 def to_json(value: Any) -> str:

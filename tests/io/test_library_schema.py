@@ -1,4 +1,4 @@
-"""Library schema 2: labels and action points are columns; a schema-1 file is migrated when opened."""
+"""Library schemas: labels and action points are columns (2), names and active versions (3); older files migrate."""
 
 from __future__ import annotations
 
@@ -118,5 +118,5 @@ def test_newer_schema_is_refused(tmp_path):
     conn.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION + 1),))
     conn.commit()
     conn.close()
-    with pytest.raises(LibraryError, match=r"written by a newer lfd: expected schema version <= 2"):
+    with pytest.raises(LibraryError, match=rf"written by a newer lfd: expected schema version <= {SCHEMA_VERSION}"):
         TaskLibrary(path)
