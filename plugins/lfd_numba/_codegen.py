@@ -11,10 +11,14 @@ into one 512-bit vector instruction per DTW cell and 8 dimensions:
   vectors". ``NUMBA_CPU_FEATURES=...,-prefer-256-bit`` would change that for
   the whole process and only before numba builds its target machine; instead
   :func:`prefer_wide_vectors` puts LLVM's per-function attribute
-  ``"prefer-vector-width"="512"`` on the kernel function, and only where the
-  target machine has AVX-512 (``+avx512f`` in the features numba compiles for,
-  i.e. ``llvmlite.binding.get_host_cpu_features()`` unless the user set
-  ``NUMBA_CPU_FEATURES``). Elsewhere the kernel uses the widest vectors the CPU has.
+  ``"prefer-vector-width"="512"`` on the kernel function, unless the features
+  numba compiles for (``llvmlite.binding.get_host_cpu_features()`` unless the
+  user set ``NUMBA_CPU_FEATURES``) switch AVX-512 off (``-avx512f``, as on every
+  AVX2-only CPU: the AMD Zen 1-3 EPYCs, Intel before Skylake-SP). The attribute
+  only states a preference: LLVM never emits a vector wider than the target
+  has, so where the features leave AVX-512 to the CPU model (e.g.
+  ``NUMBA_CPU_NAME=znver3 NUMBA_CPU_FEATURES=""``) it is set and harmless. On
+  AVX2 the 8 lanes are two 256-bit vectors, the widest the CPU has.
 
 Cached kernels (``cache=True``) are keyed by numba on the CPU name and feature
 string, so another CPU or another ``NUMBA_CPU_FEATURES`` compiles (and caches)
@@ -51,15 +55,22 @@ def target_features(context=None) -> str:
 
 
 def has_avx512(features: str) -> bool:
-    return "+avx512f" in features.split(",")
+    """Whether a feature string lets the target use AVX-512: not when it says ``-avx512f``.
+
+    An explicit ``+avx512f`` says yes; a string that does not name it leaves it to
+    the CPU model (``NUMBA_CPU_NAME``), which LLVM knows and this function does not.
+    """
+    return "-avx512f" not in features.split(",")
 
 
 @intrinsic
 def prefer_wide_vectors(typingctx):
-    """Mark the calling (compiled) function ``"prefer-vector-width"="512"`` on AVX-512 targets.
+    """Mark the calling (compiled) function ``"prefer-vector-width"="512"`` unless AVX-512 is switched off.
 
-    Call it at the top of the loop body whose code should use 512-bit vectors
-    (inside a ``prange`` body that is numba's outlined parallel function).
+    Call it at the top of the function whose code should use 512-bit vectors:
+    numba optimises (and vectorises) every ``@njit`` function on its own before
+    LLVM inlines it into a caller, so the attribute belongs where the vector
+    code is (for a ``prange`` loop that is its body, numba's outlined parallel function).
     """
 
     def codegen(context, builder, signature, args):

@@ -73,70 +73,88 @@ def _cell(cost, a, b, diag, up, left):
     )
 
 
-# ----------------------------------------------------------------- one pair
-@njit(inline="always")
-def _pair(cost, a, b, buf):
-    """Accumulated cost ``R[n, m]`` of the 8 lanes; ``buf`` is scratch of shape (>= m + 1, 8)."""
-    n = a.shape[0]
-    m = b.shape[0]
-    inf8 = (INF, INF, INF, INF, INF, INF, INF, INF)
-    _store(buf, 0, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))  # R[-1, -1] = 0: the path starts at (0, 0)
-    for j in range(1, m + 1):
-        _store(buf, j, inf8)
-    i = 0
-    while i + STRIP <= n:
-        a0 = _load(a, i)
-        a1 = _load(a, i + 1)
-        a2 = _load(a, i + 2)
-        a3 = _load(a, i + 3)
-        l0 = inf8  # left neighbours: column -1 is the inf boundary
-        l1 = inf8
-        l2 = inf8
-        l3 = inf8
-        d0 = _load(buf, 0)
+# ----------------------------------------------------------------- one pair, one cost
+def pair_kernel(cost):
+    """The compiled DTW of one pair for the local cost ``cost``: ``pair(a, b, buf) -> 8 accumulated costs``.
+
+    A function of its own, not inlined into the parallel loop by numba: numba's
+    IR inlining of this body and the parallel-loop analysis over the result took
+    about two thirds of the first compilation (6 s of 8 on 2 cores), and LLVM
+    inlines the call anyway. Being its own function, it is vectorised on its own,
+    so it asks for 512-bit vectors itself. One closure per cost, so that the
+    cost function is a compile-time constant (an argument would be a run-time
+    function pointer, which numba cannot cache).
+    """
+
+    @njit
+    def _pair(a, b, buf):
+        """Accumulated cost ``R[n, m]`` of the 8 lanes; ``buf`` is scratch of shape (>= m + 1, 8)."""
+        prefer_wide_vectors()  # type: ignore[call-arg]  # numba passes an @intrinsic's typing context itself
+        n = a.shape[0]
+        m = b.shape[0]
+        inf8 = (INF, INF, INF, INF, INF, INF, INF, INF)
+        _store(buf, 0, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))  # R[-1, -1] = 0: the path starts at (0, 0)
         for j in range(1, m + 1):
-            bj = _load(b, j - 1)
-            up = _load(buf, j)
-            n0 = _cell(cost, a0, bj, d0, up, l0)
-            n1 = _cell(cost, a1, bj, l0, n0, l1)
-            n2 = _cell(cost, a2, bj, l1, n1, l2)
-            n3 = _cell(cost, a3, bj, l2, n2, l3)
-            _store(buf, j, n3)
-            d0 = up
-            l0 = n0
-            l1 = n1
-            l2 = n2
-            l3 = n3
-        _store(buf, 0, inf8)
-        i += STRIP
-    while i < n:  # the last n % 4 rows, one at a time
-        a0 = _load(a, i)
-        l0 = inf8
-        d0 = _load(buf, 0)
-        for j in range(1, m + 1):
-            up = _load(buf, j)
-            l0 = _cell(cost, a0, _load(b, j - 1), d0, up, l0)
-            _store(buf, j, l0)
-            d0 = up
-        _store(buf, 0, inf8)
-        i += 1
-    return _load(buf, m)
+            _store(buf, j, inf8)
+        i = 0
+        while i + STRIP <= n:
+            a0 = _load(a, i)
+            a1 = _load(a, i + 1)
+            a2 = _load(a, i + 2)
+            a3 = _load(a, i + 3)
+            l0 = inf8  # left neighbours: column -1 is the inf boundary
+            l1 = inf8
+            l2 = inf8
+            l3 = inf8
+            d0 = _load(buf, 0)
+            for j in range(1, m + 1):
+                bj = _load(b, j - 1)
+                up = _load(buf, j)
+                n0 = _cell(cost, a0, bj, d0, up, l0)
+                n1 = _cell(cost, a1, bj, l0, n0, l1)
+                n2 = _cell(cost, a2, bj, l1, n1, l2)
+                n3 = _cell(cost, a3, bj, l2, n2, l3)
+                _store(buf, j, n3)
+                d0 = up
+                l0 = n0
+                l1 = n1
+                l2 = n2
+                l3 = n3
+            _store(buf, 0, inf8)
+            i += STRIP
+        while i < n:  # the last n % 4 rows, one at a time
+            a0 = _load(a, i)
+            l0 = inf8
+            d0 = _load(buf, 0)
+            for j in range(1, m + 1):
+                up = _load(buf, j)
+                l0 = _cell(cost, a0, _load(b, j - 1), d0, up, l0)
+                _store(buf, j, l0)
+                d0 = up
+            _store(buf, 0, inf8)
+            i += 1
+        return _load(buf, m)
+
+    return _pair
+
+
+pair_squared = pair_kernel(squared)
+pair_absolute = pair_kernel(absolute)
 
 
 @njit(inline="always")
-def _pairs(cost, X, starts, stops, pi, pj, groups, out):
+def _pairs(pair, X, starts, stops, pi, pj, groups, out):
     n_items = pi.shape[0] * groups
     longest = 0
     for k in range(starts.shape[0]):
         longest = max(longest, stops[k] - starts[k])
     for q in prange(n_items):
-        prefer_wide_vectors()  # type: ignore[call-arg]  # numba passes an @intrinsic's typing context itself
         p = q // groups
         g = q % groups
         buf = np.empty((longest + 1, LANES))
         a = X[g, starts[pi[p]] : stops[pi[p]]]
         b = X[g, starts[pj[p]] : stops[pj[p]]]
-        r = _pair(cost, a, b, buf)
+        r = pair(a, b, buf)
         for lane in range(LANES):
             out[p, g * LANES + lane] = r[lane]
 
@@ -157,10 +175,28 @@ def pairs_squared(X, starts, stops, pi, pj, out):
     out : ndarray, shape (P, G * 8)
         Filled with the accumulated costs (no square root).
     """
-    _pairs(squared, X, starts, stops, pi, pj, X.shape[0], out)
+    _pairs(pair_squared, X, starts, stops, pi, pj, X.shape[0], out)
 
 
 @njit(parallel=True, cache=True)
 def pairs_absolute(X, starts, stops, pi, pj, out):
     """As :func:`pairs_squared` with the absolute difference as local cost."""
-    _pairs(absolute, X, starts, stops, pi, pj, X.shape[0], out)
+    _pairs(pair_absolute, X, starts, stops, pi, pj, X.shape[0], out)
+
+
+def uncached_copy(cost: str = "squared"):
+    """A fresh copy of the pairs kernel of ``cost`` (``"squared"`` or ``"absolute"``), pair function included.
+
+    Not cached: it compiles on its first call under the settings in force then
+    (:data:`lfd_numba._codegen.WIDE_VECTORS`, :data:`~lfd_numba._codegen.SLP`,
+    inside :func:`~lfd_numba._codegen.vectorising_compiler`), and
+    ``inspect_asm()`` shows its machine code. For the benchmarks and the tests;
+    ``njit(...)(pairs_squared.py_func)`` would reuse the pair function already compiled.
+    """
+    pair = pair_kernel(squared if cost == "squared" else absolute)
+
+    @njit(parallel=True)
+    def pairs(X, starts, stops, pi, pj, out):
+        _pairs(pair, X, starts, stops, pi, pj, X.shape[0], out)
+
+    return pairs

@@ -130,47 +130,131 @@ def test_second_process_loads_every_kernel_from_the_cache():
     _check_results(report)
 
 
-@pytest.mark.slow
-def test_other_cpu_features_compile_their_own_cache_entry(tmp_path):
-    """A changed NUMBA_CPU_FEATURES (here: no AVX-512) must not load code built for other features."""
+def target_flags() -> dict[str, bool]:
+    """The features numba compiles for in a fresh process here (``NUMBA_CPU_FEATURES``, else the host's)."""
+    from lfd_numba._codegen import target_features
+
+    return {f[1:]: f[0] == "+" for f in target_features().split(",") if f[:1] in "+-" and len(f) > 1}
+
+
+def narrower_features() -> tuple[str, str]:
+    """The target's feature string with its widest vector extension switched off, and that extension's name.
+
+    Switching off what the target lacks would leave the string, and so numba's
+    cache key, as it was (the AVX-512 flags on an AVX2-only CPU such as AMD Zen 3).
+    A string that names neither extension (``NUMBA_CPU_FEATURES=""``: the CPU
+    model's defaults) gets ``-avx2``, which every x86-64 model accepts.
+    """
     import llvmlite.binding as llvm
 
-    features = llvm.get_host_cpu_features()
-    for name in list(features):
-        if name.startswith(("avx512", "amx", "avx10")):
-            features[name] = False
+    from lfd_numba._codegen import target_features
+
+    features, flags = target_features(), target_flags()
+    if flags.get("avx512f"):
+        off = sorted(k for k, on in flags.items() if on and k.startswith(("avx512", "amx", "avx10")))
+        name = "AVX-512"
+    elif flags.get("avx2"):
+        off, name = ["avx2"], "AVX2"
+    elif "avx2" not in flags and llvm.get_process_triple().startswith(("x86_64", "i686")):
+        return ",".join(f for f in (features, "-avx2") if f), "AVX2 (the CPU model's default)"
+    else:
+        pytest.skip(f"the target has neither AVX-512 nor AVX2 to switch off (features: {features or 'CPU defaults'})")
+    return ",".join(("+" if on and k not in off else "-") + k for k, on in flags.items()), name
+
+
+@pytest.mark.slow
+def test_other_cpu_features_compile_their_own_cache_entry(tmp_path):
+    """A changed NUMBA_CPU_FEATURES (the widest vector extension off) must not load code built for other features.
+
+    AVX-512 off where the target has it, else AVX2 off, so that the feature string really changes.
+    """
+    other_features, switched_off = narrower_features()
     host = {"NUMBA_CACHE_DIR": str(tmp_path)}
-    other = {**host, "NUMBA_CPU_FEATURES": features.flatten()}
+    other = {**host, "NUMBA_CPU_FEATURES": other_features}
     code = kernel_stats(costs=("squared",), paths=False)  # one kernel: each compilation costs seconds
-    assert run_python(code, **host)["misses"] == 1  # a cache built with the host's features
+    assert run_python(code, **host)["misses"] == 1  # a cache built with the target's features
     first = run_python(code, **other)
-    assert first["misses"] == 1 and first["hits"] == 0  # compiled anew, not loaded
+    assert first["misses"] == 1 and first["hits"] == 0, f"{switched_off} off loaded the target's kernel"
     _check_results(first)
     again = run_python(code, **other)
     assert again["misses"] == 0 and again["hits"] == 1  # and cached under its own key,
     _check_results(again)
-    assert run_python(code, **host)["hits"] == 1  # next to the host's entry
+    assert run_python(code, **host)["hits"] == 1  # next to the target's entry
+
+
+ASM_WIDTHS = (
+    "import json, numpy as np\n"
+    "from lfd_numba import _codegen, _lanes\n"
+    "from lfd_numba.stage import pack_lanes\n"
+    "kernel = _lanes.uncached_copy('squared')\n"
+    "X, starts, stops = pack_lanes([np.ones((5, 7)), np.zeros((6, 7))])\n"
+    "with _codegen.vectorising_compiler():\n"
+    "    kernel(X, starts, stops, np.array([0]), np.array([1]), np.empty((1, 8)))\n"
+    "asm = '\\n'.join(kernel.inspect_asm().values())\n"
+    "print(json.dumps({w: asm.count('vminpd\\t%' + w) + asm.count('vaddpd\\t%' + w) for w in ('zmm', 'ymm')}))\n"
+)
 
 
 @pytest.mark.slow
 def test_lane_kernel_uses_512_bit_vectors_where_the_cpu_has_them():
-    import llvmlite.binding as llvm
     from numba import njit
+    from numba.core import config
 
     from lfd_numba import _codegen, _lanes
     from lfd_numba.stage import pack_lanes
 
-    if not llvm.get_host_cpu_features().get("avx512f"):
-        pytest.skip("this CPU has no AVX-512: the kernel uses the widest vectors it has")
-    from numba.core import config
-
+    if not target_flags().get("avx512f"):
+        pytest.skip("the target has no AVX-512 (or leaves it to NUMBA_CPU_NAME): see the 256-bit test")
     # numba already imported and used before the kernel compiles, as in a notebook
     assert njit(lambda x: x + 1)(1) == 2
     before = config.SLP_VECTORIZE
-    kernel = njit(parallel=True)(_lanes.pairs_squared.py_func)  # an uncached copy, so that it can be inspected
+    kernel = _lanes.uncached_copy("squared")  # so that its machine code can be inspected
     X, starts, stops = pack_lanes(walks(0, [5, 6]))
     with _codegen.vectorising_compiler():
         kernel(X, starts, stops, np.array([0]), np.array([1]), np.empty((1, 8)))
     asm = "\n".join(kernel.inspect_asm().values())
     assert "vminpd\t%zmm" in asm and "vaddpd\t%zmm" in asm
     assert config.SLP_VECTORIZE == before  # noqa: SIM300 (a setting): the user's is back for the user's code
+
+
+@pytest.mark.slow
+def test_lane_kernel_uses_256_bit_vectors_on_avx2_targets():
+    """An AVX2-only CPU (AMD Zen 1-3, Intel before Skylake-SP): two 256-bit vectors per cell, no 512-bit code.
+
+    On an AVX-512 machine the target is narrowed to AVX2 in a fresh process (NUMBA_CPU_FEATURES).
+    """
+    flags = target_flags()
+    if not flags.get("avx2"):
+        pytest.skip("the target has no AVX2 (or leaves it to NUMBA_CPU_NAME)")
+    env = {"NUMBA_CPU_FEATURES": narrower_features()[0]} if flags.get("avx512f") else {}
+    widths = run_python(ASM_WIDTHS, **env)
+    assert widths["zmm"] == 0 and widths["ymm"] >= 8, widths
+
+
+@pytest.mark.slow
+def test_a_learn_run_compiles_only_the_kernels_it_calls(tmp_path):
+    """A fresh machine (empty numba cache): ``stage=learn`` with cost=squared compiles 2 of the 4 kernels."""
+    import os
+
+    cache = tmp_path / "numba-cache"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "lfd",
+            "stage=learn",
+            "source=synthetic",
+            "figures=false",
+            "n_points=100",
+            f"hydra.run.dir={tmp_path / 'run'}",
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        stdin=subprocess.DEVNULL,
+        env={**os.environ, "NUMBA_CACHE_DIR": str(cache), "LFD_HOME": str(tmp_path / "home")},
+    )
+    assert proc.returncode == 0, proc.stderr
+    compiled = sorted(p.name.split("-")[0] for p in cache.rglob("*.nbi"))
+    assert compiled == ["_lanes.pairs_squared", "_path.path_squared"]
