@@ -164,10 +164,12 @@ def _check_shape(path: Path, key: str | None, array: np.ndarray) -> None:
             f"{label} has an unknown layout: {expected}, received {received}.{fix} Save one recording as "
             "(n, columns) or a stack as (N, n, columns), and name the columns with source.columns=[...]."
         )
-    if array.ndim == 3 and array.shape[0] == 0:
+    empty = [name for name, size in zip(("N", "n", "C")[3 - array.ndim :], array.shape) if size == 0]
+    if empty:
+        what = {"N": "a stack of 0 recordings", "n": "recordings of 0 samples", "C": "samples of 0 columns"}[empty[0]]
         raise DataError(
-            f"{label} holds a stack of 0 recordings (shape {array.shape}): {expected} with N >= 1. Remove the "
-            "file, or re-export the recordings."
+            f"{label} holds {what} (shape {array.shape}): {expected} with N, n, C >= 1. Remove the file, or "
+            "re-export the recordings."
         )
 
 
@@ -242,7 +244,13 @@ def _read_baxter(path: Path, columns: Sequence[str] | None, fmt: str) -> list[Ta
                 "n samples, not a cell array, a struct or a sparse matrix. Re-export it as a full double matrix."
             )
         refuse_dtype(label, raw.dtype)
+        if raw.size == 0:
+            raise DataError(
+                f"{label} is empty (shape {raw.shape}): expected 8 rows (t, x, y, z, qw, qx, qy, qz) by n >= 1 "
+                "samples. Remove that demonstration from 's', or re-export it."
+            )
         data0 = np.atleast_2d(np.asarray(raw, dtype=np.float64))
-        names = _named(path, "baxter_valve", data0.shape[0], columns, f", recording {name!r},")
+        where = f", recording {name!r} (s({i + 1}).Data0 of shape {data0.shape}, one row per column),"
+        names = _named(path, "baxter_valve", data0.shape[0], columns, where)
         tables.append(Table(name, str(path), "baxter_valve", i, names, data0.T.copy(), why=why))
     return tables

@@ -172,6 +172,11 @@ def to_streams(
         and made sign-continuous.
     """
     _check_columns(table, columns)
+    if not len(table.data):
+        raise DataError(
+            f"File {table.file!r} ({table.format}), recording {table.name!r}, holds no samples: expected at least "
+            "one sample per recording, received 0. Remove the recording, or re-export it."
+        )
     cols = {c: i for i, c in enumerate(columns)}
     labels = np.full(len(table.data), default_arm) if table.arms is None else table.arms
     streams: dict[str, ArmStream] = {}
