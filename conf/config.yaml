@@ -22,8 +22,10 @@ seed: 0
 task: null
 # write the paper's figures (PNG) into the run directory
 figures: true
-# samples of the learned (GMR) trajectory
+# samples of the learned (GMR) trajectory: 2 .. 100000
 n_points: 400
+# the console shows only warnings, errors and the final report (also: python -m lfd -q)
+quiet: false
 
 paths:
   # persists across runs; set LFD_HOME to move it

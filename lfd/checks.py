@@ -1,29 +1,42 @@
 """The input checks every stage and the pipeline share, with errors that name the input and the sample.
 
-- Recordings (:func:`check_recordings`, :func:`check_stream`, :func:`streams_for_arm`):
-  what every source calls on what it loaded and what the pipeline calls before learning.
-  Nothing here repairs data silently: the only repair (sign-continuity of
-  quaternions) is not a repair of wrong data but a choice between two equal representations.
+- Recordings (:func:`check_recordings`, :func:`check_stream`, :func:`streams_for_arm`,
+  :func:`require_recordings`): what every source calls on what it loaded and what the
+  pipeline calls before learning. Absurd magnitudes (:data:`MAX_ABS_POSITION_M`,
+  :data:`MAX_DURATION_S`) are refused here, at the border, before any maths overflows on them.
 - DTW inputs (:func:`check_series`, :func:`check_pair`, :func:`check_block`, :func:`check_cost`):
-  what every DTW backend calls before it computes.
+  what every DTW backend calls before it computes; :func:`check_distances` for what it returns.
+- Repairs: nothing is repaired silently. Code that repairs data (quaternion signs, norms, dropped
+  samples) calls :func:`repaired`: logged on ``lfd.repairs``, counted by :func:`counting_repairs`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import logging
+from collections import Counter
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from contextvars import ContextVar
 
 import numpy as np
 
-from lfd.errors import DataError
+from lfd.errors import DataError, PluginError
 from lfd.maths.dtw import COSTS, check_cost
 from lfd.types import ArmStream, Recording
 
 __all__ = [
     "MIN_SAMPLES",
     "QUATERNION_NORM_TOLERANCE",
+    "MAX_ABS_POSITION_M",
+    "MAX_DURATION_S",
     "check_stream",
     "check_recordings",
+    "require_recordings",
     "streams_for_arm",
+    "check_real",
+    "check_distances",
+    "repaired",
+    "counting_repairs",
     "COSTS",
     "check_cost",
     "check_series",
@@ -34,16 +47,18 @@ __all__ = [
 
 MIN_SAMPLES = 5
 QUATERNION_NORM_TOLERANCE = 0.05
+MAX_ABS_POSITION_M = 1e4  # metres: 10 km is no robot's workspace, far below where squares overflow float64
+MAX_DURATION_S = 1e6  # seconds: 11.6 days for one demonstration (time stamps since 1970 are fine)
+
+_log = logging.getLogger("lfd.repairs")
+_repairs: ContextVar[Counter[str] | None] = ContextVar("lfd_repairs", default=None)
 
 
 def check_stream(stream: ArmStream, where: str) -> None:
-    """Raise :class:`DataError` when an arm stream cannot be learned from.
+    """Raise :class:`DataError` when an arm stream cannot be learned from; ``where`` opens the message.
 
-    Parameters
-    ----------
-    stream : ArmStream
-    where : str
-        ``"recording 'x.csv', arm 'left'"``: goes into the message.
+    ``where`` is e.g. ``"Recording 'x.csv', arm 'left',"``. Checked: length, finite values,
+    magnitudes, strictly increasing time, unit quaternions.
     """
     n = len(stream)
     if n < MIN_SAMPLES:
@@ -60,6 +75,7 @@ def check_stream(stream: ArmStream, where: str) -> None:
                 f"expected finite numbers, received {values[row].tolist()}. "
                 "Drop or interpolate the broken samples before loading."
             )
+    _check_magnitudes(stream, where)
     steps = np.diff(stream.t)
     if (steps <= 0).any():
         row = int(np.argmax(steps <= 0)) + 1
@@ -80,11 +96,50 @@ def check_stream(stream: ArmStream, where: str) -> None:
         )
 
 
+def _check_magnitudes(stream: ArmStream, where: str) -> None:
+    """Refuse values no demonstration has: the maths downstream would overflow or lose all precision."""
+    position = np.abs(stream.pose[:, :3])
+    if position.max() > MAX_ABS_POSITION_M:
+        row, col = (int(v) for v in np.unravel_index(int(np.argmax(position)), position.shape))
+        raise DataError(
+            f"{where} has an absurd position at sample {row}: expected |{'xyz'[col]}| <= {MAX_ABS_POSITION_M:g} m "
+            f"(positions in metres), received {stream.pose[row, col]:.6g}. Check the position columns and their "
+            "units (the source's units option, e.g. source.units=mm)."
+        )
+    duration = float(stream.t[-1] - stream.t[0])
+    if duration > MAX_DURATION_S:
+        raise DataError(
+            f"{where} lasts {duration:.6g} s: expected one demonstration of at most {MAX_DURATION_S:g} s, received "
+            f"t from {stream.t[0]:.6g} to {stream.t[-1]:.6g}. Check that the time column is in seconds (not milli- "
+            "or nanoseconds), or drop it and give the source's rate_hz."
+        )
+
+
 def check_recordings(recordings: Sequence[Recording]) -> None:
     """Check every arm stream of every recording (see :func:`check_stream`)."""
     for rec in recordings:
         for arm, stream in rec.arms.items():
             check_stream(stream, f"Recording {rec.name!r}, arm {arm!r},")
+
+
+def require_recordings(recordings: Sequence[Recording], what: str) -> None:
+    """Raise :class:`DataError` when there is nothing to learn from; ``what`` says where they came from."""
+    if len(recordings) == 0:
+        raise DataError(
+            f"No recordings to learn from: {what} gave 0 recordings, expected at least two demonstrations. "
+            "Point source.path at a file or folder that holds some (an empty .npz or a (0, n, 7) array holds "
+            "none), or record them with python -m lfd stage=acquire."
+        )
+
+
+def check_real(values: np.ndarray, where: str) -> None:
+    """Raise :class:`DataError` for a non-real (complex, object...) array: a float conversion would truncate it."""
+    dtype = np.asarray(values).dtype
+    if dtype.kind not in "biuf":
+        raise DataError(
+            f"{where} holds {dtype} values: expected real numbers (float or int), received dtype {dtype}. Converting "
+            "would drop the imaginary part; pass the real values (np.real(x) if the imaginary part is zero)."
+        )
 
 
 def streams_for_arm(recordings: Sequence[Recording], arm: str, minimum: int = 2) -> list[ArmStream]:
@@ -115,10 +170,7 @@ def check_series(series: Sequence[np.ndarray], name: str = "series") -> list[np.
     -------
     list of ndarray, shape (n_i, D), float64
 
-    Raises
-    ------
-    DataError
-        Not 2-D, empty, different ``D`` between series, NaN or inf.
+    Raises :class:`DataError` when not 2-D, empty, of different ``D``, complex, NaN or inf.
     """
     if len(series) == 0:
         raise DataError(
@@ -128,6 +180,8 @@ def check_series(series: Sequence[np.ndarray], name: str = "series") -> list[np.
     out: list[np.ndarray] = []
     for k, s in enumerate(series):
         where = f"DTW {name}[{k}]"
+        if isinstance(s, np.ndarray) and s.dtype.kind == "c":
+            check_real(s, where)
         try:
             x = np.ascontiguousarray(s, dtype=np.float64)
         except (TypeError, ValueError) as exc:
@@ -200,3 +254,44 @@ def check_block(
     cols = rows if symmetric else check_series(cols, "cols")
     check_same_dims(rows[0].shape[1], cols[0].shape[1], "rows", "cols")
     return rows, cols, symmetric, rows[0].shape[1]
+
+
+def check_distances(distances: np.ndarray, n: int, owner: str) -> np.ndarray:
+    """The (n, n, D) distances a backend returned, checked: :class:`PluginError` (its fault, not the data's)."""
+    d = np.asarray(distances)
+    if d.ndim != 3 or d.shape[:2] != (n, n) or d.dtype.kind not in "biuf":
+        raise PluginError(
+            f"{owner} returned distances of shape {d.shape} and dtype {d.dtype}: expected a real (N, N, D) array "
+            f"with N={n} series. Fix its pairwise()/pairwise_block()."
+        )
+    bad = ~np.isfinite(d) | (d < 0)
+    if bad.any():
+        i, j, k = (int(v) for v in np.argwhere(bad)[0])
+        raise PluginError(
+            f"{owner} returned the distance {d[i, j, k]!r} between series {i} and {j} in dimension {k}: expected "
+            "finite, non-negative DTW distances. Fix the backend, or choose another one (dtw=numba)."
+        )
+    return d
+
+
+def repaired(kind: str, count: int, where: str) -> None:
+    """Report ``count`` repairs of ``kind`` (``"quaternion_sign_flips"``, ...) made in ``where`` (0: nothing).
+
+    Logged at INFO on ``lfd.repairs`` and counted by the enclosing :func:`counting_repairs`.
+    """
+    if count > 0:
+        counts = _repairs.get()
+        if counts is not None:
+            counts[kind] += int(count)
+        _log.info("repaired %s: %d %s", where, count, kind.replace("_", " "))
+
+
+@contextmanager
+def counting_repairs() -> Iterator[Counter[str]]:
+    """Count the :func:`repaired` calls made inside the block (this thread or task): kind -> total."""
+    counts: Counter[str] = Counter()
+    token = _repairs.set(counts)
+    try:
+        yield counts
+    finally:
+        _repairs.reset(token)

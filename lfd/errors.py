@@ -16,6 +16,7 @@ __all__ = [
     "StageUnavailableError",
     "LibraryError",
     "NoMatchError",
+    "StageError",
 ]
 
 
@@ -49,3 +50,38 @@ class LibraryError(LfdError, RuntimeError):
 
 class NoMatchError(LfdError, LookupError):
     """No task in the library matches the perceived scene."""
+
+
+class StageError(LfdError, RuntimeError):
+    """A stage implementation (built-in or a plugin's) raised something other than an :class:`LfdError`.
+
+    The message names the slot, the implementation and the method that failed;
+    the original exception is ``__cause__`` (and :attr:`cause`), its traceback
+    goes to the log file.
+
+    Attributes
+    ----------
+    slot, name : str
+        ``dtw`` and ``mine`` for ``dtw=mine``.
+    cls : str
+        The implementing class's name.
+    method : str
+        ``__init__``, ``pairwise_block``, ``fit``, ...
+    step : str or None
+        The step of the run it failed in (a key of :data:`lfd.hookspecs.STEPS`), if any.
+    cause : BaseException
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        slot: str,
+        name: str,
+        cls: str,
+        method: str,
+        cause: BaseException,
+        step: str | None = None,
+    ) -> None:
+        super().__init__(message)
+        self.slot, self.name, self.cls, self.method, self.step, self.cause = slot, name, cls, method, step, cause

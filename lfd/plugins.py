@@ -8,23 +8,33 @@ Plugins arrive only through the ``lfd`` entry-point group, built-ins included:
     mine = "lfd_mine"          # a module with @lfd.hookimpl def lfd_register(registry)
 
 Nothing is loaded by ``import lfd``; the first :func:`get_plugin_manager` call
-loads the entry points. A plugin that fails to import is reported by name and
-skipped, so one broken third-party package does not take the built-ins down.
+loads the entry points, lfd's own first. A plugin that fails to import (any
+exception, ``SystemExit`` included), whose hooks do not match the specifications,
+or whose ``lfd_register`` fails (a name another plugin took, an unknown slot, a
+class that is not a stage) is reported by name with a ``RuntimeWarning`` and
+skipped whole, so one broken third-party package takes down neither the
+built-ins nor ``--help``; :class:`Registry` lists it in the unknown-name error.
+
+A stage object that raises anything but an :class:`~lfd.errors.LfdError` in its
+constructor or its work is named by :func:`stage_error`: a
+:class:`~lfd.errors.StageError` such as "dtw=mine (MyDTW) failed in pairwise_block: ...".
 """
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import functools
 import importlib.metadata
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import pluggy
 
 from lfd import hookspecs
-from lfd.errors import ParameterError, PluginError
+from lfd.errors import LfdError, ParameterError, PluginError, StageError
 from lfd.stages import CONTRACTS, SLOTS, Stage
 
 __all__ = [
@@ -35,6 +45,7 @@ __all__ = [
     "get_registry",
     "available",
     "create",
+    "stage_error",
 ]
 
 ENTRY_POINT_GROUP = "lfd"
@@ -78,6 +89,14 @@ class Registry:
             )
         self._impls[key] = Implementation(slot, name, cls, self._current_plugin)
 
+    def remove_plugin(self, plugin: str) -> None:
+        """Forget every implementation ``plugin`` registered (it is skipped as broken)."""
+        self._impls = {key: impl for key, impl in self._impls.items() if impl.plugin != plugin}
+
+    def of_class(self, cls: type) -> Implementation | None:
+        """The registered implementation whose class is ``cls``, if any."""
+        return next((impl for impl in self._impls.values() if impl.cls is cls), None)
+
     def names(self, slot: str) -> list[str]:
         _check_slot(slot)
         return sorted(name for (s, name) in self._impls if s == slot)
@@ -105,20 +124,40 @@ def _check_slot(slot: str) -> None:
         raise PluginError(f"Unknown slot {slot!r}: expected one of {list(SLOTS)}, received {slot!r}.")
 
 
+def _skip(pm: pluggy.PluginManager, registry: Registry, name: str, what: str, exc: BaseException) -> None:
+    """Report plugin ``name`` as broken and take it out of the manager and the registry."""
+    reason = f"{type(exc).__name__}: {exc}"
+    registry.broken[name] = reason
+    registry.remove_plugin(name)
+    with contextlib.suppress(Exception):
+        if pm.has_plugin(name):
+            pm.unregister(name=name)
+    warnings.warn(f"lfd plugin {name!r} {what} and is skipped: {reason}", RuntimeWarning, stacklevel=3)
+
+
+def _entry_points() -> list[Any]:
+    """The ``lfd`` entry points, lfd's own first: a plugin taking a built-in's name is the one skipped."""
+    eps = importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)
+
+    def builtin(ep: Any) -> bool:
+        dist = getattr(ep, "dist", None)
+        return dist is not None and (dist.metadata["Name"] or "").lower() == "lfd"
+
+    return sorted(eps, key=lambda e: (not builtin(e), e.name))
+
+
 def _load_entry_points(pm: pluggy.PluginManager, registry: Registry) -> None:
-    for ep in sorted(importlib.metadata.entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
+    for ep in _entry_points():
         if pm.has_plugin(ep.name):
             continue
         try:
             module = ep.load()
             pm.register(module, name=ep.name)
-        except Exception as exc:  # a broken third-party plugin must not take the others down
-            registry.broken[ep.name] = f"{type(exc).__name__}: {exc}"
-            warnings.warn(
-                f"lfd plugin {ep.name!r} ({ep.value}) failed to load and is skipped: {exc}",
-                RuntimeWarning,
-                stacklevel=2,
-            )
+            pm.check_pending()  # a hook name without a specification (a typo) is this plugin's
+        except KeyboardInterrupt:
+            raise
+        except BaseException as exc:  # SystemExit too: a plugin's import must not end or replace lfd
+            _skip(pm, registry, ep.name, f"({ep.value}) failed to load", exc)
 
 
 @functools.lru_cache(maxsize=1)
@@ -128,20 +167,18 @@ def get_plugin_manager() -> pluggy.PluginManager:
     pm.add_hookspecs(hookspecs)
     registry = Registry()
     _load_entry_points(pm, registry)
-    pm.check_pending()
-    for plugin_name, plugin in pm.list_name_plugin():
-        if not hasattr(plugin, "lfd_register"):
+    for plugin_name, plugin in list(pm.list_name_plugin()):
+        register = getattr(plugin, "lfd_register", None)
+        if register is None:
             continue
         registry._current_plugin = plugin_name
         try:
-            plugin.lfd_register(registry=registry)
-        except PluginError:
+            register(registry=registry)
+        except KeyboardInterrupt:
             raise
-        except Exception as exc:
-            registry.broken[plugin_name] = f"{type(exc).__name__}: {exc}"
-            warnings.warn(
-                f"lfd plugin {plugin_name!r} failed to register and is skipped: {exc}", RuntimeWarning, stacklevel=2
-            )
+        except BaseException as exc:  # a taken name, an unknown slot, not a stage class, or its own bug
+            _skip(pm, registry, plugin_name, "failed to register", exc)
+    registry._current_plugin = "?"
     pm.lfd_registry = registry  # type: ignore[attr-defined]
     return pm
 
@@ -175,8 +212,56 @@ def create(slot: str, name: str, **params: Any) -> Stage:
         stage = impl.cls(**params)
     except TypeError as exc:
         raise ParameterError(f"Cannot build {slot}={name} ({impl.cls.__name__}) from {params}: {exc}.") from exc
-    stage.validate_params()
+    except LfdError:
+        raise
+    except Exception as exc:
+        raise _failure(impl, "__init__", exc, None) from exc
+    try:
+        stage.validate_params()
+    except LfdError:
+        raise
+    except Exception as exc:
+        raise _failure(impl, "validate_params", exc, None) from exc
     return stage
+
+
+def stage_error(exc: Exception, stages: Sequence[Stage], method: str, step: str | None = None) -> StageError:
+    """A :class:`StageError` that names which of ``stages`` raised ``exc``, and in which method.
+
+    The culprit is the stage whose method is the innermost one in ``exc``'s traceback; without
+    one, ``stages[0]`` and ``method`` (what the step called). Only for errors that are not
+    :class:`LfdError` (those pass through unchanged).
+    """
+    culprit, where = stages[0], method
+    tb = exc.__traceback__
+    frames = []
+    while tb is not None:
+        frames.append(tb.tb_frame)
+        tb = tb.tb_next
+    found = next(((s, f.f_code.co_name) for f in reversed(frames) for s in stages if f.f_locals.get("self") is s), None)
+    if found is not None:
+        culprit, where = found
+    cls = type(culprit)
+    impl = get_registry().of_class(cls) or Implementation(cls.slot or "stage", "?", cls, "?")
+    return _failure(impl, where, exc, step)
+
+
+def _failure(impl: Implementation, method: str, exc: BaseException, step: str | None) -> StageError:
+    during = f" during step {step!r}" if step else ""
+    plugin = f", plugin {impl.plugin!r}" if impl.plugin != "?" else ""
+    others = [n for n in get_registry().names(impl.slot) if n != impl.name] if impl.slot in CONTRACTS else []
+    return StageError(
+        f"{impl.slot}={impl.name} ({impl.cls.__name__}{plugin}) failed in {method}{during}: "
+        f"{type(exc).__name__}: {exc}. Expected a result or an lfd error, received this exception from the stage's "
+        f"code (its traceback is in the run's log file). Report it to the plugin's authors, or choose another "
+        f"{impl.slot}" + (f" (one of {others})." if others else "."),
+        slot=impl.slot,
+        name=impl.name,
+        cls=impl.cls.__name__,
+        method=method,
+        cause=exc,
+        step=step,
+    )
 
 
 def _plain(value: Any) -> Any:

@@ -62,7 +62,19 @@ ARMS = ("left", "right")
 
 def _array(owner: str, name: str, value: Any, shape: tuple[int | None, ...], dtype: Any = np.float64) -> np.ndarray:
     """Return ``value`` as a read-only array of ``dtype``; check its shape (None = any)."""
-    arr = np.array(value, dtype=dtype, copy=True)
+    kind = value.dtype.kind if isinstance(value, np.ndarray) else ""
+    if kind == "c" and np.dtype(dtype).kind != "c":  # np.array(..., float) would drop the imaginary part
+        raise DataError(
+            f"{owner}.{name} holds complex values ({value.dtype}): expected real numbers, received complex ones. "
+            "Pass the real values (np.real(x) if the imaginary part is zero on purpose)."
+        )
+    try:
+        arr = np.array(value, dtype=dtype, copy=True)
+    except (TypeError, ValueError) as exc:  # complex Python numbers, strings, ragged lists
+        raise DataError(
+            f"{owner}.{name} is not an array of {np.dtype(dtype)}: expected numbers, received {type(value).__name__} "
+            f"({exc}). Pass a numeric array."
+        ) from exc
     ok = arr.ndim == len(shape) and all(s is None or s == d for s, d in zip(shape, arr.shape))
     if not ok:
         want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"

@@ -5,73 +5,177 @@
 ``all`` (the default) records simulated teachers, learns, stores the task,
 perceives a fresh scene, matches, previews, asks for the green light and
 executes. Every run writes ``summary.json`` and ``run.mcap`` into its run
-directory. Errors meant for users are printed without a traceback and end the
-run with a non-zero exit status.
+directory, whatever happens (an error, a failing observer, a run log that cannot
+be finished). Errors meant for users are printed without a traceback and end the
+run with exit status 2 (3: no task matches the scene); anything else is printed
+as an internal error (exit status 1) whose traceback goes to ``lfd.log``.
+``-q`` is ``quiet=true``; logging is described in :mod:`lfd.app.logs`, sweeps'
+job tables in :mod:`lfd.app.sweep`.
 """
 
 from __future__ import annotations
 
+import logging
 import os
 import sys
 from pathlib import Path
 from typing import Any
 
-from lfd.errors import LfdError, NoMatchError
+from lfd.errors import LfdError, NoMatchError, ParameterError
 
+EXIT_INTERNAL = 1
 EXIT_ERROR = 2
 EXIT_NO_MATCH = 3
+EXIT_INTERRUPTED = 130
+
+_log = logging.getLogger("lfd.app")
 
 
 def run(cfg: Any, run_dir: Path) -> int:
     """Perform ``cfg.stage`` with the observers registered; write ``summary.json``; return the exit status."""
-    from lfd.app.flow import Run, perform
-    from lfd.app.runlog import RunLog
-    from lfd.app.summary import RunSummary, StepTimer
-    from lfd.plugins import get_plugin_manager
+    from lfd.app.summary import RunSummary
 
-    run_dir.mkdir(parents=True, exist_ok=True)
-    recordings, library = Path(cfg.paths.recordings).absolute(), Path(cfg.paths.library).absolute()
     stage = cfg.stage.value if hasattr(cfg.stage, "value") else str(cfg.stage)
-    summary = RunSummary(
-        stage=stage, paths={"recordings": str(recordings), "library": str(library), "run_dir": str(run_dir.absolute())}
-    )
-    pm = get_plugin_manager()
-    run_log = RunLog(run_dir / "run.mcap")
-    observers = [StepTimer(summary), run_log]
-    for observer in observers:
-        pm.register(observer, name=f"{type(observer).__name__}-{id(observer)}")
-    status = 0
+    summary = RunSummary(stage=stage, paths={"run_dir": str(Path(run_dir).absolute())})
     try:
-        status = perform(Run(cfg, run_dir, pm.hook, summary, recordings, library))
-    except NoMatchError as exc:
-        summary.error = str(exc)
-        _print_error(exc)
-        status = EXIT_NO_MATCH
-    except LfdError as exc:
-        summary.error = str(exc)
-        _print_error(exc)
-        status = EXIT_ERROR
-    finally:
-        for observer in observers:
-            pm.unregister(observer)
-        run_log.close()
-        summary.exit_status = status
-        summary.write(run_dir / "summary.json")
-    print(summary.report())
+        run_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        _print_error(
+            f"Cannot create the run directory {str(run_dir)!r}: expected a folder lfd can create, received "
+            f"{type(exc).__name__}: {exc.strerror or exc}. Choose another one (hydra.run.dir=<folder>)."
+        )
+        return EXIT_ERROR
+    status = _perform(cfg, run_dir, summary)
+    try:
+        print(summary.report())
+    except Exception as exc:  # the summary.json is written; a report that fails must not hide it
+        _log.warning("could not print the report: %s: %s", type(exc).__name__, exc)
     return status
 
 
-def _print_error(exc: BaseException) -> None:
-    print(f"lfd: error: {exc}", file=sys.stderr)
+def _perform(cfg: Any, run_dir: Path, summary: Any) -> int:
+    """The run between its observers; ``summary.json`` is written in every case (the ``finally``)."""
+    from lfd.app.flow import Run, perform
+    from lfd.app.logs import StepLog, run_logging
+    from lfd.app.runlog import RunLog
+    from lfd.app.summary import StepTimer
+    from lfd.checks import counting_repairs
+    from lfd.plugins import get_plugin_manager
+
+    status = EXIT_INTERNAL
+    pm, observers, run_log = None, [], None
+    try:
+        with counting_repairs() as repairs, run_logging(None, summary.warnings) as forward:
+            try:
+                recordings, library = _paths(cfg)
+                summary.paths.update(recordings=str(recordings), library=str(library))
+                from lfd.app.config import check_config
+
+                check_config(cfg)
+                pm = get_plugin_manager()
+                run_log = forward.run_log = RunLog(run_dir / "run.mcap")
+                observers = [StepTimer(summary), StepLog(), run_log]
+                for observer in observers:
+                    pm.register(observer, name=f"{type(observer).__name__}-{id(observer)}")
+                status = perform(Run(cfg, run_dir, pm.hook, summary, recordings, library))
+            except NoMatchError as exc:
+                status = _failed(summary, exc, EXIT_NO_MATCH)
+            except LfdError as exc:
+                status = _failed(summary, exc, EXIT_ERROR)
+            except Exception as exc:  # lfd's own bug (a plugin's is a StageError): said, its traceback in lfd.log
+                status = _failed(summary, exc, EXIT_INTERNAL)
+            except KeyboardInterrupt:
+                summary.error, status = "interrupted (Ctrl-C)", EXIT_INTERRUPTED
+                raise
+            finally:
+                summary.repairs = dict(repairs)
+                _finish(pm, observers, run_log, summary)
+    finally:
+        summary.exit_status = status
+        _write_summary(summary, run_dir / "summary.json")
+    return status
 
 
-def _hydra_task(cfg: Any) -> None:
+def _paths(cfg: Any) -> tuple[Path, Path]:
+    """The recordings store and the library, after every interpolation of the config resolved."""
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    try:
+        OmegaConf.to_container(cfg, resolve=True)  # every ${...} now, before anything runs
+        return Path(cfg.paths.recordings).absolute(), Path(cfg.paths.library).absolute()
+    except OmegaConfBaseException as exc:
+        key = getattr(exc, "full_key", None) or "?"
+        why = str(getattr(exc, "msg", None) or exc).splitlines()[0]
+        raise ParameterError(
+            f"The config cannot be resolved at {key!r}: {why}. Expected every "
+            "${...} interpolation to resolve: set the environment variable it names, or give it a default "
+            "(${oc.env:NAME,default}), or set the key itself (e.g. paths.root=<folder>)."
+        ) from None
+
+
+def _failed(summary: Any, exc: BaseException, status: int) -> int:
+    if isinstance(exc, LfdError):
+        summary.error = str(exc)
+        _print_error(str(exc))
+        if exc.__cause__ is not None:  # e.g. a StageError: the plugin's traceback, for its authors
+            _log.debug("the cause of the error above:", exc_info=exc.__cause__)
+    else:
+        summary.error = f"internal error: {type(exc).__name__}: {exc}"
+        _log.debug("internal error", exc_info=exc)
+        print(
+            f"lfd: internal error: {type(exc).__name__}: {exc}\n"
+            "This is a bug in lfd, not in your input: its traceback is in the run directory's lfd.log "
+            "(and summary.json). Please report it with that file.",
+            file=sys.stderr,
+        )
+    return status
+
+
+def _finish(pm: Any, observers: list[Any], run_log: Any, summary: Any) -> None:
+    """Unregister the observers and finish the run log; a failure is a warning, never an exception."""
+    for observer in observers:
+        try:
+            pm.unregister(observer)
+        except Exception as exc:
+            _log.warning("could not unregister observer %s: %s", type(observer).__name__, exc)
+    if run_log is not None:
+        try:
+            run_log.json("/lfd/repairs", summary.repairs)
+            run_log.close()
+        except Exception as exc:
+            _log.warning(
+                "the run log %s could not be finished and may be incomplete: %s: %s",
+                run_log.path,
+                type(exc).__name__,
+                exc,
+            )
+            run_log.closed = True
+
+
+def _write_summary(summary: Any, path: Path) -> None:
+    try:
+        summary.write(path)
+    except Exception as exc:
+        _print_error(f"could not write {str(path)!r}: {type(exc).__name__}: {exc}")
+
+
+def _print_error(message: str) -> None:
+    print(f"lfd: error: {message}", file=sys.stderr)
+
+
+def _hydra_task(cfg: Any) -> int:
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
 
-    status = run(cfg, Path(HydraConfig.get().runtime.output_dir))
-    if status and HydraConfig.get().mode == RunMode.RUN:
+    from lfd.app.logs import configure_console
+
+    hydra_cfg = HydraConfig.get()
+    configure_console(quiet=bool(cfg.get("quiet", False)), verbose=hydra_cfg.verbose)
+    status = run(cfg, Path(hydra_cfg.runtime.output_dir))
+    if status and hydra_cfg.mode == RunMode.RUN:
         raise SystemExit(status)
+    return status  # a sweep's job: lfd.app.sweep tabulates every job at the end
 
 
 def main() -> None:
@@ -86,12 +190,26 @@ def main() -> None:
 
         if fast_help(sys.argv[1:]):
             return
+    sys.argv[1:] = _with_lfd_hydra_options(sys.argv[1:])
     import hydra
 
     from lfd.app.config import register_configs
 
     register_configs()
     hydra.main(version_base="1.3", config_path="pkg://lfd.conf", config_name="config")(_hydra_task)()
+
+
+#: Hydra config groups lfd chooses unless the command line does: lfd.log and a console without third-party
+#: INFO (conf/hydra/job_logging/lfd.yaml, lfd.app.logs), run folders checked and a sweep's job table
+#: (conf/hydra/callbacks/lfd.yaml, lfd.app.sweep)
+LFD_HYDRA_OPTIONS = ("hydra/job_logging=lfd", "hydra/callbacks=lfd")
+
+
+def _with_lfd_hydra_options(args: list[str]) -> list[str]:
+    """``args`` with ``-q`` as ``quiet=true`` and lfd's Hydra options where the user chose none for the group."""
+    args = ["quiet=true" if a in ("-q", "--quiet") else a for a in args]
+    chosen = {a.split("=", 1)[0].removeprefix("override ").lstrip("~+") for a in args if "=" in a}
+    return args + [o for o in LFD_HYDRA_OPTIONS if o.split("=", 1)[0] not in chosen]  # after any flag (argparse)
 
 
 def cli() -> None:

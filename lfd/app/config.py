@@ -16,7 +16,12 @@ from functools import partial
 from importlib import resources
 from typing import Any
 
+from lfd.errors import ParameterError, PluginError
+from lfd.params import Interval, check_param
 from lfd.stages import SLOTS, Stage
+
+#: samples of the learned trajectory: at least 2; at most 100,000 (39 MB of covariances per arm)
+N_POINTS = [Interval(int, 2, 100_000)]
 
 
 class StageName(str, Enum):
@@ -76,7 +81,8 @@ class LfdConfig:
     seed: int = 0
     task: str | None = None  # None: derived from the source (sim -> assembly, files -> the file's stem, ...)
     figures: bool = True
-    n_points: int = 400
+    n_points: int = 400  # checked against N_POINTS at start-up (check_config)
+    quiet: bool = False  # the console shows only warnings, errors and the final report (also: -q)
     paths: PathsConfig = field(default_factory=PathsConfig)
     library: LibraryConfig = field(default_factory=LibraryConfig)
     confirm: ConfirmConfig = field(default_factory=ConfirmConfig)
@@ -171,10 +177,27 @@ def _config_type(hint: Any, default: Any) -> Any:
     return base | None if optional else base
 
 
-def stage_params(node: Any) -> tuple[str, dict[str, Any]]:
+def check_config(cfg: Any) -> None:
+    """The checks of the top-level keys that a type cannot say (ranges), at start-up, before anything runs."""
+    try:
+        check_param("lfd's config", "n_points", cfg.n_points, N_POINTS)
+    except ParameterError as exc:
+        raise ParameterError(f"{exc} Set n_points=<samples of the learned trajectory> (400 by default).") from None
+
+
+def stage_params(node: Any, slot: str = "stage") -> tuple[str, dict[str, Any]]:
     """Split a slot's config node into ``(name, constructor keyword arguments)``."""
     from omegaconf import OmegaConf
 
+    if node is None or (hasattr(node, "get") and node.get("name") is None):
+        from lfd.plugins import available
+
+        names = available(slot) if slot in SLOTS else []
+        raise PluginError(
+            f"No {slot} implementation is chosen: expected the config group {slot!r} with a name (one of {names}), "
+            f"received {'nothing (removed with ~' + slot + '?)' if node is None else 'a ' + slot + ' without name'}. "
+            f"Choose one on the command line ({slot}=<name>), or drop the ~{slot} override."
+        )
     if isinstance(node, dict):
         params = dict(node)
     else:  # a slot's DictConfig: a dict with str keys

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from lfd import checks
-from lfd.app.config import stage_params
+from lfd.app.config import N_POINTS, stage_params
 from lfd.app.steps import (
     LearningStages,
     figures,
@@ -29,6 +29,7 @@ from lfd.app.steps import (
     pairwise_distances,
     perceive,
     play,
+    progress_of,
     read_source,
     read_store,
     record,
@@ -42,6 +43,7 @@ from lfd.app.summary import RunSummary, arm_summary, recordings_summary, task_su
 from lfd.errors import DataError, StageUnavailableError
 from lfd.learning.poses import prepare_poses
 from lfd.learning.task import assemble_task, why_no_task
+from lfd.params import check_param
 from lfd.plugins import create
 from lfd.stages import Executor
 from lfd.types import ARMS, ArmResult, Learned, Recording, Task
@@ -68,7 +70,7 @@ class Run:
 
     def build(self, slot: str) -> Any:
         """The stage object of ``slot`` as the config describes it (``name`` + parameters)."""
-        name, params = stage_params(self.cfg[slot])
+        name, params = stage_params(self.cfg.get(slot), slot)
         params.pop("confirm", None)  # executor.confirm: lfd 0.1's place of the top-level confirm
         return create(slot, name, **params)
 
@@ -104,7 +106,14 @@ def acquire(run: Run) -> list[Recording]:
         )
     store = RecordingStore(run.recordings_path)
     out = step(
-        run.hook, "acquire", record, source=run.cfg.source.name, live=source, store=store, seed=int(run.cfg.seed)
+        run.hook,
+        "acquire",
+        record,
+        source=run.cfg.source.name,
+        live=source,
+        store=store,
+        seed=int(run.cfg.seed),
+        progress=progress_of(run.hook, "acquire"),
     )
     run.summary.acquire = {
         "new_recordings": len(out.recordings),
@@ -119,7 +128,11 @@ def load(run: Run) -> list[Recording]:
     source = run.build("source")
     name = run.cfg.source.name
     if not type(source).live:
-        return step(run.hook, "load", read_source, source=name, reader=source, seed=int(run.cfg.seed)).recordings
+        recordings = step(run.hook, "load", read_source, source=name, reader=source, seed=int(run.cfg.seed)).recordings
+        checks.require_recordings(
+            recordings, f"source={name}" + (f" ({source.path})" if hasattr(source, "path") else "")
+        )
+        return recordings
     from lfd.io.store import RecordingStore
 
     store = RecordingStore(run.recordings_path)
@@ -170,6 +183,8 @@ def learn_arms(
 
 
 def _learn_arms(recordings: Sequence[Recording], stages: LearningStages, n_points: int, hook: Any) -> Learned:
+    check_param("learn_arms", "n_points", n_points, N_POINTS)
+    checks.require_recordings(recordings, "learn_arms")
     checks.check_recordings(recordings)
     present = {arm for r in recordings for arm in r.arms}
     arms = [a for a in ARMS if a in present] + sorted(present - set(ARMS))
@@ -182,11 +197,9 @@ def learn_arm(
     """Low-level learning for one arm: distances, selection and alignment, GMM, GMR."""
     ids = tuple(i for i, r in enumerate(recordings) if arm in r.arms)
     streams = checks.streams_for_arm(recordings, arm)
-    poses = prepare_poses([s.pose for s in streams])
+    poses = prepare_poses([s.pose for s in streams], f"arm {arm!r}")
     times = [s.t - s.t[0] for s in streams]
-    progress = (
-        None if hook is None else (lambda done, total: hook.lfd_progress(task=f"dtw {arm}", done=done, total=total))
-    )
+    progress = progress_of(hook, f"dtw {arm}")
     distances = step(
         hook, "distances", pairwise_distances, arm=arm, series=poses, stages=stages, progress=progress
     ).distances
@@ -202,7 +215,7 @@ def learn_arm(
         recording_ids=ids,
     ).selection
     X = np.concatenate([np.column_stack([selection.t, demo]) for demo in selection.aligned])
-    fitted = step(hook, "gmm", fit_mixture, arm=arm, X=X, gmm=stages.gmm)
+    fitted = step(hook, "gmm", fit_mixture, arm=arm, X=X, gmm=stages.gmm, progress=progress_of(hook, f"EM {arm}"))
     out = step(hook, "gmr", regress, arm=arm, model=fitted.model, selection=selection, n_points=n_points)
     return ArmResult(
         arm,
@@ -246,7 +259,15 @@ def online(run: Run) -> int:
     }
     run.summary.online = summary
     executor: Executor = run.build("executor")
-    preview = step(run.hook, "preview", play, task=task, scene=scene, action=executor.preview).report
+    preview = step(
+        run.hook,
+        "preview",
+        play,
+        task=task,
+        scene=scene,
+        action=executor.preview,
+        progress=progress_of(run.hook, "preview"),
+    ).report
     summary["predicted_success"] = bool(preview.success)
     summary["predicted_checks"] = dict(preview.checks)
     if preview.frames is not None and len(preview.frames):
@@ -263,7 +284,15 @@ def online(run: Run) -> int:
         summary["success"] = False
         print("The human did not give the green light; nothing was executed.\n" + RELEARN_HINT)
         return 0
-    report = step(run.hook, "execute", play, task=task, scene=scene, action=executor.execute).report
+    report = step(
+        run.hook,
+        "execute",
+        play,
+        task=task,
+        scene=scene,
+        action=executor.execute,
+        progress=progress_of(run.hook, "execute"),
+    ).report
     summary.update(success=bool(report.success), checks=dict(report.checks), details=report.details)
     if not report.success:
         print(f"execution failed: {', '.join(report.failed)}\n" + RELEARN_HINT)

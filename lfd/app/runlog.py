@@ -125,6 +125,11 @@ class RunLog:
             "/lfd/log", "foxglove.Log", self.now(), foxglove.log_msg(self.now(), level, message, f"lfd.{stage}")
         )
 
+    def log_record(self, logger: str, level: str, message: str) -> None:
+        """A Python log record of the run (``lfd.repairs``, ``lfd.observers``, ...) as a ``/lfd/log`` message."""
+        level = level if level in foxglove.LOG_LEVELS else "error" if level == "critical" else "info"
+        self.writer.write("/lfd/log", "foxglove.Log", self.now(), foxglove.log_msg(self.now(), level, message, logger))
+
     @staticmethod
     def _label(stage: str, inputs: dict[str, Any]) -> str:
         return f"{stage} (arm={inputs['arm']})" if "arm" in inputs else stage

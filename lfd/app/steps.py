@@ -6,21 +6,33 @@ step's outputs as :data:`lfd.hookspecs.STEPS` declares them. :func:`step` calls 
 (``lfd_step_start`` / ``_end`` / ``_error``, and their lfd 0.1 names
 ``lfd_stage_*``), so that timing, the MCAP run log and anything a third-party
 plugin adds see every input and output without the steps knowing about them.
+
+Observers never break the run they observe: :func:`notify` calls each hook
+implementation on its own and turns an exception into a warning on the
+``lfd.observers`` logger that names the plugin. A stage that raises anything but
+an :class:`~lfd.errors.LfdError` is named by a :class:`~lfd.errors.StageError`
+(slot, implementation, method, step; the original is its ``__cause__``).
+Stages whose methods accept an optional ``progress`` argument get a
+``progress(done, total)`` callback that feeds the ``lfd_progress`` hook.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
 
+from lfd.app.hooks import notify, progress_of, with_progress
+from lfd.checks import check_distances
+from lfd.errors import LfdError
 from lfd.hookspecs import STEPS
 from lfd.learning.poses import reproduction_error
 from lfd.maths.gmr import learned_trajectory
-from lfd.stages import DTW, GMM, Compute, ScenePerception, Segmenter, Selector, Source
+from lfd.plugins import stage_error
+from lfd.stages import DTW, GMM, Compute, ScenePerception, Segmenter, Selector, Source, Stage
 from lfd.types import (
     Acquired,
     ArmResult,
@@ -45,6 +57,9 @@ from lfd.types import (
 __all__ = [
     "LearningStages",
     "step",
+    "notify",
+    "progress_of",
+    "with_progress",
     "record",
     "read_source",
     "read_store",
@@ -80,45 +95,68 @@ def step(hook: Any, name: str, fn: Callable[..., Out], /, **arguments: Any) -> O
     inputs (the other arguments are the stage objects that do the work) and the
     record as a dict. A step called without its declared inputs, or returning
     other outputs, is a programming error, raised here so that no observer is surprised.
+    An exception that is not an :class:`LfdError`, from a stage among the arguments, is
+    raised as a :class:`~lfd.errors.StageError` that names the stage.
     """
     spec = STEPS[name]
-    hook = _NO_OBSERVERS if hook is None else hook
     missing = [key for key in spec.inputs if key not in arguments]
     if missing:
         raise TypeError(f"step {name!r} called without its declared inputs {missing} (lfd.hookspecs.STEPS)")
     inputs = {key: arguments[key] for key in spec.inputs}
-    hook.lfd_step_start(step=name, inputs=inputs)
-    hook.lfd_stage_start(stage=name, inputs=inputs)
+    notify(hook, "lfd_step_start", step=name, inputs=inputs)
+    notify(hook, "lfd_stage_start", stage=name, inputs=inputs)
     try:
         out = fn(**arguments)
-        if tuple(out._fields) != spec.outputs:  # type: ignore[attr-defined]
-            raise TypeError(
-                f"step {name!r} returned {type(out).__name__}{out._fields}: expected the outputs "  # type: ignore[attr-defined]
+        if tuple(getattr(out, "_fields", ())) != spec.outputs:
+            raise _WrongOutputs(
+                f"step {name!r} returned {type(out).__name__}{getattr(out, '_fields', '')}: expected the outputs "
                 f"{spec.outputs} declared in lfd.hookspecs.STEPS"
             )
     except BaseException as exc:
-        hook.lfd_step_error(step=name, inputs=inputs, error=exc)
-        hook.lfd_stage_error(stage=name, inputs=inputs, error=exc)
-        raise
+        error = _named(exc, name, arguments)
+        notify(hook, "lfd_step_error", step=name, inputs=inputs, error=error)
+        notify(hook, "lfd_stage_error", stage=name, inputs=inputs, error=error)
+        if error is exc:
+            raise
+        raise error from exc
     outputs = out._asdict()  # type: ignore[attr-defined]
-    hook.lfd_step_end(step=name, inputs=inputs, outputs=outputs)
-    hook.lfd_stage_end(stage=name, inputs=inputs, outputs=outputs)
+    notify(hook, "lfd_step_end", step=name, inputs=inputs, outputs=outputs)
+    notify(hook, "lfd_stage_end", stage=name, inputs=inputs, outputs=outputs)
     return out
 
 
-class _NoObservers:
-    """The hook relay of a step run without a plugin manager (a library call): every hook does nothing."""
-
-    def __getattr__(self, name: str) -> Callable[..., None]:
-        return lambda **kwargs: None
+class _WrongOutputs(TypeError):
+    """A step function returned other outputs than declared: lfd's programming error, no stage's."""
 
 
-_NO_OBSERVERS = _NoObservers()
+_PRIMARY = {"distances": "compute", "select": "selector"}  # the learning stage a step calls
+
+
+def _named(exc: BaseException, step_name: str, arguments: dict[str, Any]) -> BaseException:
+    """``exc`` as a :class:`StageError` naming the stage that raised it, or ``exc`` itself."""
+    if not isinstance(exc, Exception) or isinstance(exc, (LfdError, _WrongOutputs)):
+        return exc
+    stages: list[Stage] = []
+    for value in arguments.values():
+        if isinstance(value, LearningStages):
+            names = [_PRIMARY.get(step_name, "gmm"), "compute", "selector", "dtw", "gmm"]
+            stages += [getattr(value, n) for n in dict.fromkeys(names)]
+        elif isinstance(value, Stage):
+            stages.append(value)
+        elif isinstance(getattr(value, "__self__", None), Stage):  # a bound method such as executor.preview
+            stages.append(value.__self__)
+    if not stages:
+        return exc
+    method = getattr(arguments.get("action"), "__name__", None) or step_name
+    return stage_error(exc, stages, method, step_name)
 
 
 # --------------------------------------------------------------------------- the steps
-def record(source: str, live: Source, store: Any, seed: int) -> Acquired:
-    recordings = live.load(seed=seed, start=len(store))
+Progress = Callable[[int, int], None] | None
+
+
+def record(source: str, live: Source, store: Any, seed: int, progress: Progress = None) -> Acquired:
+    recordings = live.load(seed=seed, start=len(store), **with_progress(live.load, progress))
     return Acquired(recordings, [str(p) for p in store.append(recordings)])
 
 
@@ -130,10 +168,10 @@ def read_store(source: str, store: Any) -> Loaded:
     return Loaded(store.load())
 
 
-def pairwise_distances(
-    arm: str, series: list[np.ndarray], stages: LearningStages, progress: Callable[[int, int], None] | None
-) -> Distances:
-    return Distances(stages.compute.pairwise(stages.dtw, series, progress))
+def pairwise_distances(arm: str, series: list[np.ndarray], stages: LearningStages, progress: Progress) -> Distances:
+    distances = stages.compute.pairwise(stages.dtw, series, progress)
+    owner = f"DTW backend {type(stages.dtw).__name__} (through {type(stages.compute).__name__})"
+    return Distances(check_distances(distances, len(series), owner))
 
 
 def select(
@@ -147,8 +185,8 @@ def select(
     return Selected(stages.selector.select(series, times, distances, stages.dtw), recording_ids)
 
 
-def fit_mixture(arm: str, X: np.ndarray, gmm: GMM) -> Fitted:
-    gmm.fit(X)
+def fit_mixture(arm: str, X: np.ndarray, gmm: GMM, progress: Progress = None) -> Fitted:
+    gmm.fit(X, **with_progress(gmm.fit, progress))
     assert gmm.log_likelihood_ is not None, f"{type(gmm).__name__}.fit did not set log_likelihood_"
     return Fitted(gmm.model_, float(gmm.log_likelihood_))
 
@@ -211,6 +249,7 @@ def match_scene(scene: tuple[ObjectObservation, ...], library_path: Path) -> Mat
 def play(
     task: Task,
     scene: tuple[ObjectObservation, ...],
-    action: Callable[[Task, Sequence[ObjectObservation]], ExecutionReport],
+    action: Callable[..., ExecutionReport],
+    progress: Progress = None,
 ) -> Played:
-    return Played(action(task, scene))
+    return Played(action(task, scene, **with_progress(action, progress)))

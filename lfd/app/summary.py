@@ -36,6 +36,11 @@ class RunSummary:
         Wall time of each step of the flow (per-arm steps under ``arms.<arm>.seconds``).
     acquire, arms, recordings, task, figures, online, library : optional parts
         Filled by the steps that ran.
+    repairs : dict of str to int
+        What lfd repaired in the data, by kind (``quaternion_sign_flips``, ``quaternions_renormalised``, ...,
+        see :func:`lfd.checks.repaired`); empty when nothing was.
+    warnings : list of str
+        Every warning lfd logged during the run (a skipped observer, a run log that could not be finished).
     error : str, optional
         The user-facing error that ended the run.
     exit_status : int
@@ -51,6 +56,8 @@ class RunSummary:
     figures: list[str] | None = None
     online: dict[str, Any] | None = None
     library: dict[str, Any] | None = None
+    repairs: dict[str, int] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
     error: str | None = None
     exit_status: int = 0
     lfd_version: str = __version__
@@ -70,16 +77,21 @@ class RunSummary:
             "figures",
             "online",
             "library",
+            "repairs",
+            "warnings",
             "error",
             "exit_status",
         )
         out = {key: jsonable(getattr(self, key)) for key in order if getattr(self, key) is not None}
+        if not out.get("warnings"):
+            out.pop("warnings", None)
         for arm, entry in out.get("arms", {}).items():
             entry["seconds"] = dict(self.arm_seconds.get(arm, {}))
         return out
 
     def write(self, path: Path) -> None:
-        path.write_text(json.dumps(self.to_json(), indent=2))
+        """Write ``summary.json``; a value that is not JSON data is written as its ``repr``."""
+        path.write_text(json.dumps(self.to_json(), indent=2, default=repr))
 
     def report(self) -> str:
         """The short report printed at the end of a run."""
@@ -109,11 +121,13 @@ class RunSummary:
                 f"  online: matched {o['task']!r} (score {o['score']:.3f}), decision {o.get('decision')}, "
                 f"success {o.get('success')}" + (f" (failed: {', '.join(failed)})" if failed else "")
             )
+        if self.repairs:
+            lines.append("  repaired: " + ", ".join(f"{n} {k.replace('_', ' ')}" for k, n in self.repairs.items()))
         p = self.paths
         lines += [
-            f"  recordings store: {p['recordings']}",
-            f"  task library:     {p['library']}",
-            f"  run directory:    {p['run_dir']}",
+            f"  recordings store: {p.get('recordings', '?')}",
+            f"  task library:     {p.get('library', '?')}",
+            f"  run directory:    {p.get('run_dir', '?')}",
         ]
         return "\n".join(lines)
 

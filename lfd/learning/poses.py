@@ -7,22 +7,31 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from lfd import quaternion as quat
+from lfd.checks import repaired
 from lfd.types import Selection
 
-__all__ = ["prepare_poses", "reproduction_error"]
+__all__ = ["RENORMALISE_TOLERANCE", "prepare_poses", "reproduction_error"]
+
+#: a quaternion whose norm is off 1 by more than this counts as renormalised (float noise does not)
+RENORMALISE_TOLERANCE = 1e-6
 
 
-def prepare_poses(poses: Sequence[np.ndarray]) -> list[np.ndarray]:
-    """Make quaternions sign-continuous in each series and put all series in one hemisphere.
+def prepare_poses(poses: Sequence[np.ndarray], where: str = "poses") -> list[np.ndarray]:
+    """Make quaternions unit, sign-continuous in each series, and put all series in one hemisphere.
 
     ``q`` and ``-q`` are the same rotation, but not the same numbers: without
     this, DTW and the GMM would see jumps that no teacher made. The hemisphere
     is that of the first series' first sample; the selected reference and its
-    partner therefore share it too.
+    partner therefore share it too. Every change is reported with
+    :func:`lfd.checks.repaired` (``where`` names the data): ``quaternion_sign_flips``
+    (samples whose sign was flipped) and ``quaternions_renormalised`` (samples whose
+    norm was off 1 by more than :data:`RENORMALISE_TOLERANCE`).
 
     Parameters
     ----------
     poses : list of ndarray, shape (n_i, 7)
+    where : str
+        What the poses are, for the repair log (``"arm 'left'"``).
 
     Returns
     -------
@@ -30,10 +39,17 @@ def prepare_poses(poses: Sequence[np.ndarray]) -> list[np.ndarray]:
     """
     out = []
     anchor = None
+    flips = renormalised = 0
     for pose in poses:
-        q = quat.make_continuous(quat.normalize(pose[:, 3:]))
+        raw = np.asarray(pose[:, 3:], dtype=np.float64)
+        renormalised += int(np.count_nonzero(np.abs(np.linalg.norm(raw, axis=1) - 1.0) > RENORMALISE_TOLERANCE))
+        q = quat.make_continuous(quat.normalize(raw))
         anchor = q[0] if anchor is None else anchor
-        out.append(np.concatenate([pose[:, :3], quat.to_hemisphere(q, anchor)], axis=1))
+        q = quat.to_hemisphere(q, anchor)
+        flips += int(np.count_nonzero(np.einsum("ij,ij->i", q, raw) < 0))
+        out.append(np.concatenate([pose[:, :3], q], axis=1))
+    repaired("quaternion_sign_flips", flips, where)
+    repaired("quaternions_renormalised", renormalised, where)
     return out
 
 
