@@ -57,7 +57,7 @@ def read_npy(data: bytes, what: str = "the array") -> np.ndarray:
             shape, fortran, dtype = npformat.read_array_header_2_0(buf, max_header_size=NPY_MAX_HEADER_BYTES)
         else:
             raise ValueError(f"unsupported .npy format version {version}")
-    except (ValueError, SyntaxError, TypeError, EOFError, OverflowError, UnicodeDecodeError, RecursionError) as exc:
+    except Exception as exc:  # numpy's header parser raises ValueError, SyntaxError, tokenize.TokenError, ...
         raise DataError(
             f"{what} is not a readable .npy array ({type(exc).__name__}: {str(exc)[:200]}): expected numpy's .npy "
             f"format 1.0 or 2.0, received {len(data)} bytes starting with {bytes(data[:16])!r}. {fix}"
@@ -66,6 +66,10 @@ def read_npy(data: bytes, what: str = "the array") -> np.ndarray:
         raise DataError(
             f"{what} has the dtype {dtype.str!r}: expected a plain bool, integer or float array, received "
             f"{dtype} (lfd never reads object, complex, string or structured arrays). {fix}"
+        )
+    if not all(isinstance(d, int) and d >= 0 for d in shape):
+        raise DataError(
+            f"{what} is not a readable .npy array: expected a shape of sizes >= 0, received the shape {shape!r}. {fix}"
         )
     count = math.prod(shape)
     expected = count * dtype.itemsize

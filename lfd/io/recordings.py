@@ -60,7 +60,7 @@ _OBJECT_COLOR = foxglove.color(0.9, 0.6, 0.1, 0.8)
 def write_recording(rec: Recording, stream: IO[bytes]) -> None:
     """Write ``rec`` as one MCAP file to the binary ``stream`` (see the module docstring)."""
     try:
-        meta_json = json.dumps(rec.meta)
+        meta_json = json.dumps(rec.meta, allow_nan=False)  # the Foxglove messages are strict JSON
     except (TypeError, ValueError) as exc:
         raise DataError(
             f"Recording {rec.name!r} has a meta that is not JSON-serialisable ({exc}): expected plain "
@@ -75,6 +75,14 @@ def write_recording(rec: Recording, stream: IO[bytes]) -> None:
     if rec.objects:
         arrays["objects/pose.npy"] = np.stack([o.pose for o in rec.objects])
         arrays["objects/size.npy"] = np.stack([o.size for o in rec.objects])
+    for name, a in arrays.items():
+        if a.dtype.kind == "f" and not np.isfinite(a).all():
+            at = np.argwhere(~np.isfinite(a))[0].tolist()
+            raise DataError(
+                f"Recording {rec.name!r} cannot be written: its {name[:-4]!r} has a non-finite value (NaN or inf) at "
+                f"index {at}: expected finite numbers (Foxglove's JSON has no NaN), received {a[tuple(at)]}. "
+                "Drop or interpolate the broken samples before storing."
+            )
     blobs = {name: mcap.npy_bytes(a) for name, a in arrays.items()}
     header = {
         "schema_version": SCHEMA_VERSION,
@@ -127,10 +135,14 @@ def write_recording(rec: Recording, stream: IO[bytes]) -> None:
 
 
 def save_recording(rec: Recording, path: str | os.PathLike[str]) -> Path:
-    """Write ``rec`` to a NEW file ``path`` (never overwrites: exclusive create)."""
+    """Write ``rec`` to a NEW file ``path`` (never overwrites: exclusive create; removed again if writing fails)."""
     path = Path(path)
     with open(path, "xb") as f:
-        write_recording(rec, f)
+        try:
+            write_recording(rec, f)
+        except BaseException:
+            path.unlink(missing_ok=True)  # our own half-written file, never someone else's (exclusive create)
+            raise
     return path
 
 
@@ -163,7 +175,7 @@ def decode_recording(path: Path, contents: mcap.McapContents) -> Recording:
         arr = mcap.npy_array(blob, f"{where}: the array {name!r}")
         ok = arr.ndim == len(shape) and all(s is None or s == d for s, d in zip(shape, arr.shape))
         if arr.dtype.kind != kind or not ok:
-            want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
+            want = "(" + ", ".join("any" if s is None else str(s) for s in shape) + ("," * (len(shape) == 1)) + ")"
             dtype = {"f": "float", "b": "bool"}[kind]
             raise DataError(
                 f"{where}: the array {name!r} has the wrong dtype or shape: expected a {dtype} array of shape "

@@ -89,6 +89,24 @@ def test_meta_that_is_not_json_is_refused(tmp_path):
         save_recording(bad, tmp_path / "bad.mcap")
 
 
+def test_non_finite_values_are_refused_when_writing_and_leave_no_file(tmp_path):
+    rec = make_recording(4, n=20)
+    pose = np.array(rec.arms["left"].pose)
+    pose[4, 0] = np.inf
+    left = ArmStream(rec.arms["left"].t, pose, rec.arms["left"].gripper)
+    bad = Recording(arms={**rec.arms, "left": left}, name="spiky")
+    with pytest.raises(
+        DataError,
+        match=r"'spiky' cannot be written: its 'arms/left/pose' has a non-finite value \(NaN or inf\) at index "
+        r"\[4, 0\].*received inf",
+    ):
+        save_recording(bad, tmp_path / "spiky.mcap")
+    assert not (tmp_path / "spiky.mcap").exists()
+    with pytest.raises(DataError, match=r"'nan-meta' has a meta that is not JSON-serialisable"):
+        save_recording(Recording(arms=rec.arms, name="nan-meta", meta={"x": float("nan")}), tmp_path / "m.mcap")
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_save_never_overwrites(tmp_path):
     path = save_recording(make_recording(5), tmp_path / "x.mcap")
     with pytest.raises(FileExistsError):
