@@ -71,11 +71,16 @@ def _number(text: str) -> float | None:
 class _Lines:
     """The non-blank, non-comment lines of a text file, each within ``MAX_LINE_CHARS``.
 
-    ``number`` is the (1-based) file line of the line last handed out.
+    ``number`` is the (1-based) file line of the line last handed out, ``row_start`` the line
+    where the row being read began (the first line handed out after :meth:`next_row`).
     """
 
     def __init__(self, path: Path, fh: TextIO) -> None:
-        self.path, self.fh, self.number = path, fh, 0
+        self.path, self.fh, self.number, self.row_start, self._new_row = path, fh, 0, 1, True
+
+    def next_row(self) -> None:
+        """The next line handed out starts a row."""
+        self._new_row = True
 
     def __iter__(self) -> Iterator[str]:
         limit = limits.MAX_LINE_CHARS
@@ -88,6 +93,8 @@ class _Lines:
                     "table with one line per sample."
                 )
             if line.strip() and not line.lstrip().startswith("#"):
+                if self._new_row:
+                    self.row_start, self._new_row = self.number, False
                 yield line
 
 
@@ -109,10 +116,12 @@ def _open(path: Path) -> TextIO:
     try:
         with open(path, "rb") as fh:
             start = fh.read(4)
-        if start.startswith((b"\xff\xfe", b"\xfe\xff")):
+        if start.startswith((b"\xff\xfe", b"\xfe\xff")) or b"\x00" in start:
+            bom = start[:1] in (b"\xff", b"\xfe")
+            what = f"byte-order mark {start[:2].hex(' ')}" if bom else "NUL bytes among the first characters"
             raise DataError(
                 f"File {str(path)!r} cannot be read as CSV text: expected UTF-8 text, received UTF-16 or UTF-32 "
-                f"(byte-order mark {start[:2].hex(' ')}). Re-save it as UTF-8 (in Excel: 'CSV UTF-8')."
+                f"({what}). Re-save it as UTF-8 (in Excel: 'CSV UTF-8')."
             )
         return open(path, encoding="utf-8-sig", newline=None)
     except OSError as exc:
@@ -151,7 +160,7 @@ def read_csv(path: Path, columns: Sequence[str] | None, why: str = "") -> list[T
         except csv.Error as exc:
             field = "field larger than field limit" in str(exc)
             raise DataError(
-                f"File {str(path)!r} (csv), line {lines.number}: "
+                f"File {str(path)!r} (csv), line {lines.row_start}: "
                 + (
                     f"a cell is longer than {limits.CSV_FIELD_CHARS:,} characters (the csv module's limit): "
                     "expected numbers or short notes. Shorten the cell, or keep long notes out of the CSV."
@@ -171,6 +180,7 @@ def _parse(path: Path, lines: _Lines, columns: Sequence[str] | None, why: str) -
     reader = csv.reader(chain([first], stream), delimiter=delimiter, strict=True)
     cells = next(reader)
     header_at = lines.number
+    lines.next_row()
     has_header = any(_number(cell) is None and cell.strip(_SPACE).lower() not in _WORDS for cell in cells)
     if has_header:
         numbers = [cell for cell in cells if cell.strip(_SPACE) and _number(cell) is not None]
@@ -183,6 +193,7 @@ def _parse(path: Path, lines: _Lines, columns: Sequence[str] | None, why: str) -
             )
         header = [c.strip().lower() for c in cells]
         body = next(reader, None)
+        lines.next_row()
         if body is None:
             raise _no_samples(path, "only a header")
     else:
@@ -200,9 +211,10 @@ def _parse(path: Path, lines: _Lines, columns: Sequence[str] | None, why: str) -
     values, arms = array("d"), array("b")
     n_rows = 0
     for r, row in enumerate(chain([body], reader)):
-        number = lines.number
-        if reader.line_num != r + 1 + has_header:
-            raise csv.Error("a quoted cell spans lines")
+        number = lines.row_start
+        if lines.number != number:
+            raise csv.Error(f"a quoted cell runs from line {number} to line {lines.number}")
+        lines.next_row()
         if len(row) != width:
             raise DataError(
                 f"File {str(path)!r} (csv), line {number} (sample {r}) has {len(row)} fields: expected {width} "
