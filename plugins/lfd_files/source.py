@@ -141,7 +141,13 @@ class FilesSource(Source):
         for path in files:
             logged = None
             for table in read_file(path, self.format, self.columns):
-                recording = self._recording(table)
+                try:
+                    recording = self._recording(table)
+                    check_recordings([recording])
+                except DataError as exc:  # the core's checks name the recording; say which file it is in
+                    if table.file in str(exc):
+                        raise
+                    raise DataError(f"File {table.file!r}: {exc}") from exc
                 if recording.meta["detected"] != logged:
                     logged = recording.meta["detected"]
                     logger.info("%s: %s", table.file, logged["why"])
@@ -152,7 +158,6 @@ class FilesSource(Source):
                 f"{len(files)} file(s) that hold none ({[p.name for p in files][:5]}). Point source.path at "
                 "files with demonstrations."
             )
-        check_recordings(recordings)
         return recordings
 
     def files(self) -> list[Path]:
@@ -165,8 +170,21 @@ class FilesSource(Source):
                 f"source.path {str(path)!r} does not exist: expected a data file or a folder of them, received a "
                 "missing path. Check the spelling, or pass an absolute path (source.path=/data/demos)."
             )
+        if not path.is_dir():
+            raise DataError(
+                f"source.path {str(path)!r} is neither a file nor a folder: expected a data file or a folder of "
+                "them, received a special file (a pipe, a socket or a device). Point source.path at the data."
+            )
         extensions = EXTENSIONS if self.format == "auto" else LAYOUTS[self.format].extensions
-        matched = sorted(p for p in path.glob(self.pattern) if p.is_file() and not p.name.startswith("."))
+        try:
+            found = list(path.glob(self.pattern))
+        except (ValueError, NotImplementedError) as exc:  # "" and absolute patterns
+            raise DataError(
+                f"source.pattern {self.pattern!r} cannot be used in folder {str(path)!r}: expected a relative glob "
+                f"such as '*.csv' or '**/*.npy', received an error ({exc}). Put the folder in source.path and "
+                "the file names in source.pattern."
+            ) from exc
+        matched = sorted(p for p in found if p.is_file() and not p.name.startswith("."))
         files = [p for p in matched if p.suffix.lower() in extensions]
         if not files:
             skipped = [p.name for p in matched][:5]

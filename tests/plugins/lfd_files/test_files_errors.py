@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -226,3 +228,53 @@ def test_csv_that_is_not_text(tmp_path):
 def test_bad_parameters(tmp_path, key, value, text):
     with pytest.raises(ParameterError, match=text):
         lfd.create("source", "files", path=str(tmp_path), **{key: value})
+
+
+# --- every error names the file ------------------------------------------------------------------
+
+
+def test_content_errors_name_the_file_the_recording_and_the_arm(write_csv, pose_rows, tmp_path):
+    rows = pose_rows(10).astype(object)
+    rows[6, 2] = "nan"
+    write_csv("day1/nan.csv", HEADER, rows)
+    path = tmp_path / "day1" / "nan.csv"
+    with pytest.raises(DataError, match=rf"^File '{path}': Recording 'nan.csv', arm 'left', has a non-finite value"):
+        load(tmp_path, pattern="**/*.csv")
+
+
+def test_stack_errors_name_the_file_and_the_recording(tmp_path):
+    stack = np.zeros((3, 10, 7))
+    stack[..., :3] = [0.4, 0.1, 0.3]
+    stack[..., 6] = 1.0
+    stack[2, 4, 3:] = 0.0
+    np.save(tmp_path / "s.npy", stack)
+    with pytest.raises(DataError, match=r"^File '.*s.npy': Recording 's.npy#2', arm 'left', has a broken quaternion"):
+        load(tmp_path / "s.npy")
+
+
+@pytest.mark.parametrize("pattern", ["", "/tmp/*", "/"])
+def test_patterns_that_glob_cannot_use(tmp_path, pattern):
+    text = rf"source.pattern {re.escape(repr(pattern))} cannot be used in folder .*expected a relative glob"
+    with pytest.raises(DataError, match=text):
+        load(tmp_path, pattern=pattern)
+
+
+def test_a_path_that_is_a_pipe(tmp_path):
+    import os
+
+    os.mkfifo(tmp_path / "pipe.npy")
+    with pytest.raises(DataError, match=r"'.*pipe.npy' is neither a file nor a folder: .*received a special file"):
+        load(tmp_path / "pipe.npy")
+    (tmp_path / "a.csv").write_text("x,y,z,qx,qy,qz,qw\n" + "0.4,0.1,0.3,0,0,0,1\n" * 6)
+    assert [r.name for r in load(tmp_path)] == ["a.csv"]  # a pipe inside a folder is skipped, never opened
+
+
+def test_an_unreadable_file(tmp_path):
+    import os
+
+    if os.geteuid() == 0:
+        pytest.skip("root reads every file")
+    np.save(tmp_path / "locked.npy", np.zeros((10, 7)))
+    (tmp_path / "locked.npy").chmod(0)
+    with pytest.raises(DataError, match=r"'.*locked.npy' cannot be read as a numpy file: .*PermissionError"):
+        load(tmp_path / "locked.npy")
