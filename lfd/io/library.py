@@ -199,24 +199,18 @@ class TaskLibrary:
 
     def active_version(self, name: str) -> int | None:
         """The version of ``name`` that matching uses (None when no version of it is stored)."""
-        if self._version == 0:
-            return None
         with self._sqlite("read the active versions"):
             row = self._conn.execute(f"SELECT version FROM ({self._chosen()}) WHERE name = ?", (name,)).fetchone()
         return None if row is None else int(row[0])
 
     def versions(self, name: str) -> list[int]:
         """The stored versions of ``name``, oldest first (empty when unknown)."""
-        if self._version == 0:
-            return []
         with self._sqlite("list versions"):
             rows = self._conn.execute("SELECT version FROM tasks WHERE name = ? ORDER BY version", (name,)).fetchall()
         return [r[0] for r in rows]
 
     def list(self) -> list[TaskSummary]:
         """Every stored task version, by name then version; ``active`` marks the version matching uses."""
-        if self._version == 0:
-            return []
         with self._sqlite("list its tasks"), decoding(self.path, "listing"):
             active = set(self._conn.execute(self._chosen()).fetchall())
             rows = self._conn.execute(
@@ -229,16 +223,12 @@ class TaskLibrary:
         return out
 
     def __len__(self) -> int:
-        if self._version == 0:
-            return 0
         with self._sqlite("count its tasks"):
             return int(self._conn.execute("SELECT COUNT(*) FROM tasks").fetchone()[0])
 
     def get(self, name: str, version: int | None = None) -> Task:
         """The task ``name`` at ``version`` (the active version when None: the newest unless another was activated)."""
         version = version_arg(version)
-        if self._version == 0:
-            raise LibraryError(f"Cannot get task {name!r}: the task library {str(self.path)!r} is empty.")
         with self._sqlite(f"read task {name!r}"):
             cur = self._conn.cursor()
             if version is None:
@@ -270,8 +260,6 @@ class TaskLibrary:
         Kept between calls until this or another connection changes the file
         (SQLite's ``data_version`` and this object's own writes tell).
         """
-        if self._version == 0:
-            return []
         with self._sqlite("read its tasks for matching"):
             key = (self._conn.execute("PRAGMA data_version").fetchone()[0], self._writes)
             if getattr(self, "_cached", (None,))[0] != key:

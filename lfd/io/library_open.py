@@ -37,7 +37,7 @@ __all__ = ["Opened", "open_library", "check_path"]
 
 class Opened(NamedTuple):
     conn: sqlite3.Connection
-    version: int  # the schema version the connection sees (0: an SQLite file without tables, read-only)
+    version: int  # the schema version the connection sees
     read_only: str  # why it is read-only ("" when writable)
 
 
@@ -127,14 +127,16 @@ def open_library(path: Path, timeout_s: float, read_only: bool | None, created_b
             probe.close()
         if not why:
             return Opened(_writable(path, timeout_s, created_by, fresh=False), schema.SCHEMA_VERSION, "")
-        if version is not None and version < 2:
+        if version is None:  # someone else's SQLite database, still without tables
+            raise schema.foreign(path, "lfd's tables", "an SQLite database without any table")
+        if version < 2:
             raise LibraryError(
                 f"The task library {str(path)!r} has schema version {version} (lfd 0.1) and is open read-only "
                 f"({why}): expected schema version >= 2, received {version}, which needs a migration, which needs "
                 "write access. Open it once where it is writable, or copy it to a writable folder."
             )
         conn = _read_only_connection(path, timeout_s, inspect=False)
-        return Opened(conn, 0 if version is None else version, why)  # 0: a database without tables
+        return Opened(conn, version, why)
     except sqlite3.DatabaseError as exc:
         raise LibraryError(
             f"Cannot open the task library {str(path)!r}: expected an lfd task library (SQLite), "
