@@ -181,7 +181,7 @@ TAMPERED = {
     "a pose of the wrong shape": ("UPDATE objects SET pose = size", "get", r"wrong shape"),
     "a version that is text": ("UPDATE tasks SET version = 'v2'", "get-1", r"Cannot get task 'assembly' version 1"),
     "a shape that is text": ("UPDATE shapes SET x = 'left'", "match", r"could not convert string to float: 'left'"),
-    "shape labels that are bytes": ("UPDATE shapes SET labels = x'0a'", "match", r"labels or perceived name is not text"),
+    "shape labels as bytes": ("UPDATE shapes SET labels = x'0a'", "match", r"labels or perceived name is not text"),
     "counts that are text": ("UPDATE tasks SET n_objects = 'many'", "list", r"ValueError"),
     "arms not JSON": ("UPDATE tasks SET arms = '{'", "list", r"JSONDecodeError"),
 }
