@@ -7,8 +7,12 @@ chunk is inflated only when its declared ``uncompressed_size`` is within
 ``LIMITS["chunk_bytes"]``, by a streaming decompressor that stops one byte past the
 declared size, and it is refused when its real size differs from the declaration
 (or its CRC from the recorded one). No record may be longer than the file itself.
-So reading one MCAP file holds at most one chunk's compressed bytes, one inflated
-chunk of at most ``LIMITS["chunk_bytes"]``, and the records the caller keeps.
+A zstd frame that states its content size (mcap's writers write it) must state the
+declared size, and is then inflated in one allocation of that size; a frame without
+it is streamed into a buffer of the declared size plus one byte. So reading one MCAP
+file holds one chunk's compressed bytes, one inflated chunk of at most
+``LIMITS["chunk_bytes"]`` (plus, for a chunk that passes, the records mcap parses out
+of it, about as much again), and the records the caller keeps.
 
 Raise the limit for files with bigger chunks (mcap's writers use 1 MiB, rosbag2 a
 few MiB; one message bigger than the chunk size makes a chunk of its own)::
@@ -19,7 +23,6 @@ few MiB; one message bigger than the chunk size makes a chunk of its own)::
 
 from __future__ import annotations
 
-import io
 import os
 import stat
 import zlib
@@ -57,10 +60,7 @@ def inflate(chunk: Any, limit: int | None = None) -> bytes:
     if chunk.compression == "":
         data = bytes(chunk.data)
     elif chunk.compression == "zstd":
-        import zstandard
-
-        reader = zstandard.ZstdDecompressor().stream_reader(io.BytesIO(chunk.data), read_across_frames=True)
-        data = _read_at_most(reader.read, declared + 1)
+        data = _zstd(chunk.data, declared)
     elif chunk.compression == "lz4":
         import lz4.frame  # type: ignore[import-untyped]
 
@@ -78,15 +78,34 @@ def inflate(chunk: Any, limit: int | None = None) -> bytes:
     return data
 
 
-def _read_at_most(read: Any, n: int) -> bytes:
-    parts, have = [], 0
-    while have < n:
-        part = read(n - have)
-        if not part:
+def _zstd(data: bytes, declared: int) -> bytes:
+    """A zstd chunk inflated to at most ``declared + 1`` bytes (one allocation of the declared size)."""
+    import zstandard
+
+    try:
+        size = zstandard.frame_content_size(data)
+    except zstandard.ZstdError as exc:
+        raise McapDamage(f"a chunk is not zstd data ({exc})") from exc
+    if size >= 0:  # the frame says its size (mcap's writers do): check it before inflating anything
+        if size != declared:
+            raise McapDamage(
+                f"a chunk's zstd frame declares {size} bytes, its header {declared} (a corrupt or forged chunk)"
+            )
+        return zstandard.ZstdDecompressor().decompress(data)
+    buf = bytearray(declared + 1)  # a frame of unknown size: stream it, one byte past the declared size at most
+    view, have = memoryview(buf), 0
+    reader = zstandard.ZstdDecompressor().stream_reader(data, read_across_frames=True)
+    while have < len(buf):
+        n = reader.readinto(view[have:])
+        if not n:
             break
-        parts.append(part)
-        have += len(part)
-    return b"".join(parts)
+        have += n
+    if have != declared:
+        more = "more than" if have > declared else f"{have}, not"
+        raise McapDamage(
+            f"a chunk inflates to {more} the {declared} bytes its header declares (a corrupt or forged chunk)"
+        )
+    return bytes(view[:have])
 
 
 def records(path: Path) -> Iterator[Any]:

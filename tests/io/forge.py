@@ -60,12 +60,12 @@ def npy_with_header(header: str, data: bytes = b"") -> bytes:
     return b"\x93NUMPY\x01\x00" + struct.pack("<H", len(text)) + text.encode("latin1") + data
 
 
-def zstd_zeros(n_bytes: int) -> bytes:
-    """A zstd frame of ``n_bytes`` zeros that declares its content size (about 32 KB per GiB)."""
+def zstd_zeros(n_bytes: int, sized: bool = True) -> bytes:
+    """A zstd frame of ``n_bytes`` zeros (about 32 KB per GiB); ``sized``: the frame states its content size."""
     import zstandard
 
     out = io.BytesIO()
-    writer = zstandard.ZstdCompressor(level=3).stream_writer(out, size=n_bytes, closefd=False)
+    writer = zstandard.ZstdCompressor(level=3).stream_writer(out, size=n_bytes if sized else -1, closefd=False)
     block = bytes(min(n_bytes, 1 << 20))
     left = n_bytes
     while left:

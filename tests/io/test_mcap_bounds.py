@@ -6,6 +6,7 @@ bombs must be refused with a DataError naming the file, by every reader.
 
 from __future__ import annotations
 
+import re
 import zlib
 
 import pytest
@@ -26,6 +27,12 @@ def gib_of_zeros() -> bytes:
     return forge.zstd_zeros(1 << 30)
 
 
+@pytest.fixture(scope="module")
+def unsized_gib() -> bytes:
+    """1 GiB of zeros as one zstd frame that does not state its size."""
+    return forge.zstd_zeros(1 << 30, sized=False)
+
+
 def test_the_limits_are_one_documented_constant():
     assert mcap.LIMITS is mcap_records.LIMITS
     assert mcap.LIMITS["chunk_bytes"] == 256 * 2**20 and mcap.LIMITS["manifest_bytes"] == 16 * 2**20
@@ -42,23 +49,49 @@ def test_a_chunk_that_declares_more_than_the_limit_is_refused_before_inflating(t
         check_readable(path)
 
 
-def test_a_chunk_that_lies_about_its_size_is_inflated_only_to_the_declared_size(tmp_path, gib_of_zeros):
-    """The frame inflates to 1 GiB; the chunk declares 1 MiB: reading stops one byte past 1 MiB."""
+def test_a_zstd_frame_that_disagrees_with_its_chunk_is_refused_before_inflating(tmp_path, gib_of_zeros):
+    """The frame states 1 GiB; the chunk declares 1 MiB."""
     path = forge.chunk_file(tmp_path / "liar.mcap", gib_of_zeros, declared=1 << 20)
+    with pytest.raises(
+        DataError,
+        match=r"liar\.mcap' is truncated or corrupt.*zstd frame declares 1073741824 bytes, its header 1048576",
+    ):
+        read_recording(path)
+
+
+def test_a_zstd_frame_of_unknown_size_is_inflated_only_to_the_declared_size(tmp_path, unsized_gib):
+    """The frame does not state its size and inflates to 1 GiB; the chunk declares 1 MiB: reading stops past 1 MiB."""
+    path = forge.chunk_file(tmp_path / "liar.mcap", unsized_gib, declared=1 << 20)
     with pytest.raises(
         DataError, match=r"liar\.mcap' is truncated or corrupt.*inflates to more than the 1048576 bytes its header"
     ):
         read_recording(path)
 
 
-@pytest.mark.parametrize("compression", ["zstd", "lz4", ""])
-def test_a_chunk_smaller_than_declared_is_refused(tmp_path, compression):
-    data = bytes(1000)
-    packed = {"zstd": forge.zstd_zeros(1000), "lz4": forge.lz4_zeros(1000), "": data}[compression]
-    path = forge.chunk_file(tmp_path / "short.mcap", packed, declared=5000, compression=compression)
-    with pytest.raises(
-        DataError, match=r"short\.mcap'.*a chunk inflates to 1000, not the 5000 bytes its header declares"
-    ):
+@pytest.mark.parametrize(
+    ("compression", "why"),
+    [
+        ("zstd", "a chunk's zstd frame declares 1000 bytes, its header 5000"),
+        ("zstd-unsized", "a chunk inflates to 1000, not the 5000 bytes its header declares"),
+        ("lz4", "a chunk inflates to 1000, not the 5000 bytes its header declares"),
+        ("", "a chunk inflates to 1000, not the 5000 bytes its header declares"),
+    ],
+)
+def test_a_chunk_smaller_than_declared_is_refused(tmp_path, compression, why):
+    packed = {
+        "zstd": forge.zstd_zeros(1000),
+        "zstd-unsized": forge.zstd_zeros(1000, sized=False),
+        "lz4": forge.lz4_zeros(1000),
+        "": bytes(1000),
+    }[compression]
+    path = forge.chunk_file(tmp_path / "short.mcap", packed, declared=5000, compression=compression.split("-")[0])
+    with pytest.raises(DataError, match=r"short\.mcap'.*" + re.escape(why)):
+        check_readable(path)
+
+
+def test_bytes_that_are_not_zstd(tmp_path):
+    path = forge.chunk_file(tmp_path / "junk.mcap", b"not zstd at all", declared=100)
+    with pytest.raises(DataError, match=r"junk\.mcap'.*a chunk is not zstd data"):
         check_readable(path)
 
 
@@ -77,8 +110,8 @@ def test_a_chunk_with_a_wrong_crc_or_an_unknown_compression(tmp_path):
         check_readable(path)
 
 
-def test_the_message_readers_are_bounded_too(tmp_path, gib_of_zeros):
-    path = forge.chunk_file(tmp_path / "bomb.mcap", gib_of_zeros, declared=1 << 20)
+def test_the_message_readers_are_bounded_too(tmp_path, unsized_gib):
+    path = forge.chunk_file(tmp_path / "bomb.mcap", unsized_gib, declared=1 << 20)
     with pytest.raises(DataError, match=r"bomb\.mcap' is truncated or corrupt.*messages cannot be read.*inflates to"):
         list(iter_json(path))
     with pytest.raises(DataError, match=r"bomb\.mcap' is truncated or corrupt"):
