@@ -52,7 +52,7 @@ Row = dict[str, Any]
 def _dtw_1d(a, b, buf):
     m = b.shape[0]
     buf[0] = 0.0
-    buf[1:m + 1] = np.inf
+    buf[1 : m + 1] = np.inf
     for i in range(a.shape[0]):
         diag = buf[0]
         buf[0] = np.inf
@@ -72,8 +72,8 @@ def plain_pairs(series_t, starts, stops, pi, pj, out):
     for p in prange(pi.shape[0]):
         buf = np.empty(longest + 1)
         for d in range(series_t.shape[0]):
-            a = series_t[d, starts[pi[p]]:stops[pi[p]]]
-            b = series_t[d, starts[pj[p]]:stops[pj[p]]]
+            a = series_t[d, starts[pi[p]] : stops[pi[p]]]
+            b = series_t[d, starts[pj[p]] : stops[pj[p]]]
             out[p, d] = np.sqrt(_dtw_1d(a, b, buf))
 
 
@@ -136,8 +136,10 @@ def pairwise_rows(n: int, low: int, high: int, full: bool) -> list[Row]:
         ("dtaidistance parallel", _dtaidistance(True), 3 if n < 20 else 1),
     ]
     if full:
-        contenders[1:1] = [("numba, SLP 256-bit", _numba_variant(False, True), 5),
-                           ("numba, default flags", _numba_variant(False, False), 5)]
+        contenders[1:1] = [
+            ("numba, SLP 256-bit", _numba_variant(False, True), 5),
+            ("numba, default flags", _numba_variant(False, False), 5),
+        ]
         contenders.append(("dtaidistance serial", _dtaidistance(False), 1))
     if n <= 10:
         contenders.append(("tslearn", lfd.create("dtw", "tslearn").pairwise, 1))
@@ -151,8 +153,16 @@ def pairwise_rows(n: int, low: int, high: int, full: bool) -> list[Row]:
                 fn(series)
                 best[name] = min(best[name], time.perf_counter() - start)
     case = f"pairwise N={n} L={low}..{high}" if low != high else f"pairwise N={n} L={low}"
-    rows = [{"case": case, "backend": name, "seconds": round(best[name], 4),
-             "Gcells_per_s": round(cells / best[name] / 1e9, 3), "note": _load()} for name, _, _ in contenders]
+    rows = [
+        {
+            "case": case,
+            "backend": name,
+            "seconds": round(best[name], 4),
+            "Gcells_per_s": round(cells / best[name] / 1e9, 3),
+            "note": _load(),
+        }
+        for name, _, _ in contenders
+    ]
     ref = next(r["seconds"] for r in rows if r["backend"] == "dtaidistance parallel")
     for r in rows:
         r["speed_vs_dtaidistance"] = round(ref / r["seconds"], 2)
@@ -169,10 +179,14 @@ def path_case(length: int, backend: str) -> Row:
     start = time.perf_counter()
     p = dtw.path(a, b)
     seconds = time.perf_counter() - start
-    return {"case": f"path L={length}", "backend": backend, "seconds": round(seconds, 4),
-            "Mcells_per_s": round(length * length / seconds / 1e6, 1),
-            "peak_MB": round(peak_mb() - before, 1), "note": f"P={len(p)}; a float64 matrix would be "
-            f"{(length + 1) ** 2 * 8 / 2**20:.0f} MB; {_load()}"}
+    return {
+        "case": f"path L={length}",
+        "backend": backend,
+        "seconds": round(seconds, 4),
+        "Mcells_per_s": round(length * length / seconds / 1e6, 1),
+        "peak_MB": round(peak_mb() - before, 1),
+        "note": f"P={len(p)}; a float64 matrix would be {(length + 1) ** 2 * 8 / 2**20:.0f} MB; {_load()}",
+    }
 
 
 def jit_case() -> Row:
@@ -190,8 +204,14 @@ def jit_case() -> Row:
 
 def _in_fresh_process(call: str, env: dict[str, str] | None = None) -> Row:
     code = f"import json, tests.bench.bench_dtw as b; print(json.dumps(b.{call}))"
-    out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True,
-                         env={**os.environ, **(env or {})}, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        env={**os.environ, **(env or {})},
+        check=True,
+    )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -200,10 +220,20 @@ def jit_rows() -> list[Row]:
         env = {"NUMBA_CACHE_DIR": cache}
         cold = _in_fresh_process("jit_case()", env)
         warm = _in_fresh_process("jit_case()", env)
-    return [{"case": "numba first use (4 kernels)", "backend": "numba", "seconds": cold["seconds"],
-             "note": "empty cache: compiles"},
-            {"case": "numba first use (4 kernels)", "backend": "numba", "seconds": warm["seconds"],
-             "note": "second process: loads the cache (numba import included)"}]
+    return [
+        {
+            "case": "numba first use (4 kernels)",
+            "backend": "numba",
+            "seconds": cold["seconds"],
+            "note": "empty cache: compiles",
+        },
+        {
+            "case": "numba first use (4 kernels)",
+            "backend": "numba",
+            "seconds": warm["seconds"],
+            "note": "second process: loads the cache (numba import included)",
+        },
+    ]
 
 
 def run(quick: bool) -> list[Row]:

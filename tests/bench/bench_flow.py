@@ -34,8 +34,11 @@ def flow_row(n_teachers: int | None) -> dict[str, Any]:
         if proc.returncode != 0:
             return {"case": "python -m lfd", "note": f"failed ({proc.returncode}): {proc.stderr[-300:]}"}
         summary = json.loads((run_dir / "summary.json").read_text())
-    row: dict[str, Any] = {"case": "python -m lfd" + (f" source.n_teachers={n_teachers}" if n_teachers else ""),
-                           "seconds": round(wall, 2), "success": summary["online"]["success"]}
+    row: dict[str, Any] = {
+        "case": "python -m lfd" + (f" source.n_teachers={n_teachers}" if n_teachers else ""),
+        "seconds": round(wall, 2),
+        "success": summary["online"]["success"],
+    }
     row.update({f"{k}_s": v for k, v in summary["seconds"].items()})
     return row
 

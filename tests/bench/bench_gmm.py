@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 import lfd
-from lfd.gmr import gmr
+from lfd.maths.gmr import gmr
 from tests.bench.measure import best_of
 
 DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "robottasks9" / "pouring.npy"
@@ -54,17 +54,25 @@ def run(quick: bool = False) -> list[dict]:
     for k in (3, 5) if quick else (3, 5, 8):
         for backend in ("numpy", "sklearn"):
             gmm = lfd.create("gmm", backend, n_components=k, random_state=0)
-            seconds = best_of(lambda: gmm.fit(X), repeats)
-            row = {"case": "gmm.fit", "backend": backend, "K": k, "n": X.shape[0], "seconds": seconds,
-                   "n_iter": gmm.n_iter_, "log_likelihood": gmm.log_likelihood_, "data": source}
+            seconds = best_of(lambda gmm=gmm: gmm.fit(X), repeats)
+            row = {
+                "case": "gmm.fit",
+                "backend": backend,
+                "K": k,
+                "n": X.shape[0],
+                "seconds": seconds,
+                "n_iter": gmm.n_iter_,
+                "log_likelihood": gmm.log_likelihood_,
+                "data": source,
+            }
             if backend == "sklearn":  # ratio to the numpy row of the same K, same run
                 row["time_vs_numpy"] = round(seconds / results[-1]["seconds"], 2)
             results.append(row)
     model = lfd.create("gmm", "numpy", n_components=8).fit(X).model_
     for m in (1000, 10000) if quick else (1000, 100000):
         t = np.linspace(X[:, 0].min(), X[:, 0].max(), m)
-        seconds = best_of(lambda: gmr(model, t), repeats)
-        results.append({"case": "gmr", "backend": "lfd.gmr", "K": 8, "m": m, "seconds": seconds, "data": source})
+        seconds = best_of(lambda t=t: gmr(model, t), repeats)
+        results.append({"case": "gmr", "backend": "lfd.maths.gmr", "K": 8, "m": m, "seconds": seconds, "data": source})
     return results
 
 
@@ -73,12 +81,17 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="fewer cases, one repeat")
     results = run(quick=parser.parse_args().quick)
     print(f"data: {results[0]['data']}, n = {results[0]['n']} x 8")
-    print(f"{'case':8} {'K':>3} {'numpy s':>9} {'iter':>5} {'sklearn s':>10} {'iter':>5} {'sk/np':>6}  mean loglik np | sk")
+    print(
+        f"{'case':8} {'K':>3} {'numpy s':>9} {'iter':>5} {'sklearn s':>10} {'iter':>5} {'sk/np':>6}  "
+        "mean loglik np | sk"
+    )
     fits = [r for r in results if r["case"] == "gmm.fit"]
     for k in sorted({r["K"] for r in fits}):
         a, b = (next(r for r in fits if r["K"] == k and r["backend"] == be) for be in ("numpy", "sklearn"))
-        print(f"{'gmm.fit':8} {k:>3} {a['seconds']:9.4f} {a['n_iter']:>5} {b['seconds']:10.4f} {b['n_iter']:>5} "
-              f"{b['seconds'] / a['seconds']:6.2f}  {a['log_likelihood']:.3f} | {b['log_likelihood']:.3f}")
+        print(
+            f"{'gmm.fit':8} {k:>3} {a['seconds']:9.4f} {a['n_iter']:>5} {b['seconds']:10.4f} {b['n_iter']:>5} "
+            f"{b['seconds'] / a['seconds']:6.2f}  {a['log_likelihood']:.3f} | {b['log_likelihood']:.3f}"
+        )
     for r in (r for r in results if r["case"] == "gmr"):
         print(f"gmr      K=8 m={r['m']:>6}: {r['seconds']:.4f} s  ({r['seconds'] / r['m'] * 1e6:.2f} us per point)")
 

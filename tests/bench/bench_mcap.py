@@ -13,10 +13,11 @@ from pathlib import Path
 
 import numpy as np
 
-from lfd.recordings import RecordingStore, read_recording, save_recording
-from lfd.runlog import RunLog
+from lfd.app.runlog import RunLog
+from lfd.io.recordings import read_recording, save_recording
+from lfd.io.store import RecordingStore
 from tests.bench.measure import best_of
-from tests.mcap.helpers import make_recording
+from tests.io.helpers import make_recording
 
 
 def run(quick: bool = False) -> list[dict]:
@@ -40,17 +41,27 @@ def run(quick: bool = False) -> list[dict]:
 
     def runlog() -> None:
         with RunLog(folder / f"run{next(counter)}.mcap") as log:
-            log.lfd_stage_start(stage="load", inputs={})
-            log.lfd_stage_end(stage="load", inputs={}, outputs={"recordings": [rec] * 5})
+            log.lfd_step_start(step="load", inputs={})
+            log.lfd_step_end(step="load", inputs={}, outputs={"recordings": [rec] * 5})
 
     t_runlog = best_of(runlog, repeats=2)
     samples = sum(len(s) for s in rec.arms.values())
     what = f"{len(rec.arms)} arms x {samples // len(rec.arms)} samples, {path.stat().st_size / 1e6:.2f} MB file"
     return [
-        {"case": "save_recording", "seconds": round(t_write, 4), "time_vs_savez": round(t_write / t_savez, 1), "note": what},
-        {"case": "read_recording", "seconds": round(t_read, 4), "time_vs_load": round(t_read / t_loadz, 1), "note": what},
+        {
+            "case": "save_recording",
+            "seconds": round(t_write, 4),
+            "time_vs_savez": round(t_write / t_savez, 1),
+            "note": what,
+        },
+        {
+            "case": "read_recording",
+            "seconds": round(t_read, 4),
+            "time_vs_load": round(t_read / t_loadz, 1),
+            "note": what,
+        },
         {"case": "RecordingStore.append", "seconds": round(t_append, 4), "note": what},
-        {"case": "run log of the load stage, 5 recordings", "seconds": round(t_runlog, 4), "note": what},
+        {"case": "run log of the load step, 5 recordings", "seconds": round(t_runlog, 4), "note": what},
     ]
 
 

@@ -8,7 +8,7 @@ Run from the repository root::
 
 For each seed, the ``sim`` source (its defaults from ``conf/source/sim.yaml``:
 5 teachers, ``mistake_probability`` 0.3, ur10) records one demonstration per
-teacher, and :func:`lfd.pipeline.learn` learns both arms with ``dtw=numba``,
+teacher, and :func:`lfd.app.flow.learn_arms` learns both arms with ``dtw=numba``,
 ``compute=local``, ``selector=paper`` and ``gmm=numpy``. The paper's selector
 (eq. 1-2) picks two recordings per arm: the reference and its most similar partner.
 
@@ -32,7 +32,7 @@ Definitions (per seed and arm):
   selection failed (each selected mistaken recording counted once).
 
 Two rows, from the same recordings in the same run: ``dims=all`` (the paper's
-7-D sum, the default; this row runs the whole :func:`~lfd.pipeline.learn`) and
+7-D sum, the default; this row runs the whole :func:`~lfd.app.flow.learn_arms`) and
 ``dims=position`` (x, y, z only, the original method; the same distance
 matrices, only the selection step repeated). ``seconds`` is the run's wall time
 (acquisition + learning); each seed builds a fresh pybullet world, because
@@ -51,24 +51,37 @@ from typing import Any
 from omegaconf import OmegaConf
 
 import lfd
-from lfd.pipeline import LearningStages, learn, prepare_poses
+from lfd.app.flow import LearningStages, learn_arms
+from lfd.checks import streams_for_arm
+from lfd.learning.poses import prepare_poses
 from lfd.types import ARMS, Recording
-from lfd.validation import streams_for_arm
 
-SIM_YAML = Path(__file__).resolve().parents[2] / "conf" / "source" / "sim.yaml"
+CONF = Path(__file__).resolve().parents[2] / "conf"
+SIM_YAML = CONF / "source" / "sim.yaml"
 DIMS = ("all", "position")
 TARGET = 95  # of 100 seeds (the issue's figure)
 
 
 def sim_params() -> dict[str, Any]:
-    """The ``sim`` source's shipped defaults (``conf/source/sim.yaml``), without ``name`` and ``seed``."""
-    params = OmegaConf.to_container(OmegaConf.load(SIM_YAML), resolve=False)
+    """The ``sim`` source's shipped defaults (``conf/source/sim.yaml``), without ``name`` and ``seed``.
+
+    ``sim.yaml`` takes the robot, the table and the boxes from the top-level ``cell``
+    of ``conf/config.yaml`` (``${cell.robot}``, ...): they are resolved against it here.
+    """
+    root = OmegaConf.create(
+        {"cell": OmegaConf.load(CONF / "config.yaml").cell, "seed": 0, "source": OmegaConf.load(SIM_YAML)}
+    )
+    params = OmegaConf.to_container(root.source, resolve=True)
     return {k: v for k, v in params.items() if k not in ("name", "seed")}
 
 
 def _stages(dims: str) -> LearningStages:
-    return LearningStages(dtw=lfd.create("dtw", "numba"), compute=lfd.create("compute", "local"),
-                          selector=lfd.create("selector", "paper", dims=dims), gmm=lfd.create("gmm", "numpy"))
+    return LearningStages(
+        dtw=lfd.create("dtw", "numba"),
+        compute=lfd.create("compute", "local"),
+        selector=lfd.create("selector", "paper", dims=dims),
+        gmm=lfd.create("gmm", "numpy"),
+    )
 
 
 def _mistake_on(recording: Recording, arm: str) -> str | None:
@@ -76,14 +89,15 @@ def _mistake_on(recording: Recording, arm: str) -> str | None:
     return recording.meta["mistake"] if recording.meta.get("mistake_arm") == arm else None
 
 
-def seed_outcome(seed: int, stages: LearningStages, alternatives: dict[str, Any],
-                 params: dict[str, Any]) -> dict[str, Any]:
+def seed_outcome(
+    seed: int, stages: LearningStages, alternatives: dict[str, Any], params: dict[str, Any]
+) -> dict[str, Any]:
     """Acquire and learn one seed; which recordings each selector picked and what their teachers did.
 
     Parameters
     ----------
     stages : LearningStages
-        Run whole (``learn``); its selector gives the row ``dims=all``.
+        Run whole (``learn_arms``); its selector gives the row ``dims=all``.
     alternatives : dict of row name to Selector
         Re-run on the same distance matrices.
     params : dict
@@ -96,11 +110,11 @@ def seed_outcome(seed: int, stages: LearningStages, alternatives: dict[str, Any]
         kind made on this arm or None) and ``selected[row]`` (load-order indices).
     """
     recordings = lfd.create("source", "sim", **params, seed=seed).load(seed=seed, start=0)
-    results, _ = learn(recordings, stages)
+    results = learn_arms(recordings, stages)
     out: dict[str, Any] = {"seed": seed, "mistakes": [r.meta["mistake"] for r in recordings], "arms": {}}
     for arm, result in results.items():
         selected = {"all": [result.recording_of(i) for i in result.selection.selected]}
-        if alternatives:  # exactly the poses and times learn() gave its selector
+        if alternatives:  # exactly the poses and times learn_arm() gave its selector
             streams = streams_for_arm(recordings, arm)
             poses = prepare_poses([s.pose for s in streams])
             times = [s.t - s.t[0] for s in streams]
@@ -143,15 +157,21 @@ def summarise(outcomes: list[dict[str, Any]], row: str) -> dict[str, Any]:
         strict_infeasible += sum(k is None for k in o["mistakes"]) < 2
         strict += all(o["mistakes"][i] is None for arm in ARMS for i in o["arms"][arm]["selected"][row])
     return {
-        "case": f"selector dims={row}", "seeds": n,
+        "case": f"selector dims={row}",
+        "seeds": n,
         **{f"success_{arm}_pct": _rate(ok[arm], n) for arm in ARMS},
-        "success_both_pct": _rate(both, n), "success_both_seeds": both,
+        "success_both_pct": _rate(both, n),
+        "success_both_seeds": both,
         "success_both_feasible_pct": _rate(both, n - both_infeasible),
-        **{f"infeasible_{arm}": infeasible[arm] for arm in ARMS}, "infeasible_both": both_infeasible,
-        "strict_pct": _rate(strict, n), "strict_feasible_pct": _rate(strict, n - strict_infeasible),
+        **{f"infeasible_{arm}": infeasible[arm] for arm in ARMS},
+        "infeasible_both": both_infeasible,
+        "strict_pct": _rate(strict, n),
+        "strict_feasible_pct": _rate(strict, n - strict_infeasible),
         "infeasible_strict": strict_infeasible,
         "target_met": both >= round(TARGET * n / 100),
-        "mistakes": _counts(mistakes), "slipped": _counts(slipped), "failures": "; ".join(failures),
+        "mistakes": _counts(mistakes),
+        "slipped": _counts(slipped),
+        "failures": "; ".join(failures),
     }
 
 
@@ -186,19 +206,27 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=None, help="number of seeds (0..N-1)")
     args = parser.parse_args()
     rows = run(args.quick, args.seeds, verbose=True)
-    print(f"{rows[0]['seeds']} seeds, 5 teachers each, {rows[0]['seconds']} s "
-          f"({rows[0]['seconds_per_seed']} s per seed: acquisition + learning)")
+    print(
+        f"{rows[0]['seeds']} seeds, 5 teachers each, {rows[0]['seconds']} s "
+        f"({rows[0]['seconds_per_seed']} s per seed: acquisition + learning)"
+    )
     print(f"mistakes made: {rows[0]['mistakes']}")
-    print(f"{'selector':22} {'left%':>6} {'right%':>6} {'both%':>6} {'both/feas%':>10} {'strict%':>7} "
-          f"{'str/feas%':>9} {'infeas L/R/both/strict':>22}  slipped")
+    print(
+        f"{'selector':22} {'left%':>6} {'right%':>6} {'both%':>6} {'both/feas%':>10} {'strict%':>7} "
+        f"{'str/feas%':>9} {'infeas L/R/both/strict':>22}  slipped"
+    )
     for r in rows:
         infeasible = f"{r['infeasible_left']}/{r['infeasible_right']}/{r['infeasible_both']}/{r['infeasible_strict']}"
-        print(f"{r['case']:22} {r['success_left_pct']:6.1f} {r['success_right_pct']:6.1f} "
-              f"{r['success_both_pct']:6.1f} {r['success_both_feasible_pct']:10.1f} {r['strict_pct']:7.1f} "
-              f"{r['strict_feasible_pct']:9.1f} {infeasible:>22}  {r['slipped']}")
+        print(
+            f"{r['case']:22} {r['success_left_pct']:6.1f} {r['success_right_pct']:6.1f} "
+            f"{r['success_both_pct']:6.1f} {r['success_both_feasible_pct']:10.1f} {r['strict_pct']:7.1f} "
+            f"{r['strict_feasible_pct']:9.1f} {infeasible:>22}  {r['slipped']}"
+        )
     for r in rows:
-        print(f"{r['case']}: {r['success_both_seeds']} of {r['seeds']} seeds clean on both arms "
-              f"(target {TARGET}%: {'met' if r['target_met'] else 'NOT met'}); failures: {r['failures'] or '-'}")
+        print(
+            f"{r['case']}: {r['success_both_seeds']} of {r['seeds']} seeds clean on both arms "
+            f"(target {TARGET}%: {'met' if r['target_met'] else 'NOT met'}); failures: {r['failures'] or '-'}"
+        )
 
 
 if __name__ == "__main__":

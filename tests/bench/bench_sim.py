@@ -29,11 +29,20 @@ def _case(label: str, n_teachers: int, **params) -> dict:
     samples = [len(r.arms["left"]) for r in recordings]
     simulated = sum(float(r.arms["left"].t[-1]) for r in recordings)
     done = sum(all(r.meta["checks"].values()) for r in recordings)
-    return {"case": label, "n_teachers": n_teachers, "robot": recordings[0].meta["robot"],
-            "physics_hz": source.rate_hz * source.physics_substeps, "seconds": round(seconds, 3),
-            "seconds_per_teacher": round(seconds / n_teachers, 3), "simulated_s": round(simulated, 1),
-            "realtime_x": round(simulated / seconds, 1), "samples_min": min(samples), "samples_max": max(samples),
-            "tasks_done": done, "mistakes": sum(r.meta["mistake"] is not None for r in recordings)}
+    return {
+        "case": label,
+        "n_teachers": n_teachers,
+        "robot": recordings[0].meta["robot"],
+        "physics_hz": source.rate_hz * source.physics_substeps,
+        "seconds": round(seconds, 3),
+        "seconds_per_teacher": round(seconds / n_teachers, 3),
+        "simulated_s": round(simulated, 1),
+        "realtime_x": round(simulated / seconds, 1),
+        "samples_min": min(samples),
+        "samples_max": max(samples),
+        "tasks_done": done,
+        "mistakes": sum(r.meta["mistake"] is not None for r in recordings),
+    }
 
 
 def _build_only() -> dict:
@@ -62,12 +71,17 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="2 teachers, default settings only")
     rows = run(quick=parser.parse_args().quick)
     print(f"{rows[0]['case']}: {rows[0]['seconds']:.2f} s")
-    print(f"{'case':34} {'robot':>9} {'phys Hz':>7} {'teachers':>8} {'seconds':>8} {'s/teacher':>9} "
-          f"{'sim s':>6} {'x real':>6} {'samples':>11} {'done':>4} {'erred':>5} {'vs def':>6}")
+    print(
+        f"{'case':34} {'robot':>9} {'phys Hz':>7} {'teachers':>8} {'seconds':>8} {'s/teacher':>9} "
+        f"{'sim s':>6} {'x real':>6} {'samples':>11} {'done':>4} {'erred':>5} {'vs def':>6}"
+    )
     for r in rows[1:]:
-        print(f"{r['case']:34} {r['robot']:>9} {r['physics_hz']:7.0f} {r['n_teachers']:8d} {r['seconds']:8.2f} "
-              f"{r['seconds_per_teacher']:9.2f} {r['simulated_s']:6.1f} {r['realtime_x']:6.1f} "
-              f"{r['samples_min']:>5}-{r['samples_max']:<5} {r['tasks_done']:>4} {r['mistakes']:>5} {r['time_vs_default']:6.2f}")
+        print(
+            f"{r['case']:34} {r['robot']:>9} {r['physics_hz']:7.0f} {r['n_teachers']:8d} {r['seconds']:8.2f} "
+            f"{r['seconds_per_teacher']:9.2f} {r['simulated_s']:6.1f} {r['realtime_x']:6.1f} "
+            f"{r['samples_min']:>5}-{r['samples_max']:<5} {r['tasks_done']:>4} {r['mistakes']:>5} "
+            f"{r['time_vs_default']:6.2f}"
+        )
 
 
 if __name__ == "__main__":

@@ -36,6 +36,7 @@ from typing import Any
 
 REPO = Path(__file__).resolve().parents[2]
 OTHER_MODULES = ("bench_dtw", "bench_gmm", "bench_sim", "bench_online")  # then any other bench_*.py
+STANDALONE = ("bench_compare",)  # bench_*.py modules run on their own only (bench_compare needs a baseline)
 FAST_DTW = ("numba", "dtaidistance", "tslearn")  # the first one registered is used
 POURING = REPO.parent / "shared" / "data" / "robottasks9" / "pouring.npy"
 Row = dict[str, Any]
@@ -78,12 +79,19 @@ def run_case(mode: str, n: int, length: int, dtw_name: str) -> Row:
     if cluster is not None:
         cluster.close()
     cells = n * (n - 1) / 2 * length * length * 7  # useful DP cells, the same for every mode
-    return {"bench": "distances", "case": f"{mode} dtw={dtw_name} N={n} L={length}", "seconds": round(seconds, 3),
-            "Gcells_per_s": round(cells / seconds / 1e9, 3), "inputs_MB": round(n * length * 7 * 8 / 2**20, 1),
-            "output_MB": round(out.nbytes / 2**20, 1), "traced_peak_MB": round(traced_peak, 1),
-            "rss_before_MB": round(rss_before, 1), "rss_peak_MB": round(peak_mb(), 1),
-            "added_MB": round(peak_mb() - rss_before, 1),
-            "note": "client process only" if mode == "dask" else ""}
+    return {
+        "bench": "distances",
+        "case": f"{mode} dtw={dtw_name} N={n} L={length}",
+        "seconds": round(seconds, 3),
+        "Gcells_per_s": round(cells / seconds / 1e9, 3),
+        "inputs_MB": round(n * length * 7 * 8 / 2**20, 1),
+        "output_MB": round(out.nbytes / 2**20, 1),
+        "traced_peak_MB": round(traced_peak, 1),
+        "rss_before_MB": round(rss_before, 1),
+        "rss_peak_MB": round(peak_mb(), 1),
+        "added_MB": round(peak_mb() - rss_before, 1),
+        "note": "client process only" if mode == "dask" else "",
+    }
 
 
 def _subprocess_case(mode: str, n: int, length: int, dtw_name: str) -> Row:
@@ -99,8 +107,13 @@ def distance_rows(quick: bool, large: bool) -> list[Row]:
 
     names = [name for name in FAST_DTW if name in lfd.available("dtw")]
     if not names:
-        return [{"bench": "distances", "case": "skipped",
-                 "note": f"no fast DTW backend registered (one of {list(FAST_DTW)})"}]
+        return [
+            {
+                "bench": "distances",
+                "case": "skipped",
+                "note": f"no fast DTW backend registered (one of {list(FAST_DTW)})",
+            }
+        ]
     n, length = (40, 200) if quick else (200, 1000)
     rows = [_subprocess_case(mode, n, length, names[0]) for mode in ("direct", "local", "dask")]
     _add_ratio(rows, "direct", "direct")
@@ -141,7 +154,7 @@ def learn_rows() -> list[Row]:
     """
     case = "python -m lfd stage=learn source=files (pouring.npy) figures=false"
     if _app_missing():
-        return [{"bench": "learn", "case": case, "note": "skipped: lfd/app.py does not exist yet"}]
+        return [{"bench": "learn", "case": case, "note": "skipped: lfd.app (the CLI) is not installed"}]
     if not POURING.exists():
         return [{"bench": "learn", "case": case, "note": f"skipped: {POURING} not found"}]
     import lfd
@@ -158,35 +171,65 @@ def _learn_row(case: str, dtw: str) -> Row:
         env = {**os.environ, "LFD_HOME": str(Path(tmp) / "home")}
         for attempt in range(4):  # 0 is the warm-up
             run_dir = Path(tmp) / f"run{attempt}"
-            cmd = [sys.executable, "-m", "lfd", "stage=learn", "source=files", f"source.path={POURING}",
-                   f"dtw={dtw}", "figures=false", f"hydra.run.dir={run_dir}"]
+            cmd = [
+                sys.executable,
+                "-m",
+                "lfd",
+                "stage=learn",
+                "source=files",
+                f"source.path={POURING}",
+                f"dtw={dtw}",
+                "figures=false",
+                f"hydra.run.dir={run_dir}",
+            ]
             start = time.perf_counter()
             proc = subprocess.run(cmd, cwd=tmp, env=env, capture_output=True, text=True)
             seconds = time.perf_counter() - start
             if proc.returncode != 0:
-                return {"bench": "learn", "case": case, "backend": dtw,
-                        "note": f"failed (exit {proc.returncode}): {_error_line(proc)}"}
+                return {
+                    "bench": "learn",
+                    "case": case,
+                    "backend": dtw,
+                    "note": f"failed (exit {proc.returncode}): {_error_line(proc)}",
+                }
             if attempt:
                 walls.append(seconds)
                 in_process.append(json.loads((run_dir / "summary.json").read_text())["seconds"]["learn"])
-    return {"bench": "learn", "case": case, "backend": dtw, "seconds": round(statistics.median(walls), 3),
-            "seconds_max": round(max(walls), 3), "in_process_s": round(statistics.median(in_process), 3),
-            "note": "whole warm process, median of 3; in_process_s = summary.json seconds.learn"}
+    return {
+        "bench": "learn",
+        "case": case,
+        "backend": dtw,
+        "seconds": round(statistics.median(walls), 3),
+        "seconds_max": round(max(walls), 3),
+        "in_process_s": round(statistics.median(in_process), 3),
+        "note": "whole warm process, median of 3; in_process_s = summary.json seconds.learn",
+    }
 
 
 def help_rows() -> list[Row]:
     """``python -m lfd --help`` beside a bare ``import lfd`` (best of 3 warm runs each)."""
     if _app_missing():
-        return [{"bench": "startup", "case": "python -m lfd --help", "note": "skipped: lfd/app.py does not exist yet"}]
+        return [
+            {"bench": "startup", "case": "python -m lfd --help", "note": "skipped: lfd.app (the CLI) is not installed"}
+        ]
     rows = []
-    for case, args in (("python -c 'import lfd'", ["-c", "import lfd"]), ("python -m lfd --help", ["-m", "lfd", "--help"])):
+    for case, args in (
+        ("python -c 'import lfd'", ["-c", "import lfd"]),
+        ("python -m lfd --help", ["-m", "lfd", "--help"]),
+    ):
         times, status = [], 0
         for _ in range(4):  # the first run fills the bytecode caches and is dropped
             start = time.perf_counter()
             status = subprocess.run([sys.executable, *args], cwd=REPO, capture_output=True).returncode
             times.append(time.perf_counter() - start)
-        rows.append({"bench": "startup", "case": case, "seconds": round(min(times[1:]), 3),
-                     "note": "best of 3 warm runs" + ("" if status == 0 else f"; exit status {status}")})
+        rows.append(
+            {
+                "bench": "startup",
+                "case": case,
+                "seconds": round(min(times[1:]), 3),
+                "note": "best of 3 warm runs" + ("" if status == 0 else f"; exit status {status}"),
+            }
+        )
     _add_ratio(rows, "python -c", "import")
     return rows
 
@@ -197,7 +240,7 @@ def module_rows(quick: bool, wanted: set[str] | None = None) -> tuple[list[Row],
     rows: list[Row] = []
     notes: list[str] = []
     found = sorted(p.stem for p in Path(__file__).parent.glob("bench_*.py"))
-    for name in [*OTHER_MODULES, *(n for n in found if n not in OTHER_MODULES)]:
+    for name in [*OTHER_MODULES, *(n for n in found if n not in OTHER_MODULES and n not in STANDALONE)]:
         if wanted is not None and name.removeprefix("bench_") not in wanted:
             continue
         try:
@@ -256,9 +299,15 @@ def main(argv: list[str] | None = None) -> int:
     out = args.out or REPO / "outputs" / "bench" / datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
     out.mkdir(parents=True, exist_ok=True)
     text = markdown(rows, notes)
-    meta = {"command": " ".join(["python", "-m", "tests.bench", *(sys.argv[1:] if argv is None else argv)]),
-            "python": platform.python_version(), "machine": platform.machine(), "cpus": os.cpu_count(),
-            "quick": args.quick, "large": args.large, "suite_seconds": round(time.perf_counter() - started, 1)}
+    meta = {
+        "command": " ".join(["python", "-m", "tests.bench", *(sys.argv[1:] if argv is None else argv)]),
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+        "cpus": os.cpu_count(),
+        "quick": args.quick,
+        "large": args.large,
+        "suite_seconds": round(time.perf_counter() - started, 1),
+    }
     (out / "bench.md").write_text(f"# lfd benchmarks\n\n`{meta['command']}` ({meta['cpus']} CPUs)\n\n{text}")
     (out / "bench.json").write_text(json.dumps({"meta": meta, "rows": rows, "notes": notes}, indent=2))
     print(text + f"\nwritten to {out / 'bench.md'} and bench.json")
