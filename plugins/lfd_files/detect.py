@@ -57,12 +57,13 @@ def detect_stack(path: Path, array: np.ndarray) -> tuple[str, str]:
         return "npy", f".npy array of shape {shape}, not an (N, n, 7) stack: the generic npy layout"
     pos = _finite_positions(array)
     largest = float(np.abs(pos).max(initial=0.0))
+    with np.errstate(over="ignore"):  # 1e300 squared is inf: beyond any reach, as it should be
+        norms = np.linalg.norm(pos, axis=1)
     if largest <= REACH:
         return "npy", (
             f".npy (N, n, 7) stack {shape} whose coordinates all lie within {REACH:g} of the origin (largest "
             f"{largest:.4g}): metres, the generic npy layout"
         )
-    norms = np.linalg.norm(pos, axis=1)
     near, far = int((norms <= REACH).sum()), int((norms > CM_REACH).sum())
     if near == 0 and far == 0:
         return "robottasks9", (
@@ -98,7 +99,8 @@ def check_reach(table: Table, columns: Sequence[str], units: str, scale: float) 
     cols = [list(columns).index(c) for c in POSITION if c in columns]
     if len(cols) != len(POSITION) or not len(table.data):
         return  # missing columns are reported by lfd_files.tables
-    pos = np.abs(table.data[:, cols] * scale)
+    with np.errstate(over="ignore"):
+        pos = np.abs(table.data[:, cols] * scale)
     pos[~np.isfinite(pos)] = 0.0
     row = int(np.argmax(pos.max(axis=1)))
     largest = float(pos[row].max())

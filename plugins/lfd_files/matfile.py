@@ -13,7 +13,9 @@ Before anything is inflated:
   counter, a megabyte at a time and never kept, stopping at the bound; a v4 file's size on
   disk is its size in memory.
 
-Then ``scipy.io.loadmat(path, variable_names=[name])`` reads only the variable the layout needs.
+Then the variable's structure is walked (:mod:`lfd_files.matcheck`: scipy's reader would crash
+the process on some broken files), and ``scipy.io.loadmat(path, variable_names=[name])`` reads
+only the variable the layout needs.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ import numpy as np
 
 from lfd.errors import DataError
 from lfd_files import limits
+from lfd_files.matcheck import check_variable
 from lfd_files.npyfile import corrupt
 
 _MI_INT8, _MI_INT32, _MI_UINT32, _MI_MATRIX, _MI_COMPRESSED = 1, 5, 6, 14, 15
@@ -120,6 +123,18 @@ def variables(path: Path) -> list[tuple[str, tuple[int, ...], str]]:
     return found
 
 
+def variable_bytes(path: Path, index: int, budget: int) -> tuple[bytes, str]:
+    """The ``index``-th variable's miMATRIX element, inflated (at most ``budget`` bytes), and the byte order."""
+    with open(path, "rb") as fh:
+        for k, (endian, mdtype, nbytes) in enumerate(_elements(fh)):
+            if k < index:
+                continue
+            if mdtype == _MI_COMPRESSED:
+                return zlib.decompressobj().decompress(fh.read(nbytes), budget), endian
+            return struct.pack(endian + "II", mdtype, nbytes) + fh.read(nbytes), endian
+    raise ValueError(f"variable {index} is missing from the file")
+
+
 def inflated_size(path: Path, budget: int) -> tuple[int, bool]:
     """The bytes a v5/v7 file's elements take once inflated; ``(total, stopped_at_budget)``."""
     total = 0
@@ -171,6 +186,8 @@ def load_variable(path: Path, name: str, layout: str) -> np.ndarray:
     if over:
         raise limits.too_big(f"File {str(path)!r}", "MATLAB variables", total, size, limit, at_least=major == 1)
     try:
+        if major == 1:  # scipy's v5 reader would crash on some broken structures: walk them first
+            check_variable(*variable_bytes(path, found.index(ours[0]), limit))
         return scipy.io.loadmat(str(path), variable_names=[name])[name]
     except Exception as exc:
         raise corrupt(path, "a MATLAB .mat file", exc) from exc

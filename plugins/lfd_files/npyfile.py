@@ -223,6 +223,9 @@ class NpzArchive:
             try:
                 with self._zip.open(self._members[key]) as fp:
                     arrays[key] = np.lib.format.read_array(fp, allow_pickle=False)
+                    trailing = fp.read(1)  # at the member's end zipfile has checked its CRC-32
             except Exception as exc:  # a CRC or inflate error in the data
                 raise corrupt(self.path, f"a numpy .npz archive (member {key!r})", exc) from exc
+            if trailing:
+                raise corrupt(self.path, "a numpy .npz archive", ValueError(f"member {key!r} goes on after its array"))
         return arrays

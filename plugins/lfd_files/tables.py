@@ -186,7 +186,8 @@ def to_streams(
         t = data[:, cols["t"]] if "t" in cols else np.arange(n) / rate_hz
         position = data[:, [cols[c] for c in POSITION]] * scale
         quat = data[:, [cols[c] for c in QUATERNION]]
-        norms = np.linalg.norm(quat, axis=1, keepdims=True)
+        with np.errstate(over="ignore", invalid="ignore"):  # huge values: reported by the checks, not warned
+            norms = np.linalg.norm(quat, axis=1, keepdims=True)
         near_unit = np.abs(norms - 1.0) <= QUATERNION_NORM_TOLERANCE  # NaN compares False: left as is
         quat = np.where(near_unit, quat / np.where(near_unit, norms, 1.0), quat)
         joint_cols = sorted((int(m.group(1)), i) for c, i in cols.items() if (m := _JOINT.match(c)))
