@@ -1,7 +1,8 @@
-"""``python -m lfd --help`` in about a third of Hydra's time, with Hydra's text.
+"""``python -m lfd --help`` in less than half of Hydra's time, with Hydra's text.
 
 Hydra's own ``--help`` lists each config group through a path that copies the
-whole config repository once per group (about 1.2 s of a 1.6 s start). This
+whole config repository once per group (most of its 0.7 s warm, 1.6 s cold
+start here; this page: 0.27 s warm, ``python -m tests.bench.bench_startup``). This
 module builds the same page from what lfd knows already: the YAML files of the
 installed ``lfd.conf`` package, the plugin options that
 :func:`lfd.app.config.register_configs` gives Hydra (a registered
@@ -38,7 +39,7 @@ def fast_help(argv: list[str]) -> bool:
         return False
     try:
         text = help_text()
-    except NeedsHydra:
+    except Exception:  # NeedsHydra, or a config Hydra would refuse: Hydra's help is always right, and says why
         return False
     print(text)
     return True

@@ -50,8 +50,9 @@ class NumbaDTW(DTW):
     Notes
     -----
     The kernels are cached on disk (numba ``cache=True``, next to this module or
-    in numba's user cache): the first use on a machine compiles them (tens of
-    seconds), later processes load them. The benchmark
+    in numba's user cache): the first use of a kernel on a machine compiles it
+    (a few seconds; only the kernels of the cost and the calls used), later
+    processes load it. The benchmark
     ``python -m tests.bench.bench_dtw`` prints the speed on this machine.
     """
 

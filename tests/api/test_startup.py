@@ -206,3 +206,15 @@ def test_what_only_hydra_composes_is_left_to_hydra(tmp_path):
     with pytest.raises(fast.NeedsHydra, match="other keys"):
         fast._resolve_help_keys("${hydra.runtime.cwd}", {"header": ""})
     assert fast.fast_help(["--help", "seed=1"]) is False  # overrides: Hydra composes them
+
+
+def test_a_config_the_fast_page_cannot_build_goes_to_hydra(monkeypatch, capsys):
+    """Whatever fails on the fast path (a YAML error, a value the schema refuses) is Hydra's to report."""
+    from lfd.app import help as fast
+
+    def broken() -> str:
+        raise ValueError("a shipped YAML that does not parse")
+
+    monkeypatch.setattr(fast, "help_text", broken)
+    assert fast.fast_help(["--help"]) is False
+    assert capsys.readouterr().out == ""
