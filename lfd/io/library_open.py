@@ -182,8 +182,8 @@ def _writable(path: Path, timeout_s: float, created_by: str, fresh: bool) -> sql
         if "readonly" in str(exc) or "unable to open" in str(exc):
             raise LibraryError(
                 f"Cannot write the task library {str(path)!r}: expected a file and folder lfd can write, received "
-                f"a read-only one ({exc}). Listing and showing work read-only (stage=library library.action=list); "
-                "to learn or delete, make it writable or point paths.library at a writable file."
+                f"one SQLite cannot open or write ({exc}). Listing and showing work read-only (stage=library "
+                "library.action=list); to learn or delete, make it writable or point paths.library at a writable file."
             ) from exc
         raise
     except BaseException:

@@ -62,10 +62,7 @@ def inflate(chunk: Any, limit: int | None = None) -> bytes:
     elif chunk.compression == "zstd":
         data = _zstd(chunk.data, declared)
     elif chunk.compression == "lz4":
-        import lz4.frame  # type: ignore[import-untyped]
-
-        decompressor = lz4.frame.LZ4FrameDecompressor()
-        data = decompressor.decompress(chunk.data, max_length=declared + 1)
+        data = _lz4(chunk.data, declared)
     else:
         raise McapDamage(f"a chunk uses the compression {chunk.compression!r}: expected '', 'zstd' or 'lz4'")
     if len(data) != declared:
@@ -76,6 +73,49 @@ def inflate(chunk: Any, limit: int | None = None) -> bytes:
     if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
         raise McapDamage("a chunk's CRC does not match its contents (corrupt)")
     return data
+
+
+def _bounded(pieces: Iterator[bytes], declared: int) -> bytes:
+    """Pieces of output copied into one buffer of ``declared + 1`` bytes; refused unless exactly ``declared``."""
+    buf = bytearray(declared + 1)
+    have = 0
+    for piece in pieces:
+        take = min(len(piece), len(buf) - have)
+        buf[have : have + take] = piece[:take]
+        have += take
+        if have == len(buf):
+            break
+    if have != declared:
+        more = "more than" if have > declared else f"{have}, not"
+        raise McapDamage(
+            f"a chunk inflates to {more} the {declared} bytes its header declares (a corrupt or forged chunk)"
+        )
+    return bytes(memoryview(buf)[:have])
+
+
+def _lz4(data: bytes, declared: int) -> bytes:
+    """An lz4 chunk inflated 1 MiB at a time into one buffer of the declared size (+ 1 byte)."""
+    import lz4.frame  # type: ignore[import-untyped]
+
+    try:
+        size = lz4.frame.get_frame_info(data)["content_size"]
+    except RuntimeError as exc:
+        raise McapDamage(f"a chunk is not lz4 frame data ({exc})") from exc
+    if size and size != declared:  # 0: the frame does not say
+        raise McapDamage(
+            f"a chunk's lz4 frame declares {size} bytes, its header {declared} (a corrupt or forged chunk)"
+        )
+    decompressor = lz4.frame.LZ4FrameDecompressor()
+
+    def pieces() -> Iterator[bytes]:
+        piece = decompressor.decompress(data, max_length=1 << 20)
+        while piece:
+            yield piece
+            if decompressor.eof:
+                return
+            piece = decompressor.decompress(b"", max_length=1 << 20)
+
+    return _bounded(pieces(), declared)
 
 
 def _zstd(data: bytes, declared: int) -> bytes:
@@ -92,20 +132,8 @@ def _zstd(data: bytes, declared: int) -> bytes:
                 f"a chunk's zstd frame declares {size} bytes, its header {declared} (a corrupt or forged chunk)"
             )
         return zstandard.ZstdDecompressor().decompress(data)
-    buf = bytearray(declared + 1)  # a frame of unknown size: stream it, one byte past the declared size at most
-    view, have = memoryview(buf), 0
-    reader = zstandard.ZstdDecompressor().stream_reader(data, read_across_frames=True)
-    while have < len(buf):
-        n = reader.readinto(view[have:])
-        if not n:
-            break
-        have += n
-    if have != declared:
-        more = "more than" if have > declared else f"{have}, not"
-        raise McapDamage(
-            f"a chunk inflates to {more} the {declared} bytes its header declares (a corrupt or forged chunk)"
-        )
-    return bytes(view[:have])
+    reader = zstandard.ZstdDecompressor().stream_reader(data, read_across_frames=True)  # a frame of unknown size
+    return _bounded(iter(lambda: reader.read(1 << 20), b""), declared)
 
 
 def records(path: Path) -> Iterator[Any]:

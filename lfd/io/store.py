@@ -159,30 +159,44 @@ class RecordingStore:
             return index, claim
 
     def append(self, recordings: Iterable[Recording]) -> list[Path]:
-        """Write each recording as a new file; return their paths."""
-        self._path.mkdir(parents=True, exist_ok=True)
-        self.clean_up()
-        written = []
-        for rec in recordings:
-            index, claim = self._claim()
-            final = self._path / f"rec-{index:06d}-{_slug(rec.name)}.mcap"
-            tmp = self._path / f".tmp-{index:06d}-{uuid.uuid4().hex}.mcap"
+        """Write each recording as a new file; return their paths.
+
+        A recording that cannot be written leaves nothing behind (neither its temp file nor its claim).
+        """
+        try:
+            self._path.mkdir(parents=True, exist_ok=True)
+            self.clean_up()
+            return [self._append(rec) for rec in recordings]
+        except OSError as exc:
+            raise DataError(
+                f"Cannot append to the recordings store {str(self._path)!r}: expected a folder lfd can write, received "
+                f"{type(exc).__name__}: {exc}. Check the folder's permissions and free space, or point "
+                "paths.recordings (or paths.root) elsewhere."
+            ) from exc
+
+    def _append(self, rec: Recording) -> Path:
+        index, claim = self._claim()
+        final = self._path / f"rec-{index:06d}-{_slug(rec.name)}.mcap"
+        tmp = self._path / f".tmp-{index:06d}-{uuid.uuid4().hex}.mcap"
+        done = False
+        try:
+            with open(tmp, "xb") as f:
+                write_recording(rec, f)
+                f.flush()
+                os.fsync(f.fileno())
             try:
-                with open(tmp, "xb") as f:
-                    write_recording(rec, f)
-                    f.flush()
-                    os.fsync(f.fileno())
-                try:
-                    os.link(tmp, final)  # fails instead of overwriting, should a claim ever be lost
-                except FileExistsError:
-                    raise
-                except OSError:  # no hard links on this file system: the claim alone keeps names unique
-                    os.replace(tmp, final)
-            finally:
-                tmp.unlink(missing_ok=True)
-                claim.close()  # releases the lock: the claim stays, marking the index as taken
-            written.append(final)
-        return written
+                os.link(tmp, final)  # fails instead of overwriting, should a claim ever be lost
+            except FileExistsError:
+                raise
+            except OSError:  # no hard links on this file system: the claim alone keeps names unique
+                os.replace(tmp, final)
+            done = True
+        finally:
+            tmp.unlink(missing_ok=True)
+            if not done:  # our own claim, still locked by us: give the index back
+                (self._path / ".claims" / f"{index:06d}").unlink(missing_ok=True)
+            claim.close()  # releases the lock: the claim stays, marking the index as taken
+        return final
 
     def clean_up(self, stale_after_s: float = STALE_AFTER_S) -> list[Path]:
         """Remove the temp files and unfinished claims of interrupted writers; return what was removed.

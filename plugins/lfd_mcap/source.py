@@ -97,9 +97,14 @@ class McapSource(Source):
             )
         path = Path(self.path)
         if path.is_dir():
-            found = sorted(
-                (p for p in path.iterdir() if p.suffix == ".mcap" and not p.name.startswith(".")), key=store_order
-            )
+            try:
+                entries = list(path.iterdir())
+            except OSError as exc:
+                raise DataError(
+                    f"McapSource cannot list the folder {self.path!r}: expected a folder lfd can read, received "
+                    f"{type(exc).__name__}: {exc}. Check its permissions or point source.path elsewhere."
+                ) from exc
+            found = sorted((p for p in entries if p.suffix == ".mcap" and not p.name.startswith(".")), key=store_order)
         else:
             found = [path] if path.is_file() else []
         if not found:

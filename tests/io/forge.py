@@ -102,10 +102,11 @@ def bomb(path: Path, inflated: int = 1 << 30, declared: int | None = None) -> Pa
     return chunk_file(path, zstd_zeros(inflated), inflated if declared is None else declared)
 
 
-def lz4_zeros(n_bytes: int) -> bytes:
+def lz4_zeros(n_bytes: int, sized: bool = True) -> bytes:
+    """An lz4 frame of ``n_bytes`` zeros (about 4 MB per GiB); ``sized``: the frame states its content size."""
     import lz4.frame
 
-    return lz4.frame.compress(bytes(n_bytes))
+    return lz4.frame.compress(bytes(n_bytes), store_size=sized)
 
 
 def floats(*shape: int) -> bytes:

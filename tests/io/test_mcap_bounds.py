@@ -73,7 +73,8 @@ def test_a_zstd_frame_of_unknown_size_is_inflated_only_to_the_declared_size(tmp_
     [
         ("zstd", "a chunk's zstd frame declares 1000 bytes, its header 5000"),
         ("zstd-unsized", "a chunk inflates to 1000, not the 5000 bytes its header declares"),
-        ("lz4", "a chunk inflates to 1000, not the 5000 bytes its header declares"),
+        ("lz4", "a chunk's lz4 frame declares 1000 bytes, its header 5000"),
+        ("lz4-unsized", "a chunk inflates to 1000, not the 5000 bytes its header declares"),
         ("", "a chunk inflates to 1000, not the 5000 bytes its header declares"),
     ],
 )
@@ -82,6 +83,7 @@ def test_a_chunk_smaller_than_declared_is_refused(tmp_path, compression, why):
         "zstd": forge.zstd_zeros(1000),
         "zstd-unsized": forge.zstd_zeros(1000, sized=False),
         "lz4": forge.lz4_zeros(1000),
+        "lz4-unsized": forge.lz4_zeros(1000, sized=False),
         "": bytes(1000),
     }[compression]
     path = forge.chunk_file(tmp_path / "short.mcap", packed, declared=5000, compression=compression.split("-")[0])
@@ -95,9 +97,16 @@ def test_bytes_that_are_not_zstd(tmp_path):
         check_readable(path)
 
 
-def test_an_lz4_bomb_is_bounded_too(tmp_path):
-    path = forge.chunk_file(tmp_path / "lz4.mcap", forge.lz4_zeros(64 << 20), declared=4096, compression="lz4")
-    with pytest.raises(DataError, match=r"lz4\.mcap'.*inflates to more than the 4096 bytes"):
+@pytest.mark.parametrize(
+    ("sized", "why"), [(True, "lz4 frame declares 67108864 bytes"), (False, "inflates to more than")]
+)
+def test_an_lz4_bomb_is_bounded_too(tmp_path, sized, why):
+    data = forge.lz4_zeros(64 << 20, sized=sized)
+    path = forge.chunk_file(tmp_path / "lz4.mcap", data, declared=4096, compression="lz4")
+    with pytest.raises(DataError, match=rf"lz4\.mcap'.*{why}"):
+        check_readable(path)
+    path = forge.chunk_file(tmp_path / "junk.mcap", b"not lz4 at all", declared=4096, compression="lz4")
+    with pytest.raises(DataError, match=r"junk\.mcap'.*a chunk is not lz4 frame data"):
         check_readable(path)
 
 

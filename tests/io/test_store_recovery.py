@@ -24,6 +24,7 @@ import lfd
 from lfd.errors import DataError
 from lfd.io.mcap import npy_bytes
 from lfd.io.store import STALE_AFTER_S, RecordingStore
+from lfd.types import ArmStream, Recording
 from tests.conftest import REPO
 from tests.io import forge
 from tests.io.helpers import make_recording
@@ -194,3 +195,19 @@ def test_temp_files_without_a_claim(tmp_path):
     age(store, STALE_AFTER_S + 5)
     assert store.clean_up() == [orphan] and not orphan.exists()
     assert leftovers(store) == ([], ["000001"])  # a finished file's claim stays: it marks the index as taken
+
+
+def test_a_recording_that_cannot_be_written_leaves_nothing_behind(tmp_path):
+    store = store_with(tmp_path, 1)
+    rec = make_recording(5, n=20, name="spiky")
+    bad = Recording(arms={"left": ArmStream(rec.arms["left"].t, rec.arms["left"].pose * np.inf)}, name="spiky")
+    with pytest.raises(DataError, match=r"'spiky' cannot be written: its 'arms/left/pose' has a non-finite value"):
+        store.append([bad])
+    assert leftovers(store) == ([], ["000001"]) and len(store) == 1
+    assert [p.name for p in store.append([rec])] == ["rec-000002-spiky.mcap"]
+
+
+def test_a_store_that_cannot_be_written(tmp_path):
+    (tmp_path / "file").write_text("not a folder")
+    with pytest.raises(DataError, match=r"Cannot append to the recordings store '.*file/store': expected a folder lfd"):
+        RecordingStore(tmp_path / "file" / "store").append([make_recording(1, n=20)])
