@@ -21,6 +21,7 @@ outcome       what happened                                                     
 ``changed``   the input file's bytes (SHA-256) differ afterwards                    FAIL
 ``hang``      the call did not return within the time limit                         FAIL
 ``crash``     the process died (a segmentation fault in a C extension)              FAIL
+``memory``    the read raised the process's peak memory by over 256 MiB (a bomb)    FAIL
 ``generator`` the generator itself failed (a bug of this harness)                   FAIL
 ============  ====================================================================  =========
 
@@ -30,6 +31,7 @@ each group with one reproducer, and reported together at the end of a batch.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import queue
@@ -69,6 +71,9 @@ REPO = Path(__file__).resolve().parents[2]
 #: size factor of the generated files (lengths of the recordings): 1 in the test run, more in tests/bench/bench_fuzz.py
 SCALE = max(1, int(os.environ.get("LFD_FUZZ_SCALE", "1")))
 PASS = ("ok", "empty", "refused")
+#: the most a read may add to the process's peak memory: the readers' documented bound (256 MiB,
+#: ``lfd_files.limits.MAX_ARRAY_BYTES`` and ``lfd.io.mcap_records.LIMITS``); the inputs here are far smaller
+MEMORY_LIMIT_MIB = 256
 _OWN = (str(REPO / "lfd"), str(REPO / "plugins"))
 
 
@@ -124,6 +129,7 @@ class Result:
     where: str = ""  # the innermost lfd/ or plugins/ line of the traceback
     origin: str = ""  # the innermost line of the traceback
     trace: str = ""
+    peak_mib: float = 0.0  # how far the process's peak memory (RSS) rose above its level before the read
 
     @property
     def failed(self) -> bool:
@@ -162,6 +168,34 @@ def _sha(paths: Iterable[Path]) -> dict[Path, str | None]:
         except OSError:
             out[p] = None
     return out
+
+
+def _status_mib(field: str) -> float:
+    """``VmRSS`` / ``VmHWM`` of this process from /proc, in MiB (nan where there is no /proc)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith(field + ":"):
+                return float(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return float("nan")
+
+
+def _reset_peak() -> float:
+    """Reset the peak-RSS mark (Linux: ``5 > /proc/self/clear_refs``); return the current RSS in MiB.
+
+    ``ru_maxrss`` would not do: it never goes down, and a child process starts with its
+    parent's (it survives ``exec``).
+    """
+    with contextlib.suppress(OSError):
+        Path("/proc/self/clear_refs").write_text("5")
+    return _status_mib("VmRSS")
+
+
+def _grown_mib(start: float) -> float:
+    """How far the peak RSS rose above ``start`` since :func:`_reset_peak` (0 where /proc is missing)."""
+    grown = _status_mib("VmHWM") - start
+    return 0.0 if grown != grown else grown  # nan: no /proc
 
 
 def _frames(exc: BaseException) -> tuple[str, str]:
@@ -245,7 +279,9 @@ def run_case(kind: Kind, case: Case, scratch: Path) -> Result:
         except Exception as exc:  # a bug of the harness, not of lfd: reported as such
             return Result(case, "generator", type(exc).__name__, str(exc)[:300], *_frames(exc))
         before = _sha(made.files)
+        start = _reset_peak()
         status, value = _call(kind, made.target)
+        grown = _grown_mib(start)
         after = _sha(made.files)
         if status == "hang":
             result = Result(case, "hang", message=f"no answer within {kind.timeout_s} s")
@@ -263,6 +299,10 @@ def run_case(kind: Kind, case: Case, scratch: Path) -> Result:
         if result.outcome in PASS and not made.may_change and before != after:
             changed = [p.name for p in made.files if before[p] != after[p]]
             result = Result(case, "changed", result.error, f"input file(s) changed: {changed}; was {result.outcome}")
+        if result.outcome in PASS and grown > MEMORY_LIMIT_MIB:
+            why = f"the peak memory grew by {grown:.0f} MiB (limit {MEMORY_LIMIT_MIB} MiB); was {result.outcome}"
+            result = Result(case, "memory", result.error, f"{why}: {result.message}"[:500])
+        result.peak_mib = round(max(grown, 0.0), 1)
         if status == "hang":
             folder.rename(scratch / f"hung-{case.generator}-{case.index}")  # still in use: keep it out of the way
         return result

@@ -542,6 +542,12 @@ def _npy_header(rng: np.random.Generator, folder: Path) -> Input:
     return _write(folder, "demo.npy", bytes(data))
 
 
+def _claim(rng: np.random.Generator) -> bytes:
+    from tests.fuzz import bombs
+
+    return bombs.npy_claim(rng)
+
+
 def _not_numpy(suffix: str) -> Generator:
     """Files with the extension that hold something else: pickles (never to be run), zips, text, nothing."""
 
@@ -576,6 +582,7 @@ def npy_generators() -> dict[str, Generator]:
     gens.update(
         {
             "dtype": _npy_dtype,
+            "claim": lambda rng, folder: _write(folder, "demo.npy", _claim(rng)),
             "shape": _npy_shape,
             "values": _npy_values,
             "header": _npy_header,
@@ -683,6 +690,23 @@ def _npz_zip(rng: np.random.Generator, folder: Path) -> Input:
     return _write(folder, "demo.npz", bytes(data))
 
 
+def _npz_bomb(rng: np.random.Generator, folder: Path) -> Input:
+    """A member that inflates to 301 MiB (its size declared, or a lie of 1000 bytes); or a header that claims 56 GiB."""
+    from tests.fuzz import bombs
+
+    action = int(rng.integers(3))
+    if action == 2:
+        return _write(folder, "demo.npz", _zip_of(bombs.npy_claim(rng)))
+    return _write(folder, "demo.npz", bombs.npz(lie=bool(action)))
+
+
+def _zip_of(member: bytes) -> bytes:
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("demo.npy", member)
+    return buf.getvalue()
+
+
 def npz_generators() -> dict[str, Generator]:
     gens: dict[str, Generator] = {f"bytes-{how}": _npz_bytes(how) for how in BYTE_MUTATIONS}
     gens.update(
@@ -753,12 +777,19 @@ def _mat_structure(rng: np.random.Generator, folder: Path) -> Input:
     return _write(folder, "demo.mat", data)
 
 
+def _mat_bomb() -> bytes:
+    from tests.fuzz import bombs
+
+    return bombs.mat()
+
+
 def mat_generators() -> dict[str, Generator]:
     gens: dict[str, Generator] = {f"bytes-{how}": _mat_bytes(how) for how in BYTE_MUTATIONS}
     gens.update({f"head-{how}": _mat_bytes(how, head=200) for how in ("flip", "overwrite")})
     gens.update(
         {
             "structure": _mat_structure,
+            "bomb": lambda rng, folder: _write(folder, "demo.mat", _mat_bomb()),
             "not-mat": _not_numpy(".mat"),
             "v73": lambda rng, folder: _write(
                 folder,

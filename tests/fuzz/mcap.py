@@ -311,6 +311,13 @@ def _not_mcap(rng: np.random.Generator, folder: Path) -> Input:
     return _write(folder, "take.mcap", choices[int(rng.integers(len(choices)))]())
 
 
+def _bomb(rng: np.random.Generator, folder: Path) -> Input:
+    """A 301 MiB zstd chunk of zeros in a small file, its size declared truly, as 1000 bytes, or as 0."""
+    from tests.fuzz import bombs
+
+    return _write(folder, "take.mcap", bombs.mcap(str(rng.choice(["true", "small", "zero"]))))
+
+
 def _rec_folder(rng: np.random.Generator, folder: Path) -> Input:
     gen = [_rec_bytes("flip"), _manifest_json, _array_forge, _manifest_bytes][int(rng.integers(4))]
     made = gen(rng, folder)
@@ -327,6 +334,7 @@ def recording_generators() -> dict[str, Generator]:
             "array": _array_forge,
             "attachments": _attachments,
             "not-mcap": _not_mcap,
+            "bomb": _bomb,
             "folder": _rec_folder,
             "path": special_path(".mcap"),
         }

@@ -17,9 +17,18 @@ def _file(rng: np.random.Generator, folder: Path) -> Input:
     return Input(path, [path], [path.name])
 
 
+def _memory(rng: np.random.Generator, folder: Path) -> Input:
+    path = folder / "input.bin"
+    path.write_bytes(b"memory")
+    return Input(path, [path], [path.name])
+
+
 def read(path: Path) -> Any:
-    """What the file's first byte says (mod 8): every outcome the harness tells apart."""
-    what = path.read_bytes()[0] % 8
+    """What the file's first byte says (mod 8): every outcome the harness tells apart; or a 400 MiB allocation."""
+    data = path.read_bytes()
+    if data == b"memory":
+        return [int(np.ones(50 * 2**20).sum() > 0)]  # 400 MiB, touched
+    what = data[0] % 8
     if what == 0:
         return [1]
     if what == 1:
@@ -49,4 +58,4 @@ EXPECTED = ["ok", "empty", "refused", "unnamed", "raw", "changed", "invalid", "c
 
 
 def kinds() -> dict[str, Kind]:
-    return {"selftest": Kind("selftest", {"bytes": _file}, read, valid, timeout_s=10.0)}
+    return {"selftest": Kind("selftest", {"bytes": _file, "memory": _memory}, read, valid, timeout_s=10.0)}

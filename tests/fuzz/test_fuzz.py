@@ -19,14 +19,14 @@ from tests.fuzz import Case, case_rng, report, run_parallel
 
 # module of the generators, and how many cases of each kind the default run generates
 KINDS = {
-    "csv": ("files", 2600),
+    "csv": ("files", 2620),
     "npy": ("files", 1800),
     "npz": ("files", 1200),
     "mat": ("files", 1000),
     "mcap": ("mcap", 1200),
     "bag": ("mcap", 1000),
     "library": ("library", 1100),
-    "config": ("config", 120),
+    "config": ("config", 100),
 }
 
 
@@ -70,12 +70,13 @@ def test_the_harness_tells_every_outcome_apart(tmp_path: Path):
     from tests.fuzz.selftest import EXPECTED
 
     kind = importlib.import_module("tests.fuzz.selftest").kinds()["selftest"]
-    cases = kind.cases(64)
+    cases = [c for c in kind.cases(128) if c.generator == "bytes"] + [Case("selftest", "memory", 0)]
     results = run_parallel("selftest", cases, tmp_path)
     outcomes = Counter(r.outcome for r in results)
-    assert set(outcomes) == set(EXPECTED), outcomes
+    assert set(outcomes) == {*EXPECTED, "memory"}, outcomes
     by_case = {r.case: r for r in results}
-    for case in cases:  # each outcome is the one the input's first byte asks for
+    assert by_case[cases[-1]].outcome == "memory" and by_case[cases[-1]].peak_mib > 256
+    for case in cases[:-1]:  # each outcome is the one the input's first byte asks for
         first = kind.generators[case.generator](case_rng(case), tmp_path).target.read_bytes()[0] % 8
         assert by_case[case].outcome == EXPECTED[first], (case.id, by_case[case])
     crash = next(r for r in results if r.outcome == "crash")
