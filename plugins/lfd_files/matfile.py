@@ -8,18 +8,19 @@ Before anything is inflated:
   inflates no more than 4 KiB of each zlib-compressed variable (``scipy.io.whosmat`` inflates
   a whole 128 KiB compressed block, up to 128 MiB, to read a header); for v4 files, which are
   never compressed, by ``scipy.io.whosmat``. A file of another layout is refused there;
-- the file's data is measured (:func:`inflated_size`): every top-level element's size is read
-  from its tag, and compressed elements (MATLAB's default since v7) are inflated into a
-  counter, a megabyte at a time and never kept, stopping at the bound; a v4 file's size on
-  disk is its size in memory.
+- the one variable the layout needs is sized from its declaration (the matrix tag at the start
+  of its inflated data) against :func:`lfd_files.limits.max_array_bytes`, then inflated, at
+  most to its declared size (:func:`variable_bytes`); the file's other variables are never
+  inflated.
 
-Then the variable's structure is walked (:mod:`lfd_files.matcheck`: scipy's reader would crash
-the process on some broken files), and ``scipy.io.loadmat(path, variable_names=[name])`` reads
-only the variable the layout needs.
+Its structure is then walked (:mod:`lfd_files.matcheck`: scipy's reader would crash the process
+on some broken files), and ``scipy.io.loadmat`` reads exactly those checked bytes, handed to it
+as an uncompressed in-memory file of that one variable (so the file cannot change in between).
 """
 
 from __future__ import annotations
 
+import io
 import struct
 import zlib
 from collections.abc import Iterator
@@ -37,40 +38,31 @@ _MI_INT8, _MI_INT32, _MI_UINT32, _MI_MATRIX, _MI_COMPRESSED = 1, 5, 6, 14, 15
 _CLASS_NAMES = "cell struct object char sparse double single int8 uint8 int16 uint16 int32 uint32 int64 uint64"
 _CLASSES = dict(enumerate((*_CLASS_NAMES.split(), "function", "opaque"), start=1))  # MATLAB's mxClassID
 _CHUNK = 2**16  # compressed bytes read at a time
-_OUT = 2**20  # inflated bytes produced at a time (counted, then dropped)
+_OUT = 2**20  # inflated bytes produced per call
 _HEAD = 4096  # inflated bytes enough for a variable's flags, dimensions and name
 
 
-def _inflate(fh: IO[bytes], nbytes: int, budget: int, keep: bool = False) -> tuple[int, bytes]:
-    """Inflate ``nbytes`` of zlib data from ``fh``, stopping once past ``budget``.
-
-    Returns ``(bytes inflated, the inflated bytes themselves if keep else b"")``; with ``keep``,
-    output comes 4 KiB at a time, otherwise 1 MiB at a time, counted and dropped.
-    """
+def _inflate(fh: IO[bytes], nbytes: int, want: int) -> bytes:
+    """The first ``want`` bytes (at most) that ``nbytes`` of zlib data at ``fh`` inflate to."""
     inflater = zlib.decompressobj()
-    step = _HEAD if keep else _OUT
-    total, left, kept = 0, nbytes, []
-    try:
-        while left > 0 and not inflater.eof:
-            data = fh.read(min(_CHUNK, left))
-            if not data:
-                break
-            left -= len(data)
-            while data and not inflater.eof:
-                out = inflater.decompress(data, step)
-                total += len(out)
-                if keep:
-                    kept.append(out)
-                if total > budget:
-                    return total, b"".join(kept)
-                data = inflater.unconsumed_tail
-    except zlib.error:  # broken data: scipy reports it when it loads the file
-        pass
-    return total, b"".join(kept)
+    out: list[bytes] = []
+    got, left = 0, nbytes
+    while left > 0 and got < want and not inflater.eof:
+        data = fh.read(min(_CHUNK, left))
+        if not data:
+            break
+        left -= len(data)
+        while data and got < want and not inflater.eof:
+            piece = inflater.decompress(data, min(_OUT, want - got))  # never unbounded: want - got > 0
+            out.append(piece)
+            got += len(piece)
+            data = inflater.unconsumed_tail
+    return b"".join(out)
 
 
 def _elements(fh: IO[bytes]) -> Iterator[tuple[str, int, int]]:
     """``(endian, mdtype, nbytes)`` of each top-level element of a v5 file, ``fh`` at its data."""
+    fh.seek(0)
     head = fh.read(128)
     endian = "<" if head[126:128] == b"IM" else ">"
     position = 128
@@ -103,8 +95,8 @@ def variables(path: Path) -> list[tuple[str, tuple[int, ...], str]]:
     with open(path, "rb") as fh:
         for endian, mdtype, nbytes in _elements(fh):
             if mdtype == _MI_COMPRESSED:
-                head = _inflate(fh, nbytes, _HEAD, keep=True)[1]
-                if struct.unpack_from(endian + "I", head)[0] != _MI_MATRIX:
+                head = _inflate(fh, nbytes, _HEAD)
+                if len(head) < 8 or struct.unpack_from(endian + "I", head)[0] != _MI_MATRIX:
                     raise ValueError("a compressed element that is not a matrix")
                 head = head[8:]
             elif mdtype == _MI_MATRIX:
@@ -112,38 +104,39 @@ def variables(path: Path) -> list[tuple[str, tuple[int, ...], str]]:
             else:
                 raise ValueError(f"a top-level element of type {mdtype}, expected a matrix")
             kind, flags, at = _sub(head, 0, endian)
-            kind_dims, dims, at = _sub(head, at, endian)
+            word = struct.unpack_from(endian + "I", flags)[0] if kind == _MI_UINT32 and len(flags) == 8 else 0
+            mclass = "logical" if word & 0x200 else _CLASSES.get(word & 0xFF, "unknown")
+            kind_dims, dims = (_MI_INT32, b"") if mclass == "opaque" else _sub(head, at, endian)[:2]
+            at = at if mclass == "opaque" else _sub(head, at, endian)[2]
             kind_name, name, at = _sub(head, at, endian)
             if (kind, kind_dims, kind_name) != (_MI_UINT32, _MI_INT32, _MI_INT8):
                 raise ValueError("a variable header without array flags, dimensions and name")
             shape = struct.unpack(endian + f"{len(dims) // 4}i", dims)
-            word = struct.unpack_from(endian + "I", flags)[0]
-            mclass = "logical" if word & 0x200 else _CLASSES.get(word & 0xFF, "unknown")
             found.append((name.decode("latin1") or "__function_workspace__", tuple(shape), mclass))
     return found
 
 
-def variable_bytes(path: Path, index: int, budget: int) -> tuple[bytes, str]:
-    """The ``index``-th variable's miMATRIX element, inflated (at most ``budget`` bytes), and the byte order."""
+def variable_bytes(path: Path, index: int, name: str, limit: int) -> tuple[bytes, bytes]:
+    """``(file header, element)``: the 128-byte header and the ``index``-th variable's miMATRIX element.
+
+    The element is inflated no further than the size its matrix tag declares, and that size must
+    be within ``limit``; a compressed bomb is refused after inflating 8 bytes of it.
+    """
     with open(path, "rb") as fh:
+        header = fh.read(128)
         for k, (endian, mdtype, nbytes) in enumerate(_elements(fh)):
             if k < index:
                 continue
-            if mdtype == _MI_COMPRESSED:
-                return zlib.decompressobj().decompress(fh.read(nbytes), budget), endian
-            return struct.pack(endian + "II", mdtype, nbytes) + fh.read(nbytes), endian
-    raise ValueError(f"variable {index} is missing from the file")
-
-
-def inflated_size(path: Path, budget: int) -> tuple[int, bool]:
-    """The bytes a v5/v7 file's elements take once inflated; ``(total, stopped_at_budget)``."""
-    total = 0
-    with open(path, "rb") as fh:
-        for _, mdtype, nbytes in _elements(fh):
-            total += _inflate(fh, nbytes, budget - total)[0] if mdtype == _MI_COMPRESSED else nbytes
-            if total > budget:
-                break
-    return total, total > budget
+            start = fh.tell()
+            tag = _inflate(fh, nbytes, 8) if mdtype == _MI_COMPRESSED else struct.pack(endian + "II", mdtype, nbytes)
+            declared = struct.unpack(endian + "II", tag)[1] + 8 if len(tag) == 8 else 0
+            if declared > limit:
+                raise limits.too_big(
+                    f"File {str(path)!r}, variable {name!r},", "a MATLAB matrix", declared, path.stat().st_size, limit
+                )
+            fh.seek(start)
+            return header, _inflate(fh, nbytes, declared) if mdtype == _MI_COMPRESSED else tag + fh.read(nbytes)
+    raise ValueError(f"variable {name!r} is missing from the file")
 
 
 def load_variable(path: Path, name: str, layout: str) -> np.ndarray:
@@ -180,14 +173,15 @@ def load_variable(path: Path, name: str, layout: str) -> np.ndarray:
             f"{f' ({kinds})' if kinds else ' (none)'}. Export the demonstrations as CSV (t, x, y, z, qx, qy, qz, qw) "
             "or as a numpy array."
         )
-    limit = limits.max_array_bytes()
-    size = path.stat().st_size
-    total, over = inflated_size(path, limit) if major == 1 else (size, size > limit)
-    if over:
-        raise limits.too_big(f"File {str(path)!r}", "MATLAB variables", total, size, limit, at_least=major == 1)
     try:
-        if major == 1:  # scipy's v5 reader would crash on some broken structures: walk them first
-            check_variable(*variable_bytes(path, found.index(ours[0]), limit))
-        return scipy.io.loadmat(str(path), variable_names=[name])[name]
+        if major == 0:  # v4 files hold plain matrices only, never the struct a layout needs
+            raise ValueError("a v4 file that lists a struct")
+        header, element = variable_bytes(path, found.index(ours[0]), name, limits.max_array_bytes())
+        check_variable(element, "<" if header[126:128] == b"IM" else ">")
+        # the checked bytes alone, as an uncompressed file without a subsystem (bytes 116-124)
+        single = io.BytesIO(header[:116] + bytes(8) + header[124:128] + element)
+        return scipy.io.loadmat(single)[name]
+    except DataError:
+        raise
     except Exception as exc:
         raise corrupt(path, "a MATLAB .mat file", exc) from exc

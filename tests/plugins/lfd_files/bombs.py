@@ -112,3 +112,10 @@ def mat_bomb(path: Path, nbytes: int, name: str = "s") -> Path:
     header = b"MATLAB 5.0 MAT-file, written by lfd's tests".ljust(116, b" ") + bytes(8) + b"\x00\x01IM"
     path.write_bytes(header + _mat_tag(15, len(compressed)) + compressed)
     return path
+
+
+def mat_bomb_beside(path: Path, nbytes: int) -> Path:
+    """``path`` (a v5 ``.mat`` file) with a compressed double matrix ``x`` of about ``nbytes`` of zeros appended."""
+    bomb = mat_bomb(path.with_name("x.mat"), nbytes, name="x").read_bytes()
+    path.write_bytes(path.read_bytes() + bomb[128:])
+    return path

@@ -96,11 +96,30 @@ def test_many_members_each_under_the_bound_but_over_it_together(tmp_path, member
 
 
 @pytest.mark.parametrize("inflates_to", [2 * MIB, 16 * MIB])
-def test_mat_bomb_is_refused_while_counting(tmp_path, inflates_to):
+def test_mat_bomb_is_refused_from_its_declared_size(tmp_path, inflates_to):
     path = mat_bomb(tmp_path / "bomb.mat", inflates_to)
     assert path.stat().st_size < inflates_to / 200
-    text = r"'.*bomb.mat' holds MATLAB variables: more than \d+ MiB once loaded.*" + BOUND
-    refused_within(path, text, budget=4 * MIB)
+    text = r"'.*bomb.mat', variable 's', holds a MATLAB matrix: \d+ MiB once loaded, from .* KiB on disk.*" + BOUND
+    refused_within(path, text)
+
+
+def test_mat_bomb_beside_the_variable_lfd_reads_is_never_inflated(tmp_path):
+    import scipy.io
+
+    from tests.plugins.lfd_files.bombs import mat_bomb_beside
+
+    demos = np.zeros((1, 1), dtype=[("Data0", object)])
+    t = 0.1 * np.arange(1, 11)
+    demos[0, 0]["Data0"] = np.vstack([t, np.tile([[0.4], [0.1], [0.3], [1.0], [0.0], [0.0], [0.0]], 10)])
+    scipy.io.savemat(tmp_path / "valve.mat", {"s": demos}, do_compression=True)
+    path = mat_bomb_beside(tmp_path / "valve.mat", 64 * MIB)
+    tracemalloc.start()
+    try:
+        (rec,) = load(path)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert len(rec.arms["left"]) == 10 and peak < MIB
 
 
 def test_mat_bomb_of_another_layout_is_never_inflated(tmp_path):
