@@ -32,11 +32,6 @@ REACH = 3.0  # metres (or file units for metres layouts): no table-top arm's han
 CM_REACH = 300.0  # the same reach in centimetres
 
 
-def _finite_positions(array: np.ndarray) -> np.ndarray:
-    pos = np.asarray(array[..., :3], dtype=np.float64).reshape(-1, 3)
-    return pos[np.isfinite(pos).all(axis=1)]
-
-
 def detect_stack(path: Path, array: np.ndarray) -> tuple[str, str]:
     """The layout of a numeric array read from a ``.npy`` file with ``format=auto``.
 
@@ -55,15 +50,16 @@ def detect_stack(path: Path, array: np.ndarray) -> tuple[str, str]:
     shape = tuple(array.shape)
     if not (array.ndim == 3 and shape[-1] == 7):
         return "npy", f".npy array of shape {shape}, not an (N, n, 7) stack: the generic npy layout"
-    pos = _finite_positions(array)
-    largest = float(np.abs(pos).max(initial=0.0))
-    with np.errstate(over="ignore"):  # 1e300 squared is inf: beyond any reach, as it should be
-        norms = np.linalg.norm(pos, axis=1)
+    pos = np.asarray(array[..., :3], dtype=np.float64)
+    rows = np.isfinite(pos).all(axis=-1)  # (N, n): samples with a NaN or inf coordinate do not vote
+    largest = float(np.abs(pos).max(axis=-1).max(where=rows, initial=0.0))
     if largest <= REACH:
         return "npy", (
             f".npy (N, n, 7) stack {shape} whose coordinates all lie within {REACH:g} of the origin (largest "
             f"{largest:.4g}): metres, the generic npy layout"
         )
+    with np.errstate(over="ignore"):  # 1e300 squared is inf: beyond any reach, as it should be
+        norms = np.sqrt(np.einsum("...i,...i->...", pos, pos))[rows]
     near, far = int((norms <= REACH).sum()), int((norms > CM_REACH).sum())
     if near == 0 and far == 0:
         return "robottasks9", (
@@ -72,8 +68,8 @@ def detect_stack(path: Path, array: np.ndarray) -> tuple[str, str]:
             "its base), the RoboTasks9 layout"
         )
     raise DataError(
-        f"File {str(path)!r} holds an (N, n, 7) stack {shape} whose units cannot be told: {near} of {len(pos)} "
-        f"samples lie within {REACH:g} units of the origin (metres?), {len(pos) - near - far} lie {REACH:g} to "
+        f"File {str(path)!r} holds an (N, n, 7) stack {shape} whose units cannot be told: {near} of {len(norms)} "
+        f"samples lie within {REACH:g} units of the origin (metres?), {len(norms) - near - far} lie {REACH:g} to "
         f"{CM_REACH:g} units away (centimetres?), {far} farther (millimetres?); largest |coordinate| {largest:.4g}. "
         f"Expected every sample within {REACH:g} units (metres: the generic npy layout, x-first quaternions) or "
         f"every sample {REACH:g} to {CM_REACH:g} units away (RoboTasks9 centimetres, w-first quaternions). lfd does "

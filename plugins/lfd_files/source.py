@@ -54,7 +54,8 @@ class FilesSource(Source):
         ``.npz``, ``.mat``; for an explicit ``format``, its own) are read: READMEs,
         licences and hidden files next to the data are skipped.
     format : str, default "auto"
-        ``"auto"`` (by extension, then content; see :mod:`lfd_files.readers`),
+        ``"auto"`` (by extension, then content; see :mod:`lfd_files.readers`; a ``.npy``
+        stack that could be metres or centimetres is refused, never guessed),
         ``"robottasks9"``, ``"baxter_valve"``, ``"tud_franka"``, ``"csv"`` or ``"npy"``
         (generic ``(n, C)`` / ``(N, n, C)`` arrays in ``.npy`` or ``.npz``).
     quaternion : str, default "auto"
@@ -68,7 +69,9 @@ class FilesSource(Source):
         gripper_width, joint_<k>``, ``_<skipped>``).
     units : str, default "auto"
         Position units of the file: ``"m"``, ``"cm"``, ``"mm"``; ``"auto"`` is the layout's
-        (centimetres for robottasks9, metres otherwise).
+        (centimetres for robottasks9, metres otherwise), and a recording whose positions
+        would then lie more than 3 m from the base is refused, naming this option (see
+        :mod:`lfd_files.detect`). An explicit value is taken as stated.
     rate_hz : float or "auto", default "auto"
         Sampling rate of files without a time column; ``"auto"`` is the layout's
         documented rate (robottasks9 60 Hz, tud_franka 10 Hz, csv and npy 100 Hz).

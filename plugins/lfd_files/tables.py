@@ -178,10 +178,10 @@ def to_streams(
             "one sample per recording, received 0. Remove the recording, or re-export it."
         )
     cols = {c: i for i, c in enumerate(columns)}
-    labels = np.full(len(table.data), default_arm) if table.arms is None else table.arms
+    arms = [default_arm] if table.arms is None else list(dict.fromkeys(table.arms.tolist()))  # first appearance
     streams: dict[str, ArmStream] = {}
-    for arm in dict.fromkeys(labels.tolist()):  # first-appearance order
-        data = table.data[labels == arm]
+    for arm in arms:
+        data = table.data if table.arms is None else table.data[table.arms == arm]
         n = len(data)
         t = data[:, cols["t"]] if "t" in cols else np.arange(n) / rate_hz
         position = data[:, [cols[c] for c in POSITION]] * scale
