@@ -98,6 +98,8 @@ def composed_config(conf: Any, primary: dict[str, Any], registry: Any) -> str:
             self_seen = True
         elif entry == "lfd_schema":
             parts.append(OmegaConf.structured(LfdConfig))
+        elif isinstance(entry, dict) and len(entry) == 1 and _hydra_only(next(iter(entry))):
+            continue  # Hydra's own node (logging, callbacks, launcher), not part of the job config
         elif isinstance(entry, dict) and len(entry) == 1:
             ((group, option),) = entry.items()
             if not (isinstance(group, str) and group.isidentifier() and isinstance(option, str)):  # optional, @pkg
@@ -108,6 +110,14 @@ def composed_config(conf: Any, primary: dict[str, Any], registry: Any) -> str:
     if not self_seen:  # Hydra >= 1.1 merges the primary config last when its defaults do not place _self_
         parts.append(OmegaConf.create({k: v for k, v in primary.items() if k not in ("defaults", "hydra")}))
     return OmegaConf.to_yaml(OmegaConf.merge(*parts))
+
+
+def _hydra_only(key: Any) -> bool:
+    """``hydra/x`` or ``override hydra/x``: sets the ``hydra`` node only; ``hydra/help`` changes this page."""
+    group = str(key).removeprefix("override ").strip()
+    if group.startswith("hydra/help"):
+        raise NeedsHydra("the defaults choose another hydra/help")
+    return group.startswith("hydra/")
 
 
 def _group_option(conf: Any, group: str, option: str, registry: Any, options_schema: Any) -> Any:

@@ -198,9 +198,12 @@ def test_what_only_hydra_composes_is_left_to_hydra(tmp_path):
         ([{"optional dtw": "numba"}], "defaults entry"),
         ([{"dtw": "nope"}], "neither a YAML nor a registered"),
         (["other_schema"], "defaults entry"),
+        ([{"override hydra/help": "mine"}], "another hydra/help"),
     ]:
         with pytest.raises(fast.NeedsHydra, match=match):
             fast.composed_config(tmp_path, {"defaults": defaults}, registry)
+    hydra_nodes = [{"override hydra/job_logging": "lfd"}, {"hydra/callbacks": "lfd"}, "_self_"]
+    assert fast.composed_config(tmp_path, {"defaults": hydra_nodes, "seed": 3}, registry) == "seed: 3\n"
     with pytest.raises(fast.NeedsHydra, match="interpolates"):
         fast._resolve_help_keys("${hydra.help.header}", {"header": "${hydra.job.name}"})
     with pytest.raises(fast.NeedsHydra, match="other keys"):

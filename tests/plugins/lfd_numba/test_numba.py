@@ -246,6 +246,8 @@ def test_a_learn_run_compiles_only_the_kernels_it_calls(tmp_path):
             "source=synthetic",
             "figures=false",
             "n_points=100",
+            "source.n_recordings=3",
+            "source.n_samples=100",
             f"hydra.run.dir={tmp_path / 'run'}",
         ],
         cwd=tmp_path,
