@@ -12,6 +12,7 @@ input file":
 outcome       what happened                                                         verdict
 ============  ====================================================================  =========
 ``ok``        the call succeeded and the result is valid (checked by the kind)      pass
+``repaired``  as ``ok``, and lfd logged a warning or a repair (logger ``lfd.*``)     pass
 ``empty``     the call succeeded with nothing in it (no recordings, no tasks)       pass
 ``refused``   an :class:`lfd.errors.LfdError` (or Hydra's own compact config        pass
               error) whose message names the input file
@@ -33,6 +34,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import logging
 import os
 import queue
 import shutil
@@ -70,7 +72,7 @@ __all__ = [
 REPO = Path(__file__).resolve().parents[2]
 #: size factor of the generated files (lengths of the recordings): 1 in the test run, more in tests/bench/bench_fuzz.py
 SCALE = max(1, int(os.environ.get("LFD_FUZZ_SCALE", "1")))
-PASS = ("ok", "empty", "refused")
+PASS = ("ok", "repaired", "empty", "refused")
 #: the most a read may add to the process's peak memory: the readers' documented bound (256 MiB,
 #: ``lfd_files.limits.MAX_ARRAY_BYTES`` and ``lfd.io.mcap_records.LIMITS``); the inputs here are far smaller
 MEMORY_LIMIT_MIB = 256
@@ -168,6 +170,24 @@ def _sha(paths: Iterable[Path]) -> dict[Path, str | None]:
         except OSError:
             out[p] = None
     return out
+
+
+class _Logged(logging.Handler):
+    """The records lfd logs during a case (``lfd.*`` loggers, INFO and up)."""
+
+    def __init__(self) -> None:
+        super().__init__(logging.INFO)
+        self.records: list[logging.LogRecord] = []
+        lfd_logger = logging.getLogger("lfd")
+        lfd_logger.addHandler(self)
+        if lfd_logger.getEffectiveLevel() > logging.INFO:
+            lfd_logger.setLevel(logging.INFO)  # repairs are INFO records
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.records.append(record)
+
+
+_LOGGED = _Logged()
 
 
 def _status_mib(field: str) -> float:
@@ -280,8 +300,10 @@ def run_case(kind: Kind, case: Case, scratch: Path) -> Result:
             return Result(case, "generator", type(exc).__name__, str(exc)[:300], *_frames(exc))
         before = _sha(made.files)
         start = _reset_peak()
+        _LOGGED.records.clear()
         status, value = _call(kind, made.target)
         grown = _grown_mib(start)
+        logged = [r for r in _LOGGED.records if r.levelno >= logging.WARNING or r.name == "lfd.repairs"]
         after = _sha(made.files)
         if status == "hang":
             result = Result(case, "hang", message=f"no answer within {kind.timeout_s} s")
@@ -291,7 +313,8 @@ def run_case(kind: Kind, case: Case, scratch: Path) -> Result:
                 if isinstance(verdict, tuple):  # (outcome, message): a run that ended with a clear error
                     result = Result(case, verdict[0], message=verdict[1])
                 else:
-                    result = Result(case, "ok" if verdict else "empty")
+                    result = Result(case, ("repaired" if logged else "ok") if verdict else "empty")
+                    result.message = "; ".join(r.getMessage()[:160] for r in logged[:2])
             except Exception as exc:  # an AssertionError of the kind's checks, or a result too broken to check
                 result = Result(case, "invalid", type(exc).__name__, str(exc)[:500])
         else:
