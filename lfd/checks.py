@@ -268,8 +268,8 @@ def check_distances(distances: np.ndarray, n: int, owner: str) -> np.ndarray:
     if bad.any():
         i, j, k = (int(v) for v in np.argwhere(bad)[0])
         raise PluginError(
-            f"{owner} returned the distance {d[i, j, k]!r} between series {i} and {j} in dimension {k}: expected "
-            "finite, non-negative DTW distances. Fix the backend, or choose another one (dtw=numba)."
+            f"{owner} returned the distance {float(d[i, j, k])!r} between series {i} and {j} in dimension {k}: "
+            "expected finite, non-negative DTW distances. Fix the backend, or choose another one (dtw=numba)."
         )
     return d
 

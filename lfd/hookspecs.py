@@ -129,7 +129,12 @@ def lfd_step_error(step: str, inputs: dict[str, Any], error: BaseException) -> N
 
 @hookspec
 def lfd_progress(task: str, done: int, total: int) -> None:
-    """Called by long computations (blocks of the DTW matrices) to report progress."""
+    """Called by long computations to report progress: ``done`` of ``total`` (never more).
+
+    Tasks: ``dtw <arm>`` (blocks of the distance matrices), ``EM <arm>`` (iterations, up to
+    ``max_iter`` per candidate K), ``acquire`` (teachers), ``preview`` and ``execute``
+    (controller ticks of an estimated total). The progress bar (``lfd_compute``) is such an observer.
+    """
 
 
 # The names of lfd 0.1 for the step hooks: still called with every step, for observers written against them.

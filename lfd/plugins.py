@@ -140,8 +140,10 @@ def _entry_points() -> list[Any]:
     eps = importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)
 
     def builtin(ep: Any) -> bool:
-        dist = getattr(ep, "dist", None)
-        return dist is not None and (dist.metadata["Name"] or "").lower() == "lfd"
+        try:
+            return (ep.dist.metadata["Name"] or "").lower() == "lfd"
+        except Exception:  # no distribution (or a broken one): a third party's
+            return False
 
     return sorted(eps, key=lambda e: (not builtin(e), e.name))
 
@@ -238,9 +240,11 @@ def stage_error(exc: Exception, stages: Sequence[Stage], method: str, step: str 
     while tb is not None:
         frames.append(tb.tb_frame)
         tb = tb.tb_next
-    found = next(((s, f.f_code.co_name) for f in reversed(frames) for s in stages if f.f_locals.get("self") is s), None)
-    if found is not None:
-        culprit, where = found
+    owned = [(s, f.f_code.co_name) for f in reversed(frames) for s in stages if f.f_locals.get("self") is s]
+    if owned:  # the innermost stage, named by its innermost public method (pairwise_block, not a _helper)
+        culprit = owned[0][0]
+        names = [name for s, name in owned if s is culprit]
+        where = next((name for name in names if not name.startswith("_")), names[0])
     cls = type(culprit)
     impl = get_registry().of_class(cls) or Implementation(cls.slot or "stage", "?", cls, "?")
     return _failure(impl, where, exc, step)
@@ -250,8 +254,10 @@ def _failure(impl: Implementation, method: str, exc: BaseException, step: str | 
     during = f" during step {step!r}" if step else ""
     plugin = f", plugin {impl.plugin!r}" if impl.plugin != "?" else ""
     others = [n for n in get_registry().names(impl.slot) if n != impl.name] if impl.slot in CONTRACTS else []
+    cls = impl.cls.__name__
+    label = f"{impl.slot}={impl.name} ({cls}{plugin})" if impl.name != "?" else f"the {impl.slot} stage {cls}"
     return StageError(
-        f"{impl.slot}={impl.name} ({impl.cls.__name__}{plugin}) failed in {method}{during}: "
+        f"{label} failed in {method}{during}: "
         f"{type(exc).__name__}: {exc}. Expected a result or an lfd error, received this exception from the stage's "
         f"code (its traceback is in the run's log file). Report it to the plugin's authors, or choose another "
         f"{impl.slot}" + (f" (one of {others})." if others else "."),

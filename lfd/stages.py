@@ -3,7 +3,9 @@
 Stage objects follow scikit-learn's habits: ``__init__`` stores
 hyper-parameters only (exactly the YAML keys), learned state ends in ``_``,
 ``fit`` returns ``self``. Stages do no file I/O and no logging: the pipeline
-hands them data and the run log observes them through hooks.
+hands them data and the run log observes them through hooks. A long method
+(``load``, ``fit``, ``preview``, ``execute``) may declare an optional keyword argument
+``progress``: the pipeline then passes a ``progress(done, total)`` callback (``lfd_progress``).
 
 =========  ==============================================================
 slot       contract

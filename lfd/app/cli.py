@@ -15,6 +15,7 @@ job tables in :mod:`lfd.app.sweep`.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import sys
@@ -144,13 +145,15 @@ def _finish(pm: Any, observers: list[Any], run_log: Any, summary: Any) -> None:
             run_log.json("/lfd/repairs", summary.repairs)
             run_log.close()
         except Exception as exc:
+            run_log.closed = True  # nothing more goes into it
+            with contextlib.suppress(Exception):
+                run_log._file.close()
             _log.warning(
                 "the run log %s could not be finished and may be incomplete: %s: %s",
                 run_log.path,
                 type(exc).__name__,
                 exc,
             )
-            run_log.closed = True
 
 
 def _write_summary(summary: Any, path: Path) -> None:
@@ -170,6 +173,8 @@ def _hydra_task(cfg: Any) -> int:
 
     from lfd.app.logs import configure_console
 
+    global _task_started
+    _task_started = True
     hydra_cfg = HydraConfig.get()
     configure_console(quiet=bool(cfg.get("quiet", False)), verbose=hydra_cfg.verbose)
     status = run(cfg, Path(hydra_cfg.runtime.output_dir))
@@ -196,7 +201,45 @@ def main() -> None:
     from lfd.app.config import register_configs
 
     register_configs()
-    hydra.main(version_base="1.3", config_path="pkg://lfd.conf", config_name="config")(_hydra_task)()
+    full_error = os.environ.get("HYDRA_FULL_ERROR")
+    os.environ["HYDRA_FULL_ERROR"] = "1"  # Hydra re-raises instead of printing a traceback: lfd says it (below)
+    try:
+        hydra.main(version_base="1.3", config_path="pkg://lfd.conf", config_name="config")(_hydra_task)()
+    except Exception as exc:
+        if full_error == "1":  # the user asked for Hydra's complete traces
+            raise
+        _report_hydra_error(exc, sys.argv[1:])
+    finally:
+        if full_error is None:
+            os.environ.pop("HYDRA_FULL_ERROR", None)
+        else:
+            os.environ["HYDRA_FULL_ERROR"] = full_error
+
+
+_task_started = False  # set by the task function: an exception before it is the command line's, after it lfd's
+
+
+def _report_hydra_error(exc: Exception, args: list[str]) -> None:
+    """Say what Hydra raised out of ``hydra.main``, without a traceback, and exit (2: the command line; 1: lfd)."""
+    from hydra.errors import CompactHydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    if isinstance(exc, CompactHydraException):  # Hydra's own wording, as Hydra prints it
+        print(exc, file=sys.stderr)
+        if isinstance(exc.__cause__, OmegaConfBaseException):
+            print(exc.__cause__, file=sys.stderr)
+        raise SystemExit(EXIT_ERROR) from None
+    if not _task_started:
+        given = " ".join(a for a in args if a not in LFD_HYDRA_OPTIONS)
+        _print_error(
+            f"The command line ({given}) cannot be composed into a config: {type(exc).__name__}: {exc}. Expected "
+            "overrides group=option (an option's name, e.g. dtw=numba) or key=value; python -m lfd --help lists "
+            "the groups, their options and the keys."
+        )
+        raise SystemExit(EXIT_ERROR) from None
+    _log.debug("internal error", exc_info=exc)
+    print(f"lfd: internal error: {type(exc).__name__}: {exc} (a bug in lfd: please report it)", file=sys.stderr)
+    raise SystemExit(EXIT_INTERNAL) from None
 
 
 #: Hydra config groups lfd chooses unless the command line does: lfd.log and a console without third-party

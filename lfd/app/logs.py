@@ -131,8 +131,8 @@ class _RunHandler(logging.Handler):
                 self.warnings.append(message)
             if self.run_log is not None and not self.run_log.closed:
                 self.run_log.log_record(record.name, record.levelname.lower(), message)
-        except Exception:  # logging must never break the run
-            self.handleError(record)
+        except Exception:  # a broken run log: stop forwarding (lfd.log and the summary still get the records)
+            self.run_log = None
 
 
 @contextmanager

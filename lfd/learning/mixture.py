@@ -26,6 +26,7 @@ human demonstration varies by. The two backends apply it differently:
 from __future__ import annotations
 
 from abc import abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -37,9 +38,10 @@ from lfd.params import Interval
 from lfd.stages import GMM, check_is_fitted
 from lfd.types import MixtureModel
 
-__all__ = ["DEFAULT_REG_COVAR", "check_data", "FitResult", "MixtureEstimator"]
+__all__ = ["DEFAULT_REG_COVAR", "MAX_MAGNITUDE", "check_data", "FitResult", "MixtureEstimator"]
 
 DEFAULT_REG_COVAR = 1e-6
+MAX_MAGNITUDE = 1e100  # |x| beyond this: its square, in every covariance, overflows float64
 
 
 def check_data(X: Any, owner: str, n_components: int) -> np.ndarray:
@@ -53,6 +55,11 @@ def check_data(X: Any, owner: str, n_components: int) -> np.ndarray:
     n_components : int
         The largest K that will be fitted: there must be at least that many samples.
     """
+    if np.asarray(X).dtype.kind not in "biuf":
+        raise DataError(
+            f"{owner}.fit expects real numbers in X, received dtype {np.asarray(X).dtype}: a float conversion would "
+            "drop the imaginary part (or fail). Pass the real values."
+        )
     X = np.asarray(X, dtype=np.float64)
     if X.ndim != 2:
         raise DataError(
@@ -65,6 +72,13 @@ def check_data(X: Any, owner: str, n_components: int) -> np.ndarray:
         raise DataError(
             f"{owner}.fit expects finite numbers in X, received {float(X[row, col])!r} at row {row}, column {col}. "
             "Drop or interpolate the broken samples before fitting."
+        )
+    if X.size and np.abs(X).max() > MAX_MAGNITUDE:
+        row, col = (int(i) for i in np.unravel_index(int(np.argmax(np.abs(X))), X.shape))
+        raise DataError(
+            f"{owner}.fit received {float(X[row, col]):.6g} at row {row}, column {col}: expected values within "
+            f"+-{MAX_MAGNITUDE:g}, whose squares stay finite. Check the units of the data (positions in metres, "
+            "time in seconds)."
         )
     if X.shape[0] < n_components:
         raise DataError(
@@ -110,6 +124,7 @@ class MixtureEstimator(GMM):
     random_state: int | None
 
     n_components_: int | None = None
+    _report: Callable[[int], None] | None = None  # set by fit for the backend's EM (see _iterated)
     n_iter_: int | None = None
     converged_: bool | None = None
     bic_: dict[int, float] | None = None
@@ -133,8 +148,12 @@ class MixtureEstimator(GMM):
     def _fit_k(self, X: np.ndarray, n_components: int) -> FitResult:
         """EM for one number of components on checked data ``X`` (n, D)."""
 
-    def fit(self, X: np.ndarray) -> MixtureEstimator:
-        """Fit the mixture on ``X`` of shape (n_samples, D); return ``self``."""
+    def fit(self, X: np.ndarray, progress: Callable[[int, int], None] | None = None) -> MixtureEstimator:
+        """Fit the mixture on ``X`` of shape (n_samples, D); return ``self``.
+
+        ``progress(done, total)``, if given, is called as EM iterates (see :meth:`_iterated`).
+        A fit that breaks down numerically raises :class:`DataError`, never numpy's ``LinAlgError``.
+        """
         self.validate_params()
         if self.n_components == "bic":
             candidates = list(range(int(self.n_components_range[0]), int(self.n_components_range[1]) + 1))
@@ -143,10 +162,27 @@ class MixtureEstimator(GMM):
         X = check_data(X, type(self).__name__, max(candidates))
         from threadpoolctl import threadpool_limits
 
+        total = len(candidates) * int(self.max_iter)
+        fits: dict[int, FitResult] = {}
         # EM multiplies (n, D) by (D, D) matrices with D = 8: threaded BLAS only adds
         # synchronisation (10x slower on 2 cores next to numba's worker threads)
         with threadpool_limits(limits=1, user_api="blas"):
-            fits = {k: self._fit_k(X, k) for k in candidates}
+            for i, k in enumerate(candidates):
+                base = i * int(self.max_iter)
+                self._report = None if progress is None else (lambda it, b=base: progress(min(b + it, total), total))
+                try:
+                    fits[k] = self._fit_k(X, k)
+                    model = fits[k].model
+                    if not all(np.isfinite(a).all() for a in (model.priors, model.means, model.covariances)):
+                        raise FloatingPointError("EM produced non-finite parameters")
+                except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
+                    if isinstance(exc, DataError):
+                        raise
+                    raise self._breakdown(X, k, exc) from exc
+                finally:
+                    self._report = None
+                if progress is not None:
+                    progress(base + int(self.max_iter), total)
         scores = {k: log_likelihood(f.model, X) for k, f in fits.items()}
         if self.n_components == "bic":
             bics = {k: bic(scores[k], X.shape[0], k, X.shape[1]) for k in candidates}
@@ -163,6 +199,22 @@ class MixtureEstimator(GMM):
         self.converged_ = chosen.converged
         self._history = chosen.history
         return self
+
+    def _iterated(self, iteration: int) -> None:
+        """A backend's EM calls this after each iteration (1, 2, ...): it feeds ``fit``'s ``progress``."""
+        report = getattr(self, "_report", None)
+        if report is not None and (iteration % 5 == 0 or iteration == 1):  # a bar needs no more
+            report(iteration)
+
+    def _breakdown(self, X: np.ndarray, k: int, exc: BaseException) -> DataError:
+        """The :class:`DataError` of an EM that broke down numerically (a singular covariance, an overflow)."""
+        spread = np.ptp(X, axis=0)
+        return DataError(
+            f"{type(self).__name__} could not fit {k} components to X of shape {X.shape}: {type(exc).__name__}: "
+            f"{exc}. Expected data on which EM stays finite and every covariance positive definite, received "
+            f"columns spanning {np.array2string(spread, precision=3)}. Raise reg_covar (gmm.reg_covar=1e-4), lower "
+            "n_components, or check the data's units and outliers."
+        )
 
     def score_samples(self, X: np.ndarray) -> np.ndarray:
         """Log-density of the fitted mixture at every row of ``X`` (n, D), shape (n,)."""

@@ -4,9 +4,9 @@
   memory-bounded blocks over the upper triangle on this machine.
 - ``compute=dask`` (:class:`~lfd_compute.cluster.DaskCompute`, ``pip install lfd[dask]``):
   the same blocks as tasks on a Dask distributed cluster.
-- :class:`~lfd_compute.progress.ProgressBar`: an ``lfd_progress`` observer for terminals;
-  this module registers one, so long block computations draw a bar on a terminal
-  (and stay silent in logs and pipes).
+- :class:`~lfd_compute.progress.ProgressBar`: an ``lfd_progress`` observer for terminals (tqdm);
+  this module registers one, so every long step (DTW blocks, EM, acquisition, preview,
+  execution) draws a bar with its rate and time left on a terminal (and stays silent in logs and pipes).
 - :func:`~lfd_compute.blocks.iter_blocks`, :func:`~lfd_compute.blocks.partial_similarity`,
   :func:`~lfd_compute.blocks.blockwise_similarity`: blockwise computation and reduction.
 

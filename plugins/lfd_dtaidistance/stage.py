@@ -110,7 +110,9 @@ class DtaidistanceDTW(DTW):
         self.validate_params()
         a, b = check_pair(a, b)
         dtw = _dtw_module()
-        if self.cost == "squared":
+        if self.cost == "squared" and a.shape[1] == 1:  # its n-dimensional C path refuses (n, 1) buffers
+            steps = dtw.warping_path_fast(np.ascontiguousarray(a[:, 0]), np.ascontiguousarray(b[:, 0]))
+        elif self.cost == "squared":
             steps = dtw.warping_path_fast(a, b, use_ndim=True)
         else:
             steps = dtw.warping_path(a, b, use_ndim=True, use_c=False, inner_dist=_sum_of_absolute())

@@ -116,6 +116,7 @@ class NumpyGMM(MixtureEstimator):
             model = self._m_step(resp, X)
             resp, ll_new = self._e_step(model, X)
             history.append(ll_new)
+            self._iterated(len(history))
             if abs(ll_new - ll) < self.tol:
                 converged = True
                 break

@@ -6,11 +6,11 @@ from collections.abc import Sequence
 from typing import Any, TypeAlias
 
 import numpy as np
-import pybullet
 
 from lfd.quaternion import from_axis_angle, rotate
 from lfd.types import ObjectObservation
 from lfd_pybullet.layout import WorldLayout
+from lfd_pybullet.quiet import pybullet
 
 COLORS = {"A": (0.85, 0.25, 0.2, 1), "B": (0.2, 0.45, 0.85, 1), "C": (0.95, 0.75, 0.2, 1)}
 _OTHER_COLOR = (0.5, 0.7, 0.4, 1)

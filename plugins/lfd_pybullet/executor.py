@@ -28,7 +28,7 @@ second client, shown in the pybullet GUI when ``gui`` is true.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, ClassVar
 
 import numpy as np
@@ -42,6 +42,8 @@ from lfd.params import Interval, Options
 from lfd.stages import Executor
 from lfd.types import ExecutionReport, ObjectObservation, Reproduction, Task
 from lfd_pybullet.robots import ROBOTS
+
+Progress = Callable[[int, int], None] | None
 
 IN_PLACE_M = 0.02
 UPRIGHT_DEG = 15.0
@@ -103,13 +105,16 @@ class PybulletExecutor(Executor):
         self.table_height = table_height
 
     # ------------------------------------------------------------------ contract
-    def preview(self, task: Task, scene: Sequence[ObjectObservation]) -> ExecutionReport:
-        """Simulate the task on ``scene`` in the preview client; frames when ``render``."""
-        return self._run(self._world("preview"), task, scene, render=self.render)
+    def preview(self, task: Task, scene: Sequence[ObjectObservation], progress: Progress = None) -> ExecutionReport:
+        """Simulate the task on ``scene`` in the preview client; frames when ``render``.
 
-    def execute(self, task: Task, scene: Sequence[ObjectObservation]) -> ExecutionReport:
+        ``progress(done, total)``, if given, is called as the controller ticks (``total`` is estimated).
+        """
+        return self._run(self._world("preview"), task, scene, render=self.render, progress=progress)
+
+    def execute(self, task: Task, scene: Sequence[ObjectObservation], progress: Progress = None) -> ExecutionReport:
         """Perform the task on the execution client (the GUI when ``gui``) and check its success."""
-        return self._run(self._world("execute"), task, scene, render=False)
+        return self._run(self._world("execute"), task, scene, render=False, progress=progress)
 
     def close(self) -> None:
         """Disconnect the simulation clients (they are built on first use and reused)."""
@@ -133,7 +138,9 @@ class PybulletExecutor(Executor):
         return worlds[mode]
 
     # ------------------------------------------------------------------ the run
-    def _run(self, world: Any, task: Task, scene: Sequence[ObjectObservation], render: bool) -> ExecutionReport:
+    def _run(
+        self, world: Any, task: Task, scene: Sequence[ObjectObservation], render: bool, progress: Progress = None
+    ) -> ExecutionReport:
         world.reset(objects=list(scene))
         # The boxes stand on the table: their height comes from the table and their perceived size,
         # not from the camera's noisy z (the cell placed them so). x, y and yaw are the perceived ones.
@@ -143,7 +150,7 @@ class PybulletExecutor(Executor):
             task, assignment, adapt=self.adapt, hold_fraction=self.hold_fraction, pin=self.pin_action_points
         )
         start = world.object_poses()
-        rec = _Recorder(world, self, render)
+        rec = _Recorder(world, self, render, progress, self._ticks(world, rep))
         held_at_release: dict[int, str | None] = {}
         lost: list[str] = []
         for arm in rep.arm_order:
@@ -151,6 +158,7 @@ class PybulletExecutor(Executor):
         for _ in range(int(round(self.settle_s / self._dt(world)))):
             world.step(self.physics_substeps)
             rec.tick()
+        rec.report(done=True)
         checks, details = self._checks(world, task, rep, assignment, start, held_at_release, lost)
         details.update(
             {
@@ -165,6 +173,16 @@ class PybulletExecutor(Executor):
 
     def _dt(self, world: Any) -> float:
         return self.physics_substeps * world.timestep
+
+    def _ticks(self, world: Any, rep: Reproduction) -> int:
+        """About how many controller ticks a run takes (for progress): each arm's window, dwells, settling."""
+        dt, dwell = self._dt(world), int(round(self.dwell_s / self._dt(world)))
+        total = int(round(self.settle_s / dt))
+        for arm in rep.arm_order:
+            lo, hi = rep.window[arm]
+            switches = int(np.count_nonzero(np.diff(np.asarray(rep.gripper[arm][lo:hi], dtype=int))))
+            total += int((rep.t[arm][hi - 1] - rep.t[arm][lo]) / dt) + 1 + dwell * (3 + switches)
+        return max(total, 1)
 
     def _play(
         self,
@@ -257,8 +275,11 @@ class PybulletExecutor(Executor):
 class _Recorder:
     """Frames, end-effector and box tracks at ``fps`` during one run."""
 
-    def __init__(self, world: Any, ex: PybulletExecutor, render: bool) -> None:
+    def __init__(
+        self, world: Any, ex: PybulletExecutor, render: bool, progress: Progress = None, total: int = 1
+    ) -> None:
         self.world, self.render, self.size = world, render, (ex.width, ex.height)
+        self.progress, self.total = progress, total
         self.every = max(1, int(round(1.0 / (ex.fps * ex.physics_substeps * world.timestep))))
         self.count = 0
         self.times: list[float] = []
@@ -277,6 +298,13 @@ class _Recorder:
             if self.render:
                 self.frames.append(w.render(*self.size))
         self.count += 1
+        if self.progress is not None and self.count % 50 == 0:
+            self.report()
+
+    def report(self, done: bool = False) -> None:
+        """Tell ``progress`` how far the run is (at most ``total - 1`` ticks until it is ``done``)."""
+        if self.progress is not None:
+            self.progress(self.total if done else min(self.count, self.total - 1), self.total)
 
     def result(self) -> dict[str, Any]:
         return {

@@ -13,6 +13,7 @@ camera perceives them at the start.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any, ClassVar
 
 import numpy as np
@@ -99,7 +100,9 @@ class SimSource(Source):
         self.objects = objects
         self.table_height = table_height
 
-    def load(self, *, seed: int | None = None, start: int = 0) -> list[Recording]:
+    def load(
+        self, *, seed: int | None = None, start: int = 0, progress: Callable[[int, int], None] | None = None
+    ) -> list[Recording]:
         """Record ``n_teachers`` new demonstrations, teachers ``start`` .. ``start + n_teachers - 1``.
 
         Parameters
@@ -109,6 +112,8 @@ class SimSource(Source):
         start : int
             How many recordings the store already holds: new teachers are numbered after them
             and draw fresh randomness.
+        progress : callable(done, total), optional
+            Called after each teacher (about 2 s each).
         """
         from lfd_pybullet.world import World  # pybullet loads here, not at registration
 
@@ -117,7 +122,11 @@ class SimSource(Source):
         layout = layout_from_params(self.objects, self.table_height, owner=type(self).__name__)
         world = World(layout, robot=self.robot, gui=self.gui, timestep=1.0 / (self.rate_hz * self.physics_substeps))
         try:
-            recordings = [self._record(world, seed, start + k) for k in range(self.n_teachers)]
+            recordings = []
+            for k in range(self.n_teachers):
+                recordings.append(self._record(world, seed, start + k))
+                if progress is not None:
+                    progress(k + 1, self.n_teachers)
         finally:
             world.close()
         check_recordings(recordings)

@@ -31,8 +31,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-import pybullet
-from pybullet_utils.bullet_client import BulletClient
 
 from lfd.errors import StageUnavailableError
 from lfd.quaternion import from_axis_angle
@@ -47,6 +45,7 @@ from lfd_pybullet.layout import (
     layout_from_params,
     task_checks,
 )
+from lfd_pybullet.quiet import connect, pybullet
 from lfd_pybullet.robots import ROBOTS, RobotModel, robot_model
 from lfd_pybullet.vacuum import GRASP_DISTANCE_M, VacuumGripper
 
@@ -114,7 +113,7 @@ class World:
         self.gui = bool(gui)
         self.timestep = float(timestep)
         self.time = 0.0
-        self._client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        self._client = connect(gui)  # without pybullet's argv[0]= on the console
         self._tmp = tempfile.TemporaryDirectory(prefix="lfd_pybullet_")
         self._arms: dict[str, int] = {}
         self._joints: dict[str, list[int]] = {}

@@ -101,3 +101,144 @@ def test_broken_plugin_is_reported_and_skipped(monkeypatch):
             registry.get("selector", "nope")
     finally:
         plugins.get_plugin_manager.cache_clear()
+
+
+# --------------------------------------------------------------------------- broken third-party plugins
+class FakeEntryPoint:
+    """An ``lfd`` entry point of a third-party package (no distribution: not lfd's own)."""
+
+    dist = None
+
+    def __init__(self, name, module=None, raises=None):
+        self.name, self.value, self._module, self._raises = name, f"{name}_module", module, raises
+
+    def load(self):
+        if self._raises is not None:
+            raise self._raises
+        return self._module
+
+
+class OkDTW(DTW):
+    def pairwise_block(self, rows, cols):
+        return np.zeros((len(rows), len(cols), rows[0].shape[1]))
+
+    def path(self, a, b):
+        return np.zeros((1, 2), int)
+
+
+class BrokenInitDTW(OkDTW):
+    def __init__(self, factor: float = 1.0):
+        self.factor = factor / 0
+
+
+def plugin_module(register, **hooks):
+    """A plugin module object: ``register(registry)`` as its lfd_register hook, and other hook functions."""
+    import types
+
+    import lfd
+
+    module = types.SimpleNamespace(lfd_register=lfd.hookimpl(lambda registry: register(registry)))
+    for name, fn in hooks.items():
+        setattr(module, name, lfd.hookimpl(fn))
+    return module
+
+
+@pytest.fixture
+def third_party(monkeypatch):
+    """``third_party(*entry_points)``: the plugin manager rebuilt with these entry points after lfd's own."""
+    import importlib.metadata
+
+    import lfd.plugins as plugins
+
+    real = importlib.metadata.entry_points
+
+    def install(*eps):
+        monkeypatch.setattr(plugins.importlib.metadata, "entry_points", lambda group: [*eps, *real(group=group)])
+        plugins.get_plugin_manager.cache_clear()
+
+    yield install
+    plugins.get_plugin_manager.cache_clear()
+
+
+def test_a_plugin_taking_a_builtin_name_is_skipped_not_fatal(third_party):
+    import lfd_numba
+
+    # "aaa" sorts before lfd_numba: the built-ins still load first, so the third party is the one skipped
+    third_party(FakeEntryPoint("aaa", plugin_module(lambda r: r.add("dtw", "numba", OkDTW))))
+    with pytest.warns(
+        RuntimeWarning,
+        match=r"lfd plugin 'aaa' failed to register and is skipped: PluginError: Two plugins register dtw=numba: "
+        r"'lfd_numba' and 'aaa'\. Rename one of them\.",
+    ):
+        names = lfd.available("dtw")
+    assert "numba" in names
+    assert lfd.create("dtw", "numba").__class__.__module__.startswith(lfd_numba.__name__)
+
+
+@pytest.mark.parametrize(
+    ("register", "why"),
+    [
+        (lambda r: r.add("dtww", "x", OkDTW), r"PluginError: Plugin 'bad' registers 'x' for an unknown slot 'dtww'"),
+        (
+            lambda r: r.add("dtw", "x", Selector),
+            r"PluginError: Plugin 'bad' registers 'x' for slot 'dtw' with .*expected a subclass of lfd\.stages\.DTW",
+        ),
+        (lambda r: r.add("dtw", "x", 42), r"PluginError: Plugin 'bad' registers 'x' for slot 'dtw' with 42"),
+        (lambda r: 1 / 0, r"ZeroDivisionError: division by zero"),
+        (lambda r: (_ for _ in ()).throw(SystemExit(0)), r"SystemExit: 0"),
+    ],
+)
+def test_a_plugin_that_fails_to_register_is_skipped_whole(third_party, register, why):
+    def both(registry):
+        registry.add("dtw", "bad_first", OkDTW)  # registered before the failure: rolled back with the plugin
+        register(registry)
+
+    third_party(FakeEntryPoint("bad", plugin_module(both, lfd_progress=lambda task, done, total: None)))
+    with pytest.warns(RuntimeWarning, match=r"lfd plugin 'bad' failed to register and is skipped: " + why):
+        pm = lfd.plugins.get_plugin_manager()
+    assert "bad_first" not in lfd.available("dtw") and "numba" in lfd.available("dtw")
+    assert not pm.has_plugin("bad")  # its observer hooks are gone too
+    with pytest.raises(PluginError, match=r"Unknown dtw implementation 'bad_first'.*Plugin 'bad' failed to load: "):
+        lfd.create("dtw", "bad_first")
+
+
+@pytest.mark.parametrize(
+    ("raises", "why"),
+    [
+        (SystemExit(3), r"SystemExit: 3"),
+        (SystemExit("usage: mine [-h]"), r"SystemExit: usage: mine \[-h\]"),
+        (ImportError("No module named 'x'"), r"ImportError: No module named 'x'"),
+    ],
+)
+def test_a_plugin_that_exits_or_fails_at_import_is_skipped(third_party, raises, why):
+    third_party(FakeEntryPoint("exits", raises=raises))
+    match = r"lfd plugin 'exits' \(exits_module\) failed to load and is skipped: " + why
+    with pytest.warns(RuntimeWarning, match=match):
+        assert "paper" in lfd.available("selector")
+
+
+def test_ctrl_c_during_a_plugins_import_is_not_swallowed(third_party):
+    third_party(FakeEntryPoint("slow", raises=KeyboardInterrupt()))
+    with pytest.raises(KeyboardInterrupt):
+        lfd.available("dtw")
+
+
+def test_a_plugin_with_a_misspelt_hook_is_skipped(third_party):
+    third_party(FakeEntryPoint("typo", plugin_module(lambda r: None, lfd_step_ends=lambda step: None)))
+    with pytest.warns(RuntimeWarning, match=r"lfd plugin 'typo' \(typo_module\) failed to load.*lfd_step_ends"):
+        pm = lfd.plugins.get_plugin_manager()
+    assert not pm.has_plugin("typo") and "numba" in lfd.available("dtw")
+
+
+def test_a_stage_raising_in_its_constructor_is_named(third_party):
+    from lfd.errors import StageError
+
+    third_party(FakeEntryPoint("mine", plugin_module(lambda r: r.add("dtw", "mine", BrokenInitDTW))))
+    with pytest.raises(
+        StageError,
+        match=r"dtw=mine \(BrokenInitDTW, plugin 'mine'\) failed in __init__: ZeroDivisionError: float division by "
+        r"zero\. Expected a result or an lfd error, .* choose another dtw \(one of \[.*'numba'.*\]\)\.",
+    ) as info:
+        lfd.create("dtw", "mine", factor=2.0)
+    assert isinstance(info.value.__cause__, ZeroDivisionError) and info.value.cause is info.value.__cause__
+    assert (info.value.slot, info.value.name, info.value.method) == ("dtw", "mine", "__init__")

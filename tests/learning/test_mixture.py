@@ -3,6 +3,8 @@ the fitted attributes of the contract, BIC choice of K, parameter and data check
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -115,3 +117,59 @@ def test_data_errors(name, data):
         lfd.create("gmm", name, n_components="bic", n_components_range=(2, 10)).fit(
             np.random.default_rng(0).standard_normal((8, 2))
         )
+
+
+# --------------------------------------------------------------------------- numerical breakdowns, progress
+@pytest.mark.parametrize("name", BACKENDS)
+@pytest.mark.parametrize(
+    ("make", "match"),
+    [
+        (lambda X: X * 1e200, r"\.fit received .*e\+20\d at row \d+, column \d+: expected values within \+-1e\+100"),
+        (lambda X: X + 1j, r"\.fit expects real numbers in X, received dtype complex128: a float conversion would"),
+    ],
+)
+def test_absurd_or_complex_data_is_a_data_error(name, make, match, data):
+    with pytest.raises(DataError, match=CLASS[name] + match):
+        lfd.create("gmm", name, n_components=2).fit(make(data.two_demos(seed=0)))
+
+
+@pytest.mark.parametrize("name", BACKENDS)
+def test_a_numerical_breakdown_is_a_data_error_not_a_linalg_error(name, data, monkeypatch):
+    gmm = lfd.create("gmm", name, n_components=2)
+
+    def singular(X, k):
+        raise np.linalg.LinAlgError("Eigenvalues did not converge")
+
+    monkeypatch.setattr(gmm, "_fit_k", singular)
+    with pytest.raises(
+        DataError,
+        match=CLASS[name] + r" could not fit 2 components to X of shape \(\d+, 8\): LinAlgError: Eigenvalues did not "
+        r"converge\. Expected data on which EM stays finite .* Raise reg_covar \(gmm\.reg_covar=1e-4\), lower "
+        r"n_components, or check the data's units and outliers\.",
+    ):
+        gmm.fit(data.two_demos(seed=0))
+
+
+@pytest.mark.parametrize("name", BACKENDS)
+def test_em_that_produces_nan_is_a_data_error(name, data, monkeypatch):
+    gmm = lfd.create("gmm", name, n_components=2)
+    real = gmm._fit_k
+
+    def nan_means(X, k):
+        fit = real(X, k)
+        fit.model = MixtureModel(fit.model.priors, fit.model.means * np.nan, fit.model.covariances)
+        return fit
+
+    monkeypatch.setattr(gmm, "_fit_k", nan_means)
+    with pytest.raises(DataError, match=r"FloatingPointError: EM produced non-finite parameters"):
+        gmm.fit(data.two_demos(seed=0))
+
+
+@pytest.mark.parametrize("name", BACKENDS)
+def test_fit_reports_progress_up_to_the_total(name, data):
+    calls: list[tuple[int, int]] = []
+    lfd.create("gmm", name, n_components="bic", n_components_range=[2, 3], max_iter=50).fit(
+        data.two_demos(seed=0), progress=lambda *c: calls.append(c)
+    )
+    assert {t for _, t in calls} == {100} and calls[-1] == (100, 100) and (50, 100) in calls
+    assert all(b[0] >= a[0] for a, b in itertools.pairwise(calls))

@@ -50,3 +50,22 @@ def test_reproduction_error_of_a_trajectory_against_the_aligned_demos():
     assert pos == pytest.approx(0.003 / np.sqrt(2)) and deg == pytest.approx(0.0, abs=1e-6)
     tilted = np.column_stack([demo[:, :3], np.tile([np.sin(np.pi / 36), 0.0, 0.0, np.cos(np.pi / 36)], (11, 1))])
     assert reproduction_error(sel, lambda times: tilted)[1] > 5.0  # 10 degrees about x, then up to 90 about z
+
+
+def test_prepare_poses_reports_its_repairs(caplog):
+    import logging
+
+    from lfd.checks import counting_repairs
+
+    q = np.tile([0.0, 0.0, 0.6, 0.8], (10, 1))
+    q[5:] *= -1  # the same rotation, the other sign
+    q[0] *= 1.02  # near-unit: renormalised
+    pose = np.hstack([np.zeros((10, 3)), q])
+    with caplog.at_level(logging.INFO, logger="lfd.repairs"), counting_repairs() as counts:
+        out = prepare_poses([pose, -pose], "arm 'left'")
+    assert counts == {"quaternion_sign_flips": 10, "quaternions_renormalised": 2}  # 5 in each series
+    assert np.allclose(out[0][:, 3:], [0.0, 0.0, 0.6, 0.8]) and np.allclose(out[1][:, 3:], [0.0, 0.0, 0.6, 0.8])
+    assert "repaired arm 'left': 10 quaternion sign flips" in caplog.text
+    with counting_repairs() as none:
+        prepare_poses([np.hstack([np.zeros((4, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (4, 1))])])
+    assert none == {}

@@ -37,3 +37,21 @@ def test_dtaidistance_without_its_c_library(monkeypatch):
         r"dtaidistance.dtw_cc, .* \(pip install --force-reinstall",
     ):
         lfd.create("dtw", "dtaidistance").pairwise(SERIES)
+
+
+@pytest.mark.parametrize("cost", ["squared", "absolute"])
+@pytest.mark.parametrize(("n", "m"), [(1, 1), (5, 3), (9, 7)])
+def test_path_of_one_dimensional_series_is_optimal(cost, n, m):
+    pytest.importorskip("dtaidistance")
+    from lfd.maths import dtw as ref
+
+    rng = np.random.default_rng(n * 10 + m)
+    a, b = rng.normal(size=(n, 1)), rng.normal(size=(m, 1))
+    path = lfd.create("dtw", "dtaidistance", cost=cost).path(a, b)  # dtaidistance's C path refuses (n, 1) buffers
+
+    def total(p):
+        diff = a[p[:, 0], 0] - b[p[:, 1], 0]
+        return float(np.sum(diff**2 if cost == "squared" else np.abs(diff)))
+
+    assert path[0].tolist() == [0, 0] and path[-1].tolist() == [n - 1, m - 1]
+    assert total(path) == pytest.approx(total(ref.path(a, b, cost)))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -19,8 +21,13 @@ def executor():
 
 @pytest.mark.slow
 def test_adapted_execution_follows_moved_objects(executor, synth, assembly):
-    report = executor.execute(assembly, synth.scene(0.04, 15.0, seed=3))
+    calls: list[tuple[int, int]] = []
+    report = executor.execute(assembly, synth.scene(0.04, 15.0, seed=3), progress=lambda *c: calls.append(c))
     assert report.success, (report.failed, report.details)
+    # progress: controller ticks against an estimated total that is close, ending exactly at the total
+    (total,) = {t for _, t in calls}
+    assert calls[-1] == (total, total) and all(b[0] >= a[0] for a, b in itertools.pairwise(calls))
+    assert 0.8 < calls[-2][0] / total < 1.0
     assert set(report.checks) == {
         "left_grasps_A",
         "A_on_C",
