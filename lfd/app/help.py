@@ -73,11 +73,13 @@ def config_groups(conf: Any, registry: Any) -> str:
     from lfd.stages import SLOTS
 
     groups: dict[str, set[str]] = {}
-    for folder in conf.iterdir():
-        if folder.is_dir():
-            options = {p.name[:-5] for p in folder.iterdir() if p.name.endswith(".yaml")}
-            if options:
-                groups[folder.name] = options
+    folders = [(f.name, f) for f in conf.iterdir() if f.is_dir() and f.name != "hydra"]  # hydra/*: not listed
+    while folders:
+        name, folder = folders.pop()
+        options = {p.name[:-5] for p in folder.iterdir() if p.name.endswith(".yaml") and p.is_file()}
+        if options:
+            groups[name] = options
+        folders += [(f"{name}/{f.name}", f) for f in folder.iterdir() if f.is_dir()]  # nested groups, as Hydra
     for slot in SLOTS:  # register_configs stores every registered name that has no YAML
         if registry.names(slot):
             groups.setdefault(slot, set()).update(registry.names(slot))

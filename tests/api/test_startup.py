@@ -211,6 +211,26 @@ def test_what_only_hydra_composes_is_left_to_hydra(tmp_path):
     assert fast.fast_help(["--help", "seed=1"]) is False  # overrides: Hydra composes them
 
 
+def test_groups_are_listed_as_hydra_lists_them(tmp_path):
+    """Nested groups as ``a/b``, plugin options beside the YAML ones, no hydra/* groups, sorted."""
+    from lfd.app import help as fast
+    from lfd.plugins import get_registry
+
+    (tmp_path / "dtw" / "extra").mkdir(parents=True)
+    (tmp_path / "dtw" / "zeta.yaml").write_text("name: numba\n")
+    (tmp_path / "dtw" / "extra" / "inner.yaml").write_text("x: 1\n")
+    (tmp_path / "hydra" / "job_logging").mkdir(parents=True)
+    (tmp_path / "hydra" / "job_logging" / "lfd.yaml").write_text("version: 1\n")
+    (tmp_path / "__pycache__").mkdir()
+    registry = get_registry()
+    lines = fast.config_groups(tmp_path, registry).splitlines()
+    groups = [line.split(": ", 1)[0] for line in lines]
+    assert groups == sorted(groups)
+    assert f"dtw: {', '.join(sorted({'zeta', *registry.names('dtw')}))}" in lines
+    assert "dtw/extra: inner" in lines
+    assert not [line for line in lines if line.startswith(("hydra", "__pycache__"))]
+
+
 def test_a_config_the_fast_page_cannot_build_goes_to_hydra(monkeypatch, capsys):
     """Whatever fails on the fast path (a YAML error, a value the schema refuses) is Hydra's to report."""
     from lfd.app import help as fast
