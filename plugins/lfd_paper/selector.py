@@ -13,7 +13,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from lfd.errors import DataError
+from lfd.errors import DataError, PluginError
 from lfd.params import Options
 from lfd.stages import DTW, Selector
 from lfd.types import Selection
@@ -95,7 +95,7 @@ class PaperSelector(Selector):
         to_reference[reference] = np.inf
         partner = int(np.argmin(to_reference))
         a, b = series[reference], series[partner]
-        path = dtw.path(a[:, list(dims)], b[:, list(dims)])
+        path = _checked_path(dtw.path(a[:, list(dims)], b[:, list(dims)]), len(a), len(b), dtw)
         aligned, t = align_on_path(a, b, path, times[reference], times[partner])
         return Selection(
             distances=distances,
@@ -107,3 +107,25 @@ class PaperSelector(Selector):
             t=t,
             dims=dims,
         )
+
+
+def _checked_path(path: np.ndarray, n: int, m: int, dtw: DTW) -> np.ndarray:
+    """``dtw.path``'s answer, refused unless it is a warping path from (0, 0) to (n - 1, m - 1) in unit steps."""
+    p = np.asarray(path)
+    steps = np.diff(p, axis=0) if p.ndim == 2 and len(p) else np.zeros((0, 2))
+    ok = (
+        p.ndim == 2
+        and p.shape[1:] == (2,)
+        and len(p) >= 1
+        and p.dtype.kind in "iu"
+        and p[0].tolist() == [0, 0]
+        and p[-1].tolist() == [n - 1, m - 1]
+        and bool(np.all((steps >= 0) & (steps <= 1)) and np.all(steps.sum(axis=1) >= 1))
+    )
+    if not ok:
+        raise PluginError(
+            f"DTW backend {type(dtw).__name__} returned a path of shape {p.shape} and dtype {p.dtype} for series of "
+            f"{n} and {m} samples: expected (P, 2) integer index pairs from (0, 0) to ({n - 1}, {m - 1}) in steps "
+            "(1, 0), (0, 1) or (1, 1). Fix its path(), or choose another backend (dtw=numba)."
+        )
+    return p
