@@ -77,10 +77,24 @@ def _is_wal(path: Path) -> bool:
     return head.startswith(b"SQLite format 3\x00") and head[18:19] == b"\x02"
 
 
+def _has_wal(path: Path) -> bool:
+    """A non-empty ``-wal`` file beside ``path``: a writer is active, or died before its checkpoint."""
+    wal_file = Path(f"{path}-wal")
+    return wal_file.exists() and wal_file.stat().st_size > 0
+
+
+def _identify(path: Path, timeout_s: float, inspect: bool) -> int | None:
+    probe = _read_only_connection(path, timeout_s, inspect)
+    try:
+        return schema.identify(probe, path)
+    finally:
+        probe.close()
+
+
 def _read_only_connection(path: Path, timeout_s: float, inspect: bool) -> sqlite3.Connection:
     """A read-only connection that has read the schema (raises sqlite3 errors)."""
     wal_file = Path(f"{path}-wal")
-    has_wal = wal_file.exists() and wal_file.stat().st_size > 0
+    has_wal = _has_wal(path)
     tries = [True, False] if inspect and _is_wal(path) and not has_wal else [False, True]
     last: Exception | None = None
     for immutable in tries:
@@ -120,11 +134,13 @@ def open_library(path: Path, timeout_s: float, read_only: bool | None, created_b
                     "stage first, or point paths.library at an existing library."
                 )
             return Opened(_writable(path, timeout_s, created_by, fresh=True), schema.SCHEMA_VERSION, "")
-        probe = _read_only_connection(path, timeout_s, inspect=True)
         try:
-            version = schema.identify(probe, path)
-        finally:
-            probe.close()
+            version = _identify(path, timeout_s, inspect=True)
+        except LibraryError:
+            if not _has_wal(path):
+                raise
+            # a writer started meanwhile (a sweep): the immutable look may have been torn, look again under its locks
+            version = _identify(path, timeout_s, inspect=False)
         if not why:
             return Opened(_writable(path, timeout_s, created_by, fresh=False), schema.SCHEMA_VERSION, "")
         if version is None:  # someone else's SQLite database, still without tables
