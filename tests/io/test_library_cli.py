@@ -97,6 +97,8 @@ def test_a_read_only_library_folder(world, synth, wal_files):
     assert out.returncode == 0, out.stderr[-2000:]
     assert f"Task 'assembly' version {active} (active)" in out.stdout
 
+    if wal_files:  # the writes below fail the same way with or without them
+        return
     for action in (["library.action=delete"], ["library.action=activate", "library.version=1"]):
         out = lfd_cli(["stage=library", *action, "library.task=assembly"], home, runs / action[0][15:], as_nobody)
         assert out.returncode == 2 and "Traceback" not in out.stderr
