@@ -98,6 +98,7 @@ def test_a_read_only_library_folder(world, synth, wal_files):
     assert f"Task 'assembly' version {active} (active)" in out.stdout
 
     if wal_files:  # the writes below fail the same way with or without them
+        assert {p.name: p.read_bytes() for p in home.iterdir()} == before
         return
     for action in (["library.action=delete"], ["library.action=activate", "library.version=1"]):
         out = lfd_cli(["stage=library", *action, "library.task=assembly"], home, runs / action[0][15:], as_nobody)
