@@ -187,6 +187,8 @@ ODD_VALUES: list[Any] = [
 
 def _tamper_json(rng: np.random.Generator, man: dict[str, Any]) -> Any:
     """One structural change to the manifest dict (keys, types, values, nesting)."""
+    if not man:
+        return {"schema_version": 1}
     key = str(rng.choice(sorted(man)))
     action = int(rng.integers(9))
     if action == 0:
