@@ -12,8 +12,10 @@ subprocess, to stay fast), and then:
 2. when that run got past its start-up (exit status 0), every slot's stage built with the flow's
    own ``Run.build`` (:func:`lfd.app.config.stage_params` and :func:`lfd.create`).
 
-Accepted: Hydra's own compact errors (``ConfigCompositionException``, ``MissingConfigException``,
-``OverrideParseException``: Hydra prints them without a traceback) and ``LfdError``.
+Accepted: ``LfdError``, Hydra's own compact errors (``ConfigCompositionException``,
+``MissingConfigException``, ``OverrideParseException``: Hydra prints them without a traceback),
+and any other composition error that lfd's CLI reports as a clear error with exit status 2
+(``lfd.app.cli._report_hydra_error``, asked case by case).
 """
 
 from __future__ import annotations
@@ -225,7 +227,11 @@ def compose_and_run(target: dict[str, Any]) -> dict[str, Any]:
     from lfd.app.flow import Run
 
     _context()
-    cfg = compose(config_name="config", overrides=target["overrides"])
+    try:
+        cfg = compose(config_name="config", overrides=target["overrides"])
+    except Exception as exc:
+        _as_the_cli_says(exc, target["overrides"])
+        raise
     run_dir: Path = target["run_dir"]
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()) as err:
         status = cli.run(cfg, run_dir)
@@ -233,6 +239,32 @@ def compose_and_run(target: dict[str, Any]) -> dict[str, Any]:
     # config): every slot, as a learn or online stage would (a refused start-up stops before that)
     built = {slot: Run.build(SimpleNamespace(cfg=cfg), slot) for slot in SLOTS} if status == 0 else {}  # type: ignore[arg-type]
     return {"status": status, "stderr": err.getvalue(), "run_dir": run_dir, "built": built}
+
+
+class CommandLineRefused(Exception):
+    """A command line that ``python -m lfd`` refuses with a clear message and exit status 2 (its text)."""
+
+
+def _as_the_cli_says(exc: Exception, overrides: list[str]) -> None:
+    """Raise :class:`CommandLineRefused` when lfd's CLI reports this composition error clearly (exit status 2).
+
+    ``python -m lfd`` turns what Hydra raises while composing into one message and exit
+    status 2 (``lfd.app.cli._report_hydra_error``); where that function is missing, only
+    Hydra's compact errors are clear (Hydra prints them without a traceback), as before.
+    """
+    from lfd.app import cli
+
+    report = getattr(cli, "_report_hydra_error", None)
+    if report is None:
+        return
+    with contextlib.redirect_stderr(io.StringIO()) as err:
+        try:
+            report(exc, overrides)
+            code: object = None
+        except SystemExit as stop:
+            code = stop.code
+    if code == 2:
+        raise CommandLineRefused(err.getvalue().strip()) from exc
 
 
 def valid(result: dict[str, Any]) -> bool | tuple[str, str]:
@@ -256,7 +288,7 @@ def kinds() -> dict[str, Kind]:
             {"overrides": _case, "no-library": lambda rng, folder: _case(rng, folder, library=False)},
             compose_and_run,
             valid,
-            accepted=(CompactHydraException,),
+            accepted=(CompactHydraException, CommandLineRefused),
             names_file=False,
             timeout_s=60.0,
         )
