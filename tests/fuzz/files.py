@@ -712,6 +712,7 @@ def npz_generators() -> dict[str, Generator]:
     gens.update(
         {"members": _npz_members, "zip": _npz_zip, "not-numpy": _not_numpy(".npz"), "path": special_path(".npz")}
     )
+    gens["bomb"] = _npz_bomb
     return gens
 
 
