@@ -64,9 +64,20 @@ def test_configure_console_sets_the_filters_of_lfds_handler():
     assert configure_console(quiet=True) is False  # another job_logging: nothing to set
 
 
-def test_run_logging_forwards_lfds_records_to_the_run_log_and_keeps_warnings(tmp_path):
+@pytest.fixture
+def unconfigured_lfd_logger():
+    """The ``lfd`` logger as in a Python process that configured no logging (whatever earlier tests did)."""
     logger = logging.getLogger("lfd")
-    assert logger.level == logging.NOTSET
+    level, handlers = logger.level, list(logger.handlers)
+    logger.setLevel(logging.NOTSET)
+    logger.handlers = []
+    yield logger
+    logger.handlers = handlers
+    logger.setLevel(level)
+
+
+def test_run_logging_forwards_lfds_records_to_the_run_log_and_keeps_warnings(tmp_path, unconfigured_lfd_logger):
+    logger = unconfigured_lfd_logger
     warnings: list[str] = []
     with RunLog(tmp_path / "run.mcap") as log, run_logging(log, warnings):
         assert logger.level == logging.INFO  # so that the repairs reach the run log in a plain Python process
