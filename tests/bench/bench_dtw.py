@@ -97,7 +97,7 @@ def _numba_variant(wide: bool, slp: bool) -> Callable[[list[np.ndarray]], np.nda
     from lfd_numba import _codegen, _lanes
     from lfd_numba.stage import pack_lanes
 
-    kernel = njit(parallel=True)(_lanes.pairs_squared.py_func)
+    kernel = _lanes.uncached_copy("squared")
 
     def run(series: list[np.ndarray]) -> np.ndarray:
         X, starts, stops = pack_lanes(series)
