@@ -41,11 +41,12 @@ from pathlib import Path
 from lfd._version import __version__
 from lfd.errors import LibraryError
 from lfd.io import library_schema as schema
-from lfd.io.library_open import open_library
+from lfd.io.library_open import enable_wal, open_library
 from lfd.io.library_rows import (
     CHOSEN,
     CHOSEN_WITHOUT_NAMES,
     TaskSummary,
+    damaged,
     decode_candidates,
     decode_summary,
     decode_task,
@@ -78,7 +79,7 @@ class TaskLibrary:
 
     def __init__(self, path: str | Path, timeout_s: float = BUSY_TIMEOUT_S, read_only: bool | None = None) -> None:
         self.path = Path(path).expanduser()
-        self._writes = 0
+        self._writes, self._wal, self._timeout_s = 0, False, timeout_s
         self._conn, self._version, self._read_only = open_library(self.path, timeout_s, read_only, f"lfd {__version__}")
 
     @property
@@ -91,6 +92,8 @@ class TaskLibrary:
         """SQLite's own errors (locked for too long, a disk I/O error, a malformed file) as LibraryError."""
         try:
             yield
+        except UnicodeDecodeError as exc:  # a text column that is not UTF-8
+            raise damaged(self.path, action, exc) from exc
         except sqlite3.Error as exc:
             hint = (
                 "another process held the write lock for longer than timeout_s; try again"
@@ -113,6 +116,9 @@ class TaskLibrary:
             )
         self._writes += 1
         with self._sqlite(action):
+            if not self._wal:  # the first write of this connection: the library's file moves to WAL if it is not yet
+                enable_wal(self._conn, self._timeout_s)
+                self._wal = True
             cur = self._conn.cursor()
             cur.execute("BEGIN IMMEDIATE")
             try:
@@ -159,7 +165,7 @@ class TaskLibrary:
 
         The numbers stay taken. Deleting the active version makes the newest remaining one active.
         """
-        version = version_arg(version)
+        version = version_arg(version, self.path)
         with self._write(f"delete task {name!r}") as cur:
             ids = [
                 r[0]
@@ -182,7 +188,7 @@ class TaskLibrary:
 
     def activate(self, name: str, version: int) -> None:
         """Make ``version`` the one matching uses for ``name`` (it must be stored)."""
-        checked = version_arg(version)
+        checked = version_arg(version, self.path)
         with self._write(f"activate task {name!r}") as cur:
             stored = cur.execute("SELECT 1 FROM tasks WHERE name = ? AND version = ?", (name, checked)).fetchone()
             if stored is None or checked is None:
@@ -228,7 +234,7 @@ class TaskLibrary:
 
     def get(self, name: str, version: int | None = None) -> Task:
         """The task ``name`` at ``version`` (the active version when None: the newest unless another was activated)."""
-        version = version_arg(version)
+        version = version_arg(version, self.path)
         with self._sqlite(f"read task {name!r}"):
             cur = self._conn.cursor()
             if version is None:

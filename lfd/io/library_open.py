@@ -9,10 +9,12 @@ The order matters, because SQLite changes a file as soon as it is asked to write
    that not even the ``-shm``/``-wal`` side files appear) and identified
    (:func:`lfd.io.library_schema.identify`). A file lfd did not create, a damaged
    schema or a newer one is refused here: nothing was written.
-3. Only then, for writing: WAL mode and, inside one ``BEGIN IMMEDIATE``
-   transaction, the tables of a new library or the migration of an older one.
-   A new library's tables are made before the switch to WAL, so that a file that
-   another process sees non-empty always holds them.
+3. Only then, for writing: inside one ``BEGIN IMMEDIATE`` transaction, the
+   tables of a new library or the migration of an older one, and WAL mode. A new
+   library's tables are made before the switch to WAL, so that a file another
+   process sees non-empty always holds them. A current library is not written to
+   until the first write (its WAL switch included): opening and reading it leaves
+   its bytes as they are.
 
 Read-only mode (``read_only=True``, or automatically when the file or its folder is
 not writable) needs no WAL switch and no migration: it reads schema 2 and 3 files
@@ -32,7 +34,7 @@ from urllib.parse import quote
 from lfd.errors import LibraryError
 from lfd.io import library_schema as schema
 
-__all__ = ["Opened", "open_library", "check_path"]
+__all__ = ["Opened", "open_library", "check_path", "enable_wal"]
 
 
 class Opened(NamedTuple):
@@ -104,9 +106,9 @@ def _read_only_connection(path: Path, timeout_s: float, inspect: bool) -> sqlite
         try:
             conn.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()
             return conn
-        except sqlite3.DatabaseError as exc:
+        except (sqlite3.DatabaseError, UnicodeDecodeError) as exc:  # text that is not UTF-8: a damaged schema
             conn.close()
-            if "not a database" in str(exc) or "encrypted" in str(exc):
+            if isinstance(exc, UnicodeDecodeError) or "not a database" in str(exc) or "encrypted" in str(exc):
                 raise
             last = exc
     if has_wal:
@@ -133,7 +135,7 @@ def open_library(path: Path, timeout_s: float, read_only: bool | None, created_b
                     "a path that does not exist or an empty file (read-only opening creates nothing). Run a learn "
                     "stage first, or point paths.library at an existing library."
                 )
-            return Opened(_writable(path, timeout_s, created_by, fresh=True), schema.SCHEMA_VERSION, "")
+            return Opened(_writable(path, timeout_s, created_by, None), schema.SCHEMA_VERSION, "")
         try:
             version = _identify(path, timeout_s, inspect=True)
         except LibraryError:
@@ -141,10 +143,10 @@ def open_library(path: Path, timeout_s: float, read_only: bool | None, created_b
                 raise
             # a writer started meanwhile (a sweep): the immutable look may have been torn, look again under its locks
             version = _identify(path, timeout_s, inspect=False)
-        if not why:
-            return Opened(_writable(path, timeout_s, created_by, fresh=False), schema.SCHEMA_VERSION, "")
         if version is None:  # someone else's SQLite database, still without tables
             raise schema.foreign(path, "lfd's tables", "an SQLite database without any table")
+        if not why:
+            return Opened(_writable(path, timeout_s, created_by, version), schema.SCHEMA_VERSION, "")
         if version < 2:
             raise LibraryError(
                 f"The task library {str(path)!r} has schema version {version} (lfd 0.1) and is open read-only "
@@ -153,7 +155,7 @@ def open_library(path: Path, timeout_s: float, read_only: bool | None, created_b
             )
         conn = _read_only_connection(path, timeout_s, inspect=False)
         return Opened(conn, version, why)
-    except sqlite3.DatabaseError as exc:
+    except (sqlite3.DatabaseError, UnicodeDecodeError) as exc:
         raise LibraryError(
             f"Cannot open the task library {str(path)!r}: expected an lfd task library (SQLite), "
             f"received a file SQLite cannot read or write ({exc}). Move the file away or point paths.library "
@@ -166,8 +168,10 @@ def open_library(path: Path, timeout_s: float, read_only: bool | None, created_b
         ) from exc
 
 
-def _writable(path: Path, timeout_s: float, created_by: str, fresh: bool) -> sqlite3.Connection:
-    """A writable connection to a new (``fresh``: absent or empty) or identified library, created or migrated."""
+def _writable(path: Path, timeout_s: float, created_by: str, version: int | None) -> sqlite3.Connection:
+    """A writable connection to a new library (``version`` None: absent or empty), created, or to an identified
+    one, migrated when older. A current library is not written to at all here (not even an empty transaction,
+    which makes SQLite rewrite a header whose page count is off): writing starts with the first ``add``."""
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -178,16 +182,16 @@ def _writable(path: Path, timeout_s: float, created_by: str, fresh: bool) -> sql
     conn = sqlite3.connect(str(path), timeout=timeout_s, isolation_level=None)
     try:
         conn.execute(f"PRAGMA busy_timeout = {int(timeout_s * 1000)}")
+        if version == schema.SCHEMA_VERSION:
+            return conn
         cur = conn.cursor()
         cur.execute("BEGIN IMMEDIATE")
         try:  # identified again under the write lock: another process may have created or migrated it
-            version = schema.identify(cur, path)
-            if version is None and not fresh:  # an SQLite database of someone else's, still without tables
-                raise schema.foreign(path, "lfd's tables", "an SQLite database without any table")
-            if version is None:
+            now = schema.identify(cur, path)
+            if now is None:
                 schema.create(cur, created_by)
-            elif version < schema.SCHEMA_VERSION:
-                schema.migrate(cur, version)
+            elif now < schema.SCHEMA_VERSION:
+                schema.migrate(cur, now)
         except BaseException:
             cur.execute("ROLLBACK")
             raise

@@ -69,9 +69,10 @@ class TaskSummary(NamedTuple):
 
 def damaged(path: Path, task: str, exc: BaseException, name: Any = None, version: Any = None) -> LibraryError:
     which = f"task {name!r} version {version}" if name is not None else "a task row"
+    deletable = name is not None and type(version) is int and 1 <= version <= schema.MAX_VERSION
     fix = (
         f"Delete it (python -m lfd stage=library library.action=delete library.task={name} library.version={version})"
-        if name is not None
+        if deletable
         else "Restore the library from a backup"
     )
     return LibraryError(
@@ -148,6 +149,8 @@ def decode_candidates(rows: Sequence[Sequence[Any]]) -> list[Candidate]:
 
 def decode_summary(row: Sequence[Any], active: bool) -> TaskSummary:
     name, version, created, n_objects, n_actions, arms = row
+    if type(version) is not int or not 1 <= version <= schema.MAX_VERSION:
+        raise ValueError(f"the version is {version!r}, not an integer in [1, {schema.MAX_VERSION}]")
     arm_names = tuple(map(str, _json(arms, list)))
     return TaskSummary(str(name), int(version), str(created), int(n_objects), int(n_actions), arm_names, active)
 
@@ -227,13 +230,14 @@ def insert_task(cur: sqlite3.Cursor, task: Task, version: int, created: str, act
     )
 
 
-def version_arg(version: object) -> int | None:
+def version_arg(version: object, path: Path) -> int | None:
     """A version as given by a caller (``library.version``): None or an int in [1, MAX_VERSION]."""
     if version is None:
         return None
     if isinstance(version, bool) or not isinstance(version, int) or not 1 <= version <= schema.MAX_VERSION:
         raise LibraryError(
-            f"A task version must be a whole number in [1, {schema.MAX_VERSION}]: expected e.g. "
-            f"library.version=2, received {version!r:.60}. List the versions with stage=library library.action=list."
+            f"A task version must be a whole number in [1, {schema.MAX_VERSION}]: expected e.g. library.version=2, "
+            f"received {version!r:.60} (task library {str(path)!r}). List the versions with stage=library "
+            "library.action=list."
         )
     return version

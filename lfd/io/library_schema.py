@@ -208,9 +208,9 @@ def missing_task(cur: sqlite3.Cursor, path: Path, name: str, version: int | None
     if name in names:
         have = [r[0] for r in cur.execute("SELECT version FROM tasks WHERE name = ? ORDER BY version", (name,))]
         return (
-            f"Cannot {verb} task {name!r} version {version}: expected one of its versions {have}, "
-            f"received {version}. Choose a stored version (library.version=<n>) "
-            "or leave it out for the latest."
+            f"Cannot {verb} task {name!r} version {version}: expected one of its versions {have} in "
+            f"{str(path)!r}, received {version}. Choose a stored version (library.version=<n>) "
+            "or leave it out for the active one."
         )
     close = difflib.get_close_matches(name, names, n=1)
     hint = f" Did you mean {close[0]!r}?" if close else ""

@@ -80,7 +80,7 @@ def test_unknown_task_and_version(tmp_path, assembly):
         with pytest.raises(
             LibraryError,
             match=r"Cannot get task 'assembly' version 7: expected one of its "
-            r"versions \[1\], received 7",
+            r"versions \[1\] in '.*lib\.sqlite', received 7",
         ):
             lib.get("assembly", 7)
         with pytest.raises(LibraryError, match=r"Cannot delete task 'nothing'"):

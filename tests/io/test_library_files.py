@@ -260,3 +260,56 @@ def test_sqlite_errors_during_use_are_library_errors(tmp_path, synth, assembly):
             lib.add(assembly)
         other.execute("ROLLBACK")
         assert lib.add(assembly) == 2
+
+
+def test_reading_a_library_leaves_its_bytes_as_they_are(tmp_path, synth):
+    """Opening for writing and only reading writes nothing: not even a header whose page count is off."""
+    path = lfd_library(tmp_path / "lib.sqlite", synth, versions=2)
+    data = bytearray(path.read_bytes())
+    data[28:32] = bytes(4)  # "in-header database size" 0: SQLite rewrites it on any write transaction
+    path.write_bytes(bytes(data))
+    for read_only in (None, False):
+        with TaskLibrary(path, read_only=read_only) as lib:
+            assert [r.version for r in lib.list()] == [1, 2] and lib.get("assembly").version == 2
+            match(lib, synth.scene(0.0))
+        assert path.read_bytes() == bytes(data)
+
+
+def test_a_rollback_journal_library_moves_to_wal_at_its_first_write(tmp_path, synth, assembly):
+    path = lfd_library(tmp_path / "lib.sqlite", synth)
+    sqlite3.connect(path).execute("PRAGMA journal_mode = DELETE").fetchone()  # e.g. copied by a tool that did this
+    before = path.read_bytes()
+    with TaskLibrary(path) as lib:
+        lib.list()
+        assert path.read_bytes() == before
+        lib.add(assembly)
+    assert path.read_bytes()[18:20] == b"\x02\x02"  # WAL
+
+
+@pytest.mark.parametrize(
+    ("statement", "pattern"),
+    [
+        (
+            "UPDATE tasks SET version = 1.5 WHERE version = 1",
+            r"task 'assembly' version 1\.5 cannot be read \(listing\)",
+        ),
+        (
+            "UPDATE tasks SET version = 9223372036854775807 WHERE version = 2",
+            r"task 'assembly' version 9223372036854775807 cannot be read.*Restore the library from a backup",
+        ),
+        (
+            "UPDATE tasks SET name = CAST(x'ff' AS TEXT)",
+            r"a task row cannot be read \(listing\).*Could not decode to UTF-8 column 'name'",
+        ),
+    ],
+)
+def test_versions_and_names_lfd_never_writes(tmp_path, synth, statement, pattern):
+    path = lfd_library(tmp_path / "lib.sqlite", synth, versions=2)
+    with sqlite3.connect(path) as conn:
+        conn.execute(statement)
+    conn.close()
+    with (
+        TaskLibrary(path) as lib,
+        pytest.raises(LibraryError, match=r"'.*lib\.sqlite' holds a damaged row: " + pattern),
+    ):
+        lib.list()
