@@ -56,11 +56,21 @@ def load_recordings(path: str | os.PathLike[str]) -> list[Recording]:
             f"Cannot load recordings from {str(path)!r}: expected an existing file or folder, received a path "
             "that does not exist. Check the path (source.path / paths.recordings)."
         )
-    has_mcap = (
-        path.suffix == ".mcap"
-        if path.is_file()
-        else any(p.suffix == ".mcap" and not p.name.startswith(".") for p in path.iterdir())
-    )
+    if path.is_file():
+        has_mcap = path.suffix == ".mcap"
+    elif path.is_dir():
+        try:
+            has_mcap = any(p.suffix == ".mcap" and not p.name.startswith(".") for p in path.iterdir())
+        except OSError as exc:  # an unreadable folder
+            raise DataError(
+                f"Cannot load recordings from the folder {str(path)!r}: expected a folder lfd can list, received "
+                f"one it cannot ({exc.strerror or exc}). Check its permissions."
+            ) from None
+    else:
+        raise DataError(
+            f"Cannot load recordings from {str(path)!r}: expected a file or a folder, received a special file "
+            "(a pipe, socket or device). Point source.path at the recording files or their folder."
+        )
     return _source_for(path, "mcap" if has_mcap else "files").load()
 
 

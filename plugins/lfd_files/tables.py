@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lfd.checks import QUATERNION_NORM_TOLERANCE
+from lfd.checks import QUATERNION_NORM_TOLERANCE, repaired
 from lfd.errors import DataError
 from lfd.quaternion import make_continuous
 from lfd.types import ArmStream
@@ -189,12 +189,17 @@ def to_streams(
         with np.errstate(over="ignore", invalid="ignore"):  # huge values: reported by the checks, not warned
             norms = np.linalg.norm(quat, axis=1, keepdims=True)
         near_unit = np.abs(norms - 1.0) <= QUATERNION_NORM_TOLERANCE  # NaN compares False: left as is
+        where = f"file {table.file!r}, recording {table.name!r}, arm {arm!r}"
+        repaired("quaternions_renormalised", int(np.count_nonzero(near_unit[:, 0] & (norms[:, 0] != 1.0))), where)
         quat = np.where(near_unit, quat / np.where(near_unit, norms, 1.0), quat)
+        continuous = make_continuous(quat)
+        flipped = np.any(continuous != quat, axis=1)  # a flipped sample differs in every non-zero component
+        repaired("quaternion_sign_flips", int(np.count_nonzero(flipped)), where)
         joint_cols = sorted((int(m.group(1)), i) for c, i in cols.items() if (m := _JOINT.match(c)))
         joints = data[:, [i for _, i in joint_cols]] if joint_cols else None
         streams[arm] = ArmStream(
             t=t,
-            pose=np.hstack([position, make_continuous(quat)]),
+            pose=np.hstack([position, continuous]),
             gripper=_gripper(table, cols, data, scale, gripper_threshold),
             joints=joints,
         )
