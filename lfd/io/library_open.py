@@ -9,12 +9,12 @@ The order matters, because SQLite changes a file as soon as it is asked to write
    that not even the ``-shm``/``-wal`` side files appear) and identified
    (:func:`lfd.io.library_schema.identify`). A file lfd did not create, a damaged
    schema or a newer one is refused here: nothing was written.
-3. Only then, for writing: inside one ``BEGIN IMMEDIATE`` transaction, the
-   tables of a new library or the migration of an older one, and WAL mode. A new
-   library's tables are made before the switch to WAL, so that a file another
-   process sees non-empty always holds them. A current library is not written to
-   until the first write (its WAL switch included): opening and reading it leaves
-   its bytes as they are.
+3. Only then, for writing: the migration of an older library, inside one
+   ``BEGIN IMMEDIATE`` transaction. A current library is not written to until the
+   first write (its WAL switch included): opening and reading it leaves its bytes
+   as they are. A new library is made complete (tables, WAL mode) in a temp file
+   beside it and hard-linked into place, so that the path never holds a half-made
+   library, and an empty file there is never lfd's: it is refused, not filled.
 
 Read-only mode (``read_only=True``, or automatically when the file or its folder is
 not writable) needs no WAL switch and no migration: it reads schema 2 and 3 files
@@ -27,6 +27,7 @@ import os
 import sqlite3
 import stat
 import time
+import uuid
 from pathlib import Path
 from typing import NamedTuple
 from urllib.parse import quote
@@ -34,7 +35,7 @@ from urllib.parse import quote
 from lfd.errors import LibraryError
 from lfd.io import library_schema as schema
 
-__all__ = ["Opened", "open_library", "check_path", "enable_wal"]
+__all__ = ["Opened", "open_library", "check_path", "create_library", "enable_wal"]
 
 
 class Opened(NamedTuple):
@@ -44,9 +45,11 @@ class Opened(NamedTuple):
 
 
 def check_path(path: Path) -> bool:
-    """True when ``path`` is an existing non-empty regular file, False when there is nothing there yet.
+    """True when ``path`` is an existing regular file, False when there is nothing there yet.
 
-    Raises :class:`LibraryError` for anything that is not a regular file.
+    Raises :class:`LibraryError` for anything that is not a regular file, and for an empty
+    file: lfd never leaves one (a new library appears complete, see :func:`create_library`),
+    so it is someone else's, or what is left of a library.
     """
     try:
         info = os.stat(path)
@@ -66,7 +69,13 @@ def check_path(path: Path) -> bool:
             f"Cannot open the task library {str(path)!r}: expected an SQLite file, received {what}. Point "
             f"paths.library at a file{hint}; a new library is created where none exists."
         )
-    return info.st_size > 0
+    if info.st_size == 0:
+        raise LibraryError(
+            f"Cannot open the task library {str(path)!r}: expected an lfd task library or no file at all, received "
+            "an empty file (lfd never leaves one: not its own, or what is left of a library). lfd left it unchanged. "
+            "Delete it to start a new library there, or point paths.library at another file."
+        )
+    return True
 
 
 def _uri(path: Path, immutable: bool = False) -> str:
@@ -132,10 +141,10 @@ def open_library(path: Path, timeout_s: float, read_only: bool | None, created_b
             if why:
                 raise LibraryError(
                     f"No task library at {str(path)!r}: expected a library file written by a learn stage, received "
-                    "a path that does not exist or an empty file (read-only opening creates nothing). Run a learn "
-                    "stage first, or point paths.library at an existing library."
+                    "a path that does not exist (read-only opening creates nothing). Run a learn stage first, or "
+                    "point paths.library at an existing library."
                 )
-            return Opened(_writable(path, timeout_s, created_by, None), schema.SCHEMA_VERSION, "")
+            create_library(path, created_by)
         try:
             version = _identify(path, timeout_s, inspect=True)
         except LibraryError:
@@ -146,7 +155,7 @@ def open_library(path: Path, timeout_s: float, read_only: bool | None, created_b
         if version is None:  # someone else's SQLite database, still without tables
             raise schema.foreign(path, "lfd's tables", "an SQLite database without any table")
         if not why:
-            return Opened(_writable(path, timeout_s, created_by, version), schema.SCHEMA_VERSION, "")
+            return Opened(_writable(path, timeout_s, version), schema.SCHEMA_VERSION, "")
         if version < 2:
             raise LibraryError(
                 f"The task library {str(path)!r} has schema version {version} (lfd 0.1) and is open read-only "
@@ -168,35 +177,66 @@ def open_library(path: Path, timeout_s: float, read_only: bool | None, created_b
         ) from exc
 
 
-def _writable(path: Path, timeout_s: float, created_by: str, version: int | None) -> sqlite3.Connection:
-    """A writable connection to a new library (``version`` None: absent or empty), created, or to an identified
-    one, migrated when older. A current library is not written to at all here (not even an empty transaction,
-    which makes SQLite rewrite a header whose page count is off): writing starts with the first ``add``."""
+def create_library(path: Path, created_by: str) -> None:
+    """A new, empty library at ``path``, made complete in a temp file beside it and linked into place.
+
+    So that no process ever sees a half-made library (an empty file, tables without
+    WAL): the path holds a complete library or nothing. When another process links
+    its new library first, that one is used.
+    """
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
+        tmp = path.with_name(f".{path.name}.new-{uuid.uuid4().hex}")
+        try:
+            conn = sqlite3.connect(str(tmp), isolation_level=None)
+            try:
+                cur = conn.cursor()
+                cur.execute("BEGIN")
+                schema.create(cur, created_by)
+                cur.execute("COMMIT")
+                conn.execute("PRAGMA journal_mode = WAL")  # persistent, in the header; the -wal goes on close
+            finally:
+                conn.close()
+            try:
+                os.link(tmp, path)  # fails instead of replacing a library another process made meanwhile
+            except FileExistsError:
+                pass
+            except OSError:  # no hard links on this file system
+                if not path.exists():
+                    os.replace(tmp, path)
+        finally:
+            for leftover in (tmp, Path(f"{tmp}-wal"), Path(f"{tmp}-shm")):
+                leftover.unlink(missing_ok=True)
+    except (OSError, sqlite3.Error) as exc:
         raise LibraryError(
             f"Cannot create the task library {str(path)!r}: expected a folder lfd can write, received "
             f"{type(exc).__name__}: {exc}. Point paths.library (or paths.root) at a writable place."
         ) from exc
+
+
+def _writable(path: Path, timeout_s: float, version: int) -> sqlite3.Connection:
+    """A writable connection to the identified library ``path``, migrated when older.
+
+    A current library is not written to at all here (not even an empty transaction,
+    which makes SQLite rewrite a header whose page count is off): writing starts with
+    the first ``add``, and so does the switch to WAL of a library that is not in WAL.
+    """
     conn = sqlite3.connect(str(path), timeout=timeout_s, isolation_level=None)
     try:
         conn.execute(f"PRAGMA busy_timeout = {int(timeout_s * 1000)}")
         if version == schema.SCHEMA_VERSION:
             return conn
+        enable_wal(conn, timeout_s)
         cur = conn.cursor()
         cur.execute("BEGIN IMMEDIATE")
-        try:  # identified again under the write lock: another process may have created or migrated it
+        try:  # identified again under the write lock: another process may have migrated it meanwhile
             now = schema.identify(cur, path)
-            if now is None:
-                schema.create(cur, created_by)
-            elif now < schema.SCHEMA_VERSION:
+            if now is not None and now < schema.SCHEMA_VERSION:
                 schema.migrate(cur, now)
         except BaseException:
             cur.execute("ROLLBACK")
             raise
         cur.execute("COMMIT")
-        enable_wal(conn, timeout_s)
     except sqlite3.OperationalError as exc:
         conn.close()
         if "readonly" in str(exc) or "unable to open" in str(exc):

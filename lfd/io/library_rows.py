@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import sqlite3
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -112,7 +112,13 @@ def decode_task(
     _tid, stored_version, actions, provenance, labels, points = row
     if type(stored_version) is not int or not 1 <= stored_version <= schema.MAX_VERSION:
         raise ValueError(f"the version is {stored_version!r}, not an integer in [1, {schema.MAX_VERSION}]")
-    array: Callable[[Any], np.ndarray] = schema.array
+
+    def array(blob: Any) -> np.ndarray:
+        values = schema.array(blob)
+        if values.dtype.kind != "f" or not np.isfinite(values).all():
+            raise ValueError(f"an array of {values.dtype} {values.shape} is not all finite floats")
+        return values
+
     arm_models = {}
     for arm, pri, mu, cov, t, pose, pcov in arms:
         arm_models[str(arm)] = ArmModel(

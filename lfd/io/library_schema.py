@@ -204,7 +204,7 @@ def missing_task(cur: sqlite3.Cursor, path: Path, name: str, version: int | None
     """The message for a task (or task version) that ``verb`` cannot find: what is stored, and how to list it."""
     import difflib
 
-    names = sorted({r[0] for r in cur.execute("SELECT name FROM tasks")})
+    names = sorted({r[0] for r in cur.execute("SELECT name FROM tasks")}, key=str)  # str: a tampered BLOB name
     if name in names:
         have = [r[0] for r in cur.execute("SELECT version FROM tasks WHERE name = ? ORDER BY version", (name,))]
         return (
@@ -212,7 +212,7 @@ def missing_task(cur: sqlite3.Cursor, path: Path, name: str, version: int | None
             f"{str(path)!r}, received {version}. Choose a stored version (library.version=<n>) "
             "or leave it out for the active one."
         )
-    close = difflib.get_close_matches(name, names, n=1)
+    close = difflib.get_close_matches(name, [n for n in names if isinstance(n, str)], n=1)
     hint = f" Did you mean {close[0]!r}?" if close else ""
     return (
         f"Cannot {verb} task {name!r}: expected one of the stored tasks {names} in {str(path)!r}, "

@@ -313,3 +313,49 @@ def test_versions_and_names_lfd_never_writes(tmp_path, synth, statement, pattern
         pytest.raises(LibraryError, match=r"'.*lib\.sqlite' holds a damaged row: " + pattern),
     ):
         lib.list()
+
+
+def test_an_empty_file_is_refused_and_a_new_library_appears_complete(tmp_path, assembly):
+    (tmp_path / "touched.sqlite").touch()
+    with pytest.raises(LibraryError, match=r"'.*touched\.sqlite': expected an lfd task library or no file at all, "):
+        TaskLibrary(tmp_path / "touched.sqlite")
+    assert (tmp_path / "touched.sqlite").read_bytes() == b""
+    with TaskLibrary(tmp_path / "new" / "lib.sqlite") as lib:
+        assert lib.list() == [] and len(lib) == 0 and lib.candidates() == []
+        lib.add(assembly)
+    assert sorted(p.name for p in (tmp_path / "new").iterdir()) == ["lib.sqlite"]  # no temp file left
+
+
+@pytest.mark.parametrize(
+    ("statement", "pattern"),
+    [
+        ("UPDATE objects SET size = ?", r"object.*is not all finite floats|not all finite floats"),
+        ("UPDATE arms SET means = ?", r"not all finite floats"),
+    ],
+)
+def test_non_finite_arrays_are_damaged_rows(tmp_path, synth, statement, pattern):
+    import numpy as np
+
+    from lfd.io.library_schema import npy
+
+    path = lfd_library(tmp_path / "lib.sqlite", synth)
+    with sqlite3.connect(path) as conn:
+        conn.execute(statement, (npy(np.full((3,) if "size" in statement else (1, 8), np.nan)),))
+    conn.close()
+    with (
+        TaskLibrary(path) as lib,
+        pytest.raises(LibraryError, match=r"holds a damaged row: task 'assembly'.*" + pattern),
+    ):
+        lib.get("assembly")
+
+
+def test_a_name_that_is_not_text_does_not_break_the_missing_task_message(tmp_path, synth):
+    path = lfd_library(tmp_path / "lib.sqlite", synth)
+    with sqlite3.connect(path) as conn:
+        conn.execute(
+            "INSERT INTO tasks SELECT NULL, x'00ff', 1, created, lfd_version, n_objects, n_actions, arms, "
+            "actions, provenance, labels, action_points FROM tasks"
+        )
+    conn.close()
+    with TaskLibrary(path) as lib, pytest.raises(LibraryError, match=r"Cannot get task 'tower': expected one of the"):
+        lib.get("tower")
