@@ -184,10 +184,21 @@ def iter_decoded(
     decoders: dict[int, Any] = {}
     for schema, channel, message in _messages(path, topics):
         if channel.id not in decoders:
-            decoders[channel.id] = next(
-                (d for f in decoder_factories if (d := f.decoder_for(channel.message_encoding, schema)) is not None),
-                None,
-            )
+            try:
+                decoders[channel.id] = next(
+                    (
+                        d
+                        for f in decoder_factories
+                        if (d := f.decoder_for(channel.message_encoding, schema)) is not None
+                    ),
+                    None,
+                )
+            except Exception as exc:  # the decoder parses the schema's text: anything for a damaged one
+                raise DataError(
+                    f"MCAP file {str(path)!r}: the schema of topic {channel.topic!r} cannot be parsed: expected a "
+                    f"valid {schema.name if schema is not None else 'message'} definition, received one that fails "
+                    f"with {type(exc).__name__}: {str(exc)[:200]}. Re-record or re-copy the file."
+                ) from exc
         decoder = decoders[channel.id]
         what = schema.name if schema is not None else "(no schema)"
         if decoder is None:

@@ -177,19 +177,17 @@ def messages(path: Path, topics: Sequence[str] | None = None) -> list[tuple[Any,
     schemas: dict[int, Any] = {}
     channels: dict[int, Any] = {}
     wanted = None if topics is None else set(topics)
-    found: list[tuple[int, int, Any]] = []
+    found: list[tuple[int, int, Any, Any, Any]] = []
     for record in records(path):
         if isinstance(record, rec.Schema):
             schemas[record.id] = record
         elif isinstance(record, rec.Channel):
             channels[record.id] = record
         elif isinstance(record, rec.Message):
-            channel = channels.get(record.channel_id)
+            channel = channels.get(
+                record.channel_id
+            )  # as defined where the message is (a damaged file may redefine it)
             if channel is not None and (wanted is None or channel.topic in wanted):
-                found.append((record.log_time, len(found), record))
+                found.append((record.log_time, len(found), schemas.get(channel.schema_id), channel, record))
     found.sort(key=lambda item: (item[0], item[1]))
-    out = []
-    for _, _, message in found:
-        channel = channels[message.channel_id]
-        out.append((schemas.get(channel.schema_id), channel, message))
-    return out
+    return [(schema, channel, message) for _, _, schema, channel, message in found]

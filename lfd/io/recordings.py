@@ -181,6 +181,12 @@ def decode_recording(path: Path, contents: mcap.McapContents) -> Recording:
                 f"{where}: the array {name!r} has the wrong dtype or shape: expected a {dtype} array of shape "
                 f"{want}{why}, received {arr.dtype} of shape {arr.shape}. Re-copy or re-record the file."
             )
+        if kind == "f" and not np.isfinite(arr).all():  # lfd never writes one (write_recording refuses them)
+            at = np.argwhere(~np.isfinite(arr))[0].tolist()
+            raise DataError(
+                f"{where}: the array {name!r} has a non-finite value (NaN or inf) at index {at}: expected finite "
+                f"numbers, received {arr[tuple(at)]}. Re-copy or re-record the file."
+            )
         return arr
 
     try:

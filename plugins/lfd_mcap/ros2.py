@@ -8,6 +8,8 @@ conventions are documented in :mod:`lfd_mcap.source`.
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -72,6 +74,25 @@ def _hold(times: np.ndarray, at: np.ndarray) -> np.ndarray:
     return np.searchsorted(times, at, side="right") - 1
 
 
+@contextmanager
+def _fields(path: Path, topic: str, role: str, expected: str) -> Iterator[None]:
+    """Decoded messages that lack the fields (or values) of ``expected``: one DataError naming bag, topic and role."""
+    try:
+        yield
+    except DataError:  # already says what is wrong
+        raise
+    except (AttributeError, TypeError, ValueError, IndexError, KeyError, OverflowError, RecursionError) as exc:
+        raise DataError(
+            f"ROS 2 bag {str(path)!r}: the messages on {topic!r} (source.{role}) cannot be read as {expected}: "
+            f"expected its fields, received messages that fail with {type(exc).__name__}: {str(exc)[:200]}. "
+            f"Point source.{role} at a {expected} topic, or re-record the bag."
+        ) from exc
+
+
+def _times(messages: list[tuple[int, Any]]) -> np.ndarray:
+    return np.array([m[0] for m in messages], dtype=np.uint64)  # MCAP log times are unsigned 64-bit nanoseconds
+
+
 def read_bag(path: Path, contents: Any, source: Any) -> Recording:
     """One recording from the ROS 2 bag ``path`` as configured by ``source`` (an McapSource)."""
     from lfd.io import mcap
@@ -95,38 +116,36 @@ def read_bag(path: Path, contents: Any, source: Any) -> Recording:
     t0 = min(messages[topic][0][0] for topic in arms.values())
     streams = {}
     for arm, topic in arms.items():
-        ns = np.array([m[0] for m in messages[topic]], dtype=np.int64)
-        pose = np.array(
-            [
-                [
-                    p.pose.position.x,
-                    p.pose.position.y,
-                    p.pose.position.z,
-                    p.pose.orientation.x,
-                    p.pose.orientation.y,
-                    p.pose.orientation.z,
-                    p.pose.orientation.w,
-                ]
-                for _, p in messages[topic]
-            ],
-            dtype=np.float64,
-        )
+        ns = _times(messages[topic])
+        with _fields(path, topic, f"{arm}_pose_topic", POSE_TYPE):
+            pose = np.array(
+                [[*_xyz(p.pose.position), *_xyz(p.pose.orientation), p.pose.orientation.w] for _, p in messages[topic]],
+                dtype=np.float64,
+            )
         gripper = np.zeros(len(ns), bool)
         grip_topic = getattr(source, f"{arm}_gripper_topic")
         if grip_topic is not None and messages[grip_topic]:
-            g_ns = np.array([m[0] for m in messages[grip_topic]], dtype=np.int64)
-            g_val = np.array([bool(m[1].data) for m in messages[grip_topic]])
-            idx = _hold(g_ns, ns)
+            with _fields(path, grip_topic, f"{arm}_gripper_topic", BOOL_TYPE):
+                g_val = np.array([bool(m[1].data) for m in messages[grip_topic]])
+            idx = _hold(_times(messages[grip_topic]), ns)
             gripper = np.where(idx >= 0, g_val[np.maximum(idx, 0)], False)
         joints = None
         if source.joint_states_topic is not None:
-            joints = _arm_joints(
-                path, messages[source.joint_states_topic], ns, getattr(source, f"{arm}_joint_prefix"), arm
-            )
-        streams[arm] = ArmStream(t=(ns - t0) / 1e9, pose=pose, gripper=gripper, joints=joints)
-    objects = _objects(path, messages[source.objects_topic]) if source.objects_topic is not None else ()
+            with _fields(path, source.joint_states_topic, "joint_states_topic", JOINTS_TYPE):
+                joints = _arm_joints(
+                    path, messages[source.joint_states_topic], ns, getattr(source, f"{arm}_joint_prefix"), arm
+                )
+        streams[arm] = ArmStream(t=(ns - t0).astype(np.float64) / 1e9, pose=pose, gripper=gripper, joints=joints)
+    objects: tuple[ObjectObservation, ...] = ()
+    if source.objects_topic is not None:
+        with _fields(path, source.objects_topic, "objects_topic", STRING_TYPE):
+            objects = _objects(path, messages[source.objects_topic])
     meta = {"source": "ros2", "path": str(path), "topics": {role: topic for topic, role, _ in wanted}}
     return Recording(arms=streams, objects=objects, teacher="", name=path.name, meta=meta)
+
+
+def _xyz(v: Any) -> tuple[float, float, float]:
+    return float(v.x), float(v.y), float(v.z)
 
 
 def _arm_joints(path: Path, messages: list[tuple[int, Any]], at_ns: np.ndarray, prefix: str, arm: str) -> np.ndarray:
@@ -148,7 +167,13 @@ def _arm_joints(path: Path, messages: list[tuple[int, Any]], at_ns: np.ndarray, 
         if all(n in position for n in names):
             times.append(log_ns)
             rows.append([position[n] for n in names])
-    idx = np.maximum(_hold(np.array(times, dtype=np.int64), at_ns), 0)
+    if not rows:
+        raise DataError(
+            f"ROS 2 bag {str(path)!r}: no joint-state message carries every joint of the {arm} arm: expected the "
+            f"joints {names} in one message, received none that has them all. Record complete joint states, or set "
+            "source.joint_states_topic=null."
+        )
+    idx = np.maximum(_hold(np.array(times, dtype=np.uint64), at_ns), 0)
     return np.array(rows, dtype=np.float64)[idx]
 
 
@@ -157,10 +182,18 @@ def _objects(path: Path, messages: list[tuple[int, Any]]) -> tuple[ObjectObserva
         return ()
     text = messages[0][1].data
     try:
-        return tuple(ObjectObservation(str(o["name"]), o["pose"], o["size"]) for o in json.loads(text))
-    except (ValueError, TypeError, KeyError) as exc:
+        objects = tuple(ObjectObservation(str(o["name"]), o["pose"], o["size"]) for o in json.loads(text))
+    except (ValueError, TypeError, KeyError, RecursionError, DataError) as exc:
         raise DataError(
-            f"ROS 2 bag {str(path)!r}: the objects message is not lfd's JSON list ({type(exc).__name__}: {exc}): "
-            'expected [{"name": "A", "pose": [x, y, z, qx, qy, qz, qw], "size": [sx, sy, sz]}, ...], received '
-            f"{text[:120]!r}. Publish the objects in that form, or set source.objects_topic=null."
+            f"ROS 2 bag {str(path)!r}: the objects message is not lfd's JSON list ({type(exc).__name__}: "
+            f"{str(exc)[:200]}): expected "
+            '[{"name": "A", "pose": [x, y, z, qx, qy, qz, qw], "size": [sx, sy, sz]}, ...], received '
+            f"{repr(text)[:120]}. Publish the objects in that form, or set source.objects_topic=null."
         ) from exc
+    for o in objects:
+        if not (np.isfinite(o.pose).all() and np.isfinite(o.size).all()):
+            raise DataError(
+                f"ROS 2 bag {str(path)!r}: object {o.name!r} of the objects message is not finite: expected finite "
+                f"numbers, received pose {o.pose.tolist()} and size {o.size.tolist()}. Publish finite poses and sizes."
+            )
+    return objects

@@ -18,7 +18,7 @@ import pytest
 from lfd import load_recordings
 from lfd.errors import DataError
 from lfd.io import mcap_records
-from lfd.io.mcap import scan
+from lfd.io.mcap import npy_array, scan
 from lfd.io.recordings import MANIFEST, read_recording, recordings_equal, save_recording
 from tests.io import forge
 from tests.io.helpers import make_recording
@@ -239,6 +239,18 @@ def test_shape_and_dtype_errors_name_the_file_and_the_recording(tmp_path, genuin
     path = forge.write(tmp_path / "forged.mcap", manifest, {**arrays, name: blob})
     with pytest.raises(
         DataError, match=rf"forged\.mcap' \(recording 'demo'\): the array '{re.escape(name)}'.*" + pattern
+    ):
+        read_recording(path)
+
+
+@pytest.mark.parametrize("name", ["objects/pose.npy", "objects/size.npy", "arms/left/joints.npy", "arms/right/t.npy"])
+def test_non_finite_arrays_are_refused(tmp_path, genuine, name):
+    manifest, arrays = genuine
+    values = npy_array(arrays[name]).copy()
+    values.flat[1] = np.inf
+    path = forge.write(tmp_path / "forged.mcap", manifest, {**arrays, name: forge.npy_bytes(values)})
+    with pytest.raises(
+        DataError, match=rf"forged\.mcap' \(recording 'demo'\): the array '{re.escape(name)}' has a non-finite value"
     ):
         read_recording(path)
 

@@ -36,7 +36,7 @@ def store_with(tmp_path: Path, n_good: int) -> RecordingStore:
     return store
 
 
-@pytest.mark.parametrize("kind", ["truncated", "directory", "fifo", "nan", "not mcap", "empty"])
+@pytest.mark.parametrize("kind", ["truncated", "directory", "fifo", "backwards", "not mcap", "empty"])
 def test_one_bad_file_is_skipped_with_a_warning_naming_it(tmp_path, caplog, kind):
     store = store_with(tmp_path, 2)
     bad = store.path / "rec-000003-bad.mcap"
@@ -47,12 +47,11 @@ def test_one_bad_file_is_skipped_with_a_warning_naming_it(tmp_path, caplog, kind
         bad.mkdir()
     elif kind == "fifo":
         os.mkfifo(bad)  # opening it for reading would block: it must not be opened
-    elif kind == "nan":  # lfd refuses to write one (test_recordings.py): a file from elsewhere
+    elif kind == "backwards":  # a readable file that learning cannot use: lfd would not write it (from elsewhere)
         manifest, arrays = forge.parts(tmp_path)
-        pose = np.zeros((30, 7))
-        pose[:, 6] = 1.0
-        pose[4, 0] = np.nan
-        forge.write(bad, {**manifest, "name": "broken"}, {**arrays, "arms/left/pose.npy": npy_bytes(pose)})
+        t = np.arange(30) * 0.01
+        t[5] = 0.0
+        forge.write(bad, {**manifest, "name": "broken"}, {**arrays, "arms/left/t.npy": npy_bytes(t)})
     elif kind == "not mcap":
         bad.write_text("hello")
     else:
@@ -61,7 +60,7 @@ def test_one_bad_file_is_skipped_with_a_warning_naming_it(tmp_path, caplog, kind
         "truncated": r"is truncated or corrupt",
         "directory": r"expected a regular file, received a directory",
         "fifo": r"expected a regular file, received a FIFO",
-        "nan": r"Recording file '.*rec-000003-bad\.mcap': Recording 'broken', arm 'left', has a non-finite value",
+        "backwards": r"Recording file '.*rec-000003-bad\.mcap': Recording 'broken', arm 'left', has non-monotonic time",
         "not mcap": r"is truncated or corrupt",
         "empty": r"is truncated or corrupt",
     }[kind]

@@ -265,3 +265,89 @@ def test_registration_does_not_import_mcap():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=REPO)
     assert out.stdout.strip() == "('source', 'mcap') []"
+
+
+# ---------------------------------------------------------------------------------------- damaged and odd bags
+def left_only(path: Path) -> object:
+    """A source reading only the left arm's poses."""
+    return lfd.create(
+        "source", "mcap", path=str(path), right_pose_topic=None, left_gripper_topic=None, right_gripper_topic=None
+    )
+
+
+def test_log_times_beyond_2_63_ns_are_read(tmp_path):
+    """MCAP log times are unsigned 64-bit: times past int64's end (year 2262) read as well."""
+    from mcap_ros2.writer import Writer
+
+    start = 2**63 + 5
+    with open(tmp_path / "late.mcap", "wb") as f:
+        w = Writer(f)
+        pose = w.register_msgdef("geometry_msgs/msg/PoseStamped", POSE_STAMPED)
+        for k in range(6):
+            msg = {"header": _header(0), "pose": {"position": {"x": k}, "orientation": {"w": 1.0}}}
+            w.write_message("/left/ee_pose", pose, msg, log_time=start + k * 10_000_000)
+        w.finish()
+    (rec,) = left_only(tmp_path / "late.mcap").load()
+    np.testing.assert_allclose(rec.arms["left"].t, np.arange(6) * 0.01)
+
+
+def test_a_topic_whose_messages_lack_the_fields_of_its_type(tmp_path):
+    from mcap_ros2.writer import Writer
+
+    with open(tmp_path / "odd.mcap", "wb") as f:
+        w = Writer(f)
+        fake = w.register_msgdef("geometry_msgs/msg/PoseStamped", BOOL)  # the name of a pose, the fields of a bool
+        for k in range(6):
+            w.write_message("/left/ee_pose", fake, {"data": True}, log_time=T0_NS + k)
+        w.finish()
+    with pytest.raises(
+        DataError,
+        match=r"odd\.mcap': the messages on '/left/ee_pose' \(source\.left_pose_topic\) cannot be read as "
+        r"geometry_msgs/msg/PoseStamped: expected its fields, received messages that fail with AttributeError",
+    ):
+        left_only(tmp_path / "odd.mcap").load()
+
+
+def test_a_schema_that_does_not_parse(tmp_path):
+    from mcap.writer import Writer
+
+    with open(tmp_path / "bad-schema.mcap", "wb") as f:
+        w = Writer(f)
+        w.start(profile="ros2", library="test")
+        schema = w.register_schema("geometry_msgs/msg/PoseStamped", "ros2msg", b"not a ros2 message definition ===")
+        channel = w.register_channel("/left/ee_pose", "cdr", schema)
+        w.add_message(channel, log_time=1, data=b"\x00\x01\x00\x00", publish_time=1)
+        w.finish()
+    with pytest.raises(DataError, match=r"bad-schema\.mcap': the schema of topic '/left/ee_pose' cannot be parsed"):
+        left_only(tmp_path / "bad-schema.mcap").load()
+
+
+@pytest.mark.parametrize(
+    ("objects", "pattern"),
+    [
+        ("[" * 5000 + "]" * 5000, r"the objects message is not lfd's JSON list \(RecursionError"),
+        (
+            '[{"name": "A", "pose": [NaN, 0, 0, 0, 0, 0, 1], "size": [1, 1, 1]}]',
+            r"object 'A' of the objects message is not finite",
+        ),
+        (
+            '[{"name": "A", "pose": [0, 0, 0, 0, 0, 0, 1], "size": [1, 1]}]',
+            r"the objects message is not lfd's JSON list \(DataError: ObjectObservation\('A'\)\.size",
+        ),
+        ("3.5", r"the objects message is not lfd's JSON list \(TypeError"),
+    ],
+)
+def test_objects_messages_that_are_not_usable(tmp_path, objects, pattern):
+    write_bag(tmp_path / "bag.mcap", objects=objects)
+    with pytest.raises(DataError, match=r"bag\.mcap': " + pattern):
+        bag_source(tmp_path / "bag.mcap", objects_topic="/objects").load()
+
+
+def test_joint_states_without_a_complete_message():
+    from types import SimpleNamespace
+
+    from lfd_mcap.ros2 import _arm_joints
+
+    messages = [(0, SimpleNamespace(name=["left_a", "left_b"], position=[0.1]))]  # left_b never has a value
+    with pytest.raises(DataError, match=r"no joint-state message carries every joint of the left arm"):
+        _arm_joints(Path("x.mcap"), messages, np.array([0], dtype=np.uint64), "left_", "left")
