@@ -217,6 +217,36 @@ def _case(rng: np.random.Generator, folder: Path, library: bool = True) -> Input
     return Input({"overrides": base + overrides, "run_dir": _run_dir(rng, folder)})
 
 
+def _paths_case(rng: np.random.Generator, folder: Path) -> Input:
+    """``paths.*`` that cannot be used: names too long, a file where a folder must be, a FIFO or a folder as
+    the library, devices, unset variables; with a real library under the default place."""
+    import os
+
+    made = _case(rng, folder)
+    (folder / "afile").write_text("x")
+    os.mkfifo(folder / "pipe")
+    (folder / "adir").mkdir()
+    key = str(rng.choice(["paths.root", "paths.library", "paths.recordings"]))
+    value = str(
+        rng.choice(
+            [
+                str(folder / ("x" * 300)),  # one name over NAME_MAX (255)
+                str(folder / "/".join(["d" * 200] * 25)),  # a path over PATH_MAX (4096)
+                str(folder / "afile" / "below"),
+                str(folder / "pipe"),
+                str(folder / "adir"),
+                "/dev/null",
+                "/proc/self/status",
+                "${oc.env:LFD_FUZZ_UNSET}",
+                "''",
+                str(folder / "afile"),
+            ]
+        )
+    )
+    made.target["overrides"] = [*made.target["overrides"][:4], f"{key}={value}"]
+    return made
+
+
 def compose_and_run(target: dict[str, Any]) -> dict[str, Any]:
     """Compose, run ``stage=library`` in-process, build every slot; what happened, for :func:`valid`."""
     from types import SimpleNamespace
@@ -270,7 +300,8 @@ def _as_the_cli_says(exc: Exception, overrides: list[str]) -> None:
 def valid(result: dict[str, Any]) -> bool | tuple[str, str]:
     """``refused`` when the run ended with a clear error (exit status 2 or 3), True when it succeeded."""
     status, run_dir = result["status"], result["run_dir"]
-    assert status != 1, f"the run ended as an internal error (a bug in lfd): {result['stderr'][-400:]}"
+    said = next((line for line in result["stderr"].splitlines() if "internal error" in line), result["stderr"])
+    assert status != 1, f"the run ended as an internal error (a bug in lfd): {said[:240]}"
     assert status in (0, 2, 3), f"unexpected exit status {status}"
     created = run_dir.is_dir()
     assert not created or (run_dir / "summary.json").is_file(), "the run directory has no summary.json"
@@ -285,7 +316,11 @@ def kinds() -> dict[str, Kind]:
     return {
         "config": Kind(
             "config",
-            {"overrides": _case, "no-library": lambda rng, folder: _case(rng, folder, library=False)},
+            {
+                "overrides": _case,
+                "no-library": lambda rng, folder: _case(rng, folder, library=False),
+                "paths": _paths_case,
+            },
             compose_and_run,
             valid,
             accepted=(CompactHydraException, CommandLineRefused),
