@@ -36,7 +36,9 @@ from typing import Any
 
 REPO = Path(__file__).resolve().parents[2]
 OTHER_MODULES = ("bench_dtw", "bench_gmm", "bench_sim", "bench_online")  # then any other bench_*.py
-STANDALONE = ("bench_compare",)  # bench_*.py modules run on their own only (bench_compare needs a baseline)
+# bench_*.py modules run on their own only: bench_compare needs a baseline, the others take minutes or
+# measure one process from outside (fuzz: 100,000 cases; load: 10,000 tasks and files; startup; numba per CPU)
+STANDALONE = ("bench_compare", "bench_fuzz", "bench_load", "bench_startup", "bench_numba_cpus", "bench_readers_memory")
 FAST_DTW = ("numba", "dtaidistance", "tslearn")  # the first one registered is used
 POURING = REPO.parent / "shared" / "data" / "robottasks9" / "pouring.npy"
 Row = dict[str, Any]
