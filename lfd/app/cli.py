@@ -22,7 +22,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from lfd.errors import LfdError, NoMatchError, ParameterError
+from lfd.errors import LfdError, NoMatchError
 
 EXIT_INTERNAL = 1
 EXIT_ERROR = 2
@@ -68,9 +68,10 @@ def _perform(cfg: Any, run_dir: Path, summary: Any) -> int:
     try:
         with counting_repairs() as repairs, run_logging(None, summary.warnings) as forward:
             try:
-                recordings, library = _paths(cfg)
+                from lfd.app.config import check_config, run_paths
+
+                recordings, library = run_paths(cfg)
                 summary.paths.update(recordings=str(recordings), library=str(library))
-                from lfd.app.config import check_config
 
                 check_config(cfg)
                 pm = get_plugin_manager()
@@ -95,45 +96,6 @@ def _perform(cfg: Any, run_dir: Path, summary: Any) -> int:
         summary.exit_status = status
         _write_summary(summary, run_dir / "summary.json")
     return status
-
-
-def _paths(cfg: Any) -> tuple[Path, Path]:
-    """The recordings store and the library, after every interpolation of the config resolved."""
-    from omegaconf import OmegaConf
-    from omegaconf.errors import OmegaConfBaseException
-
-    try:
-        OmegaConf.to_container(cfg, resolve=True)  # every ${...} now, before anything runs
-        paths = {key: str(cfg.paths[key]) for key in ("root", "recordings", "library")}
-    except OmegaConfBaseException as exc:
-        key = getattr(exc, "full_key", None) or "?"
-        why = str(getattr(exc, "msg", None) or exc).splitlines()[0]
-        raise ParameterError(
-            f"The config cannot be resolved at {key!r}: {why}. Expected every "
-            "${...} interpolation to resolve: set the environment variable it names, or give it a default "
-            "(${oc.env:NAME,default}), or set the key itself (e.g. paths.root=<folder>)."
-        ) from None
-    for key, value in paths.items():
-        _check_path(f"paths.{key}", value)
-    return Path(paths["recordings"]).absolute(), Path(paths["library"]).absolute()
-
-
-def _check_path(key: str, value: str) -> None:
-    """Refuse an empty path (it would put the store at the file-system root) or one the OS cannot name."""
-    if not value.strip():
-        raise ParameterError(
-            f"{key} is empty: expected a folder or file path, received {value!r} (an empty paths.root puts the "
-            f"recordings store at /recordings). Set {key}=<path>, or leave it out for the default."
-        )
-    try:
-        os.stat(value)
-    except (FileNotFoundError, NotADirectoryError):
-        pass  # created when needed, or refused with its own message by the store or the library
-    except OSError as exc:  # a name too long, a symlink loop, no permission to look
-        raise ParameterError(
-            f"{key}={value[:80]!r}{'...' if len(value) > 80 else ''} cannot be used: expected a path the operating "
-            f"system accepts, received one it refuses ({exc.strerror or exc}). Choose a shorter or reachable path."
-        ) from None
 
 
 def _failed(summary: Any, exc: BaseException, status: int) -> int:
