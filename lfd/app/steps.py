@@ -103,8 +103,7 @@ def step(hook: Any, name: str, fn: Callable[..., Out], /, **arguments: Any) -> O
     if missing:
         raise TypeError(f"step {name!r} called without its declared inputs {missing} (lfd.hookspecs.STEPS)")
     inputs = {key: arguments[key] for key in spec.inputs}
-    notify(hook, "lfd_step_start", step=name, inputs=inputs)
-    notify(hook, "lfd_stage_start", stage=name, inputs=inputs)
+    _announce(hook, "start", name, inputs=inputs)
     try:
         out = fn(**arguments)
         if tuple(getattr(out, "_fields", ())) != spec.outputs:
@@ -114,15 +113,19 @@ def step(hook: Any, name: str, fn: Callable[..., Out], /, **arguments: Any) -> O
             )
     except BaseException as exc:
         error = _named(exc, name, arguments)
-        notify(hook, "lfd_step_error", step=name, inputs=inputs, error=error)
-        notify(hook, "lfd_stage_error", stage=name, inputs=inputs, error=error)
+        _announce(hook, "error", name, inputs=inputs, error=error)
         if error is exc:
             raise
         raise error from exc
     outputs = out._asdict()  # type: ignore[attr-defined]
-    notify(hook, "lfd_step_end", step=name, inputs=inputs, outputs=outputs)
-    notify(hook, "lfd_stage_end", stage=name, inputs=inputs, outputs=outputs)
+    _announce(hook, "end", name, inputs=inputs, outputs=outputs)
     return out
+
+
+def _announce(hook: Any, phase: str, name: str, **values: Any) -> None:
+    """``lfd_step_<phase>``, then the same under lfd 0.1's name ``lfd_stage_<phase>`` (``stage=`` the step)."""
+    notify(hook, f"lfd_step_{phase}", step=name, **values)
+    notify(hook, f"lfd_stage_{phase}", stage=name, **values)
 
 
 class _WrongOutputs(TypeError):

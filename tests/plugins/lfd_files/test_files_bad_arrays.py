@@ -10,9 +10,9 @@ import pytest
 import scipy.io
 import scipy.sparse
 
-import lfd
 from lfd.errors import DataError
 from tests.plugins.lfd_files.bombs import npy_forged, npz_forged
+from tests.plugins.lfd_files.helpers import load
 
 GOOD = np.hstack([np.linspace([0.4, 0.0, 0.3], [0.5, 0.1, 0.2], 20), np.tile([0.0, 0.0, 0.0, 1.0], (20, 1))])
 PICKLE = r"holds Python objects \(a pickled array, dtype object\).*lfd never unpickles"
@@ -35,10 +35,6 @@ STRUCTURED = [
     [("pose", "<f8", (7,))],
     [("t", "<f8"), ("pose", "<f4", (7,)), ("name", "<U4")],
 ]
-
-
-def load(path, **params):
-    return lfd.create("source", "files", path=str(path), **params).load()
 
 
 def cast(dtype: str) -> np.ndarray:

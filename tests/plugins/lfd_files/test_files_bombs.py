@@ -13,10 +13,10 @@ import tracemalloc
 import numpy as np
 import pytest
 
-import lfd
 from lfd.errors import DataError, ParameterError
 from lfd_files import limits
 from tests.plugins.lfd_files.bombs import mat_bomb, npz_bomb, npz_many
+from tests.plugins.lfd_files.helpers import load
 
 MIB = 2**20
 BOUND = (
@@ -30,10 +30,6 @@ TUD_ORI = {"training_ori": np.tile([1.0, 0.0, 0.0, 0.0], (10, 1))}
 def one_mib_bound(monkeypatch):
     monkeypatch.delenv(limits.ENV, raising=False)
     monkeypatch.setattr(limits, "MAX_ARRAY_BYTES", MIB)
-
-
-def load(path, **params):
-    return lfd.create("source", "files", path=str(path), **params).load()
 
 
 def refused_within(path, text: str, budget: int = MIB // 2, **params) -> None:

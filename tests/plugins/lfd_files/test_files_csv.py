@@ -5,13 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import lfd
+from tests.plugins.lfd_files.helpers import load
 
 HEADER = ["t", "x", "y", "z", "qx", "qy", "qz", "qw"]
-
-
-def load(path, **params):
-    return lfd.create("source", "files", path=str(path), **params).load()
 
 
 def test_header_decides_the_column_order(write_csv, pose_rows, tmp_path):

@@ -5,17 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import lfd
 from lfd.errors import DataError
 from lfd_files import limits
 from lfd_files.csvfile import _number
+from tests.plugins.lfd_files.helpers import load
 
 HEADER = "t,x,y,z,qx,qy,qz,qw"
 NOT_A_NUMBER = r"expected a plain ASCII decimal number \(like -1.5 or 2e-3; true/false only in a 'gripper' column\)"
-
-
-def load(path, **params):
-    return lfd.create("source", "files", path=str(path), **params).load()
 
 
 def lines(n: int = 6) -> list[str]:

@@ -10,12 +10,9 @@ import pytest
 import lfd
 from lfd.checks import streams_for_arm
 from lfd.errors import DataError, ParameterError
+from tests.plugins.lfd_files.helpers import load
 
 HEADER = ["t", "x", "y", "z", "qx", "qy", "qz", "qw"]
-
-
-def load(path, **params):
-    return lfd.create("source", "files", path=str(path), **params).load()
 
 
 # --- content checks (lfd.checks), reached through real CSV files -------------------------

@@ -6,12 +6,8 @@ import numpy as np
 import pytest
 import scipy.io
 
-import lfd
 from tests.conftest import shared_data
-
-
-def load(path, **params):
-    return lfd.create("source", "files", path=str(path), **params).load()
+from tests.plugins.lfd_files.helpers import load
 
 
 def assert_lfd_convention(stream):
