@@ -13,7 +13,7 @@ defaults:
   - confirm: auto       # the human's green light: auto | ask | yes | no
   - _self_
 
-# acquire | learn | online | all (the default: the whole flow) | library
+# acquire | learn | online | all (the default: the whole flow) | library | correct
 stage: all
 # one seed for every random part of a run
 seed: 0
@@ -48,6 +48,14 @@ library:
   action: list
   task: null
   version: null
+
+# stage=correct: show one action of one arm again; lfd refits only that part and stores a new version
+correct:
+  arm: null         # left | right
+  action: null      # approach | grasp | carry | release | retreat (the arm's first), or an index in the task's actions
+  version: null     # the task version to correct; null: the one stage=online uses
+  path: null        # a recording of the correction (what source=files or source=mcap reads); null: source=sim records it
+  blend_s: 0.5      # seconds of cross-fade into the neighbouring actions at each end
 
 hydra:
   run:

@@ -89,7 +89,11 @@ STEPS: dict[str, StepSpec] = {
     ),
     "store": StepSpec(("task",), ("task", "version", "path"), "The task stored as a new version in the library."),
     "figures": StepSpec(("run_dir",), ("files",), "The paper's figures written into the run directory."),
-    "perceive": StepSpec(("seed",), ("scene",), "The objects perceived on the table for the online phase."),
+    "perceive": StepSpec(
+        ("seed",),
+        ("scene", "obstacles"),
+        "The objects perceived on the table for the online phase, and the obstacles (``scene.obstacles``).",
+    ),
     "match": StepSpec(
         ("scene",),
         ("task", "version", "score", "assignment", "candidates"),
@@ -98,6 +102,11 @@ STEPS: dict[str, StepSpec] = {
     "preview": StepSpec(("task",), ("report",), "The task played in the virtual environment: predicted checks."),
     "confirm": StepSpec(("choice",), ("decision",), "The human's green light: accepted or rejected."),
     "execute": StepSpec(("task",), ("report",), "The task performed, with its success checks."),
+    "correct": StepSpec(
+        ("task", "arm", "action", "correction"),
+        ("task", "record"),
+        "stage=correct: one action of one arm refitted from a corrective demonstration (``record``: what changed).",
+    ),
 }
 
 

@@ -53,6 +53,7 @@ __all__ = [
     "Perceived",
     "Matched",
     "Played",
+    "Corrected",
     "Decided",
 ]
 
@@ -691,6 +692,7 @@ class Figures(NamedTuple):
 
 class Perceived(NamedTuple):
     scene: tuple[ObjectObservation, ...]
+    obstacles: tuple[ObjectObservation, ...] = ()
 
 
 class Matched(NamedTuple):
@@ -703,6 +705,11 @@ class Matched(NamedTuple):
 
 class Played(NamedTuple):
     report: ExecutionReport
+
+
+class Corrected(NamedTuple):
+    task: Task
+    record: dict[str, Any]
 
 
 class Decided(NamedTuple):

@@ -16,5 +16,7 @@ height: 180
 physics_substeps: 2       # physics steps per 125 Hz controller tick
 dwell_s: 0.4              # wait at each action point before switching the vacuum
 settle_s: 0.5             # simulated seconds after the last arm, before the checks
-clearance_m: 0.05         # an arm has retreated when this far from every box
+clearance_m: 0.05         # kept from every obstacle (scene.obstacles) while moving; retreated = this far from every box
+avoid: true               # bend the path around scene.obstacles (false: play it as learned; no_collision is still checked)
+max_deviation_m: 0.3      # the farthest the path may move to get around an obstacle
 table_height: ${cell.table_height}

@@ -8,3 +8,5 @@ perception_noise_deg: 1.0
 seed: ${seed}
 table_height: ${cell.table_height}
 objects: ${cell.objects}
+# boxes the demonstrations never saw, avoided by the executor: [{name, position: [x, y, z], size: [sx, sy, sz], yaw_deg}]
+obstacles: []

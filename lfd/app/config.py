@@ -34,6 +34,7 @@ class StageName(str, Enum):
     online = "online"
     all = "all"
     library = "library"
+    correct = "correct"
 
 
 class LibraryAction(str, Enum):
@@ -76,6 +77,17 @@ class LibraryConfig:
 
 
 @dataclass
+class CorrectConfig:
+    """``stage=correct``: the action to show again (:mod:`lfd.app.correct_command`)."""
+
+    arm: str | None = None
+    action: str | None = None  # a kind (approach, grasp, carry, release, retreat) or an index of the task's actions
+    version: int | None = None  # None: the version stage=online uses
+    path: str | None = None  # None: the live source (source=sim) records the correction
+    blend_s: float = 0.5
+
+
+@dataclass
 class LfdConfig:
     """Top-level keys. The slot groups are free-form here and checked by ``lfd.create``."""
 
@@ -88,6 +100,7 @@ class LfdConfig:
     paths: PathsConfig = field(default_factory=PathsConfig)
     library: LibraryConfig = field(default_factory=LibraryConfig)
     confirm: ConfirmConfig = field(default_factory=ConfirmConfig)
+    correct: CorrectConfig = field(default_factory=CorrectConfig)
     cell: Any = None  # the simulated cell (table, boxes, robot), interpolated into source, scene and executor
     source: Any = None
     dtw: Any = None

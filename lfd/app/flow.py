@@ -21,14 +21,12 @@ import numpy as np
 
 from lfd import checks
 from lfd.app.config import N_POINTS, stage_params
+from lfd.app.online_phase import online
 from lfd.app.steps import (
     LearningStages,
     figures,
     fit_mixture,
-    match_scene,
     pairwise_distances,
-    perceive,
-    play,
     progress_of,
     read_source,
     read_store,
@@ -45,16 +43,9 @@ from lfd.learning.poses import prepare_poses
 from lfd.learning.task import assemble_task, why_no_task
 from lfd.params import check_param
 from lfd.plugins import create
-from lfd.stages import Executor
 from lfd.types import ARMS, ArmResult, Learned, Recording, Task
 
 __all__ = ["Run", "LearningStages", "perform", "acquire", "load", "learn", "learn_arms", "learn_arm", "online"]
-
-RELEARN_HINT = (
-    "To improve the task, record more demonstrations and relearn:\n"
-    "  python -m lfd stage=acquire        # appends new teachers to the recordings store\n"
-    "  python -m lfd stage=learn          # relearns; the library keeps the earlier version"
-)
 
 
 @dataclass
@@ -72,6 +63,8 @@ class Run:
         """The stage object of ``slot`` as the config describes it (``name`` + parameters)."""
         name, params = stage_params(self.cfg.get(slot), slot)
         params.pop("confirm", None)  # executor.confirm: lfd 0.1's place of the top-level confirm
+        if slot == "scene":
+            params.pop("obstacles", None)  # scene.obstacles: lfd's, for every perception (lfd.app.online_phase)
         return create(slot, name, **params)
 
 
@@ -82,6 +75,10 @@ def perform(run: Run) -> int:
         from lfd.app.library_command import library_command
 
         return library_command(run)
+    if stage == "correct":
+        from lfd.app.correct_command import correct_command
+
+        return correct_command(run)
     if stage in ("acquire", "all"):
         acquire(run)
         if stage == "acquire":
@@ -240,60 +237,3 @@ def provenance(cfg: Any, recordings: list[Recording], results: dict[str, ArmResu
         },
         "config": OmegaConf.to_container(cfg, resolve=True, enum_to_str=True),
     }
-
-
-# --------------------------------------------------------------------------- online
-def online(run: Run) -> int:
-    """Perceive, match, preview, ask for the green light, execute (paper section 4); return the exit status."""
-    from lfd.app.confirm import confirm_choice, decide
-
-    choice = confirm_choice(run.cfg)
-    scene = step(run.hook, "perceive", perceive, seed=int(run.cfg.seed), perception=run.build("scene")).scene
-    matched = step(run.hook, "match", match_scene, scene=scene, library_path=run.library_path)
-    task = matched.task
-    summary: dict[str, Any] = {
-        "task": task.name,
-        "version": task.version,
-        "score": matched.score,
-        "assignment": matched.assignment,
-    }
-    run.summary.online = summary
-    executor: Executor = run.build("executor")
-    preview = step(
-        run.hook,
-        "preview",
-        play,
-        task=task,
-        scene=scene,
-        action=executor.preview,
-        progress=progress_of(run.hook, "preview"),
-    ).report
-    summary["predicted_success"] = bool(preview.success)
-    summary["predicted_checks"] = dict(preview.checks)
-    if preview.frames is not None and len(preview.frames):
-        from lfd.app.animation import save_animation
-
-        summary["animation"] = str(save_animation(run.run_dir / "preview.gif", preview.frames, preview.frame_times))
-    print(
-        f"preview: task {task.name!r} v{task.version} (match score {matched.score:.3f}) is predicted to "
-        + ("succeed" if preview.success else f"fail: {', '.join(preview.failed)}")
-    )
-    decision = step(run.hook, "confirm", decide, choice=choice, report=preview, task=task.name).decision
-    summary["decision"] = decision
-    if decision == "rejected":
-        summary["success"] = False
-        print("The human did not give the green light; nothing was executed.\n" + RELEARN_HINT)
-        return 0
-    report = step(
-        run.hook,
-        "execute",
-        play,
-        task=task,
-        scene=scene,
-        action=executor.execute,
-        progress=progress_of(run.hook, "execute"),
-    ).report
-    summary.update(success=bool(report.success), checks=dict(report.checks), details=report.details)
-    if not report.success:
-        print(f"execution failed: {', '.join(report.failed)}\n" + RELEARN_HINT)
-    return 0

@@ -209,6 +209,10 @@ def log_perceive(log: RunLog, arm: str, out: dict[str, Any]) -> None:
     scene = tuple(out["scene"])
     log.json("/scene", [vars(o) for o in scene])
     log.cubes("/scene/objects", scene)
+    obstacles = tuple(out.get("obstacles") or ())
+    if obstacles:
+        log.json("/scene/obstacles_list", [vars(o) for o in obstacles])
+        log.cubes("/scene/obstacles", obstacles)
 
 
 @handles("match")
@@ -235,6 +239,17 @@ def log_preview(log: RunLog, arm: str, out: dict[str, Any], stage: str = "previe
     log.json(
         f"/{stage}/report", {"success": rep.success, "checks": rep.checks, "failed": rep.failed, "details": rep.details}
     )
+    for name, a in (rep.details.get("avoidance") or {}).items():  # the learned path next to the one played
+        for kind in ("learned_path", "path"):
+            if a.get(kind):
+                xyz = np.asarray(a[kind], float)
+                pose = np.column_stack([xyz, np.tile([0.0, 0.0, 0.0, 1.0], (len(xyz), 1))])
+                log.writer.write(
+                    f"/{stage}/{name}/{kind}",
+                    "foxglove.PosesInFrame",
+                    log.now(),
+                    foxglove.poses_in_frame(log.now(), pose),
+                )
     tracks = {**rep.object_tracks, **rep.arm_tracks}
     n = min((len(v) for v in tracks.values()), default=0)
     ft = np.arange(n) / 30.0 if rep.frame_times is None else np.asarray(rep.frame_times, float)[:n]
@@ -281,3 +296,12 @@ def log_preview(log: RunLog, arm: str, out: dict[str, Any], stage: str = "previe
 @handles("execute")
 def log_execute(log: RunLog, arm: str, out: dict[str, Any]) -> None:
     log_preview(log, arm, out, stage="execute")
+
+
+@handles("correct")
+def log_correct(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+    # what changed, and the corrected arm's new path (the stored one is in the library's earlier version)
+    record = out["record"]
+    log.json("/correct", record)
+    traj = out["task"].arms[record["arm"]].trajectory
+    log.advance(log.series(f"/correct/{record['arm']}", traj.t, traj.pose))

@@ -254,5 +254,7 @@ def play(
     scene: tuple[ObjectObservation, ...],
     action: Callable[..., ExecutionReport],
     progress: Progress = None,
+    obstacles: tuple[ObjectObservation, ...] = (),
 ) -> Played:
-    return Played(action(task, scene, **with_progress(action, progress)))
+    extra = {"obstacles": obstacles} if obstacles else {}  # executors without obstacle support keep working
+    return Played(action(task, scene, **with_progress(action, progress), **extra))

@@ -34,7 +34,7 @@ class RunSummary:
         ``recordings``, ``library``, ``run_dir`` (absolute).
     seconds : dict of str to float
         Wall time of each step of the flow (per-arm steps under ``arms.<arm>.seconds``).
-    acquire, arms, recordings, task, figures, online, library : optional parts
+    acquire, arms, recordings, task, figures, online, library, correct : optional parts
         Filled by the steps that ran.
     repairs : dict of str to int
         What lfd repaired in the data, by kind (``quaternion_sign_flips``, ``quaternions_renormalised``, ...,
@@ -56,6 +56,7 @@ class RunSummary:
     figures: list[str] | None = None
     online: dict[str, Any] | None = None
     library: dict[str, Any] | None = None
+    correct: dict[str, Any] | None = None
     repairs: dict[str, int] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
     error: str | None = None
@@ -77,6 +78,7 @@ class RunSummary:
             "figures",
             "online",
             "library",
+            "correct",
             "repairs",
             "warnings",
             "error",
@@ -120,6 +122,12 @@ class RunSummary:
             lines.append(
                 f"  online: matched {o['task']!r} (score {o['score']:.3f}), decision {o.get('decision')}, "
                 f"success {o.get('success')}" + (f" (failed: {', '.join(failed)})" if failed else "")
+            )
+        if self.correct:
+            c = self.correct
+            lines.append(
+                f"  corrected the {c['action']['kind']} of the {c['arm']} arm of {c['task']!r} v{c['of_version']}: "
+                f"stored as version {c['version']}"
             )
         if self.repairs:
             lines.append("  repaired: " + ", ".join(f"{n} {k.replace('_', ' ')}" for k, n in self.repairs.items()))

@@ -19,7 +19,16 @@ Success checks (``ExecutionReport.checks``), on the simulated outcome:
 - ``<box>_in_place`` for every box no arm picks (C): moved less than 2 cm;
 - ``<arm>_retreated``: holds nothing and keeps ``clearance_m`` from every box;
 - ``nothing_dropped``: no box was lost between a grasp and its release, and
-  every box stands upright on the table or on another box.
+  every box stands upright on the table or on another box;
+- ``no_collision``: no link of an arm, no suction cup and no held box touched
+  an obstacle (``scene.obstacles``; always true without obstacles).
+
+With obstacles and ``avoid`` (the default), the reproduction is first bent
+around them (:func:`lfd.online.detour.detour`): the tool and the carried box
+keep ``clearance_m`` by geometry, the arm's links by pybullet's closest points
+after inverse kinematics (:mod:`lfd_pybullet.obstacles`). When no such path
+exists within ``max_deviation_m``, the run stops there, before anything moves:
+the report fails ``no_collision`` and ``details["avoidance"]`` says why.
 
 ``preview`` runs the same simulation in its own pybullet client (DIRECT) and,
 with ``render``, returns frames (F, H, W, 3) at ``fps``; ``execute`` runs in a
@@ -35,12 +44,15 @@ import numpy as np
 
 from lfd import geometry as geo
 from lfd import quaternion as quat
+from lfd.online.avoidance import check_obstacles
+from lfd.online.detour import detour
 from lfd.online.matching import assign
 from lfd.online.placements import placements
 from lfd.online.reproduction import reproduce
 from lfd.params import Interval, Options
 from lfd.stages import Executor
 from lfd.types import ExecutionReport, ObjectObservation, Reproduction, Task
+from lfd_pybullet.obstacles import ContactWatch, link_shortfall, place_obstacles
 from lfd_pybullet.robots import ROBOTS
 
 Progress = Callable[[int, int], None] | None
@@ -68,6 +80,8 @@ class PybulletExecutor(Executor):
         "settle_s": [Interval(float, 0.0, None)],
         "clearance_m": [Interval(float, 0.0, None)],
         "table_height": [Interval(float, 0.3, 1.5)],
+        "avoid": [bool],
+        "max_deviation_m": [Interval(float, 0.0, None, closed="neither")],
     }
 
     def __init__(
@@ -87,6 +101,8 @@ class PybulletExecutor(Executor):
         settle_s: float = 0.5,
         clearance_m: float = 0.05,
         table_height: float = 0.75,
+        avoid: bool = True,
+        max_deviation_m: float = 0.3,
     ) -> None:
         self.adapt = adapt
         self.pin_action_points = pin_action_points
@@ -103,18 +119,32 @@ class PybulletExecutor(Executor):
         self.settle_s = settle_s
         self.clearance_m = clearance_m
         self.table_height = table_height
+        self.avoid = avoid
+        self.max_deviation_m = max_deviation_m
 
     # ------------------------------------------------------------------ contract
-    def preview(self, task: Task, scene: Sequence[ObjectObservation], progress: Progress = None) -> ExecutionReport:
-        """Simulate the task on ``scene`` in the preview client; frames when ``render``.
+    def preview(
+        self,
+        task: Task,
+        scene: Sequence[ObjectObservation],
+        progress: Progress = None,
+        obstacles: Sequence[ObjectObservation] = (),
+    ) -> ExecutionReport:
+        """Simulate the task on ``scene`` (with ``obstacles``) in the preview client; frames when ``render``.
 
         ``progress(done, total)``, if given, is called as the controller ticks (``total`` is estimated).
         """
-        return self._run(self._world("preview"), task, scene, render=self.render, progress=progress)
+        return self._run(self._world("preview"), task, scene, self.render, progress, tuple(obstacles))
 
-    def execute(self, task: Task, scene: Sequence[ObjectObservation], progress: Progress = None) -> ExecutionReport:
+    def execute(
+        self,
+        task: Task,
+        scene: Sequence[ObjectObservation],
+        progress: Progress = None,
+        obstacles: Sequence[ObjectObservation] = (),
+    ) -> ExecutionReport:
         """Perform the task on the execution client (the GUI when ``gui``) and check its success."""
-        return self._run(self._world("execute"), task, scene, render=False, progress=progress)
+        return self._run(self._world("execute"), task, scene, False, progress, tuple(obstacles))
 
     def close(self) -> None:
         """Disconnect the simulation clients (they are built on first use and reused)."""
@@ -139,16 +169,30 @@ class PybulletExecutor(Executor):
 
     # ------------------------------------------------------------------ the run
     def _run(
-        self, world: Any, task: Task, scene: Sequence[ObjectObservation], render: bool, progress: Progress = None
+        self,
+        world: Any,
+        task: Task,
+        scene: Sequence[ObjectObservation],
+        render: bool,
+        progress: Progress = None,
+        obstacles: tuple[ObjectObservation, ...] = (),
     ) -> ExecutionReport:
+        place_obstacles(world, obstacles)
         world.reset(objects=list(scene))
         # The boxes stand on the table: their height comes from the table and their perceived size,
         # not from the camera's noisy z (the cell placed them so). x, y and yaw are the perceived ones.
         placed = world.objects()
         assignment = assign(task, placed, self.size_tolerance_m)
+        check_obstacles(obstacles, assignment)
         rep = reproduce(
             task, assignment, adapt=self.adapt, hold_fraction=self.hold_fraction, pin=self.pin_action_points
         )
+        avoidance: dict[str, Any] = {}
+        if obstacles and self.avoid:
+            rep, avoidance = self._detour(world, task, rep, obstacles)
+            world.reset(objects=list(scene))  # the kinematic checks moved the arms
+            if not all(a["feasible"] for a in avoidance.values()):
+                return _infeasible(avoidance, assignment)
         start = world.object_poses()
         rec = _Recorder(world, self, render, progress, self._ticks(world, rep))
         held_at_release: dict[int, str | None] = {}
@@ -160,6 +204,14 @@ class PybulletExecutor(Executor):
             rec.tick()
         rec.report(done=True)
         checks, details = self._checks(world, task, rep, assignment, start, held_at_release, lost)
+        checks["no_collision"] = not rec.watch.collisions
+        details.update(
+            collisions=rec.watch.collisions,
+            obstacle_clearance_m={arm: float(d) for arm, d in rec.watch.closest.items()},
+            obstacles=[o.name for o in obstacles],
+        )
+        if avoidance:
+            details["avoidance"] = avoidance
         details.update(
             {
                 "adapted": self.adapt,
@@ -170,6 +222,31 @@ class PybulletExecutor(Executor):
             }
         )
         return ExecutionReport(success=all(checks.values()), checks=checks, details=details, **rec.result())
+
+    def _detour(
+        self, world: Any, task: Task, rep: Reproduction, obstacles: tuple[ObjectObservation, ...]
+    ) -> tuple[Reproduction, dict[str, Any]]:
+        """The reproduction bent around the obstacles (tool, carried box and the arm's links); what was done per arm."""
+
+        def links(arm: str) -> Any:
+            return link_shortfall(world, arm, rep.pose[arm][:, 3:], self.clearance_m)
+
+        bent, done = detour(
+            task, rep, obstacles, self.clearance_m, extra=links, max_deviation_m=self.max_deviation_m, max_iter=100
+        )
+        summary = {
+            arm: {
+                "feasible": a.feasible,
+                "why": a.why,
+                "min_clearance_m": a.min_clearance_m,
+                "max_deviation_m": a.max_deviation_m,
+                "iterations": a.iterations,
+                "learned_path": rep.pose[arm][:, :3].tolist() if a.moved else None,
+                "path": a.pose[:, :3].tolist() if a.moved else None,
+            }
+            for arm, a in done.items()
+        }
+        return bent, summary
 
     def _dt(self, world: Any) -> float:
         return self.physics_substeps * world.timestep
@@ -286,8 +363,10 @@ class _Recorder:
         self.frames: list[np.ndarray] = []
         self.arms: dict[str, list[np.ndarray]] = {}
         self.boxes: dict[str, list[np.ndarray]] = {}
+        self.watch = ContactWatch(world)
 
     def tick(self) -> None:
+        self.watch.tick()
         if self.count % self.every == 0:
             w = self.world
             self.times.append(float(w.time))
@@ -313,3 +392,17 @@ class _Recorder:
             "arm_tracks": {k: np.array(v) for k, v in self.arms.items()},
             "object_tracks": {k: np.array(v) for k, v in self.boxes.items()},
         }
+
+
+def _infeasible(avoidance: dict[str, Any], assignment: dict[str, ObjectObservation]) -> ExecutionReport:
+    """The report of a run stopped before it moved: no collision-free path within the limits."""
+    why = "; ".join(f"{arm} arm: {a['why']}" for arm, a in avoidance.items() if not a["feasible"])
+    return ExecutionReport(
+        success=False,
+        checks={"no_collision": False},
+        details={
+            "avoidance": avoidance,
+            "infeasible": why,
+            "assignment": {k: v.name for k, v in assignment.items()},
+        },
+    )

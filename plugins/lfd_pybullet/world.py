@@ -123,6 +123,7 @@ class World:
         self._boxes: dict[str, int] = {}
         self._saved_boxes: dict[str, int] = {}
         self._sizes: dict[str, np.ndarray] = {}
+        self.obstacle_bodies: dict[str, int] = {}  # static boxes the demonstrations never saw (obstacles.py)
         self._wall = time.perf_counter()
         self._build()
 

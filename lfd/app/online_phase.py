@@ -1,0 +1,135 @@
+"""The online phase of a run (paper section 4), top-down.
+
+    perceive (objects and scene.obstacles) ─► match ─► preview ─► confirm ─► execute
+
+The preview is where the obstacles count: the executor bends the reproduction
+around them and checks ``no_collision`` (:mod:`lfd.online.avoidance`). When no
+collision-free path exists, the run stops after the preview with an error that
+says why, and nothing is executed. A rejection, or a failed execution, offers
+the two ways on: more whole demonstrations, or one corrective demonstration of
+the part that went wrong (``stage=correct``).
+"""
+
+from __future__ import annotations
+
+import inspect
+from typing import Any
+
+from lfd.app.steps import match_scene, perceive, play, progress_of, step
+from lfd.errors import DataError, StageUnavailableError
+from lfd.online.avoidance import parse_obstacles
+from lfd.stages import Executor
+from lfd.types import Perceived
+
+__all__ = ["RELEARN_HINT", "online", "perceive_scene"]
+
+RELEARN_HINT = (
+    "To improve the task, record more demonstrations and relearn:\n"
+    "  python -m lfd stage=acquire        # appends new teachers to the recordings store\n"
+    "  python -m lfd stage=learn          # relearns; the library keeps the earlier version"
+)
+
+
+def perceive_scene(seed: int, perception: Any, obstacles: Any = ()) -> Perceived:
+    """The perceived objects, and the obstacles of ``scene.obstacles`` (as boxes)."""
+    return Perceived(perceive(seed, perception).scene, parse_obstacles(obstacles))
+
+
+def _accepts_obstacles(method: Any) -> bool:
+    try:
+        return "obstacles" in inspect.signature(method).parameters
+    except (TypeError, ValueError):
+        return False
+
+
+def online(run: Any) -> int:
+    """Perceive, match, preview, ask for the green light, execute; return the exit status."""
+    from lfd.app.confirm import confirm_choice, decide
+    from lfd.app.correct_command import correction_hint
+
+    choice = confirm_choice(run.cfg)
+    seen = step(
+        run.hook,
+        "perceive",
+        perceive_scene,
+        seed=int(run.cfg.seed),
+        perception=run.build("scene"),
+        obstacles=run.cfg.scene.get("obstacles") or (),
+    )
+    scene, obstacles = seen.scene, seen.obstacles
+    matched = step(run.hook, "match", match_scene, scene=scene, library_path=run.library_path)
+    task = matched.task
+    summary: dict[str, Any] = {
+        "task": task.name,
+        "version": task.version,
+        "score": matched.score,
+        "assignment": matched.assignment,
+    }
+    if obstacles:
+        summary["obstacles"] = [o.name for o in obstacles]
+    run.summary.online = summary
+    executor: Executor = run.build("executor")
+    extra: dict[str, Any] = {}
+    if obstacles:
+        if not _accepts_obstacles(executor.preview):
+            raise StageUnavailableError(
+                f"scene.obstacles lists {len(obstacles)} obstacle(s), but executor={run.cfg.executor.name} cannot "
+                "avoid obstacles (its preview takes no obstacles argument): expected an executor that does, "
+                "such as executor=pybullet or executor=dryrun. Use one of them, or remove scene.obstacles."
+            )
+        extra["obstacles"] = obstacles
+    preview = step(
+        run.hook,
+        "preview",
+        play,
+        task=task,
+        scene=scene,
+        action=executor.preview,
+        progress=progress_of(run.hook, "preview"),
+        **extra,
+    ).report
+    summary["predicted_success"] = bool(preview.success)
+    summary["predicted_checks"] = dict(preview.checks)
+    if "avoidance" in preview.details:
+        summary["avoidance"] = {
+            arm: {k: v for k, v in a.items() if k not in ("learned_path", "path")}
+            for arm, a in preview.details["avoidance"].items()
+        }
+    if preview.details.get("infeasible"):
+        summary["decision"] = "not asked"
+        raise DataError(
+            f"No collision-free path for task {task.name!r} v{task.version} around the obstacles "
+            f"{[o.name for o in obstacles]}: {preview.details['infeasible']}. Nothing was executed. Expected a "
+            "deformation within the executor's limits: move the obstacle, lower executor.clearance_m, raise "
+            "executor.max_deviation_m, or show a demonstration that goes around it (stage=correct)."
+        )
+    if preview.frames is not None and len(preview.frames):
+        from lfd.app.animation import save_animation
+
+        summary["animation"] = str(save_animation(run.run_dir / "preview.gif", preview.frames, preview.frame_times))
+    print(
+        f"preview: task {task.name!r} v{task.version} (match score {matched.score:.3f}) is predicted to "
+        + ("succeed" if preview.success else f"fail: {', '.join(preview.failed)}")
+    )
+    decision = step(run.hook, "confirm", decide, choice=choice, report=preview, task=task.name).decision
+    summary["decision"] = decision
+    if decision == "rejected":
+        summary["success"] = False
+        hint = correction_hint(task, list(preview.failed), preview.details)
+        print("The human did not give the green light; nothing was executed.\n" + RELEARN_HINT + "\n" + hint)
+        return 0
+    report = step(
+        run.hook,
+        "execute",
+        play,
+        task=task,
+        scene=scene,
+        action=executor.execute,
+        progress=progress_of(run.hook, "execute"),
+        **extra,
+    ).report
+    summary.update(success=bool(report.success), checks=dict(report.checks), details=report.details)
+    if not report.success:
+        hint = correction_hint(task, list(report.failed), report.details)
+        print(f"execution failed: {', '.join(report.failed)}\n" + RELEARN_HINT + "\n" + hint)
+    return 0
