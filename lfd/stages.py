@@ -31,6 +31,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from lfd.errors import NotFittedError, ParameterError
+from lfd.online.obstacles import parse_obstacles
 from lfd.params import validate_params
 from lfd.types import ArmResult, ExecutionReport, ObjectObservation, Recording, Segmentation, Selection, Task
 
@@ -267,6 +268,10 @@ class ScenePerception(Stage):
     @abstractmethod
     def perceive(self, *, seed: int = 0) -> tuple[ObjectObservation, ...]:
         """Return the perceived objects."""
+
+    def perceive_obstacles(self, *, seed: int = 0) -> tuple[ObjectObservation, ...]:
+        """Boxes the demonstrations never saw (default: the ``obstacles`` parameter, ``scene.obstacles``)."""
+        return parse_obstacles(getattr(self, "obstacles", None))
 
 
 class Executor(Stage):

@@ -2,5 +2,6 @@
 # or an lfd recording (MCAP). scene=file is lfd 0.1's name of this option.
 name: files
 path: ???
-# boxes the demonstrations never saw, avoided by the executor: [{name, position: [x, y, z], size: [sx, sy, sz], yaw_deg}]
-obstacles: []
+# boxes the demonstrations never saw, which the executor avoids (null: none), e.g.
+# scene.obstacles=[{name:post,position:[0.69,0.16,0.85],size:[0.05,0.05,0.2],yaw_deg:0}]
+obstacles: null

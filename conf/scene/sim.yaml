@@ -8,5 +8,6 @@ perception_noise_deg: 1.0
 seed: ${seed}
 table_height: ${cell.table_height}
 objects: ${cell.objects}
-# boxes the demonstrations never saw, avoided by the executor: [{name, position: [x, y, z], size: [sx, sy, sz], yaw_deg}]
-obstacles: []
+# boxes the demonstrations never saw, which the executor avoids (null: none), e.g.
+# scene.obstacles=[{name:post,position:[0.69,0.16,0.85],size:[0.05,0.05,0.2],yaw_deg:0}]
+obstacles: null

@@ -63,8 +63,6 @@ class Run:
         """The stage object of ``slot`` as the config describes it (``name`` + parameters)."""
         name, params = stage_params(self.cfg.get(slot), slot)
         params.pop("confirm", None)  # executor.confirm: lfd 0.1's place of the top-level confirm
-        if slot == "scene":
-            params.pop("obstacles", None)  # scene.obstacles: lfd's, for every perception (lfd.app.online_phase)
         return create(slot, name, **params)
 
 

@@ -17,8 +17,7 @@ from typing import Any
 
 from lfd.app.steps import match_scene, perceive, play, progress_of, step
 from lfd.errors import DataError, StageUnavailableError
-from lfd.online.avoidance import parse_obstacles
-from lfd.stages import Executor
+from lfd.stages import Executor, ScenePerception
 from lfd.types import Perceived
 
 __all__ = ["RELEARN_HINT", "online", "perceive_scene"]
@@ -30,9 +29,9 @@ RELEARN_HINT = (
 )
 
 
-def perceive_scene(seed: int, perception: Any, obstacles: Any = ()) -> Perceived:
-    """The perceived objects, and the obstacles of ``scene.obstacles`` (as boxes)."""
-    return Perceived(perceive(seed, perception).scene, parse_obstacles(obstacles))
+def perceive_scene(seed: int, perception: ScenePerception) -> Perceived:
+    """The perceived objects, and the obstacles (``scene.obstacles``, as boxes)."""
+    return Perceived(perceive(seed, perception).scene, tuple(perception.perceive_obstacles(seed=seed)))
 
 
 def _accepts_obstacles(method: Any) -> bool:
@@ -54,7 +53,6 @@ def online(run: Any) -> int:
         perceive_scene,
         seed=int(run.cfg.seed),
         perception=run.build("scene"),
-        obstacles=run.cfg.scene.get("obstacles") or (),
     )
     scene, obstacles = seen.scene, seen.obstacles
     matched = step(run.hook, "match", match_scene, scene=scene, library_path=run.library_path)

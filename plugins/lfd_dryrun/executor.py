@@ -15,7 +15,12 @@ outcome kinematically, assuming a rigid grasp:
 - ``<arm>_retreated``: the arm's last pose keeps ``clearance_m`` from every object;
 - ``<arm>_within_workspace``: the reproduction strays at most ``max_shift_m``
   from the learned trajectory (where the arm is known to reach);
-- ``<arm>_speed_ok``: no sample-to-sample speed above ``max_speed_m_s``.
+- ``<arm>_speed_ok``: no sample-to-sample speed above ``max_speed_m_s``;
+- ``no_collision``: the tool, its wrist and a carried box stay clear of every
+  obstacle (``scene.obstacles``; geometry only, the dry run has no arm model).
+
+With obstacles and ``avoid``, the reproduction is first bent around them
+(:func:`lfd.online.detour.detour`, keeping ``clearance_m``).
 
 The arms act one after the other, in the task's order. ``preview`` and
 ``execute`` give the same prediction (a dry run has nothing to execute), with
@@ -30,7 +35,9 @@ from typing import Any, ClassVar
 import numpy as np
 
 from lfd import geometry as geo
+from lfd.online.detour import detour, path_clearance
 from lfd.online.matching import assign
+from lfd.online.obstacles import check_obstacles
 from lfd.online.placements import placements
 from lfd.online.reproduction import reproduce
 from lfd.params import Interval
@@ -52,6 +59,8 @@ class DryRunExecutor(Executor):
         "max_shift_m": [Interval(float, 0.0, None, closed="neither")],
         "max_speed_m_s": [Interval(float, 0.0, None, closed="neither")],
         "fps": [Interval(float, 0.0, None, closed="neither")],
+        "avoid": [bool],
+        "max_deviation_m": [Interval(float, 0.0, None, closed="neither")],
     }
 
     def __init__(
@@ -66,6 +75,8 @@ class DryRunExecutor(Executor):
         max_shift_m: float = 0.25,
         max_speed_m_s: float = 1.5,
         fps: float = 10.0,
+        avoid: bool = True,
+        max_deviation_m: float = 0.3,
     ) -> None:
         self.adapt = adapt
         self.pin_action_points = pin_action_points
@@ -77,22 +88,52 @@ class DryRunExecutor(Executor):
         self.max_shift_m = max_shift_m
         self.max_speed_m_s = max_speed_m_s
         self.fps = fps
+        self.avoid = avoid
+        self.max_deviation_m = max_deviation_m
 
-    def preview(self, task: Task, scene: Sequence[ObjectObservation]) -> ExecutionReport:
-        """Predict the outcome of ``task`` on ``scene``."""
-        return self._predict(task, scene)
+    def preview(
+        self, task: Task, scene: Sequence[ObjectObservation], obstacles: Sequence[ObjectObservation] = ()
+    ) -> ExecutionReport:
+        """Predict the outcome of ``task`` on ``scene`` (with ``obstacles``)."""
+        return self._predict(task, scene, tuple(obstacles))
 
-    def execute(self, task: Task, scene: Sequence[ObjectObservation]) -> ExecutionReport:
+    def execute(
+        self, task: Task, scene: Sequence[ObjectObservation], obstacles: Sequence[ObjectObservation] = ()
+    ) -> ExecutionReport:
         """The same prediction: a dry run moves nothing."""
-        return self._predict(task, scene)
+        return self._predict(task, scene, tuple(obstacles))
 
     # ------------------------------------------------------------------
-    def _predict(self, task: Task, scene: Sequence[ObjectObservation]) -> ExecutionReport:
+    def _predict(
+        self, task: Task, scene: Sequence[ObjectObservation], obstacles: tuple[ObjectObservation, ...] = ()
+    ) -> ExecutionReport:
         self.validate_params()
         assignment = assign(task, scene, self.size_tolerance_m)
+        check_obstacles(obstacles, assignment)
         rep = reproduce(
             task, assignment, adapt=self.adapt, hold_fraction=self.hold_fraction, pin=self.pin_action_points
         )
+        avoidance: dict[str, Any] = {}
+        if obstacles and self.avoid:
+            learned = rep
+            rep, done = detour(task, rep, obstacles, self.clearance_m, max_deviation_m=self.max_deviation_m)
+            avoidance = {
+                arm: {
+                    "feasible": a.feasible,
+                    "why": a.why,
+                    "min_clearance_m": a.min_clearance_m,
+                    "max_deviation_m": a.max_deviation_m,
+                    "iterations": a.iterations,
+                    "learned_path": learned.pose[arm][:, :3].tolist() if a.moved else None,
+                    "path": a.pose[:, :3].tolist() if a.moved else None,
+                }
+                for arm, a in done.items()
+            }
+            if not all(a.feasible for a in done.values()):
+                why = "; ".join(f"{arm} arm: {a.why}" for arm, a in done.items() if not a.feasible)
+                return ExecutionReport(
+                    success=False, checks={"no_collision": False}, details={"avoidance": avoidance, "infeasible": why}
+                )
         checks: dict[str, bool] = {}
         details: dict[str, float | str | bool | dict] = {
             "adapted": self.adapt,
@@ -138,6 +179,15 @@ class DryRunExecutor(Executor):
             )
             checks[f"{arm}_speed_ok"] = speed <= self.max_speed_m_s
             details.update({f"{arm}_clearance_m": gap, f"{arm}_max_shift_m": shift, f"{arm}_max_speed_m_s": speed})
+        gaps = {}
+        for arm in rep.arm_order:
+            lo, hi = rep.window[arm]
+            gaps[arm] = float(path_clearance(task, rep, arm, obstacles)[lo:hi].min()) if obstacles else float("inf")
+        checks["no_collision"] = all(g > 0.0 for g in gaps.values())
+        if obstacles:
+            details["obstacle_clearance_m"] = gaps
+        if avoidance:
+            details["avoidance"] = avoidance
         times, arm_tracks, object_tracks = self._tracks(rep, scene, moves)
         return ExecutionReport(
             success=all(checks.values()),

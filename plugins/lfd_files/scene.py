@@ -61,12 +61,19 @@ class FileScene(ScenePerception):
     ----------
     path : str
         The file.
+    obstacles : list of dict, optional
+        Boxes in the cell that the recordings never saw, ``{name, position, size, yaw_deg}``
+        (:func:`lfd.online.obstacles.parse_obstacles`); the executor keeps clear of them.
     """
 
-    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {"path": [str, os.PathLike]}
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
+        "path": [str, os.PathLike],
+        "obstacles": [list, tuple, None],
+    }
 
-    def __init__(self, path: str = "???") -> None:
+    def __init__(self, path: str = "???", obstacles: list | None = None) -> None:
         self.path = path
+        self.obstacles = obstacles
 
     def perceive(self, *, seed: int = 0) -> tuple[ObjectObservation, ...]:
         path = Path(self.path)

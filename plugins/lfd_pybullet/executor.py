@@ -44,9 +44,9 @@ import numpy as np
 
 from lfd import geometry as geo
 from lfd import quaternion as quat
-from lfd.online.avoidance import check_obstacles
 from lfd.online.detour import detour
 from lfd.online.matching import assign
+from lfd.online.obstacles import check_obstacles
 from lfd.online.placements import placements
 from lfd.online.reproduction import reproduce
 from lfd.params import Interval, Options

@@ -17,7 +17,6 @@ import numpy as np
 
 from lfd.online.avoidance import Extra
 from lfd.types import ObjectObservation
-from lfd_pybullet.bodies import box_body
 
 __all__ = ["OBSTACLE_COLOR", "place_obstacles", "link_shortfall", "ContactWatch"]
 
@@ -27,6 +26,8 @@ _STRIDE = 3  # samples between two kinematic checks (the others are interpolated
 
 def place_obstacles(world: Any, obstacles: Sequence[ObjectObservation]) -> dict[str, int]:
     """Make the world's static obstacle boxes exactly ``obstacles``; return name -> body id."""
+    from lfd_pybullet.bodies import box_body  # pybullet loads here, not at registration
+
     p = world._client
     for body in getattr(world, "obstacle_bodies", {}).values():
         p.removeBody(body)

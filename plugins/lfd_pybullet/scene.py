@@ -89,6 +89,9 @@ class SimScene(ScenePerception):
     objects : dict, optional
         The boxes ``{name: {size, position, yaw_deg, mass}}``; None = the default A, B, C.
     table_height : float
+    obstacles : list of dict, optional
+        Boxes in the cell that the demonstrations never saw, ``{name, position, size, yaw_deg}``
+        (:func:`lfd.online.obstacles.parse_obstacles`); the executor keeps clear of them.
     """
 
     _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
@@ -99,6 +102,7 @@ class SimScene(ScenePerception):
         "seed": [Interval(int, 0, None)],
         "objects": [dict, None],
         "table_height": [Interval(float, 0.3, 1.5)],
+        "obstacles": [list, tuple, None],
     }
 
     def __init__(
@@ -110,6 +114,7 @@ class SimScene(ScenePerception):
         seed: int = 0,
         objects: dict | None = None,
         table_height: float = DEFAULT_TABLE_HEIGHT,
+        obstacles: list | None = None,
     ) -> None:
         self.displacement_m = displacement_m
         self.rotation_deg = rotation_deg
@@ -118,6 +123,7 @@ class SimScene(ScenePerception):
         self.seed = seed
         self.objects = objects
         self.table_height = table_height
+        self.obstacles = obstacles
 
     def layout(self, *, seed: int | None = None) -> WorldLayout:
         """The true (noise-free) arrangement that :meth:`perceive` sees with the same seed."""

@@ -20,6 +20,7 @@ from lfd.types import (
     ActionPoint,
     ArmModel,
     ArmResult,
+    Corrected,
     Decided,
     Distances,
     ExecutionReport,
@@ -30,6 +31,7 @@ from lfd.types import (
     Loaded,
     Matched,
     MixtureModel,
+    ObjectObservation,
     Perceived,
     Played,
     Reproduced,
@@ -113,7 +115,7 @@ def _outputs(seed: int = 0) -> dict[str, dict]:
         "segment": {"segmentation": segmentation},
         "store": {"task": task, "version": 3, "path": "/tmp/library.sqlite"},
         "figures": {"files": ["/tmp/run/fig3_left_demonstrations.png"]},
-        "perceive": {"scene": objects},
+        "perceive": {"scene": objects, "obstacles": (ObjectObservation("post", objects[0].pose, np.full(3, 0.05)),)},
         "match": {
             "task": task,
             "version": 3,
@@ -124,6 +126,7 @@ def _outputs(seed: int = 0) -> dict[str, dict]:
         "preview": {"report": report},
         "confirm": {"decision": "yes"},
         "execute": {"report": report},
+        "correct": {"task": task, "record": {"arm": "left", "action": {"kind": "carry"}, "window": [0, 2]}},
     }
 
 
@@ -143,6 +146,7 @@ RECORDS = {
     "preview": Played,
     "confirm": Decided,
     "execute": Played,
+    "correct": Corrected,
 }
 
 
@@ -165,6 +169,7 @@ def _inputs(name: str, outputs: dict[str, dict]) -> dict:
         "preview": {"task": task},
         "confirm": {"choice": "yes"},
         "execute": {"task": task},
+        "correct": {"task": task, "arm": "left", "action": "carry", "correction": recs[0]},
     }[name]
 
 

@@ -37,6 +37,7 @@ def test_adapted_execution_follows_moved_objects(executor, synth, assembly):
         "left_retreated",
         "right_retreated",
         "nothing_dropped",
+        "no_collision",
     }
     assert report.frames is None and report.details["adapted"] is True
 

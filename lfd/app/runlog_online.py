@@ -1,0 +1,119 @@
+"""What the run log writes for the steps of the online phase and of ``stage=correct``.
+
+The handlers register in :data:`lfd.app.runlog_steps.HANDLERS` (imported from there).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from lfd.app.runlog_steps import DEFAULT_SIZE, OBJECT_COLOR, color_of, handles
+from lfd.io import foxglove
+
+if TYPE_CHECKING:
+    from lfd.app.runlog import RunLog
+
+
+@handles("perceive")
+def log_perceive(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+    scene = tuple(out["scene"])
+    log.json("/scene", [vars(o) for o in scene])
+    log.cubes("/scene/objects", scene)
+    obstacles = tuple(out.get("obstacles") or ())
+    if obstacles:
+        log.json("/scene/obstacles_list", [vars(o) for o in obstacles])
+        log.cubes("/scene/obstacles", obstacles)
+
+
+@handles("match")
+def log_match(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+    log.json(
+        "/match",
+        {
+            "task": out["task"].name,
+            "version": out.get("version"),
+            "score": out.get("score"),
+            "candidates": out.get("candidates", []),
+        },
+    )
+
+
+@handles("confirm")
+def log_confirm(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+    log.json("/confirm", {"decision": out.get("decision")})
+
+
+@handles("preview")
+def log_preview(log: RunLog, arm: str, out: dict[str, Any], stage: str = "preview") -> None:
+    rep = out["report"]
+    log.json(
+        f"/{stage}/report", {"success": rep.success, "checks": rep.checks, "failed": rep.failed, "details": rep.details}
+    )
+    for name, a in (rep.details.get("avoidance") or {}).items():  # the learned path next to the one played
+        for kind in ("learned_path", "path"):
+            if a.get(kind):
+                xyz = np.asarray(a[kind], float)
+                pose = np.column_stack([xyz, np.tile([0.0, 0.0, 0.0, 1.0], (len(xyz), 1))])
+                log.writer.write(
+                    f"/{stage}/{name}/{kind}",
+                    "foxglove.PosesInFrame",
+                    log.now(),
+                    foxglove.poses_in_frame(log.now(), pose),
+                )
+    tracks = {**rep.object_tracks, **rep.arm_tracks}
+    n = min((len(v) for v in tracks.values()), default=0)
+    ft = np.arange(n) / 30.0 if rep.frame_times is None else np.asarray(rep.frame_times, float)[:n]
+    rel = ft - ft[0] if n else ft
+    for f in range(n):
+        ents = [
+            foxglove.entity(
+                log.now(rel[f]),
+                f"object/{name}",
+                cubes=[foxglove.shape(track[f], log.sizes.get(name, DEFAULT_SIZE), OBJECT_COLOR)],
+            )
+            for name, track in rep.object_tracks.items()
+        ]
+        ents += [
+            foxglove.entity(
+                log.now(rel[f]),
+                f"arm/{name}",
+                arrows=[
+                    {
+                        "pose": foxglove.pose_msg(track[f]),
+                        "shaft_length": 0.06,
+                        "shaft_diameter": 0.01,
+                        "head_length": 0.03,
+                        "head_diameter": 0.025,
+                        "color": color_of(name),
+                    }
+                ],
+            )
+            for name, track in rep.arm_tracks.items()
+        ]
+        log.writer.write(f"/{stage}/scene", "foxglove.SceneUpdate", log.now(rel[f]), foxglove.scene_update(ents))
+    for name, track in rep.arm_tracks.items():
+        log.series(f"/{stage}/{name}", ft, np.asarray(track)[:n])
+        for f in range(n):  # the end effector as a frame, for Foxglove's transform tree
+            log.writer.write(
+                f"/{stage}/tf",
+                "foxglove.FrameTransform",
+                log.now(rel[f]),
+                foxglove.frame_transform(log.now(rel[f]), track[f], f"{name}_ee"),
+            )
+    log.advance(float(rel[-1]) if n else 0.0)
+
+
+@handles("execute")
+def log_execute(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+    log_preview(log, arm, out, stage="execute")
+
+
+@handles("correct")
+def log_correct(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+    # what changed, and the corrected arm's new path (the stored one is in the library's earlier version)
+    record = out["record"]
+    log.json("/correct", record)
+    traj = out["task"].arms[record["arm"]].trajectory
+    log.advance(log.series(f"/correct/{record['arm']}", traj.t, traj.pose))
