@@ -70,7 +70,8 @@ hydra:
     header: |
       lfd: robot learning of object-manipulation tasks from several human demonstrations.
 
-      Usage: python -m lfd [stage=acquire|learn|online|all|library] [GROUP=OPTION ...] [key=value ...]
+      Usage: python -m lfd [stage=acquire|learn|online|all|library|correct] [GROUP=OPTION ...] [key=value ...]
+      Correct one action: python -m lfd stage=correct correct.arm=left correct.action=carry
       Sweeps: python -m lfd -m dtw=numba,dtaidistance gmm.n_components=3,5,8
     footer: |
       Each run writes .hydra/, summary.json, run.mcap (open it in Foxglove) and figures

@@ -1,6 +1,6 @@
 """``python -m lfd``: Hydra composes the stages into a run.
 
-``stage=acquire | learn | online | all | library`` chooses the part of the flow
+``stage=acquire | learn | online | all | library | correct`` chooses the part of the flow
 (:mod:`lfd.app.flow`);
 ``all`` (the default) records simulated teachers, learns, stores the task,
 perceives a fresh scene, matches, previews, asks for the green light and

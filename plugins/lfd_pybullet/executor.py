@@ -177,13 +177,14 @@ class PybulletExecutor(Executor):
         progress: Progress = None,
         obstacles: tuple[ObjectObservation, ...] = (),
     ) -> ExecutionReport:
+        if obstacles:  # on the perceived boxes: placed in the cell, an overlapped box would be pushed away
+            check_obstacles(obstacles, assign(task, list(scene), self.size_tolerance_m))
         place_obstacles(world, obstacles)
         world.reset(objects=list(scene))
         # The boxes stand on the table: their height comes from the table and their perceived size,
         # not from the camera's noisy z (the cell placed them so). x, y and yaw are the perceived ones.
         placed = world.objects()
         assignment = assign(task, placed, self.size_tolerance_m)
-        check_obstacles(obstacles, assignment)
         rep = reproduce(
             task, assignment, adapt=self.adapt, hold_fraction=self.hold_fraction, pin=self.pin_action_points
         )

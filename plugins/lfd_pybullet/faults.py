@@ -1,9 +1,12 @@
-"""Known faults that the simulated teacher can put into a stored task, to test what repairs them.
+"""Known faults and obstacles that the simulated cell can put in a task's way, to test what repairs them.
 
-:func:`low_carry` is the one of the corrective-demonstration benchmark: the carry of
-one arm sags by ``depth_m`` over most of its length, so that the carried box runs
-into the place box (C) before it is set down, while the action points, the other
-actions and the other arm stay exactly as they were.
+- :func:`low_carry` (the corrective-demonstration benchmark): the carry of one arm
+  sags by ``depth_m`` over most of its length, so that the carried box runs into
+  the place box (C) before it is set down, while the action points, the other
+  actions and the other arm stay exactly as they were.
+- :func:`obstacle_on_path` (the obstacle-avoidance benchmark): a post standing on
+  the table under the learned carry of one arm, where the carried box would hit it,
+  as far from the grasp and the release as the carry allows.
 """
 
 from __future__ import annotations
@@ -14,9 +17,12 @@ import numpy as np
 
 from lfd.geometry import smoothstep
 from lfd.learning.correction import window
-from lfd.types import ArmModel, LearnedTrajectory, Task
+from lfd.online.detour import carried_sizes
+from lfd.online.matching import assign
+from lfd.online.reproduction import reproduce
+from lfd.types import ArmModel, LearnedTrajectory, ObjectObservation, Task
 
-__all__ = ["low_carry"]
+__all__ = ["low_carry", "obstacle_on_path"]
 
 
 def low_carry(task: Task, arm: str = "left", depth_m: float = 0.1, action: str | int = "carry") -> Task:
@@ -40,3 +46,39 @@ def low_carry(task: Task, arm: str = "left", depth_m: float = 0.1, action: str |
     arms[arm] = ArmModel(task.arms[arm].model, LearnedTrajectory(traj.t, pose, traj.covariance))
     fault = {"kind": "low_carry", "arm": arm, "action": part.index, "depth_m": float(depth_m)}
     return dataclasses.replace(task, arms=arms, provenance={**task.provenance, "fault": fault}, version=0)
+
+
+def obstacle_on_path(
+    task: Task,
+    scene: tuple[ObjectObservation, ...],
+    arm: str = "left",
+    table_height: float = 0.75,
+    width_m: float = 0.05,
+    overlap_m: float = 0.03,
+    share: float = 0.5,
+    name: str = "post",
+) -> ObjectObservation:
+    """A post on the table that ``arm``'s reproduction on ``scene`` carries its box into.
+
+    Its top is ``overlap_m`` above the carried box's bottom at the chosen carry sample: the
+    one, among the carry samples that are farthest from both the grasp and the release
+    point, at position ``share`` (0 = earliest, 1 = latest) of them.
+    """
+    rep = reproduce(task, assign(task, scene, 0.01))
+    pose, grip = rep.pose[arm], np.asarray(rep.gripper[arm], bool)
+    held = np.flatnonzero(grip)
+    grasp, release = pose[held[0], :2], pose[held[-1] + 1, :2]
+    carry = np.arange(held[0], held[-1] + 1)
+    away = np.minimum(
+        np.linalg.norm(pose[carry, :2] - grasp, axis=1), np.linalg.norm(pose[carry, :2] - release, axis=1)
+    )
+    best = carry[away >= 0.9 * away.max()]
+    k = int(best[int(round(share * (len(best) - 1)))])
+    bottom = pose[k, 2] - carried_sizes(task, rep, arm)[k, 2]
+    top = bottom + overlap_m
+    height = max(top - table_height, 0.01)
+    return ObjectObservation(
+        name,
+        np.array([pose[k, 0], pose[k, 1], table_height + height / 2, 0.0, 0.0, 0.0, 1.0]),
+        np.array([width_m, width_m, height]),
+    )
