@@ -27,8 +27,11 @@ Channels (``<i>`` = index in load order, ``<arm>`` = left/right)
 ``/<arm>/distances``, ``/<arm>/selection``,
 ``/<arm>/aligned/<role>/{path,ee_pose}``, ``/<arm>/aligned``, ``/<arm>/gmm``, ``/<arm>/gmm/ellipsoids``
 (2-sigma ellipsoids of the position part), ``/<arm>/gmr/{path,ee_pose,covariance}``, ``/<arm>/gmr``,
-``/segmentation``, ``/segmentation/objects``, ``/library``, ``/scene``, ``/scene/objects``, ``/match``,
-``/<preview|execute>/{scene,report,tf}``, ``/<preview|execute>/<arm>/{ee_pose,path}``, ``/confirm``,
+``/segmentation``, ``/segmentation/objects``, ``/library``, ``/scene``, ``/scene/objects``,
+``/scene/obstacles`` and ``/scene/obstacles_list`` (with ``scene.obstacles``), ``/match``,
+``/<preview|execute>/{scene,report,tf}``, ``/<preview|execute>/<arm>/{ee_pose,path}``,
+``/<preview|execute>/<arm>/avoidance/{learned_path,bent_path}`` (an arm bent around obstacles),
+``/correct`` and ``/correct/<arm>/{path,ee_pose}`` (``stage=correct``), ``/confirm``,
 ``/learn``, ``/figures``. Every step of :data:`lfd.hookspecs.STEPS` has a handler (:data:`HANDLERS`).
 """
 

@@ -52,12 +52,12 @@ def log_preview(log: RunLog, arm: str, out: dict[str, Any], stage: str = "previe
         f"/{stage}/report", {"success": rep.success, "checks": rep.checks, "failed": rep.failed, "details": rep.details}
     )
     for name, a in (rep.details.get("avoidance") or {}).items():  # the learned path next to the one played
-        for kind in ("learned_path", "path"):
+        for kind, topic in (("learned_path", "learned_path"), ("path", "bent_path")):
             if a.get(kind):
                 xyz = np.asarray(a[kind], float)
                 pose = np.column_stack([xyz, np.tile([0.0, 0.0, 0.0, 1.0], (len(xyz), 1))])
                 log.writer.write(
-                    f"/{stage}/{name}/{kind}",
+                    f"/{stage}/{name}/avoidance/{topic}",
                     "foxglove.PosesInFrame",
                     log.now(),
                     foxglove.poses_in_frame(log.now(), pose),

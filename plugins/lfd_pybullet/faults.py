@@ -19,6 +19,7 @@ from lfd.geometry import smoothstep
 from lfd.learning.correction import window
 from lfd.online.detour import carried_sizes
 from lfd.online.matching import assign
+from lfd.online.obstacles import overlap
 from lfd.online.reproduction import reproduce
 from lfd.types import ArmModel, LearnedTrajectory, ObjectObservation, Task
 
@@ -62,23 +63,24 @@ def obstacle_on_path(
 
     Its top is ``overlap_m`` above the carried box's bottom at the chosen carry sample: the
     one, among the carry samples that are farthest from both the grasp and the release
-    point, at position ``share`` (0 = earliest, 1 = latest) of them.
+    point, at position ``share`` (0 = earliest, 1 = latest) of them. It is ``width_m`` wide, or
+    narrower where that would touch a box of the scene (1 cm at the least).
     """
     rep = reproduce(task, assign(task, scene, 0.01))
     pose, grip = rep.pose[arm], np.asarray(rep.gripper[arm], bool)
     held = np.flatnonzero(grip)
     grasp, release = pose[held[0], :2], pose[held[-1] + 1, :2]
     carry = np.arange(held[0], held[-1] + 1)
-    away = np.minimum(
-        np.linalg.norm(pose[carry, :2] - grasp, axis=1), np.linalg.norm(pose[carry, :2] - release, axis=1)
-    )
+    xy = pose[carry, :2]
+    away = np.minimum(np.linalg.norm(xy - grasp, axis=1), np.linalg.norm(xy - release, axis=1))
     best = carry[away >= 0.9 * away.max()]
     k = int(best[int(round(share * (len(best) - 1)))])
     bottom = pose[k, 2] - carried_sizes(task, rep, arm)[k, 2]
-    top = bottom + overlap_m
-    height = max(top - table_height, 0.01)
-    return ObjectObservation(
-        name,
-        np.array([pose[k, 0], pose[k, 1], table_height + height / 2, 0.0, 0.0, 0.0, 1.0]),
-        np.array([width_m, width_m, height]),
-    )
+    height = max(bottom + overlap_m - table_height, 0.01)
+    centre = np.array([pose[k, 0], pose[k, 1], table_height + height / 2, 0.0, 0.0, 0.0, 1.0])
+    # as wide as asked, but never touching a box of the scene (a short carry leaves little room)
+    for width in np.linspace(width_m, 0.01, 9):
+        post = ObjectObservation(name, centre, np.array([width, width, height]))
+        if not any(overlap(post, obj, 0.01) for obj in scene):
+            return post
+    return post

@@ -9,6 +9,7 @@ import pytest
 from lfd.io.library import TaskLibrary
 from lfd.io.recordings import read_recording
 from tests.app.test_cli import lfd_cli, summary_of
+from tests.io.helpers import conforms, read_messages, schema_of
 
 pytestmark = pytest.mark.slow
 
@@ -90,6 +91,16 @@ def test_online_bends_around_an_obstacle_and_offers_a_correction_when_rejected(t
     assert online["obstacles"] == ["post"] and online["checks"]["no_collision"] is True and online["success"]
     assert online["avoidance"]["left"]["feasible"] and online["avoidance"]["left"]["max_deviation_m"] > 0.02
     assert online["details"]["obstacle_clearance_m"]["left"] >= 0.049
+    # the run log shows the obstacle, and the bent path next to the learned one (valid Foxglove messages)
+    msgs = read_messages(run / "run.mcap")
+    for topic, schema in [
+        ("/scene/obstacles", "foxglove.SceneUpdate"),
+        ("/preview/left/avoidance/learned_path", "foxglove.PosesInFrame"),
+        ("/preview/left/avoidance/bent_path", "foxglove.PosesInFrame"),
+    ]:
+        assert msgs[topic][0][0] == schema
+        assert conforms(msgs[topic][0][3], schema_of(run / "run.mcap", schema)) == [], topic
+    assert "/preview/right/avoidance/bent_path" not in msgs  # the right arm was not bent
     # the same obstacle, played as learned and rejected: the hint names the correction
     run2 = tmp_path / "run2"
     proc = lfd_cli(
@@ -99,6 +110,19 @@ def test_online_bends_around_an_obstacle_and_offers_a_correction_when_rejected(t
     )
     assert summary_of(run2)["online"]["predicted_checks"]["no_collision"] is False
     assert "python -m lfd stage=correct task=assembly correct.arm=left correct.action=carry" in proc.stdout
+
+
+def test_no_way_around_an_obstacle_stops_the_run_before_it_moves(tmp_path, home):
+    # a post 1 cm beside box A: the tool cannot keep 5 cm from it at the grasp, which does not move
+    run = tmp_path / "run"
+    post = "scene.obstacles=[{name:post,position:[0.585,0.3,0.85],size:[0.05,0.05,0.2]}]"
+    proc = lfd_cli(["stage=online", "executor=dryrun", post, f"hydra.run.dir={run}"], tmp_path, home, check=False)
+    assert proc.returncode == 2
+    assert "No collision-free path for task 'assembly' v1 around the obstacles ['post']: left arm:" in proc.stderr
+    assert "Nothing was executed" in proc.stderr and "executor.clearance_m" in proc.stderr
+    online = summary_of(run)["online"]
+    assert online["decision"] == "not asked" and "checks" not in online
+    assert online["predicted_checks"] == {"no_collision": False}
 
 
 def test_a_malformed_obstacle_is_a_clean_error(tmp_path, home):
