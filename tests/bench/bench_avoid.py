@@ -72,8 +72,10 @@ def main(argv: list[str] | None = None) -> None:
     for ex in executors.values():
         ex.close()
     print()
-    print(f"| {args.seeds} scenes, post on the carry (CPU: {cpu()}) | success | collision | refused before moving "
-          "| closest to the post (median, min) |")
+    print(
+        f"| {args.seeds} scenes, post on the carry (CPU: {cpu()}) | success | collision | refused before moving "
+        "| closest to the post (median, min) |"
+    )
     print("|---|---|---|---|---|")
     for arm in ("left", "right"):
         for avoid in (False, True):
