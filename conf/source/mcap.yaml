@@ -1,14 +1,38 @@
-# lfd recording files and ROS 2 bags (MCAP): one file or a folder of them.
+# lfd recording files and ROS 2 bags (MCAP) as ROS users record them: one .mcap file, a bag folder
+# (with metadata.yaml; a split bag is one recording), or a folder searched for both.
 # Defaults to the recordings store, so `source=mcap stage=learn` learns from what was acquired.
 name: mcap
 path: ${paths.recordings}
-# ROS 2 bags only (lfd recording files ignore these). A topic set to null is not read;
-# every other topic must be in the bag.
-left_pose_topic: /left/ee_pose          # geometry_msgs/msg/PoseStamped
-right_pose_topic: /right/ee_pose        # geometry_msgs/msg/PoseStamped
-joint_states_topic: null                # sensor_msgs/msg/JointState, split per arm by name prefix
-left_joint_prefix: left_
-right_joint_prefix: right_
-left_gripper_topic: /left/gripper       # std_msgs/msg/Bool (true = gripping)
-right_gripper_topic: /right/gripper     # std_msgs/msg/Bool
-objects_topic: null                     # std_msgs/msg/String: JSON [{name, pose, size}]
+pattern: "*"                  # glob of the bags/files to read inside a folder, relative to it ("*": all)
+time: header                  # header (header.stamp) | log (the MCAP log time)
+base_frame: null              # the frame both arms end up in (through /tf); null: the left arm's frame
+# Per arm. pose_topic: geometry_msgs/PoseStamped | PoseWithCovarianceStamped | TransformStamped |
+# nav_msgs/Odometry | tf2_msgs/TFMessage (/tf: set parent_frame and child_frame, e.g. base_link and tool0).
+# gripper_topic: std_msgs/Bool | sensor_msgs/JointState (gripper_joint) | control_msgs/GripperCommand;
+# gripping at or below gripper_threshold. null topics are not read; every other topic must be in the bag.
+left:
+  pose_topic: /left/ee_pose
+  parent_frame: null
+  child_frame: null
+  gripper_topic: /left/gripper
+  gripper_joint: null
+  gripper_threshold: 0.01
+  joint_prefix: left_
+right:
+  pose_topic: /right/ee_pose
+  parent_frame: null
+  child_frame: null
+  gripper_topic: /right/gripper
+  gripper_joint: null
+  gripper_threshold: 0.01
+  joint_prefix: right_
+joint_states_topic: null      # sensor_msgs/JointState, split per arm by joint_prefix
+objects_topic: null           # vision_msgs/Detection3DArray | std_msgs/String (JSON [{name, pose, size}])
+objects: null                 # a sidecar file of objects (JSON/YAML); null: <bag>.objects.yaml beside the bag, if any
+# lfd 0.1's names: "" = not set (source.left / source.right decide); set, they win
+left_pose_topic: ""
+right_pose_topic: ""
+left_gripper_topic: ""
+right_gripper_topic: ""
+left_joint_prefix: ""
+right_joint_prefix: ""

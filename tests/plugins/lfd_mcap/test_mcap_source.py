@@ -147,8 +147,14 @@ def test_mcap_is_a_registered_source_with_a_matching_config():
 
     defaults = McapSource.default_params()
     assert conf.pop("name") == "mcap" and conf.pop("path") == "${paths.recordings}"
-    assert conf == {k: v for k, v in defaults.items() if k != "path"}
-    assert set(McapSource.param_names()) == set(conf) | {"path"}
+    # the None default of left / right means exactly the YAML's keys (ARM_KEYS with the arm's name)
+    source = McapSource()
+    for arm in ("left", "right"):
+        resolved = source.arm(arm)
+        resolved.pop("role")
+        assert conf.pop(arm) == resolved
+    assert conf == {k: v for k, v in defaults.items() if k not in ("path", "left", "right")}
+    assert set(McapSource.param_names()) == set(conf) | {"path", "left", "right"}
 
 
 def test_reads_lfd_recordings_exactly(tmp_path):
@@ -173,14 +179,14 @@ def test_reads_a_ros2_bag(tmp_path):
     # the left-only message (at 1 ms) is the last one before samples 0 and 1 (5 and 15 ms)
     assert left.joints[:2].tolist() == [[9.0, 9.0, 9.0]] * 2
     assert [(o.name, o.size.tolist()) for o in rec.objects] == [("A", [0.05, 0.05, 0.1]), ("C", [0.2, 0.2, 0.02])]
-    assert rec.name == "bag.mcap" and rec.meta["source"] == "ros2"
+    assert rec.name == "bag" and rec.meta["source"] == "ros2"
 
 
 def test_load_recordings_reads_bags_with_the_default_topics(tmp_path):
     write_bag(tmp_path / "a.mcap", seed=1)
     write_bag(tmp_path / "b.mcap", seed=2)
     recs = lfd.load_recordings(tmp_path)
-    assert [r.name for r in recs] == ["a.mcap", "b.mcap"]
+    assert [r.name for r in recs] == ["a", "b"]
     assert recs[0].arms["left"].joints is None  # joint_states_topic defaults to null
     assert not np.array_equal(recs[0].arms["left"].pose, recs[1].arms["left"].pose)
 
@@ -195,7 +201,7 @@ def test_a_missing_topic_lists_the_topics_of_the_bag(tmp_path):
     write_bag(tmp_path / "bag.mcap", skip=("/right/ee_pose",))
     with pytest.raises(
         DataError,
-        match=r"bag\.mcap' has no topic '/right/ee_pose' \(source\.right_pose_topic\).*"
+        match=r"bag\.mcap' has no topic '/right/ee_pose' \(source\.right\.pose_topic\).*"
         r"/joint_states \(sensor_msgs/msg/JointState\), /left/ee_pose .*or to null",
     ):
         bag_source(tmp_path / "bag.mcap").load()
@@ -302,7 +308,7 @@ def test_a_topic_whose_messages_lack_the_fields_of_its_type(tmp_path):
         w.finish()
     with pytest.raises(
         DataError,
-        match=r"odd\.mcap': the messages on '/left/ee_pose' \(source\.left_pose_topic\) cannot be read as "
+        match=r"odd\.mcap': the messages on '/left/ee_pose' \(source\.left\.pose_topic\) cannot be read as "
         r"geometry_msgs/msg/PoseStamped: expected its fields, received messages that fail with AttributeError",
     ):
         left_only(tmp_path / "odd.mcap").load()
@@ -346,8 +352,8 @@ def test_objects_messages_that_are_not_usable(tmp_path, objects, pattern):
 def test_joint_states_without_a_complete_message():
     from types import SimpleNamespace
 
-    from lfd_mcap.ros2 import _arm_joints
+    from lfd_mcap.messages import Clock, arm_joints
 
     messages = [(0, SimpleNamespace(name=["left_a", "left_b"], position=[0.1]))]  # left_b never has a value
     with pytest.raises(DataError, match=r"no joint-state message carries every joint of the left arm"):
-        _arm_joints(Path("x.mcap"), messages, np.array([0], dtype=np.uint64), "left_", "left")
+        arm_joints("x.mcap", messages, np.array([0.0]), "left_", "left", Clock(False, 0, 0))
