@@ -9,3 +9,4 @@ rate_hz: auto             # rate of files without a t column: auto (layout defau
 arm: left                 # the arm a single-arm file is loaded as (a CSV arm column overrides it)
 pattern: "*"              # glob inside a folder, e.g. "*.csv" or "**/*.npy"
 gripper_threshold: 0.05   # metres: a gripper_width below it means gripping
+objects: null             # a sidecar file of objects (JSON/YAML); null: <file>.objects.yaml or objects.yaml beside the data

@@ -26,6 +26,7 @@ and kept in every recording's ``meta["detected"]``:
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import os
 from pathlib import Path
@@ -83,6 +84,10 @@ class FilesSource(Source):
     gripper_threshold : float, default 0.05
         Metres: a ``gripper_width`` below it is gripping (tud_franka opens at 0.082 m and
         grips an object at about 0.030 m).
+    objects : str, optional
+        A sidecar file (JSON or YAML, :mod:`lfd.io.sidecar`) with the perceived objects of every
+        recording. None: each file's own ``<stem>.objects.yaml|yml|json`` beside it, else the folder's
+        ``objects.yaml|yml|json``, if there is one. With objects, the recordings become a stored task.
     """
 
     live: ClassVar[bool] = False
@@ -96,6 +101,7 @@ class FilesSource(Source):
         "arm": [Options(ARMS)],
         "pattern": [str],
         "gripper_threshold": [Interval(float, 0, None, closed="neither")],
+        "objects": [str, os.PathLike, None],
     }
 
     def __init__(
@@ -109,6 +115,7 @@ class FilesSource(Source):
         arm: str = "left",
         pattern: str = "*",
         gripper_threshold: float = 0.05,
+        objects: str | None = None,
     ) -> None:
         self.path = path
         self.format = format
@@ -119,6 +126,7 @@ class FilesSource(Source):
         self.arm = arm
         self.pattern = pattern
         self.gripper_threshold = gripper_threshold
+        self.objects = objects
 
     def load(self, *, seed: int = 0, start: int = 0) -> list[Recording]:
         """Read, convert and check every recording.
@@ -143,6 +151,7 @@ class FilesSource(Source):
         recordings = []
         for path in files:
             logged = None
+            seen, sidecar = self._objects(Path(path))
             for table in read_file(path, self.format, self.columns):
                 try:
                     recording = self._recording(table)
@@ -151,6 +160,10 @@ class FilesSource(Source):
                     if table.file in str(exc):
                         raise
                     raise DataError(f"File {table.file!r}: {exc}") from exc
+                if seen and not recording.objects:
+                    recording = dataclasses.replace(
+                        recording, objects=seen, meta={**recording.meta, "objects_file": str(sidecar)}
+                    )
                 if recording.meta["detected"] != logged:
                     logged = recording.meta["detected"]
                     logger.info("%s: %s", table.file, logged["why"])
@@ -197,6 +210,13 @@ class FilesSource(Source):
                 "folder, or set source.pattern / source.format."
             )
         return files
+
+    def _objects(self, path: Path) -> tuple[tuple, Path | None]:
+        """The sidecar objects of the file at ``path`` (``objects``, or the file found beside it), and their file."""
+        from lfd.io.sidecar import read_objects, sidecar_for
+
+        sidecar = Path(self.objects) if self.objects else sidecar_for(path)
+        return (read_objects(sidecar), sidecar) if sidecar is not None else ((), None)
 
     def _recording(self, table: Table) -> Recording:
         layout = LAYOUTS[table.format]

@@ -78,10 +78,10 @@ def _read(bag: Any, wanted: list[str]) -> tuple[dict[str, list], list[tuple[int,
     """Every message of the wanted topics over the bag's files: ``{topic: [(log_ns, msg), ...]}``, file spans."""
     from lfd.io import mcap
 
-    factory = _decoder_factory()
     out: dict[str, list[tuple[int, Any]]] = {t: [] for t in wanted}
     spans = []
     for path in bag.files:
+        factory = _decoder_factory()  # one per file: it caches decoders by schema id, which each file numbers anew
         first: int | None = None
         last: int | None = None
         for topic, log_ns, msg in mcap.iter_decoded(path, [factory], topics=wanted):
@@ -191,6 +191,9 @@ def read_bag(bag: Any, source: Any, contents: Any = None) -> Recording:
         log.warning("ROS 2 bag %r: every header.stamp of its pose topics is zero: reading the log times", where)
         use_header = False
     clock = _clock(messages, use_header, [cfg["pose_topic"] for cfg in arms.values()])
+    pose_logs = next((messages[c["pose_topic"]] for c in arms.values() if messages[c["pose_topic"]]), [])
+    steps = np.diff([clock.log(ns) for ns, _ in pose_logs])
+    check_splits(where, list(bag.files), [(clock.log(a), clock.log(b)) for a, b in spans], steps)
     tree = _tf_tree(messages, clock)
     poses = {}
     for arm, cfg in arms.items():
@@ -203,7 +206,6 @@ def read_bag(bag: Any, source: Any, contents: Any = None) -> Recording:
         topic = cfg["pose_topic"]
         poses[arm] = _arm_pose(where, arm, cfg, messages[topic], topics[topic], tree, clock)
     first = next(iter(poses.values()))
-    check_splits(where, list(bag.files), [(clock.log(a), clock.log(b)) for a, b in spans], np.diff(first[1]))
     base = source.base_frame or first[3]
     for arm, (t, log_s, pose, frame) in poses.items():
         if frame and base and frame.lstrip("/") != base.lstrip("/"):
