@@ -146,6 +146,35 @@ class PybulletExecutor(Executor):
         """Perform the task on the execution client (the GUI when ``gui``) and check its success."""
         return self._run(self._world("execute"), task, scene, False, progress, tuple(obstacles))
 
+    def joint_plan(
+        self, task: Task, scene: Sequence[ObjectObservation]
+    ) -> tuple[ExecutionReport, dict[str, dict[str, Any]]]:
+        """The joint trajectory of each arm that performs ``task`` on ``scene``, from IK on the robot model.
+
+        The task is previewed (no frames) and the controller's commands are kept: per arm
+        ``names`` (the arm's joints), ``t`` (k,) seconds from the start, ``q`` (k, n_joints)
+        radians and ``gripper`` (k,) bool. Returns the preview's report with them.
+        """
+        world = self._world("preview")
+        report = self._run(world, task, scene, render=False)
+        plans = {}
+        for arm, ticks in self.last_commands_.items():
+            plans[arm] = {
+                "names": world.joint_names(arm),
+                "t": np.array([c[0] for c in ticks]),
+                "q": np.array([c[1] for c in ticks]),
+                "gripper": np.array([c[2] for c in ticks], bool),
+            }
+        return report, plans
+
+    def replay(
+        self, task: Task, scene: Sequence[ObjectObservation], plans: dict[str, dict[str, Any]]
+    ) -> ExecutionReport:
+        """Drive the arms through given joint trajectories (``joint_plan``'s form) and check the task's success."""
+        from lfd_pybullet.joints import replay
+
+        return replay(self, self._world("execute"), task, scene, plans)
+
     def close(self) -> None:
         """Disconnect the simulation clients (they are built on first use and reused)."""
         for world in getattr(self, "_worlds", {}).values():
@@ -204,6 +233,7 @@ class PybulletExecutor(Executor):
             world.step(self.physics_substeps)
             rec.tick()
         rec.report(done=True)
+        self.last_commands_ = {arm: rec.commands.get(arm, []) for arm in rep.arm_order}  # for joint_plan
         checks, details = self._checks(world, task, rep, assignment, start, held_at_release, lost)
         checks["no_collision"] = not rec.watch.collisions
         details.update(
@@ -283,28 +313,34 @@ class PybulletExecutor(Executor):
         dwell = int(round(self.dwell_s / self._dt(world)))
         # Glide from home onto the trajectory's first pose (they differ by the teachers' scatter).
         for _ in range(dwell):
-            world.move_ee(arm, targets[0], steps=self.physics_substeps)
+            self._drive(world, arm, targets[0], rec)
             rec.tick()
         state, holding = False, None
         for k, target in enumerate(targets):
             want = bool(grip[i[k]])
             if want != state:
                 for _ in range(dwell):
-                    world.move_ee(arm, target, steps=self.physics_substeps)
+                    self._drive(world, arm, target, rec)
                     rec.tick()
                 if not want:
                     held_at_release[int(i[k])] = world.held(arm)
                 world.set_gripper(arm, want)
                 state = want
-            world.move_ee(arm, target, steps=self.physics_substeps)
+            self._drive(world, arm, target, rec)
             rec.tick()
             now = world.held(arm)
             if state and holding is not None and now is None:
                 lost.append(holding)  # the box came off between grasp and release
             holding = now if state else None
         for _ in range(dwell):
-            world.move_ee(arm, targets[-1], steps=self.physics_substeps)
+            self._drive(world, arm, targets[-1], rec)
             rec.tick()
+
+    def _drive(self, world: Any, arm: str, target: np.ndarray, rec: _Recorder) -> None:
+        """One controller tick: the tool-tip target through IK to the joint motors; the command is recorded."""
+        q = world.set_ee_target(arm, target)
+        world.step(self.physics_substeps)
+        rec.command(arm, float(world.time), q, world.gripper(arm))
 
     def _checks(
         self,
@@ -365,6 +401,11 @@ class _Recorder:
         self.arms: dict[str, list[np.ndarray]] = {}
         self.boxes: dict[str, list[np.ndarray]] = {}
         self.watch = ContactWatch(world)
+        self.commands: dict[str, list[tuple[float, np.ndarray, bool]]] = {}
+
+    def command(self, arm: str, t: float, q: np.ndarray, gripper: bool) -> None:
+        """What the controller sent at one tick: joint targets (n_joints,) and the vacuum."""
+        self.commands.setdefault(arm, []).append((t, np.asarray(q, float), bool(gripper)))
 
     def tick(self) -> None:
         self.watch.tick()

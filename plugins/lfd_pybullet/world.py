@@ -279,6 +279,11 @@ class World:
         state = self._client.getLinkState(self._arms[arm], self._tip[arm], computeForwardKinematics=1)
         return np.array([*state[4], *state[5]])
 
+    def joint_names(self, arm: str) -> list[str]:
+        """The names of ``arm``'s moving joints, prefixed with the arm (``left_shoulder_pan_joint``, ...)."""
+        info = [self._client.getJointInfo(self._arms[arm], j) for j in self._joints[arm]]
+        return [f"{arm}_{i[1].decode()}" for i in info]
+
     def joints(self, arm: str) -> np.ndarray:
         """Measured joint angles (n_joints,), radians."""
         return np.array([s[0] for s in self._client.getJointStates(self._arms[arm], self._joints[arm])])
