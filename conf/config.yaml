@@ -13,7 +13,7 @@ defaults:
   - confirm: auto       # the human's green light: auto | ask | yes | no
   - _self_
 
-# acquire | learn | online | all (the default: the whole flow) | library | correct
+# acquire | learn | online | all (the default: the whole flow) | library | correct | export
 stage: all
 # one seed for every random part of a run
 seed: 0
@@ -57,6 +57,22 @@ correct:
   path: null        # a recording of the correction (what source=files or source=mcap reads); null: source=sim records it
   blend_s: 0.5      # seconds of cross-fade into the neighbouring actions at each end
 
+# stage=export: a stored task (library.task, library.version: default the newest) or the recordings (lerobot)
+export:
+  format: csv       # csv (CSV + npy + JSON) | ros2 (a bag folder) | urscript (one program per arm) | lerobot
+  path: null        # the folder written into; null: <run directory>/export
+  frame: world      # frame_id of the exported poses (ros2)
+  rate_hz: 25.0     # points per second of the exported joint trajectory (ros2)
+  fps: null         # LeRobot frames per second; null: the recordings' rate
+  urscript:
+    motion: movel   # movel (Cartesian waypoints) | servoj (the joint trajectory)
+    gripper_output: 0
+    speed: 0.25
+    acceleration: 0.5
+    blend_m: 0.005
+    step_m: 0.01
+    dwell_s: 0.4
+
 hydra:
   run:
     dir: outputs/runs/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
@@ -70,7 +86,7 @@ hydra:
     header: |
       lfd: robot learning of object-manipulation tasks from several human demonstrations.
 
-      Usage: python -m lfd [stage=acquire|learn|online|all|library|correct] [GROUP=OPTION ...] [key=value ...]
+      Usage: python -m lfd [stage=acquire|learn|online|all|library|correct|export] [GROUP=OPTION ...] [key=value ...]
       Correct one action: python -m lfd stage=correct correct.arm=left correct.action=carry
       Sweeps: python -m lfd -m dtw=numba,dtaidistance gmm.n_components=3,5,8
     footer: |

@@ -35,6 +35,7 @@ class StageName(str, Enum):
     all = "all"
     library = "library"
     correct = "correct"
+    export = "export"
 
 
 class LibraryAction(str, Enum):
@@ -87,6 +88,38 @@ class CorrectConfig:
     blend_s: float = 0.5
 
 
+class ExportFormat(str, Enum):
+    """``stage=export export.format=...`` (:mod:`lfd.app.export_command`)."""
+
+    csv = "csv"
+    ros2 = "ros2"
+    urscript = "urscript"
+    lerobot = "lerobot"
+
+
+@dataclass
+class URScriptConfig:
+    motion: str = "movel"  # movel (Cartesian waypoints) | servoj (the joint trajectory)
+    gripper_output: int = 0  # the standard digital output that switches the gripper
+    speed: float = 0.25  # m/s (movel)
+    acceleration: float = 0.5  # m/s^2 (movel)
+    blend_m: float = 0.005  # movel blend radius
+    step_m: float = 0.01  # a movel waypoint every this much travel
+    dwell_s: float = 0.4  # wait at each gripper switch
+
+
+@dataclass
+class ExportConfig:
+    """``stage=export``: the format, where to, and each format's options."""
+
+    format: ExportFormat = ExportFormat.csv
+    path: str | None = None  # None: <run directory>/export
+    frame: str = "world"  # the frame_id of the exported poses (ros2)
+    rate_hz: float = 25.0  # points per second of the exported joint trajectory (ros2)
+    fps: float | None = None  # frames per second of a LeRobot dataset; None: the recordings' rate
+    urscript: URScriptConfig = field(default_factory=URScriptConfig)
+
+
 @dataclass
 class LfdConfig:
     """Top-level keys. The slot groups are free-form here and checked by ``lfd.create``."""
@@ -101,6 +134,7 @@ class LfdConfig:
     library: LibraryConfig = field(default_factory=LibraryConfig)
     confirm: ConfirmConfig = field(default_factory=ConfirmConfig)
     correct: CorrectConfig = field(default_factory=CorrectConfig)
+    export: ExportConfig = field(default_factory=ExportConfig)
     cell: Any = None  # the simulated cell (table, boxes, robot), interpolated into source, scene and executor
     source: Any = None
     dtw: Any = None

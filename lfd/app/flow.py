@@ -77,6 +77,10 @@ def perform(run: Run) -> int:
         from lfd.app.correct_command import correct_command
 
         return correct_command(run)
+    if stage == "export":
+        from lfd.app.export_command import export_command
+
+        return export_command(run)
     if stage in ("acquire", "all"):
         acquire(run)
         if stage == "acquire":

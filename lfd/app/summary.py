@@ -34,7 +34,7 @@ class RunSummary:
         ``recordings``, ``library``, ``run_dir`` (absolute).
     seconds : dict of str to float
         Wall time of each step of the flow (per-arm steps under ``arms.<arm>.seconds``).
-    acquire, arms, recordings, task, figures, online, library, correct : optional parts
+    acquire, arms, recordings, task, figures, online, library, correct, export : optional parts
         Filled by the steps that ran.
     repairs : dict of str to int
         What lfd repaired in the data, by kind (``quaternion_sign_flips``, ``quaternions_renormalised``, ...,
@@ -57,6 +57,7 @@ class RunSummary:
     online: dict[str, Any] | None = None
     library: dict[str, Any] | None = None
     correct: dict[str, Any] | None = None
+    export: dict[str, Any] | None = None
     repairs: dict[str, int] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
     error: str | None = None
@@ -79,6 +80,7 @@ class RunSummary:
             "online",
             "library",
             "correct",
+            "export",
             "repairs",
             "warnings",
             "error",

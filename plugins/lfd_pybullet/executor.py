@@ -167,6 +167,18 @@ class PybulletExecutor(Executor):
             }
         return report, plans
 
+    def robot_frames(self, arm: str) -> dict[str, np.ndarray]:
+        """The robot's frames a robot program needs: ``base`` (7,), the controller's base frame in the world
+        (UR: the ``base`` link, turned half a turn from ``base_link``), and ``tcp`` (7,), the tool tip in the
+        flange frame (``tool0``; the last link for other models)."""
+        world = self._world("preview")
+        world.reset()
+        base = world.link_pose(arm, "base")
+        base = world.link_pose(arm) if base is None else base
+        flange = world.link_pose(arm, "tool0")
+        tip = world.ee_pose(arm)
+        return {"base": base, "tcp": geo.relative(tip if flange is None else flange, tip)}
+
     def replay(
         self, task: Task, scene: Sequence[ObjectObservation], plans: dict[str, dict[str, Any]]
     ) -> ExecutionReport:

@@ -279,6 +279,18 @@ class World:
         state = self._client.getLinkState(self._arms[arm], self._tip[arm], computeForwardKinematics=1)
         return np.array([*state[4], *state[5]])
 
+    def link_pose(self, arm: str, link: str | None = None) -> np.ndarray | None:
+        """World pose (7,) of ``arm``'s link ``link`` (None: the root); None when the model has no such link."""
+        p, body = self._client, self._arms[arm]
+        if link is None:
+            pos, q = p.getBasePositionAndOrientation(body)
+            return np.array([*pos, *q])
+        for j in range(p.getNumJoints(body)):
+            if p.getJointInfo(body, j)[12].decode() == link:
+                state = p.getLinkState(body, j, computeForwardKinematics=1)
+                return np.array([*state[4], *state[5]])
+        return None
+
     def joint_names(self, arm: str) -> list[str]:
         """The names of ``arm``'s moving joints, prefixed with the arm (``left_shoulder_pan_joint``, ...)."""
         info = [self._client.getJointInfo(self._arms[arm], j) for j in self._joints[arm]]

@@ -1,0 +1,68 @@
+"""A stored task version as plain files: per arm a CSV and an ``.npy`` of the learned trajectory, and a JSON.
+
+``<task>_v<n>_<arm>.csv`` has the columns of :data:`COLUMNS`: ``t`` (s), the pose
+``x, y, z`` (m) and ``qx, qy, qz, qw``, ``gripper`` (1 while the gripper holds, from the
+action points), and the GMR covariance, row-major (``cov_x_x``, ``cov_x_y``, ...).
+``<task>_v<n>_<arm>.npy`` is the same table as float64 (m, 58). ``<task>_v<n>.json``
+names the columns and holds the actions, the action points, the objects and the
+task's provenance. Everything is data: JSON, CSV and a plain ``.npy`` (no pickle).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lfd.online.reproduction import gripper_command
+from lfd.types import POSE_DIMS, Task
+
+__all__ = ["COLUMNS", "trajectory_table", "task_json", "write_files"]
+
+_DIMS = list(POSE_DIMS)
+#: the columns of the CSV and the npy table
+COLUMNS = ["t", *_DIMS, "gripper", *[f"cov_{a}_{b}" for a in _DIMS for b in _DIMS]]
+
+
+def stem(task: Task) -> str:
+    return f"{task.name}_v{task.version}"
+
+
+def trajectory_table(task: Task, arm: str) -> np.ndarray:
+    """The arm's learned trajectory as the table of :data:`COLUMNS`, shape (m, 58)."""
+    traj = task.arms[arm].trajectory
+    grip = gripper_command(task, arm).astype(float)
+    return np.column_stack([traj.t, traj.pose, grip, traj.covariance.reshape(len(traj.t), -1)])
+
+
+def task_json(task: Task) -> dict[str, Any]:
+    """What the tables do not hold: actions, action points, objects, provenance (JSON data)."""
+    return {
+        "task": task.name,
+        "version": task.version,
+        "columns": COLUMNS,
+        "arms": list(task.arms),
+        "actions": [vars(a) for a in task.actions],
+        "action_points": {arm: [p.to_json() for p in points] for arm, points in task.action_points.items()},
+        "labels": dict(task.labels),
+        "objects": [{"name": o.name, "pose": o.pose.tolist(), "size": o.size.tolist()} for o in task.objects],
+        "provenance": task.provenance,
+    }
+
+
+def write_files(task: Task, folder: Path) -> list[Path]:
+    """Write the CSV, npy and JSON files of ``task`` into ``folder``; return their paths."""
+    folder.mkdir(parents=True, exist_ok=True)
+    out = []
+    for arm in task.arms:
+        table = trajectory_table(task, arm)
+        csv = folder / f"{stem(task)}_{arm}.csv"
+        np.savetxt(csv, table, delimiter=",", header=",".join(COLUMNS), comments="", fmt="%.10g")
+        npy = folder / f"{stem(task)}_{arm}.npy"
+        np.save(npy, table, allow_pickle=False)
+        out += [csv, npy]
+    meta = folder / f"{stem(task)}.json"
+    meta.write_text(json.dumps(task_json(task), indent=2, default=lambda v: np.asarray(v).tolist()))
+    return [*out, meta]

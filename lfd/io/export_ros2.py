@@ -1,0 +1,200 @@
+"""A stored task version as a ROS 2 bag (MCAP storage, ``ros2`` profile): what ``ros2 bag play`` feeds a robot.
+
+The bag is a folder ``<task>_v<n>/`` with ``<task>_v<n>_0.mcap`` and the ``metadata.yaml``
+that rosbag2 writes, holding per arm:
+
+- ``/<arm>/path`` (``nav_msgs/msg/Path``): the learned Cartesian path, in ``frame``;
+- ``/<arm>_arm_controller/joint_trajectory`` (``trajectory_msgs/msg/JointTrajectory``):
+  one message with every point of the arm's joint trajectory (``time_from_start`` from the
+  task's start), as a ros2_control joint_trajectory_controller takes it;
+- ``/<arm>/gripper`` (``std_msgs/msg/Bool``): the gripper commands, each at the time it switches.
+
+The messages are written with mcap-ros2-support (the ``ros`` extra), with their ROS 2
+message definitions in the file, so that any ROS 2 reader decodes them.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lfd.errors import StageUnavailableError
+from lfd.types import Task
+
+__all__ = ["DEFINITIONS", "write_bag"]
+
+_SEP = "=" * 80
+_TIME = "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec"
+_DURATION = "MSG: builtin_interfaces/Duration\nint32 sec\nuint32 nanosec"
+_HEADER = f"MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n{_SEP}\n{_TIME}"
+_POSE = "\n".join(
+    [
+        "MSG: geometry_msgs/PoseStamped",
+        "std_msgs/Header header",
+        "Pose pose",
+        _SEP,
+        "MSG: geometry_msgs/Pose",
+        "Point position",
+        "Quaternion orientation",
+        _SEP,
+        "MSG: geometry_msgs/Point",
+        "float64 x\nfloat64 y\nfloat64 z",
+        _SEP,
+        "MSG: geometry_msgs/Quaternion",
+        "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1",
+    ]
+)
+#: the ROS 2 message definitions written into the bag (the type's own fields, then its dependencies)
+DEFINITIONS = {
+    "nav_msgs/msg/Path": "\n".join(
+        ["std_msgs/Header header", "geometry_msgs/PoseStamped[] poses", _SEP, _HEADER, _SEP, _POSE]
+    ),
+    "trajectory_msgs/msg/JointTrajectory": "\n".join(
+        [
+            "std_msgs/Header header",
+            "string[] joint_names",
+            "JointTrajectoryPoint[] points",
+            _SEP,
+            _HEADER,
+            _SEP,
+            "MSG: trajectory_msgs/JointTrajectoryPoint",
+            "float64[] positions\nfloat64[] velocities\nfloat64[] accelerations\nfloat64[] effort",
+            "builtin_interfaces/Duration time_from_start",
+            _SEP,
+            _DURATION,
+        ]
+    ),
+    "std_msgs/msg/Bool": "bool data",
+}
+
+
+def _stamp(ns: int) -> dict[str, int]:
+    return {"sec": int(ns) // 10**9, "nanosec": int(ns) % 10**9}
+
+
+def _pose(ns: int, frame: str, p: np.ndarray) -> dict[str, Any]:
+    return {
+        "header": {"stamp": _stamp(ns), "frame_id": frame},
+        "pose": {
+            "position": {"x": float(p[0]), "y": float(p[1]), "z": float(p[2])},
+            "orientation": {"x": float(p[3]), "y": float(p[4]), "z": float(p[5]), "w": float(p[6])},
+        },
+    }
+
+
+def write_bag(
+    task: Task, folder: Path, plans: dict[str, dict[str, Any]], frame: str = "world", rate_hz: float = 25.0
+) -> Path:
+    """Write the bag folder of ``task`` (see the module docstring) under ``folder``; return the bag folder.
+
+    Parameters
+    ----------
+    plans : dict of arm to dict
+        Per arm ``names``, ``t`` (k,) s, ``q`` (k, n) rad and ``gripper`` (k,) bool: the joint
+        trajectory (an executor's ``joint_plan``), thinned to ``rate_hz`` points.
+    """
+    try:
+        from mcap_ros2.writer import Writer
+    except ImportError as exc:
+        raise StageUnavailableError(
+            f"export.format=ros2 writes with mcap-ros2-support: expected it to be importable, received ImportError "
+            f"({exc}). Install the ROS extra: pip install 'lfd[ros]'."
+        ) from exc
+    name = f"{task.name}_v{task.version}"
+    bag = folder / name
+    bag.mkdir(parents=True, exist_ok=True)
+    file = bag / f"{name}_0.mcap"
+    t0 = time.time_ns()
+    counts: dict[tuple[str, str], int] = {}
+    last = t0
+    with open(file, "wb") as f:
+        writer = Writer(f)
+        schemas = {k: writer.register_msgdef(k, v) for k, v in DEFINITIONS.items()}
+
+        def write(topic: str, type_: str, ns: int, message: dict) -> None:
+            nonlocal last
+            writer.write_message(topic, schemas[type_], message, log_time=ns, publish_time=ns)
+            counts[(topic, type_)] = counts.get((topic, type_), 0) + 1
+            last = max(last, ns)
+
+        for arm, model in task.arms.items():
+            traj = model.trajectory
+            poses = [_pose(t0 + int(t * 1e9), frame, p) for t, p in zip(traj.t, traj.pose)]
+            write(
+                f"/{arm}/path",
+                "nav_msgs/msg/Path",
+                t0,
+                {"header": {"stamp": _stamp(t0), "frame_id": frame}, "poses": poses},
+            )
+        for arm, plan in plans.items():
+            t, q, grip = np.asarray(plan["t"], float), np.asarray(plan["q"], float), np.asarray(plan["gripper"], bool)
+            keep = _thin(t, rate_hz)
+            points = [
+                {
+                    "positions": q[k].tolist(),
+                    "velocities": [],
+                    "accelerations": [],
+                    "effort": [],
+                    "time_from_start": _stamp(int(round(t[k] * 1e9))),
+                }
+                for k in keep
+            ]
+            message = {
+                "header": {"stamp": _stamp(t0), "frame_id": ""},
+                "joint_names": list(plan["names"]),
+                "points": points,
+            }
+            write(f"/{arm}_arm_controller/joint_trajectory", "trajectory_msgs/msg/JointTrajectory", t0, message)
+            switches = [0, *np.flatnonzero(grip[1:] != grip[:-1]) + 1]
+            for k in switches:
+                write(f"/{arm}/gripper", "std_msgs/msg/Bool", t0 + int(round(t[k] * 1e9)), {"data": bool(grip[k])})
+        writer.finish()
+    _metadata(bag, file, counts, t0, last)
+    return bag
+
+
+def _thin(t: np.ndarray, rate_hz: float) -> np.ndarray:
+    """Indices of the samples kept at about ``rate_hz`` (the first and the last always)."""
+    step = max(int(round(1.0 / (rate_hz * np.median(np.diff(t))))), 1) if len(t) > 1 else 1
+    return np.unique(np.r_[np.arange(0, len(t), step), len(t) - 1])
+
+
+def _metadata(bag: Path, file: Path, counts: dict[tuple[str, str], int], t0: int, last: int) -> None:
+    """``metadata.yaml`` as rosbag2 writes it (version 5: what Humble and newer read)."""
+    import yaml
+
+    total = sum(counts.values())
+    info = {
+        "version": 5,
+        "storage_identifier": "mcap",
+        "duration": {"nanoseconds": int(last - t0)},
+        "starting_time": {"nanoseconds_since_epoch": int(t0)},
+        "message_count": total,
+        "topics_with_message_count": [
+            {
+                "topic_metadata": {
+                    "name": topic,
+                    "type": type_,
+                    "serialization_format": "cdr",
+                    "offered_qos_profiles": "",
+                },
+                "message_count": n,
+            }
+            for (topic, type_), n in counts.items()
+        ],
+        "compression_format": "",
+        "compression_mode": "",
+        "relative_file_paths": [file.name],
+        "files": [
+            {
+                "path": file.name,
+                "starting_time": {"nanoseconds_since_epoch": int(t0)},
+                "duration": {"nanoseconds": int(last - t0)},
+                "message_count": total,
+            }
+        ],
+    }
+    (bag / "metadata.yaml").write_text(yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False))
