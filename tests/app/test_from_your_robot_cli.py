@@ -71,3 +71,74 @@ def test_a_broken_sidecar_is_a_clean_error(tmp_path, synth):
     proc = lfd_cli(["stage=learn", "source=files", f"source.path={data}", *FAST], tmp_path, tmp_path / "h", check=False)
     assert proc.returncode == 2
     assert "demo.objects.yaml" in proc.stderr and "'cup'" in proc.stderr and "Traceback" not in proc.stderr
+
+
+@pytest.fixture
+def library_home(tmp_path, assembly):
+    from lfd.io.library import TaskLibrary
+
+    home = tmp_path / "home"
+    home.mkdir()
+    with TaskLibrary(home / "library.sqlite") as lib:
+        lib.add(assembly)
+        lib.add(assembly)
+    return home
+
+
+@pytest.mark.parametrize(
+    ("fmt", "expected"), [("csv", "assembly_v2_left.npy"), ("urscript", "assembly_v2_right.script")]
+)
+def test_export_writes_the_newest_version(tmp_path, library_home, fmt, expected):
+    out, run = tmp_path / "out", tmp_path / "run"
+    lfd_cli(
+        ["stage=export", f"export.format={fmt}", f"export.path={out}", f"hydra.run.dir={run}"], tmp_path, library_home
+    )
+    export = summary_of(run)["export"]
+    assert export["format"] == fmt and export["version"] == 2 and (out / expected).is_file()
+    run1 = tmp_path / "run1"
+    lfd_cli(
+        ["stage=export", f"export.path={out}", "library.version=1", f"hydra.run.dir={run1}"], tmp_path, library_home
+    )
+    assert summary_of(run1)["export"]["version"] == 1 and (out / "assembly_v1_left.csv").is_file()
+
+
+def test_export_refusals_are_clean(tmp_path, library_home):
+    proc = lfd_cli(["stage=export", "export.format=ros2", "executor=dryrun"], tmp_path, library_home, check=False)
+    assert proc.returncode == 2 and "needs the robot model of an executor that has joint_plan()" in proc.stderr
+    proc = lfd_cli(["stage=export", "library.task=pouring"], tmp_path, library_home, check=False)
+    assert proc.returncode == 2 and "'pouring'" in proc.stderr and "assembly" in proc.stderr
+    proc = lfd_cli(["stage=export", "export.format=pdf"], tmp_path, library_home, check=False)
+    assert proc.returncode != 0 and "pdf" in proc.stderr and "lerobot" in proc.stderr
+
+
+def test_recordings_to_lerobot_and_back_to_a_task(tmp_path, synth):
+    pytest.importorskip("pyarrow")
+    from lfd.io.store import RecordingStore
+
+    home = tmp_path / "home"
+    RecordingStore(home / "recordings").append([synth.recording(seed=s) for s in (1, 2, 3)])
+    dataset, run = tmp_path / "dataset", tmp_path / "run"
+    lfd_cli(["stage=export", "export.format=lerobot", f"export.path={dataset}", f"hydra.run.dir={run}"], tmp_path, home)
+    assert summary_of(run)["export"]["episodes"] == 3 and (dataset / "meta" / "info.json").is_file()
+    learn = tmp_path / "learn"
+    args = ["stage=learn", "source=lerobot", f"source.path={dataset}", "task=assembly", *FAST, f"hydra.run.dir={learn}"]
+    lfd_cli(args, tmp_path, home)
+    assert summary_of(learn)["task"]["version"] == 1
+
+
+def test_a_failed_import_changes_nothing_stored(tmp_path, library_home, synth):
+    import shutil
+
+    from tests.plugins.lfd_mcap.rosbag import Messages, demonstration, write_bag
+
+    m = Messages()
+    bag = write_bag(tmp_path / "bags" / "demo", demonstration(synth.recording(seed=1), m), m, parts=2)
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())
+    meta["rosbag2_bagfile_information"]["relative_file_paths"].reverse()  # out of order
+    (bag / "metadata.yaml").write_text(yaml.safe_dump(meta))
+    shutil.copytree(bag, tmp_path / "bags" / "demo_copy")
+    before = (library_home / "library.sqlite").read_bytes()
+    args = ["stage=learn", *BAG_ARGS, f"source.path={bag}", "task=assembly", *FAST]
+    proc = lfd_cli(args, tmp_path, library_home, check=False)
+    assert proc.returncode == 2 and "split files out of order" in proc.stderr and "demo_1.mcap" in proc.stderr
+    assert (library_home / "library.sqlite").read_bytes() == before
