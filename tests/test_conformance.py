@@ -92,6 +92,13 @@ class Inputs:
         return folder
 
     @cached_property
+    def lerobot_folder(self) -> Path:
+        """Two recordings as a LeRobot dataset (v3.0 layout)."""
+        from lfd.io.lerobot import write_dataset
+
+        return write_dataset(self.synthetic[:2], self.folder / "lerobot")
+
+    @cached_property
     def scene_json(self) -> Path:
         path = self.folder / "scene.json"
         objects = [{"name": o.name, "pose": o.pose.tolist(), "size": o.size.tolist()} for o in self.cell_scene]
@@ -136,7 +143,8 @@ def required_params(impl: Implementation, inputs: Inputs) -> dict[str, Any]:
     """What a stage needs beyond its defaults: a real path for the stages that read files."""
     names = impl.cls.param_names()
     if "path" in names and impl.slot == "source":
-        return {"path": str(inputs.mcap_folder if impl.name == "mcap" else inputs.csv_folder)}
+        folders = {"mcap": inputs.mcap_folder, "lerobot": inputs.lerobot_folder}
+        return {"path": str(folders.get(impl.name) or inputs.csv_folder)}
     if "path" in names and impl.slot == "scene":
         return {"path": str(inputs.scene_json)}
     sig = inspect.signature(impl.cls.__init__)

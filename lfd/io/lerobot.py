@@ -70,6 +70,23 @@ def _resample(stream: ArmStream, t: np.ndarray) -> tuple[np.ndarray, np.ndarray 
     return state, joints
 
 
+def _tasks_table(pa: Any, task: str) -> Any:
+    """``meta/tasks.parquet``: ``task_index`` by task, the task string being the (pandas) index, as LeRobot reads it."""
+    columns = [
+        {
+            "name": "task_index",
+            "field_name": "task_index",
+            "pandas_type": "int64",
+            "numpy_type": "int64",
+            "metadata": None,
+        },
+        {"name": "task", "field_name": "task", "pandas_type": "unicode", "numpy_type": "object", "metadata": None},
+    ]
+    pandas = {"index_columns": ["task"], "column_indexes": [], "columns": columns, "pandas_version": "2.2.0"}
+    table = pa.table({"task_index": pa.array([0], pa.int64()), "task": pa.array([task], pa.string())})
+    return table.replace_schema_metadata({"pandas": json.dumps(pandas)})
+
+
 def write_dataset(
     recordings: Sequence[Recording], root: Path, fps: float | None = None, task: str = "", robot_type: str = "lfd"
 ) -> Path:
@@ -153,7 +170,7 @@ def write_dataset(
     eps = root / EPISODES_PATH.format(chunk_index=0, file_index=0)
     eps.parent.mkdir(parents=True, exist_ok=True)
     pq.write_table(pa.Table.from_pylist(episodes), eps)
-    pq.write_table(pa.table({"task_index": [0], "task": [task or "demonstration"]}), root / "meta" / "tasks.parquet")
+    pq.write_table(_tasks_table(pa, task or "demonstration"), root / "meta" / "tasks.parquet")
     stats = {}
     for key in ("observation.state", "action"):
         matrix = np.asarray(table[key], float)
