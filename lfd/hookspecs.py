@@ -76,7 +76,11 @@ STEPS: dict[str, StepSpec] = {
         "Paper eq. 1-2: the reference and its most similar partner(s), aligned by DTW; "
         "``recording_ids`` maps selection indices to load order.",
     ),
-    "gmm": StepSpec(("arm", "X"), ("model", "log_likelihood"), "EM on X = [t, pose] of the aligned demonstrations."),
+    "gmm": StepSpec(
+        ("arm", "X"),
+        ("model", "log_likelihood", "scores"),
+        "EM on X = [t, pose] of the aligned demonstrations; ``scores``: K -> BIC of every K tried.",
+    ),
     "gmr": StepSpec(
         ("arm", "model"),
         ("trajectory", "rmse_position_m", "rmse_orientation_deg"),

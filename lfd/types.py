@@ -451,6 +451,7 @@ class ArmResult:
     log_likelihood: float
     rmse_position_m: float = float("nan")
     rmse_orientation_deg: float = float("nan")
+    n_components_scores: dict[int, float] = field(default_factory=dict)
 
     def recording_of(self, selection_index: int) -> int:
         """Index in load order of the recording at ``selection_index``."""
@@ -668,6 +669,7 @@ class Selected(NamedTuple):
 class Fitted(NamedTuple):
     model: MixtureModel
     log_likelihood: float
+    scores: dict[int, float] = {}  # noqa: RUF012 (a NamedTuple default; never mutated)
 
 
 class Reproduced(NamedTuple):

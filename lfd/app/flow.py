@@ -225,6 +225,7 @@ def learn_arm(
         fitted.log_likelihood,
         out.rmse_position_m,
         out.rmse_orientation_deg,
+        fitted.scores,
     )
 
 

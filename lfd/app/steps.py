@@ -29,6 +29,7 @@ from lfd.app.hooks import notify, progress_of, with_progress
 from lfd.checks import check_distances
 from lfd.errors import LfdError
 from lfd.hookspecs import STEPS
+from lfd.learning.ends import pin_ends
 from lfd.learning.poses import reproduction_error
 from lfd.maths.gmr import learned_trajectory
 from lfd.plugins import stage_error
@@ -191,13 +192,18 @@ def select(
 def fit_mixture(arm: str, X: np.ndarray, gmm: GMM, progress: Progress = None) -> Fitted:
     gmm.fit(X, **with_progress(gmm.fit, progress))
     assert gmm.log_likelihood_ is not None, f"{type(gmm).__name__}.fit did not set log_likelihood_"
-    return Fitted(gmm.model_, float(gmm.log_likelihood_))
+    scores = getattr(gmm, "n_components_scores_", None) or getattr(gmm, "bic_", None) or {}
+    return Fitted(gmm.model_, float(gmm.log_likelihood_), {int(k): float(v) for k, v in scores.items()})
 
 
 def regress(arm: str, model: Any, selection: Selection, n_points: int) -> Reproduced:
-    t_query = np.linspace(selection.t[0], selection.t[-1], n_points)
-    rmse_pos, rmse_deg = reproduction_error(selection, lambda t: learned_trajectory(model, t).pose)
-    return Reproduced(learned_trajectory(model, t_query), rmse_pos, rmse_deg)
+    """Paper eq. 4 on ``n_points`` times, with the ends pinned to the demonstrations' (:mod:`lfd.learning.ends`)."""
+
+    def at(t: np.ndarray) -> Any:
+        return pin_ends(learned_trajectory(model, t), selection)
+
+    rmse_pos, rmse_deg = reproduction_error(selection, lambda t: at(t).pose)
+    return Reproduced(at(np.linspace(selection.t[0], selection.t[-1], n_points)), rmse_pos, rmse_deg)
 
 
 def segment(recordings: list[Recording], results: dict[str, ArmResult], segmenter: Segmenter) -> Segmented:

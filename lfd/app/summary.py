@@ -2,7 +2,7 @@
 
 Public keys (scripts and checks rely on them; keep them stable):
 ``arms.<arm>.{similarity, reference, partner, n_components, log_likelihood,
-rmse_position_m, rmse_orientation_deg}`` and ``online.{task, score, decision,
+rmse_position_m, rmse_orientation_deg, final_point_error_m, n_components_scores}`` and ``online.{task, score, decision,
 success, ...}``. Parts of the flow that did not run leave their key out.
 """
 
@@ -18,6 +18,7 @@ import numpy as np
 
 from lfd._version import __version__
 from lfd.hookspecs import hookimpl
+from lfd.learning.ends import final_point_error
 from lfd.types import ArmResult, Recording, Task
 
 __all__ = ["RunSummary", "StepTimer", "arm_summary", "recordings_summary", "task_summary", "jsonable"]
@@ -154,6 +155,8 @@ def arm_summary(result: ArmResult) -> dict[str, Any]:
         "log_likelihood": float(result.log_likelihood),
         "rmse_position_m": float(result.rmse_position_m),
         "rmse_orientation_deg": float(result.rmse_orientation_deg),
+        "final_point_error_m": final_point_error(result.trajectory, sel),
+        "n_components_scores": {str(k): float(v) for k, v in result.n_components_scores.items()},
         "n_recordings": len(result.recording_ids),
     }
 

@@ -25,6 +25,7 @@ human demonstration varies by. The two backends apply it differently:
 
 from __future__ import annotations
 
+import logging
 from abc import abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -37,6 +38,8 @@ from lfd.maths.gaussian import bic, log_likelihood, score_samples
 from lfd.params import Interval
 from lfd.stages import GMM, check_is_fitted
 from lfd.types import MixtureModel
+
+log = logging.getLogger("lfd.gmm")
 
 __all__ = ["DEFAULT_REG_COVAR", "MAX_MAGNITUDE", "check_data", "FitResult", "MixtureEstimator"]
 
@@ -128,6 +131,7 @@ class MixtureEstimator(GMM):
     n_iter_: int | None = None
     converged_: bool | None = None
     bic_: dict[int, float] | None = None
+    n_components_scores_: dict[int, float] | None = None
 
     def validate_params(self) -> None:
         """Declared checks, plus the shape of ``n_components_range``."""
@@ -184,10 +188,26 @@ class MixtureEstimator(GMM):
                 if progress is not None:
                     progress(base + int(self.max_iter), total)
         scores = {k: log_likelihood(f.model, X) for k, f in fits.items()}
+        bics = {k: bic(scores[k], X.shape[0], k, X.shape[1]) for k in candidates}
+        self.n_components_scores_ = bics  # K -> BIC (lower is better), also for a fixed K
         if self.n_components == "bic":
-            bics = {k: bic(scores[k], X.shape[0], k, X.shape[1]) for k in candidates}
             self.bic_ = bics
             best = min(candidates, key=lambda k: bics[k])
+            if len(candidates) > 1 and best in (candidates[0], candidates[-1]):
+                side, wider = (
+                    ("top", [candidates[0], 2 * candidates[-1]])
+                    if best == candidates[-1]
+                    else ("bottom", [max(1, candidates[0] // 2), candidates[-1]])
+                )
+                log.warning(
+                    "n_components=bic chose K=%d, the %s of n_components_range %s: the data may want %s components "
+                    "than the range allows. Widen it, e.g. gmm.n_components_range=%s.",
+                    best,
+                    side,
+                    [candidates[0], candidates[-1]],
+                    "more" if side == "top" else "fewer",
+                    wider,
+                )
         else:
             self.bic_ = None
             best = candidates[0]

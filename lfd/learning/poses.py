@@ -10,10 +10,23 @@ from lfd import quaternion as quat
 from lfd.checks import repaired
 from lfd.types import Selection
 
-__all__ = ["RENORMALISE_TOLERANCE", "prepare_poses", "reproduction_error"]
+__all__ = ["RENORMALISE_TOLERANCE", "chordal_mean", "prepare_poses", "reproduction_error"]
 
 #: a quaternion whose norm is off 1 by more than this counts as renormalised (float noise does not)
 RENORMALISE_TOLERANCE = 1e-6
+
+
+def chordal_mean(series: Sequence[np.ndarray]) -> np.ndarray:
+    """The chordal mean (4,) of unit quaternion series: the top eigenvector of ``sum_i mean_t q q^T``.
+
+    It does not depend on the order of the series nor on the sign of any quaternion
+    (``q q^T`` is the same for ``-q``); each series weighs the same, whatever its length.
+    Its own sign is fixed by its largest component being positive.
+    """
+    scatter = sum(np.einsum("ti,tj->ij", q, q) / len(q) for q in series)
+    _, vectors = np.linalg.eigh(np.asarray(scatter, float))
+    top = vectors[:, -1]
+    return top if top[np.argmax(np.abs(top))] > 0 else -top
 
 
 def prepare_poses(poses: Sequence[np.ndarray], where: str = "poses") -> list[np.ndarray]:
@@ -21,8 +34,10 @@ def prepare_poses(poses: Sequence[np.ndarray], where: str = "poses") -> list[np.
 
     ``q`` and ``-q`` are the same rotation, but not the same numbers: without
     this, DTW and the GMM would see jumps that no teacher made. The hemisphere
-    is that of the first series' first sample; the selected reference and its
-    partner therefore share it too. Every change is reported with
+    is that of the series' :func:`chordal_mean`, which depends neither on the order
+    of the recordings nor on the sign of any of their samples: the selection
+    (eq. 1-2 on the components) is the same under any file order and under
+    ``q -> -q`` of any recording or stretch of one. Every change is reported with
     :func:`lfd.checks.repaired` (``where`` names the data): ``quaternion_sign_flips``
     (samples whose sign was flipped) and ``quaternions_renormalised`` (samples whose
     norm was off 1 by more than :data:`RENORMALISE_TOLERANCE`).
@@ -38,13 +53,12 @@ def prepare_poses(poses: Sequence[np.ndarray], where: str = "poses") -> list[np.
     list of ndarray, shape (n_i, 7)
     """
     out = []
-    anchor = None
     flips = renormalised = 0
-    for pose in poses:
-        raw = np.asarray(pose[:, 3:], dtype=np.float64)
+    raws = [np.asarray(pose[:, 3:], dtype=np.float64) for pose in poses]
+    continuous = [quat.make_continuous(quat.normalize(raw)) for raw in raws]
+    anchor = chordal_mean(continuous) if continuous else np.array([0.0, 0.0, 0.0, 1.0])
+    for pose, raw, q in zip(poses, raws, continuous):
         renormalised += int(np.count_nonzero(np.abs(np.linalg.norm(raw, axis=1) - 1.0) > RENORMALISE_TOLERANCE))
-        q = quat.make_continuous(quat.normalize(raw))
-        anchor = q[0] if anchor is None else anchor
         q = quat.to_hemisphere(q, anchor)
         flips += int(np.count_nonzero(np.einsum("ij,ij->i", q, raw) < 0))
         out.append(np.concatenate([pose[:, :3], q], axis=1))

@@ -59,7 +59,11 @@ def test_csv_recordings_with_an_objects_sidecar_become_a_task(tmp_path, synth):
     assert "task not stored" in without.stdout  # no objects: the old end of the road
     (data / "objects.yaml").write_text(yaml.safe_dump({"objects": objects}))
     lfd_cli(args, tmp_path, home)
-    assert summary_of(run)["task"]["version"] == 1
+    summary = summary_of(run)
+    assert summary["task"]["version"] == 1
+    for arm in ("left", "right"):  # issue 12's public names: the ends are pinned; the K scores are kept
+        assert summary["arms"][arm]["final_point_error_m"] < 1e-9
+        assert list(summary["arms"][arm]["n_components_scores"]) == [str(summary["arms"][arm]["n_components"])]
 
 
 def test_a_broken_sidecar_is_a_clean_error(tmp_path, synth):
