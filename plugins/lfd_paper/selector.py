@@ -4,6 +4,12 @@
 the reference is ``argmin similarity``; its partner is
 ``argmin_{j != r} DTW7D(r, j)``. The pair is then aligned with the
 multi-dimensional DTW path and put on a common time base.
+
+Beyond the paper, ``k`` keeps the ``k`` most similar demonstrations (``k=2``, the
+default, is the paper's pair; ``k="all"`` every one): the partners are the ``k - 1``
+nearest to the reference by ``DTW7D``, each DTW-aligned to the reference, and all are
+put on the reference-partner path's time base (each further partner at the mean of
+its samples matched to the reference sample of each path step).
 """
 
 from __future__ import annotations
@@ -14,7 +20,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from lfd.errors import DataError, PluginError
-from lfd.params import Options
+from lfd.params import Interval, Options
 from lfd.stages import DTW, Selector
 from lfd.types import Selection
 
@@ -61,12 +67,18 @@ class PaperSelector(Selector):
         ``"all"`` sums the seven pose dimensions (the paper's extension);
         ``"position"`` sums only x, y, z (the original method it extends), so
         the two can be compared.
+    k : int >= 2 or "all"
+        How many demonstrations to keep: the reference and its ``k - 1`` nearest (the paper: 2).
     """
 
-    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {"dims": [Options(tuple(DIMENSIONS))]}
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
+        "dims": [Options(tuple(DIMENSIONS))],
+        "k": [Interval(int, 2, None), "all"],
+    }
 
-    def __init__(self, dims: str = "all") -> None:
+    def __init__(self, dims: str = "all", k: int | str = 2) -> None:
         self.dims = dims
+        self.k = k
 
     def select(
         self, series: Sequence[np.ndarray], times: Sequence[np.ndarray], distances: np.ndarray, dtw: DTW
@@ -93,20 +105,40 @@ class PaperSelector(Selector):
         reference = int(np.argmin(similarity))
         to_reference = distances[reference][:, list(dims)].sum(axis=1)
         to_reference[reference] = np.inf
-        partner = int(np.argmin(to_reference))
+        k = n if self.k == "all" else min(int(self.k), n)
+        partners = [int(j) for j in np.argsort(to_reference, kind="stable")[: k - 1]]
+        partner = partners[0]
         a, b = series[reference], series[partner]
         path = _checked_path(dtw.path(a[:, list(dims)], b[:, list(dims)]), len(a), len(b), dtw)
         aligned, t = align_on_path(a, b, path, times[reference], times[partner])
+        if len(partners) > 1:
+            more = [self._on_path(a, series[j], path, dims, dtw) for j in partners[1:]]
+            aligned = np.concatenate([aligned, np.stack(more)])
+            durations = [times[i][-1] - times[i][0] for i in (reference, *partners)]
+            t = np.linspace(0.0, float(np.mean(durations)), len(path))
         return Selection(
             distances=distances,
             similarity=similarity,
             reference=reference,
-            partners=(partner,),
+            partners=tuple(partners),
             path=path,
             aligned=aligned,
             t=t,
             dims=dims,
         )
+
+    @staticmethod
+    def _on_path(
+        reference: np.ndarray, other: np.ndarray, path: np.ndarray, dims: Sequence[int], dtw: DTW
+    ) -> np.ndarray:
+        """``other`` (m, 7) aligned to the reference by its own DTW path, at the reference indices of ``path``."""
+        own = _checked_path(dtw.path(reference[:, list(dims)], other[:, list(dims)]), len(reference), len(other), dtw)
+        sums = np.zeros((len(reference), other.shape[1]))
+        np.add.at(sums, own[:, 0], other[own[:, 1]])
+        counts = np.bincount(own[:, 0], minlength=len(reference))[:, None]
+        matched = sums / np.maximum(counts, 1)
+        matched[:, 3:] /= np.linalg.norm(matched[:, 3:], axis=1, keepdims=True)
+        return matched[path[:, 0]]
 
 
 def _checked_path(path: np.ndarray, n: int, m: int, dtw: DTW) -> np.ndarray:
