@@ -104,7 +104,11 @@ STEPS: dict[str, StepSpec] = {
         "The stored task whose objects match the scene, and every candidate's score.",
     ),
     "preview": StepSpec(("task",), ("report",), "The task played in the virtual environment: predicted checks."),
-    "confirm": StepSpec(("choice",), ("decision",), "The human's green light: accepted or rejected."),
+    "confirm": StepSpec(
+        ("choice",),
+        ("decision", "decided_by", "seconds"),
+        "The human's green light: accepted or rejected, how it was decided, and the seconds spent asking.",
+    ),
     "execute": StepSpec(("task",), ("report",), "The task performed, with its success checks."),
     "correct": StepSpec(
         ("task", "arm", "action", "correction"),

@@ -716,3 +716,5 @@ class Corrected(NamedTuple):
 
 class Decided(NamedTuple):
     decision: str
+    decided_by: str = ""  # terminal | auto-no-terminal | preset-yes | preset-no
+    seconds: float = 0.0  # spent asking

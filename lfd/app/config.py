@@ -61,6 +61,7 @@ class ConfirmConfig:
     """``confirm=auto|ask|yes|no`` (a config group: ``conf/confirm/``)."""
 
     mode: ConfirmMode = ConfirmMode.auto
+    timeout_s: float | None = None  # no answer within it: rejected (None: wait)
 
 
 @dataclass

@@ -1,8 +1,14 @@
-"""The human's green light (paper section 4): ``confirm=auto | ask | yes | no``."""
+"""The human's green light (paper section 4): ``confirm=auto | ask | yes | no``, audited.
+
+Every decision says how it was made (``decided_by``: ``terminal``, ``auto-no-terminal``,
+``preset-yes``, ``preset-no``), and after how many seconds of asking. A terminal prompt names
+the preview's files; with ``confirm.timeout_s``, no answer in time is a rejection (nothing runs).
+"""
 
 from __future__ import annotations
 
 import sys
+import time
 import warnings
 from collections.abc import Callable
 from typing import Any
@@ -10,7 +16,7 @@ from typing import Any
 from lfd.errors import StageUnavailableError
 from lfd.types import Decided, ExecutionReport
 
-__all__ = ["CONFIRM_CHOICES", "confirm_choice", "decide", "confirm"]
+__all__ = ["CONFIRM_CHOICES", "confirm_choice", "decide", "confirm", "confirm_decision"]
 
 CONFIRM_CHOICES = ("auto", "ask", "yes", "no")
 
@@ -36,8 +42,50 @@ def confirm_choice(cfg: Any) -> str:
     return choice
 
 
-def decide(choice: str, report: ExecutionReport, task: str) -> Decided:
-    return Decided(confirm(choice, report, task))
+def decide(
+    choice: str, report: ExecutionReport, task: str, files: tuple[str, ...] = (), timeout_s: float | None = None
+) -> Decided:
+    start = time.perf_counter()
+    decision, decided_by = confirm_decision(choice, report, task, files=files, timeout_s=timeout_s)
+    return Decided(decision, decided_by, round(time.perf_counter() - start, 3))
+
+
+def _ask_with_timeout(prompt: str, timeout_s: float | None, ask: Callable[[str], str]) -> str:
+    """The answer typed on the terminal, or "" when ``timeout_s`` passes first."""
+    if timeout_s is None:
+        return ask(prompt)
+    import select
+
+    print(prompt, end="", flush=True)
+    ready, _, _ = select.select([sys.stdin], [], [], float(timeout_s))
+    if not ready:
+        print(f"\nno answer within confirm.timeout_s={timeout_s}: the task is not executed")
+        return ""
+    return sys.stdin.readline()
+
+
+def confirm_decision(
+    choice: str,
+    report: ExecutionReport,
+    task: str,
+    ask: Callable[[str], str] = input,
+    tty: bool | None = None,
+    files: tuple[str, ...] = (),
+    timeout_s: float | None = None,
+) -> tuple[str, str]:
+    """The decision (``"accepted"`` or ``"rejected"``) and how it was made (``decided_by``)."""
+    if choice in ("yes", "no"):
+        return confirm(choice, report, task, ask, tty), f"preset-{choice}"
+    interactive = sys.stdin.isatty() if tty is None else tty
+    if not interactive and choice == "auto":
+        print(f"confirm=auto: no terminal to ask, so task {task!r} is accepted without a person (auto-no-terminal)")
+        return "accepted", "auto-no-terminal"
+    where = f" (preview: {', '.join(files)})" if files else ""
+
+    def asked(prompt: str) -> str:
+        return _ask_with_timeout(prompt.replace("? [y/N]", f"{where}? [y/N]"), timeout_s, ask)
+
+    return confirm(choice, report, task, asked, tty), "terminal"
 
 
 def confirm(

@@ -13,6 +13,8 @@ the part that went wrong (``stage=correct``).
 from __future__ import annotations
 
 import inspect
+import time
+from datetime import UTC, datetime
 from typing import Any
 
 from lfd.app.steps import match_scene, perceive, play, progress_of, step
@@ -47,6 +49,7 @@ def online(run: Any) -> int:
     from lfd.app.correct_command import correction_hint
 
     choice = confirm_choice(run.cfg)
+    started = time.perf_counter()
     seen = step(
         run.hook,
         "perceive",
@@ -109,8 +112,19 @@ def online(run: Any) -> int:
         f"preview: task {task.name!r} v{task.version} (match score {matched.score:.3f}) is predicted to "
         + ("succeed" if preview.success else f"fail: {', '.join(preview.failed)}")
     )
-    decision = step(run.hook, "confirm", decide, choice=choice, report=preview, task=task.name).decision
-    summary["decision"] = decision
+    files = (summary["animation"],) if "animation" in summary else ()
+    timeout = run.cfg.confirm.get("timeout_s") if hasattr(run.cfg.confirm, "get") else None
+    decided = step(
+        run.hook, "confirm", decide, choice=choice, report=preview, task=task.name, files=files, timeout_s=timeout
+    )
+    decision = decided.decision
+    summary.update(
+        decision=decision,
+        decision_by=decided.decided_by,
+        seconds_to_decision=round(time.perf_counter() - started, 3),
+        seconds_asking=decided.seconds,
+        decided_at=datetime.now(UTC).isoformat(timespec="seconds"),
+    )
     if decision == "rejected":
         summary["success"] = False
         hint = correction_hint(task, list(preview.failed), preview.details)

@@ -42,7 +42,10 @@ def log_match(log: RunLog, arm: str, out: dict[str, Any]) -> None:
 
 @handles("confirm")
 def log_confirm(log: RunLog, arm: str, out: dict[str, Any]) -> None:
-    log.json("/confirm", {"decision": out.get("decision")})
+    log.json(
+        "/confirm",
+        {"decision": out.get("decision"), "decided_by": out.get("decided_by"), "seconds": out.get("seconds")},
+    )
 
 
 @handles("preview")

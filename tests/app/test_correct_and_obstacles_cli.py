@@ -89,6 +89,7 @@ def test_online_bends_around_an_obstacle_and_offers_a_correction_when_rejected(t
     lfd_cli(["stage=online", "executor=dryrun", OBSTACLE, f"hydra.run.dir={run}"], tmp_path, home)
     online = summary_of(run)["online"]
     assert online["obstacles"] == ["post"] and online["checks"]["no_collision"] is True and online["success"]
+    assert online["decision_by"] == "auto-no-terminal" and 0 < online["seconds_to_decision"] < 60
     assert online["avoidance"]["left"]["feasible"] and online["avoidance"]["left"]["max_deviation_m"] > 0.02
     assert online["details"]["obstacle_clearance_m"]["left"] >= 0.049
     # the run log shows the obstacle, and the bent path next to the learned one (valid Foxglove messages)
