@@ -86,6 +86,11 @@ STEPS: dict[str, StepSpec] = {
         ("trajectory", "rmse_position_m", "rmse_orientation_deg"),
         "Paper eq. 4: the learned trajectory with its covariance, and its error against the demos.",
     ),
+    "quality": StepSpec(
+        ("recordings",),
+        ("report",),
+        "The demonstration quality report: per recording and arm its rank, distance, selection, worst stretch.",
+    ),
     "segment": StepSpec(
         ("recordings",),
         ("segmentation",),

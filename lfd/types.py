@@ -54,6 +54,7 @@ __all__ = [
     "Matched",
     "Played",
     "Corrected",
+    "Quality",
     "Decided",
 ]
 
@@ -676,6 +677,10 @@ class Reproduced(NamedTuple):
     trajectory: LearnedTrajectory
     rmse_position_m: float
     rmse_orientation_deg: float
+
+
+class Quality(NamedTuple):
+    report: dict[str, dict[str, dict[str, Any]]]
 
 
 class Segmented(NamedTuple):

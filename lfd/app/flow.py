@@ -40,6 +40,7 @@ from lfd.app.steps import (
 from lfd.app.summary import RunSummary, arm_summary, recordings_summary, task_summary
 from lfd.errors import DataError, StageUnavailableError
 from lfd.learning.poses import prepare_poses
+from lfd.learning.quality import assess
 from lfd.learning.task import assemble_task, why_no_task
 from lfd.params import check_param
 from lfd.plugins import create
@@ -151,6 +152,9 @@ def learn(run: Run, recordings: list[Recording]) -> Task | None:
     stages = LearningStages(run.build("dtw"), run.build("compute"), run.build("selector"), run.build("gmm"))
     results = learn_arms(recordings, stages, int(cfg.n_points), run.hook)
     run.summary.arms = {arm: arm_summary(result) for arm, result in results.items()}
+    run.summary.quality = step(
+        run.hook, "quality", assess, recordings=recordings, results=results, dtw=stages.dtw
+    ).report
     run.summary.recordings = recordings_summary(recordings)
     task = None
     why = why_no_task(recordings)

@@ -171,6 +171,11 @@ def log_gmr(log: RunLog, arm: str, out: dict[str, Any]) -> None:
     log.advance(log.series(f"/{arm}/gmr", traj.t, traj.pose))
 
 
+@handles("quality")
+def log_quality(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+    log.json("/quality", out["report"])
+
+
 @handles("segment")
 def log_segment(log: RunLog, arm: str, out: dict[str, Any]) -> None:
     seg = out["segmentation"]

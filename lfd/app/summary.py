@@ -59,6 +59,7 @@ class RunSummary:
     library: dict[str, Any] | None = None
     correct: dict[str, Any] | None = None
     export: dict[str, Any] | None = None
+    quality: dict[str, Any] | None = None
     repairs: dict[str, int] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
     error: str | None = None
@@ -76,6 +77,7 @@ class RunSummary:
             "acquire",
             "arms",
             "recordings",
+            "quality",
             "task",
             "figures",
             "online",
@@ -111,6 +113,10 @@ class RunSummary:
                 f"  {arm}: reference #{a['reference']}, partner #{a['partner']}, K={a['n_components']}, "
                 f"RMSE {a['rmse_position_m'] * 1000:.1f} mm / {a['rmse_orientation_deg']:.2f} deg"
             )
+        for name, arms in (self.quality or {}).items():
+            for q in arms.values():
+                if str(q.get("suggestion", "")).startswith("show"):
+                    lines.append(f"  quality: {name}: {q['suggestion']}")
         if self.task and self.task.get("version"):
             lines.append(
                 f"  task {self.task['name']!r} stored as version {self.task['version']}: "

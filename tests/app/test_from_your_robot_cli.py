@@ -61,6 +61,11 @@ def test_csv_recordings_with_an_objects_sidecar_become_a_task(tmp_path, synth):
     lfd_cli(args, tmp_path, home)
     summary = summary_of(run)
     assert summary["task"]["version"] == 1
+    for name in (r["name"] for r in summary["recordings"]):  # the quality report, per recording and arm
+        for arm in ("left", "right"):
+            entry = summary["quality"][name][arm]
+            assert {"rank", "distance", "selected", "why", "worst_window_s", "suggestion"} <= set(entry)
+    assert sorted(e["left"]["rank"] for e in summary["quality"].values()) == [1, 2, 3]
     for arm in ("left", "right"):  # issue 12's public names: the ends are pinned; the K scores are kept
         assert summary["arms"][arm]["final_point_error_m"] < 1e-9
         assert list(summary["arms"][arm]["n_components_scores"]) == [str(summary["arms"][arm]["n_components"])]

@@ -34,6 +34,7 @@ from lfd.types import (
     ObjectObservation,
     Perceived,
     Played,
+    Quality,
     Reproduced,
     Segmentation,
     Segmented,
@@ -127,6 +128,7 @@ def _outputs(seed: int = 0) -> dict[str, dict]:
         "confirm": {"decision": "yes", "decided_by": "preset-yes", "seconds": 0.5},
         "execute": {"report": report},
         "correct": {"task": task, "record": {"arm": "left", "action": {"kind": "carry"}, "window": [0, 2]}},
+        "quality": {"report": {"r0": {"left": {"rank": 1, "selected": True, "suggestion": "nothing to redo"}}}},
     }
 
 
@@ -147,6 +149,7 @@ RECORDS = {
     "confirm": Decided,
     "execute": Played,
     "correct": Corrected,
+    "quality": Quality,
 }
 
 
@@ -170,6 +173,7 @@ def _inputs(name: str, outputs: dict[str, dict]) -> dict:
         "confirm": {"choice": "yes"},
         "execute": {"task": task},
         "correct": {"task": task, "arm": "left", "action": "carry", "correction": recs[0]},
+        "quality": {"recordings": recs},
     }[name]
 
 
