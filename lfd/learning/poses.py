@@ -29,7 +29,7 @@ def chordal_mean(series: Sequence[np.ndarray]) -> np.ndarray:
     return top if top[np.argmax(np.abs(top))] > 0 else -top
 
 
-def prepare_poses(poses: Sequence[np.ndarray], where: str = "poses") -> list[np.ndarray]:
+def prepare_poses(poses: Sequence[np.ndarray], where: str = "poses", report: bool = True) -> list[np.ndarray]:
     """Make quaternions unit, sign-continuous in each series, and put all series in one hemisphere.
 
     ``q`` and ``-q`` are the same rotation, but not the same numbers: without
@@ -62,8 +62,9 @@ def prepare_poses(poses: Sequence[np.ndarray], where: str = "poses") -> list[np.
         q = quat.to_hemisphere(q, anchor)
         flips += int(np.count_nonzero(np.einsum("ij,ij->i", q, raw) < 0))
         out.append(np.concatenate([pose[:, :3], q], axis=1))
-    repaired("quaternion_sign_flips", flips, where)
-    repaired("quaternions_renormalised", renormalised, where)
+    if report:  # (False: the same poses prepared again, whose repairs were reported once already)
+        repaired("quaternion_sign_flips", flips, where)
+        repaired("quaternions_renormalised", renormalised, where)
     return out
 
 

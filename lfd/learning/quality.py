@@ -210,5 +210,8 @@ def assess(recordings: Sequence[Recording], results: dict[str, ArmResult], dtw: 
     from lfd.checks import streams_for_arm
     from lfd.learning.poses import prepare_poses
 
-    series = {arm: prepare_poses([s.pose for s in streams_for_arm(recordings, arm)], f"arm {arm!r}") for arm in results}
+    series = {
+        arm: prepare_poses([s.pose for s in streams_for_arm(recordings, arm)], f"arm {arm!r}", report=False)
+        for arm in results
+    }
     return Quality(quality_report(recordings, results, series, dtw))
