@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
 from lfd.online.avoidance import Avoidance, Extra, avoid, clearance
 from lfd.online.placements import placements
-from lfd.types import ObjectObservation, Reproduction, Task
+from lfd.types import ExecutionReport, ObjectObservation, Reproduction, Task
 
-__all__ = ["carried_sizes", "action_samples", "detour", "path_clearance"]
+__all__ = ["carried_sizes", "action_samples", "detour", "path_clearance", "avoidance_record", "infeasible_report"]
 
 
 def carried_sizes(task: Task, rep: Reproduction, arm: str) -> np.ndarray:
@@ -68,3 +69,34 @@ def detour(
         )
         poses[arm], done[arm] = result.pose, result
     return dataclasses.replace(rep, pose=poses), done
+
+
+def avoidance_record(learned: Reproduction, done: dict[str, Avoidance]) -> dict[str, dict[str, Any]]:
+    """What :func:`detour` did per arm, as JSON data (an executor report's ``details["avoidance"]``).
+
+    ``learned_path`` and ``path`` (the positions before and after) are there for a bent arm only.
+    """
+    return {
+        arm: {
+            "feasible": a.feasible,
+            "why": a.why,
+            "min_clearance_m": a.min_clearance_m,
+            "max_deviation_m": a.max_deviation_m,
+            "iterations": a.iterations,
+            "learned_path": learned.pose[arm][:, :3].tolist() if a.moved else None,
+            "path": a.pose[:, :3].tolist() if a.moved else None,
+        }
+        for arm, a in done.items()
+    }
+
+
+def infeasible_report(
+    record: dict[str, dict[str, Any]], assignment: Mapping[str, ObjectObservation]
+) -> ExecutionReport:
+    """The report of a run stopped before anything moved: no collision-free path within the limits."""
+    why = "; ".join(f"{arm} arm: {a['why']}" for arm, a in record.items() if not a["feasible"])
+    return ExecutionReport(
+        success=False,
+        checks={"no_collision": False},
+        details={"avoidance": record, "infeasible": why, "assignment": {k: v.name for k, v in assignment.items()}},
+    )

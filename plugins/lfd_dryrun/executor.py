@@ -35,7 +35,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from lfd import geometry as geo
-from lfd.online.detour import detour, path_clearance
+from lfd.online.detour import avoidance_record, detour, infeasible_report, path_clearance
 from lfd.online.matching import assign
 from lfd.online.obstacles import check_obstacles
 from lfd.online.placements import placements
@@ -117,23 +117,9 @@ class DryRunExecutor(Executor):
         if obstacles and self.avoid:
             learned = rep
             rep, done = detour(task, rep, obstacles, self.clearance_m, max_deviation_m=self.max_deviation_m)
-            avoidance = {
-                arm: {
-                    "feasible": a.feasible,
-                    "why": a.why,
-                    "min_clearance_m": a.min_clearance_m,
-                    "max_deviation_m": a.max_deviation_m,
-                    "iterations": a.iterations,
-                    "learned_path": learned.pose[arm][:, :3].tolist() if a.moved else None,
-                    "path": a.pose[:, :3].tolist() if a.moved else None,
-                }
-                for arm, a in done.items()
-            }
+            avoidance = avoidance_record(learned, done)
             if not all(a.feasible for a in done.values()):
-                why = "; ".join(f"{arm} arm: {a.why}" for arm, a in done.items() if not a.feasible)
-                return ExecutionReport(
-                    success=False, checks={"no_collision": False}, details={"avoidance": avoidance, "infeasible": why}
-                )
+                return infeasible_report(avoidance, assignment)
         checks: dict[str, bool] = {}
         details: dict[str, float | str | bool | dict] = {
             "adapted": self.adapt,

@@ -44,7 +44,7 @@ import numpy as np
 
 from lfd import geometry as geo
 from lfd import quaternion as quat
-from lfd.online.detour import detour
+from lfd.online.detour import avoidance_record, detour, infeasible_report
 from lfd.online.matching import assign
 from lfd.online.obstacles import check_obstacles
 from lfd.online.placements import placements
@@ -234,7 +234,7 @@ class PybulletExecutor(Executor):
             rep, avoidance = self._detour(world, task, rep, obstacles)
             world.reset(objects=list(scene))  # the kinematic checks moved the arms
             if not all(a["feasible"] for a in avoidance.values()):
-                return _infeasible(avoidance, assignment)
+                return infeasible_report(avoidance, assignment)
         start = world.object_poses()
         rec = _Recorder(world, self, render, progress, self._ticks(world, rep))
         held_at_release: dict[int, str | None] = {}
@@ -277,19 +277,7 @@ class PybulletExecutor(Executor):
         bent, done = detour(
             task, rep, obstacles, self.clearance_m, extra=links, max_deviation_m=self.max_deviation_m, max_iter=100
         )
-        summary = {
-            arm: {
-                "feasible": a.feasible,
-                "why": a.why,
-                "min_clearance_m": a.min_clearance_m,
-                "max_deviation_m": a.max_deviation_m,
-                "iterations": a.iterations,
-                "learned_path": rep.pose[arm][:, :3].tolist() if a.moved else None,
-                "path": a.pose[:, :3].tolist() if a.moved else None,
-            }
-            for arm, a in done.items()
-        }
-        return bent, summary
+        return bent, avoidance_record(rep, done)
 
     def _dt(self, world: Any) -> float:
         return self.physics_substeps * world.timestep
@@ -446,17 +434,3 @@ class _Recorder:
             "arm_tracks": {k: np.array(v) for k, v in self.arms.items()},
             "object_tracks": {k: np.array(v) for k, v in self.boxes.items()},
         }
-
-
-def _infeasible(avoidance: dict[str, Any], assignment: dict[str, ObjectObservation]) -> ExecutionReport:
-    """The report of a run stopped before it moved: no collision-free path within the limits."""
-    why = "; ".join(f"{arm} arm: {a['why']}" for arm, a in avoidance.items() if not a["feasible"])
-    return ExecutionReport(
-        success=False,
-        checks={"no_collision": False},
-        details={
-            "avoidance": avoidance,
-            "infeasible": why,
-            "assignment": {k: v.name for k, v in assignment.items()},
-        },
-    )
