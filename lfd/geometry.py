@@ -56,15 +56,25 @@ def point_box_distance(points: np.ndarray, box: ObjectObservation) -> np.ndarray
     return np.linalg.norm(outside, axis=-1)
 
 
+def _join(position: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Positions (..., 3) and quaternions (..., 4) as poses (..., 7), their leading axes broadcast."""
+    lead = np.broadcast_shapes(position.shape[:-1], q.shape[:-1])
+    return np.concatenate([np.broadcast_to(position, (*lead, 3)), np.broadcast_to(q, (*lead, 4))], axis=-1)
+
+
 def compose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Pose ``a * b`` (7,) of pose ``b`` given in the frame of pose ``a``."""
-    return np.concatenate([a[:3] + quat.rotate(a[3:], b[:3]), quat.normalize(quat.multiply(a[3:], b[3:]))])
+    """Poses ``a * b`` (..., 7): ``b`` given in the frame of ``a`` (either may hold many poses)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    position = a[..., :3] + quat.rotate(a[..., 3:], b[..., :3])
+    return _join(position, quat.normalize(quat.multiply(a[..., 3:], b[..., 3:])))
 
 
 def relative(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Pose (7,) of ``b`` in the frame of ``a``: ``a^-1 * b``."""
-    inv = quat.conjugate(a[3:])
-    return np.concatenate([quat.rotate(inv, b[:3] - a[:3]), quat.normalize(quat.multiply(inv, b[3:]))])
+    """Poses (..., 7) of ``b`` in the frame of ``a``: ``a^-1 * b`` (either may hold many poses)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    inv = quat.conjugate(a[..., 3:])
+    position = quat.rotate(inv, b[..., :3] - a[..., :3])
+    return _join(position, quat.normalize(quat.multiply(inv, b[..., 3:])))
 
 
 def flat_pose(pose: np.ndarray) -> np.ndarray:

@@ -20,7 +20,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from lfd.app.steps import step, store
+from lfd.app.steps import read_source, step, store
 from lfd.errors import DataError, LibraryError, StageUnavailableError
 from lfd.learning.correction import INSTANTS, action_list
 from lfd.learning.correction_fit import correct_task
@@ -96,7 +96,7 @@ def _correction(run: Any, task: Task, arm: str) -> Recording:
         where = Path(str(path))
         slot_name = "mcap" if where.suffix.lower() == ".mcap" or (where.is_dir() and _bag(where)) else "files"
         reader = create("source", slot_name, path=str(path))
-        recordings = step(run.hook, "load", _read, source=slot_name, reader=reader, seed=int(cfg.seed)).recordings
+        recordings = step(run.hook, "load", read_source, source=slot_name, reader=reader, seed=int(cfg.seed)).recordings
         if len(recordings) != 1:
             raise DataError(
                 f"correct.path={path} holds {len(recordings)} recordings: expected exactly one corrective "
@@ -123,10 +123,6 @@ def _correction(run: Any, task: Task, arm: str) -> Recording:
 def _bag(folder: Path) -> bool:
     """A folder of MCAP files (a ROS 2 bag, or lfd recordings) is read by source=mcap."""
     return any(folder.glob("*.mcap"))
-
-
-def _read(source: str, reader: Any, seed: int) -> Loaded:
-    return Loaded(reader.load(seed=seed))
 
 
 def _demonstrate(source: str, reader: Any, seed: int, start: int) -> Loaded:

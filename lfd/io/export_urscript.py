@@ -78,7 +78,7 @@ def program(
         f"def {name}():",
         f"  set_tcp({_p(tcp)})",
     ]
-    local = np.array([relative(base, p) for p in traj.pose])
+    local = relative(base, traj.pose)
     state = bool(grip[lo])
     if motion == "servoj" and plan is not None:
         t, q, g = np.asarray(plan["t"]), np.asarray(plan["q"]), np.asarray(plan["gripper"], bool)

@@ -17,6 +17,7 @@ import numpy as np
 
 from lfd import quaternion as quat
 from lfd.geometry import min_jerk
+from lfd.learning.poses import chordal_mean
 from lfd.types import LearnedTrajectory, Selection
 
 __all__ = ["FADE", "end_targets", "pin_ends", "final_point_error"]
@@ -27,10 +28,8 @@ FADE = 0.1
 
 def _mean_pose(poses: np.ndarray) -> np.ndarray:
     """The mean (7,) of poses (k, 7): positions averaged, quaternions by their chordal mean, near the first."""
-    q = poses[:, 3:] * np.sign(poses[:, 3:] @ poses[0, 3:] + 1e-300)[:, None]
-    _, vectors = np.linalg.eigh(q.T @ q)
-    top = vectors[:, -1]
-    return np.concatenate([poses[:, :3].mean(axis=0), top if top @ q[0] >= 0 else -top])
+    top = chordal_mean([poses[:, 3:]])
+    return np.concatenate([poses[:, :3].mean(axis=0), top if top @ poses[0, 3:] >= 0 else -top])
 
 
 def end_targets(selection: Selection) -> tuple[np.ndarray, np.ndarray]:

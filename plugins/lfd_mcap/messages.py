@@ -31,16 +31,11 @@ GRIPPER_TYPES = (BOOL, JOINTS, GRIPPER_COMMAND)
 STRING = "std_msgs/msg/String"
 DETECTIONS = "vision_msgs/msg/Detection3DArray"
 OBJECT_TYPES = (DETECTIONS, STRING)
-_HEADERLESS = {BOOL, GRIPPER_COMMAND, STRING}
 
 
 def norm(type_: str) -> str:
     """``pkg/msg/Name`` and ``pkg/Name`` are one type."""
     return type_.replace("/msg/", "/")
-
-
-def has_header(type_: str) -> bool:
-    return norm(type_) not in {norm(t) for t in _HEADERLESS}
 
 
 def stamp_ns(header: Any) -> int:

@@ -15,10 +15,11 @@ from typing import Any
 import numpy as np
 
 from lfd.errors import DataError, StageUnavailableError
+from lfd.geometry import compose
 from lfd.types import ArmStream, ObjectObservation, Recording
 from lfd_mcap import messages as msgs
 from lfd_mcap.stamps import check_series, check_splits
-from lfd_mcap.tf import TfTree, compose
+from lfd_mcap.tf import TfTree
 
 __all__ = ["read_bag"]
 

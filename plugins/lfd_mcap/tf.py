@@ -16,22 +16,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lfd.errors import DataError
-from lfd.quaternion import conjugate, multiply, normalize, rotate
+from lfd.geometry import compose, relative
+from lfd.quaternion import normalize
 
-__all__ = ["compose", "invert", "TfTree"]
-
-
-def compose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Poses ``a * b`` (..., 7): ``b`` given in the frame of ``a``."""
-    return np.concatenate(
-        [a[..., :3] + rotate(a[..., 3:], b[..., :3]), normalize(multiply(a[..., 3:], b[..., 3:]))], -1
-    )
+__all__ = ["invert", "TfTree"]
 
 
 def invert(a: np.ndarray) -> np.ndarray:
     """The inverse poses (..., 7)."""
-    q = conjugate(a[..., 3:])
-    return np.concatenate([-rotate(q, a[..., :3]), q], axis=-1)
+    return relative(a, np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]))
 
 
 @dataclass
