@@ -1,7 +1,8 @@
 # gmm=numpy: lfd's own EM in numpy (full covariances; initial mixture from slices of equal progress, see init)
 name: numpy
-# K, or "bic" to choose K in n_components_range by the Bayesian information criterion
-n_components: 20
+# K; auto: 20, or 3 per monotone stretch of a motion with more strokes (a grating of 20 strokes: 123);
+# bic: the K in n_components_range with the smallest Bayesian information criterion
+n_components: auto
 n_components_range: [4, 30]
 # smallest variance in any direction of a covariance (eigenvalue floor; keeps EM monotone)
 reg_covar: 1.0e-06

@@ -1,7 +1,8 @@
 # gmm=sklearn: sklearn.mixture.GaussianMixture, covariance_type="full"
 name: sklearn
-# K, or "bic" to choose K in n_components_range by the Bayesian information criterion
-n_components: 20
+# K; auto: 20, or 3 per monotone stretch of a motion with more strokes (a grating of 20 strokes: 123);
+# bic: the K in n_components_range with the smallest Bayesian information criterion
+n_components: auto
 n_components_range: [4, 30]
 # added to the diagonal of every covariance after each M-step (keeps them positive definite)
 reg_covar: 1.0e-06

@@ -3,7 +3,8 @@
 A backend subclasses :class:`MixtureEstimator` and implements ``_fit_k(X, K)``,
 the EM fit for one number of components. ``fit`` does the rest: parameter and
 data checks, the BIC choice of ``K`` when ``n_components="bic"`` (see
-:mod:`lfd.maths.gaussian`), and the fitted attributes of the :class:`lfd.stages.GMM` contract.
+:mod:`lfd.maths.gaussian`), the stroke-count choice when ``n_components="auto"`` (see
+:mod:`lfd.learning.components`), and the fitted attributes of the :class:`lfd.stages.GMM` contract.
 
 Regularisation (``reg_covar``)
 ------------------------------
@@ -34,6 +35,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from lfd.errors import DataError, ParameterError
+from lfd.learning.components import auto_components
 from lfd.maths.gaussian import bic, log_likelihood, score_samples
 from lfd.params import Interval
 from lfd.stages import GMM, check_is_fitted
@@ -110,7 +112,7 @@ class MixtureEstimator(GMM):
     """
 
     _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
-        "n_components": [Interval(int, 1, None), "bic"],
+        "n_components": [Interval(int, 1, None), "bic", "auto"],
         "n_components_range": [list],
         "reg_covar": [Interval(float, 0, None)],
         "max_iter": [Interval(int, 1, None)],
@@ -131,6 +133,7 @@ class MixtureEstimator(GMM):
     n_iter_: int | None = None
     converged_: bool | None = None
     bic_: dict[int, float] | None = None
+    motion_pieces_: int | None = None  # n_components="auto": the monotone stretches counted (lfd.learning.components)
     n_components_scores_: dict[int, float] | None = None
 
     def validate_params(self) -> None:
@@ -159,8 +162,13 @@ class MixtureEstimator(GMM):
         A fit that breaks down numerically raises :class:`DataError`, never numpy's ``LinAlgError``.
         """
         self.validate_params()
+        self.motion_pieces_ = None
         if self.n_components == "bic":
             candidates = list(range(int(self.n_components_range[0]), int(self.n_components_range[1]) + 1))
+        elif self.n_components == "auto":
+            X = check_data(X, type(self).__name__, 1)
+            k, self.motion_pieces_ = auto_components(X)
+            candidates = [k]
         else:
             candidates = [int(self.n_components)]
         X = check_data(X, type(self).__name__, max(candidates))

@@ -43,10 +43,11 @@ def similarity_vector(distances: np.ndarray, dims: Sequence[int]) -> np.ndarray:
 def align_on_path(
     a: np.ndarray, b: np.ndarray, path: np.ndarray, t_a: np.ndarray, t_b: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Warp two series along a DTW path onto a common, uniform time base.
+    """Warp two series along a DTW path onto a common time base.
 
-    The common clock runs from 0 to the mean of the two durations in ``P`` equal
-    steps, so the learned trajectory lasts as long as a typical demonstration.
+    The common clock is the mean of the two demonstrations' own clocks along the path
+    (:func:`mean_clock`): it runs from 0 to the mean of the two durations, so the learned
+    trajectory lasts as long as a typical demonstration and keeps its average pace.
 
     Returns
     -------
@@ -54,8 +55,25 @@ def align_on_path(
     t : ndarray, shape (P,)
     """
     aligned = np.stack([a[path[:, 0]], b[path[:, 1]]])
-    duration = 0.5 * ((t_a[-1] - t_a[0]) + (t_b[-1] - t_b[0]))
-    return aligned, np.linspace(0.0, duration, len(path))
+    return aligned, mean_clock([t_a[path[:, 0]] - t_a[0], t_b[path[:, 1]] - t_b[0]])
+
+
+def mean_clock(clocks: Sequence[np.ndarray]) -> np.ndarray:
+    """The common time base of aligned demonstrations: the mean of their own clocks along the path.
+
+    Each of ``clocks`` (P,) is one demonstration's time, from 0, at each step of the warping path.
+    Their mean runs from 0 to the mean duration and follows the demonstrations' average pace
+    (a uniform clock along the path would stretch every wait of either demonstration to a full
+    step). It is made strictly increasing by the smallest steps (1e-9 of the duration), as GMR's
+    input must be: a path step on which every demonstration stands still would otherwise repeat a time.
+
+    Returns
+    -------
+    ndarray, shape (P,)
+    """
+    t = np.mean(np.stack(clocks), axis=0)
+    step = 1e-9 * max(float(t[-1]), 1e-9)
+    return np.maximum.accumulate(t) + step * np.arange(len(t))
 
 
 class PaperSelector(Selector):
@@ -112,10 +130,10 @@ class PaperSelector(Selector):
         path = _checked_path(dtw.path(a[:, list(dims)], b[:, list(dims)]), len(a), len(b), dtw)
         aligned, t = align_on_path(a, b, path, times[reference], times[partner])
         if len(partners) > 1:
-            more = [self._on_path(a, series[j], path, dims, dtw) for j in partners[1:]]
-            aligned = np.concatenate([aligned, np.stack(more)])
-            durations = [times[i][-1] - times[i][0] for i in (reference, *partners)]
-            t = np.linspace(0.0, float(np.mean(durations)), len(path))
+            more = [self._on_path(a, series[j], times[j], path, dims, dtw) for j in partners[1:]]
+            aligned = np.concatenate([aligned, np.stack([poses for poses, _ in more])])
+            own = [times[reference][path[:, 0]] - times[reference][0], times[partner][path[:, 1]] - times[partner][0]]
+            t = mean_clock(own + [clock for _, clock in more])
         return Selection(
             distances=distances,
             similarity=similarity,
@@ -129,16 +147,25 @@ class PaperSelector(Selector):
 
     @staticmethod
     def _on_path(
-        reference: np.ndarray, other: np.ndarray, path: np.ndarray, dims: Sequence[int], dtw: DTW
-    ) -> np.ndarray:
-        """``other`` (m, 7) aligned to the reference by its own DTW path, at the reference indices of ``path``."""
+        reference: np.ndarray,
+        other: np.ndarray,
+        t_other: np.ndarray,
+        path: np.ndarray,
+        dims: Sequence[int],
+        dtw: DTW,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``other`` (m, 7) aligned to the reference by its own DTW path, at the reference indices of ``path``.
+
+        Returns its poses (P, 7) and its own clock (P,), from 0: at each reference sample, the mean of the
+        samples (and of their times) that its path matches to it.
+        """
         own = _checked_path(dtw.path(reference[:, list(dims)], other[:, list(dims)]), len(reference), len(other), dtw)
-        sums = np.zeros((len(reference), other.shape[1]))
-        np.add.at(sums, own[:, 0], other[own[:, 1]])
+        sums = np.zeros((len(reference), other.shape[1] + 1))
+        np.add.at(sums, own[:, 0], np.column_stack([other[own[:, 1]], t_other[own[:, 1]] - t_other[0]]))
         counts = np.bincount(own[:, 0], minlength=len(reference))[:, None]
         matched = sums / np.maximum(counts, 1)
-        matched[:, 3:] /= np.linalg.norm(matched[:, 3:], axis=1, keepdims=True)
-        return matched[path[:, 0]]
+        matched[:, 3:7] /= np.linalg.norm(matched[:, 3:7], axis=1, keepdims=True)
+        return matched[path[:, 0], :7], matched[path[:, 0], 7]
 
 
 def _checked_path(path: np.ndarray, n: int, m: int, dtw: DTW) -> np.ndarray:

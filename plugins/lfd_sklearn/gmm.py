@@ -23,8 +23,10 @@ class SklearnGMM(MixtureEstimator):
 
     Parameters
     ----------
-    n_components : int or "bic"
-        ``K``; ``"bic"`` fits every ``K`` in ``n_components_range`` and keeps the smallest BIC.
+    n_components : int, "auto" or "bic"
+        ``K``; ``"auto"`` (the default) 20, or 3 per monotone stretch of a motion with more strokes
+        (:mod:`lfd.learning.components`); ``"bic"`` fits every ``K`` in ``n_components_range`` and
+        keeps the smallest BIC.
     n_components_range : list of two int
         ``[min, max]`` (inclusive) for ``"bic"``.
     reg_covar : float
@@ -51,7 +53,7 @@ class SklearnGMM(MixtureEstimator):
 
     def __init__(
         self,
-        n_components: int | str = 20,
+        n_components: int | str = "auto",
         n_components_range: list[int] | tuple[int, int] = (4, 30),
         reg_covar: float = DEFAULT_REG_COVAR,
         max_iter: int = 200,

@@ -69,7 +69,7 @@ def test_bic_chooses_the_true_number_of_components(name, data):
     [
         (
             {"n_components": 0},
-            r"The 'n_components' parameter of {cls} must be an int in \[1, inf\) or the str 'bic'\. "
+            r"The 'n_components' parameter of {cls} must be an int in \[1, inf\), the str 'bic' or the str 'auto'\. "
             r"Got 0 instead\.",
         ),
         ({"n_components": "aic"}, r"The 'n_components' parameter of {cls} must be .* Got 'aic' instead\."),
