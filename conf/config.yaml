@@ -20,8 +20,10 @@ seed: 0
 # the name the learned task is stored under in the Task Robot Library; null: derived from the
 # source (sim and the recordings store -> assembly, source.path -> its stem, e.g. pouring)
 task: null
-# write the paper's figures (PNG) into the run directory
-figures: true
+# the paper's figures in the run directory; figures=false writes none (figures=true: the defaults below)
+figures:
+  enabled: true
+  format: png               # png | svg | pdf
 # samples of the learned (GMR) trajectory: 2 .. 100000
 n_points: 400
 # the console shows only warnings, errors and the final report (also: python -m lfd -q)

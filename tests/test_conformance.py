@@ -320,14 +320,17 @@ def run_selector(stage: Any, inputs: Inputs) -> None:
 
 
 def run_gmm(stage: Any, inputs: Inputs) -> None:
+    # the slot's data: [t, x, y, z, qx, qy, qz, qw] (gmm=riemannian needs the unit quaternion), in 3 clusters
     rng = np.random.default_rng(0)
-    X = np.concatenate([rng.normal(loc=centre, scale=0.3, size=(60, 4)) for centre in (0.0, 4.0, 8.0)])
+    pos = np.concatenate([rng.normal(loc=centre, scale=0.3, size=(60, 4)) for centre in (0.0, 4.0, 8.0)])
+    q = rng.normal([0.0, 0.0, 0.0, 1.0], 0.02, size=(180, 4))
+    X = np.column_stack([pos, q / np.linalg.norm(q, axis=1, keepdims=True)])
     if "n_components" in stage.get_params():
         stage.set_params(n_components=3)
     assert stage.fit(X) is stage
     model = stage.model_
     k = model.n_components
-    assert model.priors.shape == (k,) and model.means.shape == (k, 4) and model.covariances.shape == (k, 4, 4)
+    assert model.priors.shape == (k,) and model.means.shape == (k, 8) and model.covariances.shape == (k, 8, 8)
     assert model.priors.sum() == pytest.approx(1.0)
     np.testing.assert_allclose(model.covariances, model.covariances.transpose(0, 2, 1), atol=1e-12)
     assert np.isfinite(stage.log_likelihood_)

@@ -121,14 +121,14 @@ def test_a_plugin_imports_no_other_plugin_and_not_the_app(package: str, folder: 
     assert not bad, f"plugin {package} imports what it must not:\n" + "\n".join(bad)
 
 
-def test_maths_imports_only_types_and_errors_of_lfd():
-    allowed = ("lfd.types", "lfd.errors", "lfd.maths")
+def test_maths_imports_only_types_errors_and_quaternions_of_lfd():
+    allowed = ("lfd.types", "lfd.errors", "lfd.maths", "lfd.quaternion")  # lfd.quaternion: pure numpy too
     bad = []
     for path in python_files(CORE / "maths"):
         for line, target in imports(path, module_name(path, REPO)):
             if top(target) == "lfd" and not any(target == a or target.startswith(a + ".") for a in allowed):
                 bad.append(f"{path.relative_to(REPO)}:{line}: {target}")
-    assert not bad, "lfd/maths is pure numpy plus lfd.types and lfd.errors:\n" + "\n".join(bad)
+    assert not bad, "lfd/maths is pure numpy plus lfd.types, lfd.errors and lfd.quaternion:\n" + "\n".join(bad)
 
 
 def test_the_import_scanner_sees_local_relative_and_type_checking_imports(tmp_path: Path):

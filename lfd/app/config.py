@@ -128,7 +128,7 @@ class LfdConfig:
     stage: StageName = StageName.all
     seed: int = 0
     task: str | None = None  # None: derived from the source (sim -> assembly, files -> the file's stem, ...)
-    figures: bool = True
+    figures: Any = True  # true | false | {enabled, format: png|svg|pdf} (lfd.app.figures.figure_settings)
     n_points: int = 400  # checked against N_POINTS at start-up (check_config)
     quiet: bool = False  # the console shows only warnings, errors and the final report (also: -q)
     paths: PathsConfig = field(default_factory=PathsConfig)
@@ -233,6 +233,9 @@ def check_config(cfg: Any) -> None:
         check_param("lfd's config", "n_points", cfg.n_points, N_POINTS)
     except ParameterError as exc:
         raise ParameterError(f"{exc} Set n_points=<samples of the learned trajectory> (400 by default).") from None
+    from lfd.app.figures import figure_settings
+
+    figure_settings(cfg.figures)
 
 
 def stage_params(node: Any, slot: str = "stage") -> tuple[str, dict[str, Any]]:

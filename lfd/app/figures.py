@@ -1,23 +1,58 @@
-"""The paper's figures as PNG files in the run directory.
+"""The paper's figures in the run directory (``figures.format``: png, svg or pdf).
 
 - Fig. 3: the recorded demonstrations (x, y, z over time), per arm;
 - Fig. 4: the selected pair before and after DTW alignment;
 - Fig. 5-7: the GMM (ellipses in the t-x, t-y, t-z planes) and the GMR trajectory
-  with its 2-sigma band, one figure per dimension;
-- Fig. 9: the gripper status mapped onto the learned Z trajectory (when a task was segmented).
+  with its band, one figure per dimension;
+- Fig. 9: the gripper status mapped onto the learned Z trajectory (when a task was segmented);
+- the orientation: the angle to the reference over time, and the demonstration quality report
+  (:mod:`lfd.app.figures_quality`).
+
+Every band and ellipse is +-2 sigma (:data:`SIGMAS`), about 95 % of a Gaussian, and says so in its legend.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from lfd.errors import ParameterError
 from lfd.types import ArmResult, Recording, Task
 
 POSITION_NAMES = ("x", "y", "z")
+POSE_LABELS = ("x [m]", "y [m]", "z [m]", "qx [-]", "qy [-]", "qz [-]", "qw [-]")
+#: the width of every band and ellipse, in standard deviations
+SIGMAS = 2
+FORMATS = ("png", "svg", "pdf")
+
+
+@dataclass(frozen=True)
+class FigureSettings:
+    """``figures``: whether to write the figures, and in which file format."""
+
+    enabled: bool = True
+    format: str = "png"
+
+
+def figure_settings(value: Any) -> FigureSettings:
+    """``figures`` of the config (``true``, ``false`` or ``{enabled, format}``) as :class:`FigureSettings`."""
+    if isinstance(value, bool) or value is None:
+        return FigureSettings(enabled=value is not False)
+    try:
+        enabled, fmt = value.get("enabled", True), value.get("format", "png")
+        unknown = sorted(set(value) - {"enabled", "format"})
+    except (AttributeError, TypeError):
+        enabled, fmt, unknown = None, None, []
+    if not isinstance(enabled, bool) or fmt not in FORMATS or unknown:
+        raise ParameterError(
+            f"figures must be true, false or {{enabled: true|false, format: {'|'.join(FORMATS)}}}: received "
+            f"{dict(value) if hasattr(value, 'keys') else value!r}. Set figures=false, or figures.format=svg."
+        )
+    return FigureSettings(enabled, str(fmt))
 
 
 def _pyplot() -> Any:
@@ -77,7 +112,7 @@ def figure_alignment(recordings: Sequence[Recording], result: ArmResult) -> Any:
     return fig
 
 
-def _ellipse(ax: Any, mean: np.ndarray, cov: np.ndarray, color: str) -> None:
+def _ellipse(ax: Any, mean: np.ndarray, cov: np.ndarray, color: str, label: str | None = None) -> None:
     from matplotlib.patches import Ellipse
 
     values, vectors = np.linalg.eigh(cov)
@@ -87,12 +122,13 @@ def _ellipse(ax: Any, mean: np.ndarray, cov: np.ndarray, color: str) -> None:
     ax.add_patch(
         Ellipse(
             center,
-            2 * 2 * np.sqrt(values[-1]),
-            2 * 2 * np.sqrt(values[0]),
+            2 * SIGMAS * np.sqrt(values[-1]),  # full width: +-SIGMAS standard deviations
+            2 * SIGMAS * np.sqrt(values[0]),
             angle=angle,
             facecolor=color,
             alpha=0.3,
             edgecolor=color,
+            label=label,
         )
     )
 
@@ -102,28 +138,31 @@ def figure_gmm_gmr(result: ArmResult, dim: int) -> Any:
     plt = _pyplot()
     sel, model, traj = result.selection, result.model, result.trajectory
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    for demo in sel.aligned:
+    for i, demo in enumerate(sel.aligned):
+        label = "aligned demonstrations" if i == 0 else None
         for ax in (top, bottom):
-            ax.plot(sel.t, demo[:, dim], color="0.6", lw=0.8)
+            ax.plot(sel.t, demo[:, dim], color="0.6", lw=0.8, label=label)
     for k in range(model.n_components):
         idx = [0, dim + 1]
-        _ellipse(top, model.means[k, idx], model.covariances[k][np.ix_(idx, idx)], "tab:blue")
-        top.plot(*model.means[k, idx], "k+")
+        label = f"Gaussians (±{SIGMAS} σ)" if k == 0 else None
+        _ellipse(top, model.means[k, idx], model.covariances[k][np.ix_(idx, idx)], "tab:blue", label)
+        top.plot(*model.means[k, idx], "k+", label="component means" if k == 0 else None)
     sigma = np.sqrt(np.maximum(traj.covariance[:, dim, dim], 0.0))
     bottom.fill_between(
         traj.t,
-        traj.pose[:, dim] - 2 * sigma,
-        traj.pose[:, dim] + 2 * sigma,
+        traj.pose[:, dim] - SIGMAS * sigma,
+        traj.pose[:, dim] + SIGMAS * sigma,
         color="tab:red",
         alpha=0.25,
-        label="GMR +- 2 sigma",
+        label=f"GMR ±{SIGMAS} σ",
     )
     bottom.plot(traj.t, traj.pose[:, dim], color="tab:red", lw=2, label="GMR")
-    name = ("x", "y", "z", "qx", "qy", "qz", "qw")[dim]
-    top.set_ylabel(f"{name}")
-    bottom.set_ylabel(f"{name}")
+    name = POSE_LABELS[dim]
+    top.set_ylabel(name)
+    bottom.set_ylabel(name)
     bottom.set_xlabel("t [s]")
-    top.set_title(f"{result.arm} arm, {name}: GMM (K={model.n_components}) above, GMR below")
+    top.set_title(f"{result.arm} arm, {name.split()[0]}: GMM (K={model.n_components}) above, GMR below")
+    top.legend(fontsize=8, loc="best")
     bottom.legend(fontsize=8)
     top.autoscale_view()
     fig.tight_layout()
@@ -131,26 +170,34 @@ def figure_gmm_gmr(result: ArmResult, dim: int) -> Any:
 
 
 def save_learning_figures(
-    run_dir: Path, recordings: Sequence[Recording], results: dict[str, ArmResult], task: Task | None = None
+    run_dir: Path,
+    recordings: Sequence[Recording],
+    results: dict[str, ArmResult],
+    task: Task | None = None,
+    quality: dict[str, Any] | None = None,
+    file_format: str = "png",
 ) -> list[str]:
-    """Render every figure into ``run_dir``; return the file names."""
+    """Render every figure into ``run_dir`` as ``file_format`` files; return the file names."""
+    from lfd.app.figures_quality import figure_orientation, figure_quality
+    from lfd.app.figures_tasks import figure_gripper_mapping
+
     plt = _pyplot()
     out: list[str] = []
 
-    def save(fig: Any, name: str) -> None:
-        fig.savefig(run_dir / name, dpi=90)
+    def save(fig: Any, stem: str) -> None:
+        name = f"{stem}.{file_format}"
+        fig.savefig(run_dir / name, dpi=90, format=file_format)
         plt.close(fig)
         out.append(name)
 
     for arm, result in results.items():
-        save(figure_recordings(recordings, result), f"fig3_{arm}_demonstrations.png")
-        save(figure_alignment(recordings, result), f"fig4_{arm}_alignment.png")
+        save(figure_recordings(recordings, result), f"fig3_{arm}_demonstrations")
+        save(figure_alignment(recordings, result), f"fig4_{arm}_alignment")
         for dim, fig_no in zip(range(3), (5, 6, 7)):
-            save(figure_gmm_gmr(result, dim), f"fig{fig_no}_{arm}_{POSITION_NAMES[dim]}_gmm_gmr.png")
+            save(figure_gmm_gmr(result, dim), f"fig{fig_no}_{arm}_{POSITION_NAMES[dim]}_gmm_gmr")
+        save(figure_orientation(result), f"orientation_{arm}")
+        if quality:
+            save(figure_quality(quality, result), f"quality_{arm}")
         if task is not None and arm in task.arms:
-            try:
-                from lfd.app.figures_tasks import figure_gripper_mapping
-            except ImportError:  # high-level figures not available in this build
-                continue
-            save(figure_gripper_mapping(task, arm), f"fig9_{arm}_gripper_mapping.png")
+            save(figure_gripper_mapping(task, arm), f"fig9_{arm}_gripper_mapping")
     return out

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from lfd.app.figures import SIGMAS
 from lfd.online.reproduction import gripper_command
 from lfd.types import Task
 
@@ -49,7 +50,7 @@ def figure_gripper_mapping(task: Task, arm: str, dim: int = 2) -> Any:
     fig = Figure(figsize=(7.0, 4.2), layout="constrained")
     ax, ax_g = fig.subplots(2, 1, sharex=True, height_ratios=(3, 1))
     std = np.sqrt(np.maximum(traj.covariance[:, dim, dim], 0.0))
-    ax.fill_between(t, y - std, y + std, color="0.85", label="GMR ±1σ")
+    ax.fill_between(t, y - SIGMAS * std, y + SIGMAS * std, color="0.85", label=f"GMR ±{SIGMAS} σ")
     ax.plot(t, y, color="k", lw=1.5, label="learned trajectory")
     shown: set[str] = set()
     for a in task.actions:

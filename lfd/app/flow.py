@@ -21,6 +21,7 @@ import numpy as np
 
 from lfd import checks
 from lfd.app.config import N_POINTS, stage_params
+from lfd.app.figures import figure_settings
 from lfd.app.online_phase import online
 from lfd.app.steps import (
     LearningStages,
@@ -171,9 +172,18 @@ def learn(run: Run, recordings: list[Recording]) -> Task | None:
         run.summary.task = {**task_summary(task), "activated": activate}
     else:
         run.summary.task = {"stored": False, "why": why}
-    if cfg.figures:
+    settings = figure_settings(cfg.figures)
+    if settings.enabled:
         run.summary.figures = step(
-            run.hook, "figures", figures, run_dir=run.run_dir, recordings=recordings, results=results, task=task
+            run.hook,
+            "figures",
+            figures,
+            run_dir=run.run_dir,
+            recordings=recordings,
+            results=results,
+            task=task,
+            quality=run.summary.quality,
+            file_format=settings.format,
         ).files
     return task
 

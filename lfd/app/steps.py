@@ -210,10 +210,17 @@ def segment(recordings: list[Recording], results: dict[str, ArmResult], segmente
     return Segmented(segmenter.segment(recordings, results))
 
 
-def figures(run_dir: Path, recordings: list[Recording], results: dict[str, ArmResult], task: Task | None) -> Figures:
+def figures(
+    run_dir: Path,
+    recordings: list[Recording],
+    results: dict[str, ArmResult],
+    task: Task | None,
+    quality: dict[str, Any] | None = None,
+    file_format: str = "png",
+) -> Figures:
     from lfd.app.figures import save_learning_figures
 
-    return Figures(save_learning_figures(run_dir, recordings, results, task))
+    return Figures(save_learning_figures(run_dir, recordings, results, task, quality, file_format))
 
 
 def store(task: Task, path: Path, activate: bool = True) -> Stored:

@@ -36,7 +36,7 @@ import numpy as np
 
 from lfd.errors import DataError, ParameterError
 from lfd.learning.components import auto_components
-from lfd.maths.gaussian import bic, log_likelihood, score_samples
+from lfd.maths.gaussian import bic, score_samples
 from lfd.params import Interval
 from lfd.stages import GMM, check_is_fitted
 from lfd.types import MixtureModel
@@ -195,7 +195,7 @@ class MixtureEstimator(GMM):
                     self._report = None
                 if progress is not None:
                     progress(base + int(self.max_iter), total)
-        scores = {k: log_likelihood(f.model, X) for k, f in fits.items()}
+        scores = {k: float(np.mean(self._score_samples(f.model, X))) for k, f in fits.items()}
         bics = {k: bic(scores[k], X.shape[0], k, X.shape[1]) for k in candidates}
         self.n_components_scores_ = bics  # K -> BIC (lower is better), also for a fixed K
         if self.n_components == "bic":
@@ -254,7 +254,11 @@ class MixtureEstimator(GMM):
                 f"{type(self).__name__} was fitted on {d} dimensions: expected X with {d} columns, received "
                 f"{X.shape[1]}. Pass samples laid out like the training data."
             )
-        return score_samples(self.model_, X)
+        return self._score_samples(self.model_, X)
+
+    def _score_samples(self, model: MixtureModel, X: np.ndarray) -> np.ndarray:
+        """Log-density (n,) of ``model`` at the rows of checked ``X``; a backend on a manifold overrides it."""
+        return score_samples(model, X)
 
     def score(self, X: np.ndarray) -> float:
         """Mean log-likelihood per sample of ``X`` (n, D) under the fitted mixture."""

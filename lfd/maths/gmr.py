@@ -132,6 +132,10 @@ def learned_trajectory(model: MixtureModel, t: np.ndarray) -> LearnedTrajectory:
             f"learned_trajectory expects the query times as a 1-D array (m,), received shape {t.shape}. "
             "Pass e.g. np.linspace(t0, t1, m)."
         )
+    from lfd.maths.manifold import ManifoldMixture, on_manifold
+
+    if isinstance(model, ManifoldMixture):  # gmm=riemannian: GMR on R^3 x S^3
+        return on_manifold(model, t)
     mean, cov = gmr(model, t)
     norm = np.linalg.norm(mean[:, 3:], axis=1)
     if (norm < QUATERNION_NORM_FLOOR).any():

@@ -196,8 +196,8 @@ def test_a_wrong_parameter_value_is_refused_when_the_stage_is_built(small_paths:
         cfg = compose_filled(["gmm.n_components=0"], small_paths)
     with pytest.raises(
         lfd.errors.ParameterError,
-        match=r"The 'n_components' parameter of NumpyGMM must be an int in \[1, inf\) or the str 'bic'"
-        r"\. Got 0 instead\.",
+        match=r"The 'n_components' parameter of NumpyGMM must be an int in \[1, inf\), the str 'bic' or the str "
+        r"'auto'\. Got 0 instead\.",
     ):
         build_all(cfg)
 

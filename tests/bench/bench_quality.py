@@ -24,8 +24,8 @@ compared with the held-out one:
 - ``angle``: orientation RMS angle along the same warp, degrees (7-D sets only);
 - ``final``: the distance between the two last positions.
 
-Methods: ``lfd`` (the default: ``selector.k=2``, ``gmm=numpy``, its default K), lfd configurations
-(``k=all``, ``k=3``, other K rules, ``gmm=riemannian``), and the baselines
+Methods: ``lfd`` (the default: ``selector.k=2``, ``gmm=numpy``, ``n_components=auto``), lfd
+configurations (``selector.k=all``, ``gmm=riemannian``, both), and the baselines
 ``time-gmr`` (a GMM over [t, pose] of every training demonstration, each on its own clock
 stretched to the mean duration, then GMR), ``aligned-all-gmr`` (every training demonstration
 DTW-aligned to the eq. 1-2 reference, then a GMM and GMR: ``selector.k=all`` without the
@@ -192,8 +192,9 @@ def metrics(out: Output, held: np.ndarray, t_held: np.ndarray, dtw: Any, oriente
 # ---------------------------------------------------------------- the folds
 CONFIGS: dict[str, dict[str, Any]] = {
     "lfd": {},
-    "lfd k=3": {"selector": {"k": 3}},
     "lfd k=all": {"selector": {"k": "all"}},
+    "lfd riemannian": {"gmm": "riemannian"},
+    "lfd k=all riemannian": {"selector": {"k": "all"}, "gmm": "riemannian"},
 }
 
 

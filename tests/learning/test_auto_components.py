@@ -49,6 +49,6 @@ def test_a_grating_of_twenty_strokes_gets_three_components_per_stroke_and_follow
     assert errors["auto"] < 0.3 * errors[20], errors  # K = 20 smooths the strokes away
 
 
-@pytest.mark.parametrize("name", ["numpy", "sklearn"])
+@pytest.mark.parametrize("name", ["numpy", "sklearn", "riemannian"])
 def test_auto_is_the_default_of_both_backends(name):
     assert lfd.create("gmm", name).n_components == "auto"

@@ -13,8 +13,9 @@ from lfd.errors import DataError, NotFittedError, ParameterError
 from lfd.maths.gaussian import bic, log_likelihood
 from lfd.types import MixtureModel
 
-BACKENDS = ["numpy", "sklearn"]
-CLASS = {"numpy": "NumpyGMM", "sklearn": "SklearnGMM"}
+BACKENDS = ["numpy", "sklearn", "riemannian"]
+EUCLIDEAN = ["numpy", "sklearn"]  # fit any number of dimensions (gmm=riemannian: [t, pose] only)
+CLASS = {"numpy": "NumpyGMM", "sklearn": "SklearnGMM", "riemannian": "RiemannianGMM"}
 
 
 @pytest.mark.parametrize("name", BACKENDS)
@@ -27,7 +28,8 @@ def test_fit_sets_the_contract_attributes(name, data):
     assert gmm.n_components_ == 4 and gmm.n_iter_ >= 1 and isinstance(gmm.converged_, bool)
     np.testing.assert_allclose(gmm.model_.priors.sum(), 1.0)
     # log_likelihood_ is the mean per-sample log-density of the training data under model_
-    assert gmm.log_likelihood_ == pytest.approx(log_likelihood(gmm.model_, X))
+    if name in EUCLIDEAN:  # gmm=riemannian: the density of the tangent-space Gaussians
+        assert gmm.log_likelihood_ == pytest.approx(log_likelihood(gmm.model_, X))
     assert gmm.score(X) == pytest.approx(gmm.log_likelihood_)
 
 
@@ -52,7 +54,7 @@ def test_scoring_data_of_another_width_says_so(name, data):
         gmm.score_samples(np.zeros((3, 7)))
 
 
-@pytest.mark.parametrize("name", BACKENDS)
+@pytest.mark.parametrize("name", EUCLIDEAN)
 def test_bic_chooses_the_true_number_of_components(name, data):
     X, _, _ = data.clean_mixture(seed=8)
     gmm = lfd.create("gmm", name, n_components="bic", n_components_range=[1, 5]).fit(X)
@@ -90,6 +92,8 @@ def test_bic_chooses_the_true_number_of_components(name, data):
     ],
 )
 def test_parameter_errors(name, params, message):
+    if "init" in params and name == "riemannian":
+        pytest.skip("gmm=riemannian has no init parameter (it starts from motion slices)")
     with pytest.raises(ParameterError, match=message.format(cls=CLASS[name])):
         lfd.create("gmm", name, **params)
     # the same check runs at fit time, for objects built directly

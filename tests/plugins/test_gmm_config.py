@@ -13,7 +13,7 @@ from lfd.plugins import get_registry
 CONF = Path(__file__).resolve().parents[2] / "conf" / "gmm"
 
 
-@pytest.mark.parametrize("name", ["numpy", "sklearn"])
+@pytest.mark.parametrize("name", ["numpy", "sklearn", "riemannian"])
 def test_yaml_lists_every_parameter_with_its_default(name):
     raw = OmegaConf.load(CONF / f"{name}.yaml")
     assert raw.name == name
