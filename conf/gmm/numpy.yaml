@@ -13,3 +13,5 @@ tol: 1.0e-04
 # time (K equal slices along t, as pbdlib) | random (random samples as initial means)
 init: motion
 random_state: ${seed}
+# EM on every k-th sample when there are more than this (null: every sample)
+max_samples: 2000

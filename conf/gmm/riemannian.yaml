@@ -11,3 +11,5 @@ max_iter: 100
 # stop when the mean log-likelihood per sample changes by less than this
 tol: 1.0e-04
 random_state: ${seed}
+# EM on every k-th sample when there are more than this (null: every sample)
+max_samples: 2000

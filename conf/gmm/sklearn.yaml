@@ -14,3 +14,5 @@ n_init: 1
 # kmeans | k-means++ | random | random_from_data | time (K equal slices along t, as pbdlib)
 init: kmeans
 random_state: ${seed}
+# EM on every k-th sample when there are more than this (null: every sample)
+max_samples: 2000

@@ -181,10 +181,9 @@ class RunLog:
             f"{topic}/path", "foxglove.PosesInFrame", self.now(), foxglove.poses_in_frame(self.now(), pose)
         )
         keep = _thin(rel)
-        for dt, p in zip(rel[keep].tolist(), np.asarray(pose)[keep].tolist()):
-            self.writer.write(
-                f"{topic}/ee_pose", "foxglove.PoseInFrame", self.now(dt), foxglove.pose_in_frame(self.now(dt), p)
-            )
+        times = [self.now(dt) for dt in rel[keep].tolist()]
+        for at, data in zip(times, foxglove.poses_in_frame_json(times, np.asarray(pose)[keep])):
+            self.writer.write_encoded(f"{topic}/ee_pose", "foxglove.PoseInFrame", at, data)
         return float(rel[-1]) if len(rel) else 0.0
 
     def cubes(self, topic: str, objects: Sequence[ObjectObservation]) -> None:

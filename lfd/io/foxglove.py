@@ -185,6 +185,30 @@ def pose_in_frame(t: float, pose: _Vector, frame: str = FRAME) -> dict[str, Any]
     return {"timestamp": stamp(t), "frame_id": frame, "pose": pose_msg(pose)}
 
 
+_POSE_IN_FRAME = (
+    '{"timestamp":{"sec":%d,"nsec":%d},"frame_id":%s,"pose":{"position":{"x":%r,"y":%r,"z":%r},'
+    '"orientation":{"x":%r,"y":%r,"z":%r,"w":%r}}}'
+)
+
+
+def poses_in_frame_json(times: Sequence[float], poses: np.ndarray, frame: str = FRAME) -> list[bytes]:
+    """``PoseInFrame`` messages at ``times`` (m,) for ``poses`` (m, 7), JSON-encoded.
+
+    The bytes are those of ``json.dumps(pose_in_frame(t, pose), separators=(",", ":"))`` (floats are
+    written by their ``repr`` in both), made by one string template instead of a dict per message: a
+    run log writes thousands of them, and the dicts and the encoder took most of its time.
+    """
+    poses = np.asarray(poses, dtype=np.float64)
+    if not np.isfinite(poses).all():
+        raise ValueError("Out of range float values are not JSON compliant")
+    name = json.dumps(frame)
+    out = []
+    for t, pose in zip(times, poses.tolist()):
+        sec, nsec = divmod(to_ns(t), 1_000_000_000)
+        out.append((_POSE_IN_FRAME % (sec, nsec, name, *pose)).encode())
+    return out
+
+
 def poses_in_frame(t: float, poses: np.ndarray, frame: str = FRAME) -> dict[str, Any]:
     """One ``PosesInFrame`` holding a whole path, poses of shape (n, 7)."""
     return {"timestamp": stamp(t), "frame_id": frame, "poses": [pose_msg(p) for p in np.asarray(poses, float).tolist()]}

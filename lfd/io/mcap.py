@@ -80,6 +80,11 @@ class JsonMcapWriter:
         ns = to_ns(t)
         self._writer.add_message(self.channel(topic, schema), log_time=ns, data=data, publish_time=ns)
 
+    def write_encoded(self, topic: str, schema: str, t: float, data: bytes) -> None:
+        """Write a message already encoded as JSON bytes on ``topic`` at log time ``t`` seconds."""
+        ns = to_ns(t)
+        self._writer.add_message(self.channel(topic, schema), log_time=ns, data=data, publish_time=ns)
+
     def attach(self, name: str, data: bytes, media_type: str = "application/octet-stream") -> None:
         self._writer.add_attachment(create_time=0, log_time=0, name=name, media_type=media_type, data=data)
 

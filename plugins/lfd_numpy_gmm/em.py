@@ -44,6 +44,9 @@ class NumpyGMM(MixtureEstimator):
         Stop when the mean log-likelihood per sample changes by less than this.
     init : {"motion", "time", "random"}
         Slices of equal progress, slices of equal duration, or random samples as initial means.
+    max_samples : int or None
+        EM runs on every k-th sample when there are more (the smallest such k; at least 10 samples
+        per component are kept); None: on every sample. See :func:`lfd.learning.mixture.thinned`.
     random_state : int or None
         Seed of the ``"random"`` initialisation (the sliced ones are deterministic).
 
@@ -67,6 +70,7 @@ class NumpyGMM(MixtureEstimator):
         tol: float = 1e-4,
         init: str = "motion",
         random_state: int | None = 0,
+        max_samples: int | None = 2000,
     ) -> None:
         self.n_components = n_components
         self.n_components_range = n_components_range
@@ -75,6 +79,7 @@ class NumpyGMM(MixtureEstimator):
         self.tol = tol
         self.init = init
         self.random_state = random_state
+        self.max_samples = max_samples
 
     @property
     def log_likelihood_history_(self) -> list[float]:

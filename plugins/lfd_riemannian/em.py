@@ -42,6 +42,9 @@ class RiemannianGMM(MixtureEstimator):
         EM iterations at most.
     tol : float
         Stop when the mean log-likelihood per sample changes by less than this.
+    max_samples : int or None
+        EM runs on every k-th sample when there are more (the smallest such k; at least 10 samples
+        per component are kept); None: on every sample. See :func:`lfd.learning.mixture.thinned`.
     random_state : int or None
         Unused (the initial mixture is sliced along the motion); kept for a common interface.
     """
@@ -59,6 +62,7 @@ class RiemannianGMM(MixtureEstimator):
         max_iter: int = 100,
         tol: float = 1e-4,
         random_state: int | None = 0,
+        max_samples: int | None = 2000,
     ) -> None:
         self.n_components = n_components
         self.n_components_range = n_components_range
@@ -66,6 +70,7 @@ class RiemannianGMM(MixtureEstimator):
         self.max_iter = max_iter
         self.tol = tol
         self.random_state = random_state
+        self.max_samples = max_samples
 
     def _points(self, X: np.ndarray) -> np.ndarray:
         if X.shape[1] != 8:

@@ -41,6 +41,9 @@ class SklearnGMM(MixtureEstimator):
     init : {"kmeans", "k-means++", "random", "random_from_data", "time"}
         scikit-learn's ``init_params``, or ``"time"``: pbdlib's time-sliced initialisation
         (the one ``gmm=numpy`` uses), passed as ``means_init``, ``weights_init``, ``precisions_init``.
+    max_samples : int or None
+        EM runs on every k-th sample when there are more (the smallest such k; at least 10 samples
+        per component are kept); None: on every sample. See :func:`lfd.learning.mixture.thinned`.
     random_state : int or None
         Seed of the initialisation.
     """
@@ -61,6 +64,7 @@ class SklearnGMM(MixtureEstimator):
         n_init: int = 1,
         init: str = "kmeans",
         random_state: int | None = 0,
+        max_samples: int | None = 2000,
     ) -> None:
         self.n_components = n_components
         self.n_components_range = n_components_range
@@ -70,6 +74,7 @@ class SklearnGMM(MixtureEstimator):
         self.n_init = n_init
         self.init = init
         self.random_state = random_state
+        self.max_samples = max_samples
 
     def _fit_k(self, X: np.ndarray, n_components: int) -> FitResult:
         from sklearn.exceptions import ConvergenceWarning
