@@ -192,21 +192,15 @@ _POSE_IN_FRAME = (
 
 
 def poses_in_frame_json(times: Sequence[float], poses: np.ndarray, frame: str = FRAME) -> list[bytes]:
-    """``PoseInFrame`` messages at ``times`` (m,) for ``poses`` (m, 7), JSON-encoded.
-
-    The bytes are those of ``json.dumps(pose_in_frame(t, pose), separators=(",", ":"))`` (floats are
-    written by their ``repr`` in both), made by one string template instead of a dict per message: a
-    run log writes thousands of them, and the dicts and the encoder took most of its time.
-    """
+    """JSON ``PoseInFrame`` messages (m,) for ``poses`` (m, 7): ``json.dumps(pose_in_frame(t, pose))``'s bytes
+    (floats by their ``repr``), by one template: the dicts and the encoder took most of a run log's time."""
     poses = np.asarray(poses, dtype=np.float64)
     if not np.isfinite(poses).all():
         raise ValueError("Out of range float values are not JSON compliant")
     name = json.dumps(frame)
-    out = []
-    for t, pose in zip(times, poses.tolist()):
-        sec, nsec = divmod(to_ns(t), 1_000_000_000)
-        out.append((_POSE_IN_FRAME % (sec, nsec, name, *pose)).encode())
-    return out
+    return [
+        (_POSE_IN_FRAME % (*divmod(to_ns(t), 1_000_000_000), name, *p)).encode() for t, p in zip(times, poses.tolist())
+    ]
 
 
 def poses_in_frame(t: float, poses: np.ndarray, frame: str = FRAME) -> dict[str, Any]:

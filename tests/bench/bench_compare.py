@@ -2,7 +2,7 @@
 
     python -m tests.bench.bench_compare --baseline /work/basevenv/bin/python [--rounds N]
     python -m tests.bench.bench_compare --baseline OLD/bin/python --current NEW/bin/python \\
-        --learn-rounds 5 --flow-rounds 3 --only learn,flow --out DIR
+        --learn-rounds 5 --flow-rounds 3 --only learn,learn-sim,flow --out DIR
 
 (run from the repository root). ``--current`` defaults to this interpreter.
 
@@ -18,6 +18,9 @@ folder), its cwd a temporary folder outside the repository and stdin
   machine), the load average when it started (``load1``), ``summary.json``'s
   ``seconds`` (``learn``, ``load``, ...) and each arm's ``arms.<arm>.seconds``
   (distances, select, gmm, gmr).
+- ``learn-sim``: the paper's size, ``python -m lfd stage=learn figures=false`` on the recordings
+  of 5 simulated teachers of both arms (recorded once, by the current interpreter, with
+  ``stage=acquire``, and copied into each run's fresh ``LFD_HOME``), timed like ``learn``;
 - ``flow``: ``python -m lfd`` (stage=all: 5 simulated teachers, learn, store,
   perceive, match, preview, confirm, execute) with its wall time and the same
   ``summary.json`` seconds, after one unmeasured flow per interpreter;
@@ -52,6 +55,7 @@ import json
 import os
 import platform
 import resource
+import shutil
 import statistics
 import subprocess
 import sys
@@ -67,6 +71,7 @@ POURING = REPO.parent / "shared" / "data" / "robottasks9" / "pouring.npy"
 OLD_STEP_NAMES = {"library": "store", "scene": "perceive"}  # lfd 0.1 -> current step names
 SLOWER_THAN = 1.05  # ratios above this are flagged
 TIMEOUT_S = 900
+SIM_STORE = Path(tempfile.gettempdir()) / "lfd-compare-sim-store"  # 5 simulated teachers, made once (learn-sim)
 Row = dict[str, Any]
 
 
@@ -178,6 +183,9 @@ def run_once(install: Install, measure: str) -> dict[str, float]:
         cmd = [install.python, "-m", "lfd", f"hydra.run.dir={run_dir}"]
         if measure == "learn":
             cmd += ["stage=learn", "source=files", f"source.path={POURING}", "figures=false"]
+        if measure == "learn-sim":
+            shutil.copytree(SIM_STORE / "recordings", Path(tmp) / "home" / "recordings")
+            cmd += ["stage=learn", "figures=false"]
         load = os.getloadavg()[0]
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
@@ -209,6 +217,24 @@ def run_once(install: Install, measure: str) -> dict[str, float]:
         online = summary.get("online") or {}
         figures["success"] = float(bool(online.get("success")))
     return figures
+
+
+def record_sim_store(install: Install) -> None:
+    """The recordings of ``learn-sim``: ``stage=acquire`` (5 simulated teachers) once, into SIM_STORE."""
+    if (SIM_STORE / "recordings").is_dir():
+        return
+    with tempfile.TemporaryDirectory(prefix="lfd-compare-") as tmp:
+        proc = subprocess.run(
+            [install.python, "-m", "lfd", "stage=acquire", f"hydra.run.dir={Path(tmp) / 'run'}"],
+            cwd=tmp,
+            env=install.env(SIM_STORE),
+            capture_output=True,
+            text=True,
+            stdin=subprocess.DEVNULL,
+            timeout=TIMEOUT_S,
+        )
+    if proc.returncode != 0:
+        raise SystemExit(f"stage=acquire for learn-sim failed (exit {proc.returncode}): {_last_line(proc)}")
 
 
 def _last_line(proc: subprocess.CompletedProcess) -> str:
@@ -339,7 +365,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rounds", type=int, default=None, help="rounds of both measures (default: 5 learn, 3 flow)")
     parser.add_argument("--learn-rounds", type=int, default=None, help="rounds of the learn stage (default 5)")
     parser.add_argument("--flow-rounds", type=int, default=None, help="rounds of the whole flow (default 3)")
-    parser.add_argument("--only", default="learn,flow", help="comma-separated measures: learn, flow")
+    parser.add_argument(
+        "--only", default="learn,learn-sim,flow", help="comma-separated measures: learn, learn-sim, flow"
+    )
     parser.add_argument(
         "--inherit-bytecode-env",
         action="store_true",
@@ -353,9 +381,9 @@ def main(argv: list[str] | None = None) -> int:
     learn_rounds = args.learn_rounds or args.rounds or 5
     flow_rounds = args.flow_rounds or args.rounds or 3
     wanted = [m.strip() for m in args.only.split(",") if m.strip()]
-    unknown = [m for m in wanted if m not in ("learn", "flow")]
+    unknown = [m for m in wanted if m not in ("learn", "learn-sim", "flow")]
     if unknown:
-        parser.error(f"--only: expected learn and/or flow, received {unknown}")
+        parser.error(f"--only: expected learn, learn-sim and/or flow, received {unknown}")
 
     baseline = Install("baseline", args.baseline)
     current = Install("current", args.current)
@@ -390,6 +418,9 @@ def compare(
             plan.append(("learn", learn_rounds))
         else:
             skipped.append(f"learn skipped: {POURING} not found (the RoboTasks9 data set is not in ../shared/data)")
+    if "learn-sim" in wanted:
+        record_sim_store(current)
+        plan.append(("learn-sim", learn_rounds))
     if "flow" in wanted:
         plan.append(("flow", flow_rounds))
     for note in skipped:
@@ -409,6 +440,7 @@ def compare(
 
     cmd = {
         "learn": f"python -m lfd stage=learn source=files source.path={POURING} figures=false",
+        "learn-sim": "python -m lfd stage=learn figures=false (5 simulated teachers' recordings in the store)",
         "flow": "python -m lfd",
     }
     bytecode = (
