@@ -3,10 +3,9 @@
 A GMR trajectory bends only where a Gaussian's slope changes, so it needs a few components for
 every stretch along which the motion goes one way. :func:`motion_pieces` counts those
 stretches: the mean of the demonstrations over time (binned on ``t``), and on each position
-dimension its turning points (peaks and troughs, found with :func:`scipy.signal.find_peaks`)
-whose prominence is at least :data:`PROMINENCE` of the largest position range (noise and
-small wobbles do not count). The pieces are one more than the turning points of the dimension
-that turns most.
+dimension its turning points (:func:`turns`: reversals that undo at least :data:`PROMINENCE`
+of the largest position range, so that noise and small wobbles do not count). The pieces are
+one more than the turning points of the dimension that turns most.
 
 :func:`auto_components` gives ``max(AUTO_MIN, PER_PIECE * pieces)`` (at most one component per
 :data:`MIN_SAMPLES_PER_COMPONENT` samples):
@@ -22,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["AUTO_MIN", "PER_PIECE", "PROMINENCE", "motion_pieces", "auto_components"]
+__all__ = ["AUTO_MIN", "PER_PIECE", "PROMINENCE", "turns", "motion_pieces", "auto_components"]
 
 AUTO_MIN = 20
 PER_PIECE = 3
@@ -31,10 +30,25 @@ MIN_SAMPLES_PER_COMPONENT = 10
 _BINS = 1000
 
 
+def turns(y: np.ndarray, height: float) -> int:
+    """Reversals of ``y`` (m,) that each undo at least ``height`` of the way since the last extreme."""
+    lo = hi = extreme = float(y[0])
+    direction, count = 0, 0
+    for v in y.tolist():
+        if direction == 0:  # no move of ``height`` yet: which way the motion starts
+            lo, hi = min(lo, v), max(hi, v)
+            if v - lo >= height or hi - v >= height:
+                direction, extreme = (1 if v - lo >= height else -1), v
+        elif (v - extreme) * direction > 0:
+            extreme = v
+        elif abs(v - extreme) >= height:
+            count += 1
+            direction, extreme = -direction, v
+    return count
+
+
 def motion_pieces(X: np.ndarray, position_dims: slice = slice(1, 4)) -> int:
     """The number of monotone stretches of the mean motion in ``X`` (n, D) = [t, positions, ...]."""
-    from scipy.signal import find_peaks
-
     t = X[:, 0]
     positions = X[:, position_dims]
     if positions.shape[1] == 0 or np.ptp(t) <= 0:
@@ -51,14 +65,10 @@ def motion_pieces(X: np.ndarray, position_dims: slice = slice(1, 4)) -> int:
         )
         / counts[filled, None]
     )
-    prominence = PROMINENCE * float(np.ptp(mean, axis=0).max())
-    if prominence <= 0:
+    height = PROMINENCE * float(np.ptp(mean, axis=0).max())
+    if height <= 0:
         return 1
-    turns = [
-        len(find_peaks(mean[:, d], prominence=prominence)[0]) + len(find_peaks(-mean[:, d], prominence=prominence)[0])
-        for d in range(mean.shape[1])
-    ]
-    return 1 + max(turns)
+    return 1 + max(turns(mean[:, d], height) for d in range(mean.shape[1]))
 
 
 def auto_components(X: np.ndarray) -> tuple[int, int]:

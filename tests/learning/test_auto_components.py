@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import lfd
-from lfd.learning.components import AUTO_MIN, auto_components, motion_pieces
+from lfd.learning.components import AUTO_MIN, auto_components, motion_pieces, turns
 from lfd.maths.gmr import learned_trajectory
 
 
@@ -52,3 +52,10 @@ def test_a_grating_of_twenty_strokes_gets_three_components_per_stroke_and_follow
 @pytest.mark.parametrize("name", ["numpy", "sklearn", "riemannian"])
 def test_auto_is_the_default_of_both_backends(name):
     assert lfd.create("gmm", name).n_components == "auto"
+
+
+def test_turns_count_reversals_taller_than_the_height_and_ignore_wobbles():
+    assert turns(np.array([0.0, 1.0, 0.0, 1.0, 0.0]), 0.5) == 3
+    assert turns(np.array([0.0, 1.0, 0.9, 1.0, 2.0]), 0.5) == 0  # a 0.1 wobble on the way up
+    assert turns(np.array([0.0, -1.0, -0.2, -0.3, 0.5]), 0.5) == 1  # down, then up
+    assert turns(np.zeros(10), 0.1) == 0
