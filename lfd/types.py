@@ -509,6 +509,10 @@ class ExecutionReport:
     arm_tracks : dict of str to ndarray, shape (F, 7)
         End-effector poses per frame.
     frame_times : ndarray, shape (F,)
+    link_tracks : dict of str to ndarray, shape (F, 7)
+        The robot model's links (``left_shoulder_link``, ...) in the world per frame, where the
+        executor has a model; with ``link_parents`` (link -> parent link, ``world`` for a root) and
+        ``robot_description`` (its URDF) they show the robot moving in Foxglove.
     """
 
     success: bool
@@ -518,6 +522,9 @@ class ExecutionReport:
     object_tracks: dict[str, np.ndarray] = field(default_factory=dict)
     arm_tracks: dict[str, np.ndarray] = field(default_factory=dict)
     frame_times: np.ndarray | None = None
+    link_tracks: dict[str, np.ndarray] = field(default_factory=dict)
+    link_parents: dict[str, str] = field(default_factory=dict)
+    robot_description: str = ""
 
     @property
     def failed(self) -> list[str]:

@@ -93,6 +93,7 @@ class RunLog:
         self._cursor = 0.0
         self._started: dict[str, float] = {}
         self.sizes: dict[str, np.ndarray] = {}  # object name -> box size, for the preview tracks
+        self.robot_described = False  # /robot_description is written once, with the first preview
         self.closed = False
 
     # ------------------------------------------------------------ plumbing

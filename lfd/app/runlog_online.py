@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from lfd import geometry as geo
 from lfd.app.runlog_steps import DEFAULT_SIZE, OBJECT_COLOR, color_of, handles
 from lfd.io import foxglove
 
@@ -105,7 +106,27 @@ def log_preview(log: RunLog, arm: str, out: dict[str, Any], stage: str = "previe
                 log.now(rel[f]),
                 foxglove.frame_transform(log.now(rel[f]), track[f], f"{name}_ee"),
             )
+    log_robot(log, rep, stage, rel)
     log.advance(float(rel[-1]) if n else 0.0)
+
+
+def log_robot(log: RunLog, rep: Any, stage: str, rel: np.ndarray) -> None:
+    """The robot model once (``/robot_description`` and the attachment ``robot_description.urdf``), then
+    each frame's joint transforms, parent link -> child link, on ``/<stage>/robot`` (``FrameTransforms``)."""
+    if not rep.robot_description or not rep.link_tracks:
+        return
+    if not log.robot_described:
+        log.writer.write("/robot_description", "std_msgs/String", log.now(), {"data": rep.robot_description})
+        log.writer.attach("robot_description.urdf", rep.robot_description.encode(), "application/xml")
+        log.robot_described = True
+    tracks, parents = rep.link_tracks, rep.link_parents
+    joints = {c: p for c, p in parents.items() if c in tracks and (p == foxglove.FRAME or p in tracks)}
+    # each joint's transform over all frames at once: the child's pose in its parent's frame
+    local = {c: tracks[c] if p == foxglove.FRAME else geo.relative(tracks[p], tracks[c]) for c, p in joints.items()}
+    for f in range(min(len(rel), min(len(v) for v in tracks.values()))):
+        at = log.now(rel[f])
+        steps = {child: (parent, local[child][f]) for child, parent in joints.items()}
+        log.writer.write(f"/{stage}/robot", "foxglove.FrameTransforms", at, foxglove.frame_transforms(at, steps))
 
 
 @handles("execute")

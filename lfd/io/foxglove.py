@@ -20,25 +20,9 @@ from typing import Any, TypeAlias
 import numpy as np
 
 __all__ = [
-    "SCHEMAS",
-    "LOG_LEVELS",
-    "FRAME",
-    "schema_bytes",
-    "to_ns",
-    "stamp",
-    "pose_msg",
-    "pose_array",
-    "pose_in_frame",
-    "poses_in_frame",
-    "frame_transform",
-    "color",
-    "shape",
-    "line_strip",
-    "text",
-    "entity",
-    "scene_update",
-    "log_msg",
-    "jsonable",
+    *("SCHEMAS", "LOG_LEVELS", "FRAME", "schema_bytes", "to_ns", "stamp", "pose_msg", "pose_array", "pose_in_frame"),
+    *("poses_in_frame", "frame_transform", "frame_transforms", "color", "shape", "line_strip", "text", "entity"),
+    *("scene_update", "log_msg", "jsonable", "poses_in_frame_json"),
 ]
 
 _Vector: TypeAlias = Sequence[float] | np.ndarray  # a pose (7,) or a size (3,): list, tuple or array
@@ -118,6 +102,14 @@ _ENTITY = {
         ),
     },
 }
+_TRANSFORM = _obj(
+    "foxglove.FrameTransform",
+    timestamp=_TIME,
+    parent_frame_id=_STR,
+    child_frame_id=_STR,
+    translation=_VEC3,
+    rotation=_QUAT,
+)
 SCHEMAS: dict[str, dict[str, Any]] = {
     "foxglove.PoseInFrame": _obj("foxglove.PoseInFrame", timestamp=_TIME, frame_id=_STR, pose=_POSE),
     "foxglove.PosesInFrame": _obj("foxglove.PosesInFrame", timestamp=_TIME, frame_id=_STR, poses=_arr(_POSE)),
@@ -129,14 +121,9 @@ SCHEMAS: dict[str, dict[str, Any]] = {
             "entities": _arr(_ENTITY),
         },
     },
-    "foxglove.FrameTransform": _obj(
-        "foxglove.FrameTransform",
-        timestamp=_TIME,
-        parent_frame_id=_STR,
-        child_frame_id=_STR,
-        translation=_VEC3,
-        rotation=_QUAT,
-    ),
+    "foxglove.FrameTransform": _TRANSFORM,
+    "foxglove.FrameTransforms": _obj("foxglove.FrameTransforms", transforms=_arr(_TRANSFORM)),
+    "std_msgs/String": _obj("std_msgs/String", data=_STR),  # /robot_description: the URDF, as ROS publishes it
     "foxglove.Log": _obj(
         "foxglove.Log",
         timestamp=_TIME,
@@ -206,6 +193,11 @@ def poses_in_frame_json(times: Sequence[float], poses: np.ndarray, frame: str = 
 def poses_in_frame(t: float, poses: np.ndarray, frame: str = FRAME) -> dict[str, Any]:
     """One ``PosesInFrame`` holding a whole path, poses of shape (n, 7)."""
     return {"timestamp": stamp(t), "frame_id": frame, "poses": [pose_msg(p) for p in np.asarray(poses, float).tolist()]}
+
+
+def frame_transforms(t: float, transforms: dict[str, tuple[str, _Vector]]) -> dict[str, Any]:
+    """Foxglove ``FrameTransforms``: ``{child: (parent, pose of child in parent)}`` at one time."""
+    return {"transforms": [frame_transform(t, pose, child, parent) for child, (parent, pose) in transforms.items()]}
 
 
 def frame_transform(t: float, pose: _Vector, child: str, parent: str = FRAME) -> dict[str, Any]:

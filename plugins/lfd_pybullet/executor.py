@@ -400,6 +400,7 @@ class _Recorder:
         self.frames: list[np.ndarray] = []
         self.arms: dict[str, list[np.ndarray]] = {}
         self.boxes: dict[str, list[np.ndarray]] = {}
+        self.links: dict[str, list[np.ndarray]] = {}
         self.watch = ContactWatch(world)
         self.commands: dict[str, list[tuple[float, np.ndarray, bool]]] = {}
 
@@ -414,6 +415,8 @@ class _Recorder:
             self.times.append(float(w.time))
             for arm in ("left", "right"):
                 self.arms.setdefault(arm, []).append(w.ee_pose(arm))
+                for link, pose in w.link_frames(arm).items():
+                    self.links.setdefault(link, []).append(pose)
             for name, pose in w.object_poses().items():
                 self.boxes.setdefault(name, []).append(pose)
             if self.render:
@@ -433,4 +436,7 @@ class _Recorder:
             "frame_times": np.array(self.times),
             "arm_tracks": {k: np.array(v) for k, v in self.arms.items()},
             "object_tracks": {k: np.array(v) for k, v in self.boxes.items()},
+            "link_tracks": {k: np.array(v) for k, v in self.links.items()},
+            "link_parents": {k: v for arm in ("left", "right") for k, v in self.world.link_parents(arm).items()},
+            "robot_description": self.world.robot_description(),
         }

@@ -291,6 +291,25 @@ class World:
                 return np.array([*state[4], *state[5]])
         return None
 
+    def link_frames(self, arm: str) -> dict[str, np.ndarray]:
+        """World pose (7,) of every link of ``arm``'s model, named ``<arm>_<link>`` (lfd_pybullet.robot_view)."""
+        from lfd_pybullet.robot_view import link_frames
+
+        return link_frames(self._client, self._arms[arm], arm)
+
+    def link_parents(self, arm: str) -> dict[str, str]:
+        """Each link of ``arm``'s model and its parent link; the root's is ``world``."""
+        from lfd_pybullet.robot_view import link_parents
+
+        return link_parents(self._client, self._arms[arm], arm)
+
+    def robot_description(self) -> str:
+        """The URDF of both arms at their mounts, links prefixed with the arm (lfd_pybullet.robot_view)."""
+        from lfd_pybullet.robot_view import cell_urdf
+
+        mounts = {arm: next(iter(self.link_frames(arm).values())) for arm in self._arms}  # root links first
+        return cell_urdf(self.robot.urdf_text, mounts)
+
     def joint_names(self, arm: str) -> list[str]:
         """The names of ``arm``'s moving joints, prefixed with the arm (``left_shoulder_pan_joint``, ...)."""
         info = [self._client.getJointInfo(self._arms[arm], j) for j in self._joints[arm]]
