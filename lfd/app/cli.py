@@ -61,6 +61,7 @@ def _perform(cfg: Any, run_dir: Path, summary: Any) -> int:
     from lfd.app.runlog import RunLog
     from lfd.app.summary import StepTimer
     from lfd.checks import counting_repairs
+    from lfd.io.foxglove_layout import write_layout
     from lfd.plugins import get_plugin_manager
 
     status = EXIT_INTERNAL
@@ -76,6 +77,7 @@ def _perform(cfg: Any, run_dir: Path, summary: Any) -> int:
                 check_config(cfg)
                 pm = get_plugin_manager()
                 run_log = forward.run_log = RunLog(run_dir / "run.mcap")
+                write_layout(run_dir)  # foxglove_layout.json: the run log's panels for Foxglove
                 observers = [StepTimer(summary), StepLog(), run_log]
                 for observer in observers:
                     pm.register(observer, name=f"{type(observer).__name__}-{id(observer)}")

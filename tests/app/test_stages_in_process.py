@@ -23,6 +23,8 @@ from omegaconf import DictConfig
 
 from lfd.app.cli import EXIT_ERROR, run
 from lfd.app.config import register_configs
+from lfd.io.foxglove_layout import LAYOUT_FILE
+from lfd.io.foxglove_layout import layout as foxglove_layout
 
 pytest.importorskip("pybullet", reason="the simulated teachers of source=sim need pybullet")
 
@@ -35,6 +37,7 @@ ARM_KEYS = {
     "rmse_position_m",
     "rmse_orientation_deg",
 }
+REPO = Path(__file__).resolve().parents[2]
 ONLINE_KEYS = {"task", "score", "decision", "success"}
 
 
@@ -129,6 +132,25 @@ def test_online_with_the_pybullet_executor(learned: Learned, tmp_path: Path):
     assert online["decision"] == "accepted"
     assert online["success"] is True, online.get("checks")
     assert {"A_on_C", "B_next_to_C", "nothing_dropped"} <= set(online["checks"])
+    # the layout in the run directory names topics the run logs hold (learning's and the online phase's)
+    layout = json.loads((tmp_path / "run" / LAYOUT_FILE).read_text())
+    assert layout == json.loads(json.dumps(foxglove_layout()))
+    assert layout == json.loads((REPO / "docs" / LAYOUT_FILE).read_text())  # the shipped copy is the same
+    topics = _topics(learned.run_dir / "run.mcap") | _topics(tmp_path / "run" / "run.mcap")
+    panels = layout["configById"]
+    named = set(panels["3D!lfd"]["topics"]) | {panels["3D!lfd"]["layers"]["robot"]["topic"]}
+    named |= {p["value"].split(".", 1)[0] for key in ("Plot!selection", "Plot!gmr") for p in panels[key]["paths"]}
+    named |= {panels[key]["topicPath"] for key in ("RawMessages!decision", "RawMessages!checks")}
+    named |= {panels["RosOut!log"]["topicToRender"]}
+    assert named <= topics, sorted(named - topics)
+    assert {"/robot_description", "/preview/robot", "/execute/robot"} <= topics
+
+
+def _topics(path: Path) -> set[str]:
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as f:
+        return {c.topic for c in make_reader(f).get_summary().channels.values()}
 
 
 def test_library_list_and_show(learned: Learned, tmp_path: Path, capsys):
