@@ -9,10 +9,11 @@ hold_fraction: 0.3        # share of a segment rigidly attached to its action po
 size_tolerance_m: 0.01    # which perceived box is which task object (by size)
 robot: ${cell.robot}      # the teaching cell's arm model (cell.robot)
 gui: false                # true shows the execution in the pybullet GUI (needs a display)
-render: true              # preview frames for the animation
+render: true              # preview frames for the animation (rendered in the background: the checks come first)
+overlays: true            # time, phase per arm, predicted outcome and the planned path drawn on the frames
 fps: 5.0                  # frames and tracks per simulated second
-width: 240
-height: 180
+width: 640                # preview frames, pixels
+height: 480
 physics_substeps: 2       # physics steps per 125 Hz controller tick
 dwell_s: 0.4              # wait at each action point before switching the vacuum
 settle_s: 0.5             # simulated seconds after the last arm, before the checks

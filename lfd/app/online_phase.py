@@ -17,6 +17,8 @@ import time
 from datetime import UTC, datetime
 from typing import Any
 
+from lfd.app.config import stage_params
+from lfd.app.preview_video import VIDEO_FILE, BackgroundVideo, renders_frames
 from lfd.app.steps import match_scene, perceive, play, progress_of, step
 from lfd.errors import DataError, StageUnavailableError
 from lfd.stages import Executor, ScenePerception
@@ -45,8 +47,7 @@ def _accepts_obstacles(method: Any) -> bool:
 
 def online(run: Any) -> int:
     """Perceive, match, preview, ask for the green light, execute; return the exit status."""
-    from lfd.app.confirm import confirm_choice, decide
-    from lfd.app.correct_command import correction_hint
+    from lfd.app.confirm import confirm_choice
 
     choice = confirm_choice(run.cfg)
     started = time.perf_counter()
@@ -70,6 +71,9 @@ def online(run: Any) -> int:
         summary["obstacles"] = [o.name for o in obstacles]
     run.summary.online = summary
     executor: Executor = run.build("executor")
+    background = renders_frames(executor)  # frames later, in a child process: the checks come first
+    if background:
+        executor.set_params(render=False)
     extra: dict[str, Any] = {}
     if obstacles:
         if not _accepts_obstacles(executor.preview):
@@ -104,12 +108,50 @@ def online(run: Any) -> int:
             "deformation within the executor's limits: move the obstacle, lower executor.clearance_m, raise "
             "executor.max_deviation_m, or show a demonstration that goes around it (stage=correct)."
         )
-    if preview.frames is not None and len(preview.frames):
+    video = None
+    if background:
+        name, params = stage_params(run.cfg.executor, "executor")
+        params.pop("confirm", None)
+        video = BackgroundVideo(run.run_dir, name, params, task, scene, obstacles)
+        summary["animation"] = str(video.path)
+        print(f"preview video: rendering in the background into {video.path}")
+    elif preview.frames is not None and len(preview.frames):
         from lfd.app.animation import save_animation
 
-        summary["animation"] = str(save_animation(run.run_dir / "preview.gif", preview.frames, preview.frame_times))
+        summary["animation"] = str(save_animation(run.run_dir / VIDEO_FILE, preview.frames, preview.frame_times))
+    try:
+        return _ask_and_execute(run, choice, started, task, scene, extra, executor, preview, summary)
+    finally:
+        if video is not None:
+            _finish_video(video, summary)
+
+
+def _finish_video(video: BackgroundVideo, summary: dict[str, Any]) -> None:
+    """Wait for the preview's video at the end of the run; say where it is, or that it could not be made."""
+    if video.wait(0.0) is None and video.wait(None) is None:
+        summary.pop("animation", None)
+        print(f"preview video: could not be rendered into {video.path} (see lfd.log)")
+        return
+    print(f"preview video: {video.path} ({time.perf_counter() - video.started:.1f} s after the preview)")
+
+
+def _ask_and_execute(
+    run: Any,
+    choice: Any,
+    started: float,
+    task: Any,
+    scene: Any,
+    extra: dict[str, Any],
+    executor: Executor,
+    preview: Any,
+    summary: dict[str, Any],
+) -> int:
+    """The green light, then the execution; the exit status."""
+    from lfd.app.confirm import decide
+    from lfd.app.correct_command import correction_hint
+
     print(
-        f"preview: task {task.name!r} v{task.version} (match score {matched.score:.3f}) is predicted to "
+        f"preview: task {task.name!r} v{task.version} (match score {summary['score']:.3f}) is predicted to "
         + ("succeed" if preview.success else f"fail: {', '.join(preview.failed)}")
     )
     files = (summary["animation"],) if "animation" in summary else ()

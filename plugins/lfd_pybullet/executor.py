@@ -72,6 +72,7 @@ class PybulletExecutor(Executor):
         "robot": [Options(ROBOTS)],
         "gui": [bool],
         "render": [bool],
+        "overlays": [bool],
         "fps": [Interval(float, 0.0, None, closed="neither")],
         "width": [Interval(int, 16, 4096)],
         "height": [Interval(int, 16, 4096)],
@@ -93,9 +94,10 @@ class PybulletExecutor(Executor):
         robot: str = "ur10",
         gui: bool = False,
         render: bool = True,
+        overlays: bool = True,
         fps: float = 5.0,
-        width: int = 240,
-        height: int = 180,
+        width: int = 640,
+        height: int = 480,
         physics_substeps: int = 2,
         dwell_s: float = 0.4,
         settle_s: float = 0.5,
@@ -111,6 +113,7 @@ class PybulletExecutor(Executor):
         self.robot = robot
         self.gui = gui
         self.render = render
+        self.overlays = overlays
         self.fps = fps
         self.width = width
         self.height = height
@@ -236,7 +239,7 @@ class PybulletExecutor(Executor):
             if not all(a["feasible"] for a in avoidance.values()):
                 return infeasible_report(avoidance, assignment)
         start = world.object_poses()
-        rec = _Recorder(world, self, render, progress, self._ticks(world, rep))
+        rec = _Recorder(world, self, render, progress, self._ticks(world, rep), task)
         held_at_release: dict[int, str | None] = {}
         lost: list[str] = []
         for arm in rep.arm_order:
@@ -264,7 +267,16 @@ class PybulletExecutor(Executor):
                 "assignment": {k: v.name for k, v in assignment.items()},
             }
         )
-        return ExecutionReport(success=all(checks.values()), checks=checks, details=details, **rec.result())
+        result = rec.result()
+        if result["frames"] is not None and self.overlays:  # the outcome is known now: draw it on every frame
+            from lfd_pybullet.overlay import draw_overlays
+
+            failed = [name for name, ok in checks.items() if not ok]
+            outcome = "success" if not failed else "fails " + ", ".join(failed)
+            result["frames"] = draw_overlays(
+                result["frames"], result["frame_times"], rec.phases, result["arm_tracks"], outcome, not failed
+            )
+        return ExecutionReport(success=all(checks.values()), checks=checks, details=details, **result)
 
     def _detour(
         self, world: Any, task: Task, rep: Reproduction, obstacles: tuple[ObjectObservation, ...]
@@ -312,11 +324,13 @@ class PybulletExecutor(Executor):
         targets = np.hstack([(1 - s) * pose[i, :3] + s * pose[j, :3], quat.normalize((1 - s) * pose[i, 3:] + s * q1)])
         dwell = int(round(self.dwell_s / self._dt(world)))
         # Glide from home onto the trajectory's first pose (they differ by the teachers' scatter).
+        rec.at[arm] = "to the start"
         for _ in range(dwell):
             self._drive(world, arm, targets[0], rec)
             rec.tick()
         state, holding = False, None
         for k, target in enumerate(targets):
+            rec.at[arm] = int(i[k])
             want = bool(grip[i[k]])
             if want != state:
                 for _ in range(dwell):
@@ -335,6 +349,7 @@ class PybulletExecutor(Executor):
         for _ in range(dwell):
             self._drive(world, arm, targets[-1], rec)
             rec.tick()
+        rec.at[arm] = "done"
 
     def _drive(self, world: Any, arm: str, target: np.ndarray, rec: _Recorder) -> None:
         """One controller tick: the tool-tip target through IK to the joint motors; the command is recorded."""
@@ -390,7 +405,13 @@ class _Recorder:
     """Frames, end-effector and box tracks at ``fps`` during one run."""
 
     def __init__(
-        self, world: Any, ex: PybulletExecutor, render: bool, progress: Progress = None, total: int = 1
+        self,
+        world: Any,
+        ex: PybulletExecutor,
+        render: bool,
+        progress: Progress = None,
+        total: int = 1,
+        task: Task | None = None,
     ) -> None:
         self.world, self.render, self.size = world, render, (ex.width, ex.height)
         self.progress, self.total = progress, total
@@ -401,6 +422,9 @@ class _Recorder:
         self.arms: dict[str, list[np.ndarray]] = {}
         self.boxes: dict[str, list[np.ndarray]] = {}
         self.links: dict[str, list[np.ndarray]] = {}
+        self.task = task
+        self.at: dict[str, int | str] = {}  # per arm: its trajectory sample now, or "waiting" / "done"
+        self.phases: list[dict[str, str]] = []  # per recorded frame: each arm's phase
         self.watch = ContactWatch(world)
         self.commands: dict[str, list[tuple[float, np.ndarray, bool]]] = {}
 
@@ -421,9 +445,20 @@ class _Recorder:
                 self.boxes.setdefault(name, []).append(pose)
             if self.render:
                 self.frames.append(w.render(*self.size))
+                self.phases.append({arm: self.phase(arm) for arm in ("left", "right")})
         self.count += 1
         if self.progress is not None and self.count % 50 == 0:
             self.report()
+
+    def phase(self, arm: str) -> str:
+        """The action ``arm`` is in (grasp A, carry A, ...), from the task's actions and the sample it is at."""
+        at = self.at.get(arm, "waiting")
+        if isinstance(at, str) or self.task is None:
+            return str(at)
+        for action in self.task.actions:
+            if action.arm == arm and action.start <= at < max(action.stop, action.start + 1):
+                return f"{action.kind} {action.object_id or ''}".strip()
+        return "moving"
 
     def report(self, done: bool = False) -> None:
         """Tell ``progress`` how far the run is (at most ``total - 1`` ticks until it is ``done``)."""

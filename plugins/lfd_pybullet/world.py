@@ -35,6 +35,7 @@ import numpy as np
 from lfd.errors import StageUnavailableError
 from lfd.quaternion import from_axis_angle
 from lfd.types import ObjectObservation
+from lfd_pybullet import overlay
 from lfd_pybullet.bodies import Vector, box_body, place_boxes
 from lfd_pybullet.layout import (
     DEFAULT_OBJECTS,
@@ -365,9 +366,9 @@ class World:
         self,
         width: int = 320,
         height: int = 240,
-        eye: Sequence[float] = (2.0, -1.2, 1.9),
-        target: Sequence[float] = (0.55, 0.0, 0.95),
-        fov_deg: float = 50.0,
+        eye: Sequence[float] = overlay.EYE,
+        target: Sequence[float] = overlay.TARGET,
+        fov_deg: float = overlay.FOV_DEG,
     ) -> np.ndarray:
         """Picture of the cell (TinyRenderer, works headless): ndarray (height, width, 3) uint8."""
         p = self._client

@@ -190,3 +190,27 @@ def test_a_user_error_exits_with_status_2_and_says_why(learned: Learned, tmp_pat
     assert "library.action=show needs a task name: expected library.task=<name>, received none" in s["error"]
     err = capsys.readouterr().err
     assert err.startswith("lfd: error: library.action=show needs a task name") and "Traceback" not in err
+
+
+@pytest.mark.slow
+def test_the_preview_video_is_rendered_in_the_background_after_the_question(learned: Learned, tmp_path: Path):
+    from PIL import Image
+
+    cfg = compose_cfg(
+        learned.home, "stage=online", "executor.fps=1.0", "executor.width=160", "executor.height=120", "confirm=yes"
+    )
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        assert run(cfg, tmp_path / "run") == 0
+    printed = out.getvalue()
+    online = summary_of(tmp_path / "run")["online"]
+    assert online["decision"] == "accepted" and online["decision_by"] == "preset-yes"
+    gif = Path(online["animation"])
+    assert gif == tmp_path / "run" / "preview.gif"
+    with Image.open(gif) as image:
+        assert image.size == (160, 120) and image.n_frames > 3
+    # asked first, the video after: the rendering started before the question and ended after the execution
+    started = printed.index("preview video: rendering in the background")
+    asked = printed.index("preview: task 'assembly'")
+    done = printed.index(f"preview video: {gif} (")
+    assert started < asked < done
