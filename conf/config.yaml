@@ -11,6 +11,7 @@ defaults:
   - scene: sim          # perception of the scene in the online phase: sim | file
   - executor: pybullet  # preview and execution: pybullet | dryrun
   - confirm: auto       # the human's green light: auto | ask | yes | no
+  - live: none          # stream the running flow: none | foxglove (foxglove-sdk's WebSocket server)
   - _self_
 
 # acquire | learn | online | all (the default: the whole flow) | library | correct | export

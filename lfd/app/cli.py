@@ -57,6 +57,7 @@ def run(cfg: Any, run_dir: Path) -> int:
 def _perform(cfg: Any, run_dir: Path, summary: Any) -> int:
     """The run between its observers; ``summary.json`` is written in every case (the ``finally``)."""
     from lfd.app.flow import Run, perform
+    from lfd.app.live import start_live
     from lfd.app.logs import StepLog, run_logging
     from lfd.app.runlog import RunLog
     from lfd.app.summary import StepTimer
@@ -79,6 +80,9 @@ def _perform(cfg: Any, run_dir: Path, summary: Any) -> int:
                 run_log = forward.run_log = RunLog(run_dir / "run.mcap")
                 write_layout(run_dir)  # foxglove_layout.json: the run log's panels for Foxglove
                 observers = [StepTimer(summary), StepLog(), run_log]
+                live = start_live(cfg)  # live=foxglove: the same messages, streamed as they are made
+                if live is not None:
+                    observers.append(live)
                 for observer in observers:
                     pm.register(observer, name=f"{type(observer).__name__}-{id(observer)}")
                 status = perform(Run(cfg, run_dir, pm.hook, summary, recordings, library))
@@ -125,6 +129,9 @@ def _finish(pm: Any, observers: list[Any], run_log: Any, summary: Any) -> None:
             pm.unregister(observer)
         except Exception as exc:
             _log.warning("could not unregister observer %s: %s", type(observer).__name__, exc)
+        if observer is not run_log and getattr(observer, "closed", None) is False:  # live=foxglove's stream
+            with contextlib.suppress(Exception):
+                observer.close()
     if run_log is not None:
         try:
             run_log.json("/lfd/repairs", summary.repairs)

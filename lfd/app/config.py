@@ -136,6 +136,7 @@ class LfdConfig:
     confirm: ConfirmConfig = field(default_factory=ConfirmConfig)
     correct: CorrectConfig = field(default_factory=CorrectConfig)
     export: ExportConfig = field(default_factory=ExportConfig)
+    live: Any = None  # live=none | foxglove: {name, host, port} (lfd.app.live)
     cell: Any = None  # the simulated cell (table, boxes, robot), interpolated into source, scene and executor
     source: Any = None
     dtw: Any = None

@@ -216,6 +216,8 @@ def run_once(install: Install, measure: str) -> dict[str, float]:
     if measure == "flow":
         online = summary.get("online") or {}
         figures["success"] = float(bool(online.get("success")))
+        if "seconds_to_decision" in online:  # from stage=online starting to the person being asked and answering
+            figures["online.seconds_to_decision"] = float(online["seconds_to_decision"])
     return figures
 
 

@@ -1,0 +1,2 @@
+# live=none: no live stream (the run log run.mcap is written in every case)
+name: none
