@@ -50,6 +50,9 @@ class LiveWriter:
     def write(self, topic: str, schema: str, t: float, message: Any) -> None:
         import json
 
+        from lfd.io.mcap import shift_stamps
+
+        message = shift_stamps(message, self.origin_ns)
         self.write_encoded(topic, schema, t, json.dumps(message, separators=(",", ":"), allow_nan=False).encode())
 
     def write_encoded(self, topic: str, schema: str, t: float, data: bytes) -> None:

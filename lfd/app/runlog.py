@@ -88,8 +88,12 @@ class RunLog:
     def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = os.fspath(path)
         self._file = open(self.path, "wb")  # noqa: SIM115 (open for the run, closed by close())
-        self.writer = JsonMcapWriter(self._file)
-        self.writer.metadata("lfd.run", {"started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "timeline": "cursor"})
+        started = time.time_ns()  # the log's times start at the run's wall-clock time (exact, in integer ns)
+        self.writer = JsonMcapWriter(self._file, origin_ns=started)
+        self.writer.metadata(
+            "lfd.run",
+            {"started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "timeline": "cursor", "origin_ns": str(started)},
+        )
         self._cursor = 0.0
         self._started: dict[str, float] = {}
         self.sizes: dict[str, np.ndarray] = {}  # object name -> box size, for the preview tracks
@@ -183,7 +187,8 @@ class RunLog:
         )
         keep = _thin(rel)
         times = [self.now(dt) for dt in rel[keep].tolist()]
-        for at, data in zip(times, foxglove.poses_in_frame_json(times, np.asarray(pose)[keep])):
+        poses = foxglove.poses_in_frame_json(times, np.asarray(pose)[keep], origin_ns=self.writer.origin_ns)
+        for at, data in zip(times, poses):
             self.writer.write_encoded(f"{topic}/ee_pose", "foxglove.PoseInFrame", at, data)
         return float(rel[-1]) if len(rel) else 0.0
 

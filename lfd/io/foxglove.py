@@ -178,7 +178,9 @@ _POSE_IN_FRAME = (
 )
 
 
-def poses_in_frame_json(times: Sequence[float], poses: np.ndarray, frame: str = FRAME) -> list[bytes]:
+def poses_in_frame_json(
+    times: Sequence[float], poses: np.ndarray, frame: str = FRAME, origin_ns: int = 0
+) -> list[bytes]:
     """JSON ``PoseInFrame`` messages (m,) for ``poses`` (m, 7): ``json.dumps(pose_in_frame(t, pose))``'s bytes
     (floats by their ``repr``), by one template: the dicts and the encoder took most of a run log's time."""
     poses = np.asarray(poses, dtype=np.float64)
@@ -186,7 +188,8 @@ def poses_in_frame_json(times: Sequence[float], poses: np.ndarray, frame: str = 
         raise ValueError("Out of range float values are not JSON compliant")
     name = json.dumps(frame)
     return [
-        (_POSE_IN_FRAME % (*divmod(to_ns(t), 1_000_000_000), name, *p)).encode() for t, p in zip(times, poses.tolist())
+        (_POSE_IN_FRAME % (*divmod(origin_ns + to_ns(t), 1_000_000_000), name, *p)).encode()
+        for t, p in zip(times, poses.tolist())
     ]
 
 

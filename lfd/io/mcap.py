@@ -31,6 +31,7 @@ __all__ = [
     "LIMITS",
     "npy_bytes",
     "npy_array",
+    "shift_stamps",
     "JsonMcapWriter",
     "McapContents",
     "scan",
@@ -48,6 +49,22 @@ def npy_array(data: bytes, what: str = "the array") -> np.ndarray:
 
 
 # -------------------------------------------------------------------- writing
+def shift_stamps(message: Any, origin_ns: int) -> Any:
+    """``message`` with ``origin_ns`` added to every Foxglove ``timestamp`` ``{sec, nsec}`` in it."""
+    if isinstance(message, dict):
+        out = {}
+        for key, value in message.items():
+            if key == "timestamp" and isinstance(value, dict) and set(value) == {"sec", "nsec"}:
+                sec, nsec = divmod(int(value["sec"]) * 1_000_000_000 + int(value["nsec"]) + origin_ns, 1_000_000_000)
+                out[key] = {"sec": sec, "nsec": nsec}
+            else:
+                out[key] = shift_stamps(value, origin_ns)
+        return out
+    if isinstance(message, list):
+        return [shift_stamps(v, origin_ns) for v in message]
+    return message
+
+
 class JsonMcapWriter:
     """Writes JSON messages to an MCAP stream; schemas and channels are registered on first use.
 
@@ -55,9 +72,14 @@ class JsonMcapWriter:
     ----------
     stream : binary file object
         Opened by the caller (the caller decides about exclusive create, temp files).
+    origin_ns : int
+        Added to every time, in integer nanoseconds: the log times and each message's
+        ``timestamp`` (the run log passes its wall-clock start, so Foxglove shows the date the run
+        was made, not 1970; the times stay exact, which a float of epoch seconds would not).
     """
 
-    def __init__(self, stream: IO[bytes]) -> None:
+    def __init__(self, stream: IO[bytes], origin_ns: int = 0) -> None:
+        self.origin_ns = int(origin_ns)
         from mcap.writer import CompressionType, Writer
 
         self._writer = Writer(stream, compression=CompressionType.ZSTD)
@@ -76,13 +98,15 @@ class JsonMcapWriter:
 
     def write(self, topic: str, schema: str, t: float, message: Any) -> None:
         """Write ``message`` (JSON data) on ``topic`` at log time ``t`` seconds."""
+        if self.origin_ns:
+            message = shift_stamps(message, self.origin_ns)
         data = json.dumps(message, separators=(",", ":"), allow_nan=False).encode()
-        ns = to_ns(t)
+        ns = self.origin_ns + to_ns(t)
         self._writer.add_message(self.channel(topic, schema), log_time=ns, data=data, publish_time=ns)
 
     def write_encoded(self, topic: str, schema: str, t: float, data: bytes) -> None:
-        """Write a message already encoded as JSON bytes on ``topic`` at log time ``t`` seconds."""
-        ns = to_ns(t)
+        """Write a message already encoded as JSON bytes (its stamps shifted already) at log time ``t`` seconds."""
+        ns = self.origin_ns + to_ns(t)
         self._writer.add_message(self.channel(topic, schema), log_time=ns, data=data, publish_time=ns)
 
     def attach(self, name: str, data: bytes, media_type: str = "application/octet-stream") -> None:

@@ -132,6 +132,8 @@ def test_every_option_composes_and_builds(group: str, option: str, small_paths: 
     assert OmegaConf.missing_keys(cfg) == set()
     if group == "confirm":
         assert cfg.confirm.mode == ConfirmMode(option)
+    elif group == "live":  # an observer of the run, not a stage (lfd.app.live)
+        assert cfg.live.name == option
     else:
         impl = get_registry().get(group, cfg[group].name)
         keys = set(cfg[group]) - {"name", "confirm"}

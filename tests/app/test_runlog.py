@@ -382,3 +382,24 @@ def test_acquire_writes_paths_and_the_new_recordings(tmp_path):
     logs = [(topic, m["message"]) for topic, _, m in iter_json(tmp_path / "run.mcap", ["/lfd/log"])]
     assert logs[0] == ("/lfd/log", "acquire started {'source': 'sim'}") and len(logs) == 2
     assert "started" in scan(tmp_path / "run.mcap").metadata["lfd.run"]
+
+
+def test_times_start_at_the_runs_wall_clock_time(tmp_path):
+    import time as _time
+
+    from mcap.reader import make_reader
+
+    before = _time.time_ns()
+    with RunLog(tmp_path / "run.mcap") as log:
+        log.series("/left/gmr", np.array([0.0, 0.5, 1.0]), np.tile([0.1, 0.2, 0.3, 0, 0, 0, 1.0], (3, 1)))
+        log._log("learn", "info", "learn finished")
+    after = _time.time_ns()
+    with open(tmp_path / "run.mcap", "rb") as f:
+        reader = make_reader(f)
+        origin = int(next(m for m in reader.iter_metadata() if m.name == "lfd.run").metadata["origin_ns"])
+    assert before <= origin <= after
+    msgs = read_messages(tmp_path / "run.mcap")
+    poses = msgs["/left/gmr/ee_pose"]
+    assert [m[2] - origin for m in poses] == [0, 500_000_000, 1_000_000_000]  # exact: integer nanoseconds
+    for _, _, log_time, message in poses + msgs["/lfd/log"]:  # each message's own stamp is its log time
+        assert message["timestamp"]["sec"] * 1_000_000_000 + message["timestamp"]["nsec"] == log_time
