@@ -273,8 +273,10 @@ class PybulletExecutor(Executor):
 
             failed = [name for name, ok in checks.items() if not ok]
             outcome = "success" if not failed else "fails " + ", ".join(failed)
+            part, parts = rec.frame_slice
+            shown = list(range(part, len(result["frame_times"]), parts))
             result["frames"] = draw_overlays(
-                result["frames"], result["frame_times"], rec.phases, result["arm_tracks"], outcome, not failed
+                result["frames"], result["frame_times"], rec.phases, result["arm_tracks"], outcome, not failed, shown
             )
         return ExecutionReport(success=all(checks.values()), checks=checks, details=details, **result)
 
@@ -423,6 +425,8 @@ class _Recorder:
         self.boxes: dict[str, list[np.ndarray]] = {}
         self.links: dict[str, list[np.ndarray]] = {}
         self.task = task
+        # (k, n): render only frames k, k + n, ... (lfd.app.preview_video renders the frames in n processes)
+        self.frame_slice: tuple[int, int] = getattr(ex, "frame_slice_", (0, 1))
         self.at: dict[str, int | str] = {}  # per arm: its trajectory sample now, or "waiting" / "done"
         self.phases: list[dict[str, str]] = []  # per recorded frame: each arm's phase
         self.watch = ContactWatch(world)
@@ -444,7 +448,9 @@ class _Recorder:
             for name, pose in w.object_poses().items():
                 self.boxes.setdefault(name, []).append(pose)
             if self.render:
-                self.frames.append(w.render(*self.size))
+                part, parts = self.frame_slice
+                if (len(self.times) - 1) % parts == part:  # this process's share of the frames
+                    self.frames.append(w.render(*self.size))
                 self.phases.append({arm: self.phase(arm) for arm in ("left", "right")})
         self.count += 1
         if self.progress is not None and self.count % 50 == 0:

@@ -57,8 +57,13 @@ def draw_overlays(
     tracks: dict[str, np.ndarray],
     outcome: str,
     ok: bool,
+    indices: Sequence[int] | None = None,
 ) -> np.ndarray:
-    """``frames`` (F, H, W, 3) with the overlays drawn; ``phases[f]`` is each arm's phase at frame ``f``."""
+    """``frames`` (F, H, W, 3) with the overlays drawn; ``phases[f]`` is each arm's phase at frame ``f``.
+
+    ``indices`` (F,): the frame number of each of ``frames`` among ``times`` (default 0, 1, ...), when
+    they are a share of the run's frames.
+    """
     from PIL import Image, ImageDraw, ImageFont
 
     n, height, width = frames.shape[:3]
@@ -67,8 +72,8 @@ def draw_overlays(
     matrix = camera(width, height)
     paths = {arm: project(matrix, np.asarray(track)[:, :3], width, height) for arm, track in tracks.items()}
     out = np.empty_like(frames)
-    for f in range(n):
-        image = Image.fromarray(frames[f])
+    for i, f in enumerate(range(n) if indices is None else indices):
+        image = Image.fromarray(frames[i])
         draw = ImageDraw.Draw(image)
         for arm, px in paths.items():
             colour = ARM_RGB.get(arm, (200, 200, 200))
@@ -87,5 +92,5 @@ def draw_overlays(
         band = (30, 140, 60) if ok else (190, 40, 40)
         draw.rectangle((0, height - 16 * scale, width, height), fill=band)
         draw.text((4 * scale, height - 14 * scale), f"predicted: {outcome}", fill=(255, 255, 255), font=font)
-        out[f] = np.asarray(image)
+        out[i] = np.asarray(image)
     return out
