@@ -120,10 +120,15 @@ def online(run: Any) -> int:
 
         summary["animation"] = str(save_animation(run.run_dir / VIDEO_FILE, preview.frames, preview.frame_times))
     try:
-        return _ask_and_execute(run, choice, started, task, scene, extra, executor, preview, summary)
-    finally:
+        status = _ask_and_execute(run, choice, started, task, scene, extra, executor, preview, summary)
+    except BaseException:  # an error or Ctrl-C: the video is not worth the wait
         if video is not None:
-            _finish_video(video, summary)
+            video.stop()
+            summary.pop("animation", None)
+        raise
+    if video is not None:
+        _finish_video(video, summary)
+    return status
 
 
 def _finish_video(video: BackgroundVideo, summary: dict[str, Any]) -> None:

@@ -214,3 +214,19 @@ def test_the_preview_video_is_rendered_in_the_background_after_the_question(lear
     asked = printed.index("preview: task 'assembly'")
     done = printed.index(f"preview video: {gif} (")
     assert started < asked < done
+
+
+@pytest.mark.slow
+def test_a_failing_execution_stops_the_background_video(learned: Learned, tmp_path: Path, monkeypatch):
+    from lfd.errors import DataError
+    from lfd_pybullet.executor import PybulletExecutor
+
+    def broken(self, task, scene, progress=None, obstacles=()):
+        raise DataError("the arm is not there")
+
+    monkeypatch.setattr(PybulletExecutor, "execute", broken)
+    cfg = compose_cfg(learned.home, "stage=online", "executor.fps=1.0", "executor.width=64", "executor.height=48")
+    assert run(cfg, tmp_path / "run") == EXIT_ERROR
+    s = summary_of(tmp_path / "run")
+    assert "the arm is not there" in s["error"] and "animation" not in s["online"]
+    assert not list((tmp_path / "run").glob(".preview-part-*")) and not (tmp_path / "run" / "preview.gif").exists()
