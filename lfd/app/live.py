@@ -74,20 +74,9 @@ class LiveLog(RunLog):
     """The run log's handlers, streamed live instead of written to ``run.mcap``."""
 
     def __init__(self, host: str = "127.0.0.1", port: int = 8765) -> None:
-        self.path = f"ws://{host}"
         live = LiveWriter(host, port)
-        self.writer = live  # type: ignore[assignment]  # RunLog's writer calls, on foxglove-sdk channels
+        super().__init__(live.url, writer=live)
         self.url = live.url
-        self._cursor = 0.0
-        self._started: dict[str, float] = {}
-        self.sizes: dict[str, Any] = {}
-        self.robot_described = False
-        self.closed = False
-
-    def close(self) -> None:
-        if not self.closed:
-            self.writer.finish()
-            self.closed = True
 
 
 def start_live(cfg: Any) -> LiveLog | None:

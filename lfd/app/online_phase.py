@@ -133,7 +133,7 @@ def online(run: Any) -> int:
 
 def _finish_video(video: BackgroundVideo, summary: dict[str, Any]) -> None:
     """Wait for the preview's video at the end of the run; say where it is, or that it could not be made."""
-    if video.wait(0.0) is None and video.wait(None) is None:
+    if video.wait() is None:
         summary.pop("animation", None)
         print(f"preview video: could not be rendered into {video.path} (see lfd.log)")
         return

@@ -85,11 +85,16 @@ class RunLog:
     the methods below are the handlers' toolkit (a cursor on the timeline, series, cubes).
     """
 
-    def __init__(self, path: str | os.PathLike[str]) -> None:
+    def __init__(self, path: str | os.PathLike[str], writer: Any = None) -> None:
+        """Open ``path`` as an MCAP file, or, with ``writer``, hand every message to it (lfd.app.live)."""
         self.path = os.fspath(path)
-        self._file = open(self.path, "wb")  # noqa: SIM115 (open for the run, closed by close())
-        started = time.time_ns()  # the log's times start at the run's wall-clock time (exact, in integer ns)
-        self.writer = JsonMcapWriter(self._file, origin_ns=started)
+        self._file: Any = None
+        if writer is None:
+            self._file = open(self.path, "wb")  # noqa: SIM115 (open for the run, closed by close())
+            # the log's times start at the run's wall-clock time (exact, in integer ns)
+            writer = JsonMcapWriter(self._file, origin_ns=time.time_ns())
+        self.writer = writer
+        started = self.writer.origin_ns
         self.writer.metadata(
             "lfd.run",
             {"started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "timeline": "cursor", "origin_ns": str(started)},
@@ -105,7 +110,8 @@ class RunLog:
         """Finish the MCAP file (idempotent)."""
         if not self.closed:
             self.writer.finish()
-            self._file.close()
+            if self._file is not None:
+                self._file.close()
             self.closed = True
 
     def __enter__(self) -> RunLog:
