@@ -257,7 +257,9 @@ def test_message_counts_and_contents(written):
             gripper = msgs[f"/recordings/{i}/{arm}/gripper"]
             changes = np.flatnonzero(np.diff(s.gripper.astype(np.int8)))
             assert len(gripper) == 2 + 2 * len(changes) and len(changes) > 0
-            held = np.searchsorted([m[2] for m in gripper], (s.t - s.t[0]) * 1e9 + gripper[0][2] + 1, side="right") - 1
+            # relative to the first message: log times are wall-clock ns (~1.7e18), beyond a float's exactness
+            since = [m[2] - gripper[0][2] for m in gripper]
+            held = np.searchsorted(since, (s.t - s.t[0]) * 1e9 + 1, side="right") - 1
             assert [gripper[k][3]["data"] for k in held] == s.gripper.tolist()  # the step drawn = every sample
             gaps = np.diff([m[2] for m in msgs[f"/recordings/{i}/{arm}/ee_pose"]][:-1])
             assert (gaps >= 1e9 / runlog.VIEW_RATE_HZ * 0.5).all()
