@@ -85,3 +85,11 @@ def test_live_foxglove_from_the_cli_prints_where_to_connect(tmp_path):
         r"^live: ws://127\.0\.0\.1:\d+ \(Foxglove: Open connection > Foxglove WebSocket\)$", proc.stdout, re.M
     )
     assert (tmp_path / "run" / "run.mcap").stat().st_size > 0  # the file is written as well
+
+
+def test_without_foxglove_sdk_the_message_says_how_to_install_it(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "foxglove", None)  # import foxglove -> ImportError
+    with pytest.raises(StageUnavailableError, match=r"live=foxglove needs foxglove-sdk.*pip install 'lfd\[live\]'"):
+        LiveLog(port=0)
