@@ -257,6 +257,7 @@ def stage_params(node: Any, slot: str = "stage") -> tuple[str, dict[str, Any]]:
     else:  # a slot's DictConfig: a dict with str keys
         params = typing.cast("dict[str, Any]", OmegaConf.to_container(node, resolve=True))
     name = params.pop("name")
+    params.pop("confirm", None)  # executor.confirm: lfd 0.1's place of the top-level confirm, not a parameter
     return name, params
 
 

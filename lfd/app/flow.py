@@ -64,7 +64,6 @@ class Run:
     def build(self, slot: str) -> Any:
         """The stage object of ``slot`` as the config describes it (``name`` + parameters)."""
         name, params = stage_params(self.cfg.get(slot), slot)
-        params.pop("confirm", None)  # executor.confirm: lfd 0.1's place of the top-level confirm
         return create(slot, name, **params)
 
 

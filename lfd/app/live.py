@@ -10,12 +10,14 @@ line up with the moment things happened. foxglove-sdk is the extra ``lfd[live]``
 
 from __future__ import annotations
 
+import json
 import time
 from typing import Any
 
 from lfd.app.runlog import RunLog
 from lfd.errors import StageUnavailableError
 from lfd.io import foxglove
+from lfd.io.mcap import shift_stamps
 
 __all__ = ["LiveWriter", "LiveLog", "start_live"]
 
@@ -48,10 +50,6 @@ class LiveWriter:
         return self._channels[topic]
 
     def write(self, topic: str, schema: str, t: float, message: Any) -> None:
-        import json
-
-        from lfd.io.mcap import shift_stamps
-
         message = shift_stamps(message, self.origin_ns)
         self.write_encoded(topic, schema, t, json.dumps(message, separators=(",", ":"), allow_nan=False).encode())
 

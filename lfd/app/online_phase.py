@@ -111,7 +111,6 @@ def online(run: Any) -> int:
     video = None
     if background:
         name, params = stage_params(run.cfg.executor, "executor")
-        params.pop("confirm", None)
         video = BackgroundVideo(run.run_dir, name, params, task, scene, obstacles, preview.frame_times)
         summary["animation"] = str(video.path)
         print(f"preview video: rendering in the background into {video.path}")

@@ -13,10 +13,11 @@ import json
 from pathlib import Path
 from typing import Any
 
+from lfd.types import ARMS
+
 __all__ = ["LAYOUT_FILE", "layout", "write_layout"]
 
 LAYOUT_FILE = "foxglove_layout.json"
-ARMS = ("left", "right")
 _AXES = ("x", "y", "z")
 
 

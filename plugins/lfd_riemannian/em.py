@@ -14,8 +14,6 @@ turn through 180 degrees or more need no hemisphere. The fitted ``model_`` is a
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
-
 import numpy as np
 
 from lfd import quaternion as quat
@@ -23,7 +21,6 @@ from lfd.errors import DataError
 from lfd.learning.mixture import DEFAULT_REG_COVAR, FitResult, MixtureEstimator
 from lfd.maths.gaussian import floor_eigenvalues, logsumexp, motion_sliced_init, weighted_log_prob
 from lfd.maths.manifold import ManifoldMixture, exp_map, log_map
-from lfd.params import Interval
 from lfd.types import MixtureModel
 
 
@@ -48,11 +45,6 @@ class RiemannianGMM(MixtureEstimator):
     random_state : int or None
         Unused (the initial mixture is sliced along the motion); kept for a common interface.
     """
-
-    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
-        **MixtureEstimator._parameter_constraints,
-        "max_iter": [Interval(int, 1, None)],
-    }
 
     def __init__(
         self,
