@@ -10,7 +10,7 @@ defaults:
   - segmenter: gripper  # high-level learning (paper section 3.2)
   - scene: sim          # perception of the scene in the online phase: sim | file
   - executor: pybullet  # preview and execution: pybullet | dryrun
-  - confirm: auto       # the human's green light: auto | ask | yes | no
+  - confirm: auto       # the human's green light: auto | ask | console | yes | no
   - live: none          # stream the running flow: none | foxglove (foxglove-sdk's WebSocket server)
   - _self_
 

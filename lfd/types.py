@@ -513,6 +513,11 @@ class ExecutionReport:
         The robot model's links (``left_shoulder_link``, ...) in the world per frame, where the
         executor has a model; with ``link_parents`` (link -> parent link, ``world`` for a root) and
         ``robot_description`` (its URDF) they show the robot moving in Foxglove.
+    planned_paths : dict of str to ndarray, shape (m, 7)
+        Per arm, the tool path the run followed: the learned trajectory adapted to the perceived
+        objects (and bent around obstacles), on the learned trajectory's samples.
+    phases : list of dict of str to str
+        Per frame, each arm's phase (``carry A``, ``waiting``, ``done``), where the executor knows it.
     """
 
     success: bool
@@ -525,6 +530,8 @@ class ExecutionReport:
     link_tracks: dict[str, np.ndarray] = field(default_factory=dict)
     link_parents: dict[str, str] = field(default_factory=dict)
     robot_description: str = ""
+    planned_paths: dict[str, np.ndarray] = field(default_factory=dict)
+    phases: list[dict[str, str]] = field(default_factory=list)
 
     @property
     def failed(self) -> list[str]:

@@ -52,16 +52,20 @@ class ConfirmMode(str, Enum):
 
     auto = "auto"
     ask = "ask"
+    console = "console"
     yes = "yes"
     no = "no"
 
 
 @dataclass
 class ConfirmConfig:
-    """``confirm=auto|ask|yes|no`` (a config group: ``conf/confirm/``)."""
+    """``confirm=auto|ask|console|yes|no`` (a config group: ``conf/confirm/``); host to open_browser: the console's."""
 
     mode: ConfirmMode = ConfirmMode.auto
     timeout_s: float | None = None  # no answer within it: rejected (None: wait)
+    host: str = "127.0.0.1"
+    port: int = 0  # 0: a free port
+    open_browser: Any = "auto"  # auto (when a display exists), true or false
 
 
 @dataclass

@@ -1,7 +1,8 @@
-"""The human's green light (paper section 4): ``confirm=auto | ask | yes | no``, audited.
+"""The human's green light (paper section 4): ``confirm=auto | ask | console | yes | no``, audited.
 
-Every decision says how it was made (``decided_by``: ``terminal``, ``auto-no-terminal``,
-``preset-yes``, ``preset-no``), and after how many seconds of asking. A terminal prompt names
+Every decision says how it was made (``decided_by``: ``console``, ``terminal``, ``auto-no-terminal``,
+``preset-yes``, ``preset-no``), and after how many seconds of asking. ``console`` waits for a click
+on the operator console's Execute or Reject (:mod:`lfd.app.console`). A terminal prompt names
 the preview's files; with ``confirm.timeout_s``, no answer in time is a rejection (nothing runs).
 """
 
@@ -18,7 +19,7 @@ from lfd.types import Decided, ExecutionReport
 
 __all__ = ["CONFIRM_CHOICES", "confirm_choice", "decide", "confirm", "confirm_decision"]
 
-CONFIRM_CHOICES = ("auto", "ask", "yes", "no")
+CONFIRM_CHOICES = ("auto", "ask", "console", "yes", "no")
 
 
 def confirm_choice(cfg: Any) -> str:
@@ -43,10 +44,15 @@ def confirm_choice(cfg: Any) -> str:
 
 
 def decide(
-    choice: str, report: ExecutionReport, task: str, files: tuple[str, ...] = (), timeout_s: float | None = None
+    choice: str,
+    report: ExecutionReport,
+    task: str,
+    files: tuple[str, ...] = (),
+    timeout_s: float | None = None,
+    console: Any = None,
 ) -> Decided:
     start = time.perf_counter()
-    decision, decided_by = confirm_decision(choice, report, task, files=files, timeout_s=timeout_s)
+    decision, decided_by = confirm_decision(choice, report, task, files=files, timeout_s=timeout_s, console=console)
     return Decided(decision, decided_by, round(time.perf_counter() - start, 3))
 
 
@@ -72,8 +78,11 @@ def confirm_decision(
     tty: bool | None = None,
     files: tuple[str, ...] = (),
     timeout_s: float | None = None,
+    console: Any = None,
 ) -> tuple[str, str]:
     """The decision (``"accepted"`` or ``"rejected"``) and how it was made (``decided_by``)."""
+    if choice == "console":
+        return _console_decision(console, task, files, timeout_s), "console"
     if choice in ("yes", "no"):
         return confirm(choice, report, task, ask, tty), f"preset-{choice}"
     interactive = sys.stdin.isatty() if tty is None else tty
@@ -86,6 +95,22 @@ def confirm_decision(
         return _ask_with_timeout(prompt.replace("? [y/N]", f"{where}? [y/N]"), timeout_s, ask)
 
     return confirm(choice, report, task, asked, tty), "terminal"
+
+
+def _console_decision(console: Any, task: str, files: tuple[str, ...], timeout_s: float | None) -> str:
+    """The click on the console's Execute or Reject; no click within ``timeout_s``: rejected."""
+    if console is None:
+        raise StageUnavailableError(
+            "confirm=console has no console to ask: expected the online phase to have opened one. "
+            "Run python -m lfd stage=online confirm=console, or decide on the terminal with confirm=ask."
+        )
+    where = f" (preview: {', '.join(files)})" if files else ""
+    print(f"waiting for the decision on task {task!r} in the console{where}: {console.url}", flush=True)
+    answer = console.wait(timeout_s)
+    if answer is None:
+        print(f"no decision in the console within confirm.timeout_s={timeout_s}: the task is not executed")
+        return "rejected"
+    return answer
 
 
 def confirm(
@@ -103,6 +128,11 @@ def confirm(
         )
     if choice in ("yes", "no"):
         return "accepted" if choice == "yes" else "rejected"
+    if choice == "console":
+        raise StageUnavailableError(
+            "confirm=console decides on the operator console, not here: expected confirm_decision(..., console=...). "
+            "Use lfd.app.confirm.decide with the online phase's console, or confirm=ask for the terminal."
+        )
     interactive = sys.stdin.isatty() if tty is None else tty
     if not interactive:
         if choice == "ask":

@@ -70,6 +70,31 @@ def online(run: Any) -> int:
     if obstacles:
         summary["obstacles"] = [o.name for o in obstacles]
     run.summary.online = summary
+    console = _open_console(run, choice, matched, scene, obstacles)
+    try:
+        return _preview_and_decide(run, choice, started, matched, scene, obstacles, summary, console)
+    finally:
+        if console is not None:
+            console.close()
+
+
+def _open_console(run: Any, choice: str, matched: Any, scene: Any, obstacles: Any) -> Any:
+    """``confirm=console``: the console's page, showing the match and the perceived boxes while the preview runs."""
+    if choice != "console":
+        return None
+    from lfd.app.console import open_console
+
+    console = open_console(run.cfg.confirm)
+    console.show_match(matched.task, matched.score, matched.assignment, list(scene))
+    console.show_obstacles(obstacles)
+    return console
+
+
+def _preview_and_decide(
+    run: Any, choice: str, started: float, matched: Any, scene: Any, obstacles: Any, summary: dict, console: Any
+) -> int:
+    """Preview the matched task, ask for the green light, execute; the exit status."""
+    task = matched.task
     executor: Executor = run.build("executor")
     background = renders_frames(executor)  # frames later, in a child process: the checks come first
     if background:
@@ -118,8 +143,10 @@ def online(run: Any) -> int:
         from lfd.app.animation import save_animation
 
         summary["animation"] = str(save_animation(run.run_dir / VIDEO_FILE, preview.frames, preview.frame_times))
+    if console is not None:
+        console.show_preview(task, preview)
     try:
-        status = _ask_and_execute(run, choice, started, task, scene, extra, executor, preview, summary)
+        status = _ask_and_execute(run, choice, started, task, scene, extra, executor, preview, summary, console)
     except BaseException:  # an error or Ctrl-C: the video is not worth the wait
         if video is not None:
             video.stop()
@@ -149,6 +176,7 @@ def _ask_and_execute(
     executor: Executor,
     preview: Any,
     summary: dict[str, Any],
+    console: Any = None,
 ) -> int:
     """The green light, then the execution; the exit status."""
     from lfd.app.confirm import decide
@@ -161,7 +189,15 @@ def _ask_and_execute(
     files = (summary["animation"],) if "animation" in summary else ()
     timeout = run.cfg.confirm.get("timeout_s") if hasattr(run.cfg.confirm, "get") else None
     decided = step(
-        run.hook, "confirm", decide, choice=choice, report=preview, task=task.name, files=files, timeout_s=timeout
+        run.hook,
+        "confirm",
+        decide,
+        choice=choice,
+        report=preview,
+        task=task.name,
+        files=files,
+        timeout_s=timeout,
+        console=console,
     )
     decision = decided.decision
     summary.update(
@@ -175,7 +211,11 @@ def _ask_and_execute(
         summary["success"] = False
         hint = correction_hint(task, list(preview.failed), preview.details)
         print("The human did not give the green light; nothing was executed.\n" + RELEARN_HINT + "\n" + hint)
+        if console is not None:
+            console.say(f"**Rejected**: nothing was executed.\n\n```\n{RELEARN_HINT}\n{hint}\n```")
         return 0
+    if console is not None:
+        console.say("**Executing...**")
     report = step(
         run.hook,
         "execute",
@@ -187,6 +227,9 @@ def _ask_and_execute(
         **extra,
     ).report
     summary.update(success=bool(report.success), checks=dict(report.checks), details=report.details)
+    if console is not None:
+        verdict = "succeeded" if report.success else f"failed: {', '.join(report.failed)}"
+        console.say(f"**Executed**: the task {verdict}.")
     if not report.success:
         hint = correction_hint(task, list(report.failed), report.details)
         print(f"execution failed: {', '.join(report.failed)}\n" + RELEARN_HINT + "\n" + hint)

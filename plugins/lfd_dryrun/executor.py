@@ -182,6 +182,7 @@ class DryRunExecutor(Executor):
             arm_tracks=arm_tracks,
             object_tracks=object_tracks,
             frame_times=times,
+            planned_paths={arm: np.asarray(rep.pose[arm], float) for arm in rep.arm_order},
         )
 
     def _tracks(self, rep: Reproduction, scene: Sequence[ObjectObservation], moves: list) -> tuple:

@@ -278,7 +278,10 @@ class PybulletExecutor(Executor):
             result["frames"] = draw_overlays(
                 result["frames"], result["frame_times"], rec.phases, result["arm_tracks"], outcome, not failed, shown
             )
-        return ExecutionReport(success=all(checks.values()), checks=checks, details=details, **result)
+        planned = {arm: np.asarray(rep.pose[arm], float) for arm in rep.arm_order}
+        return ExecutionReport(
+            success=all(checks.values()), checks=checks, details=details, planned_paths=planned, **result
+        )
 
     def _detour(
         self, world: Any, task: Task, rep: Reproduction, obstacles: tuple[ObjectObservation, ...]
@@ -451,7 +454,7 @@ class _Recorder:
                 part, parts = self.frame_slice
                 if (len(self.times) - 1) % parts == part:  # this process's share of the frames
                     self.frames.append(w.render(*self.size))
-                self.phases.append({arm: self.phase(arm) for arm in ("left", "right")})
+            self.phases.append({arm: self.phase(arm) for arm in ("left", "right")})
         self.count += 1
         if self.progress is not None and self.count % 50 == 0:
             self.report()
@@ -480,4 +483,5 @@ class _Recorder:
             "link_tracks": {k: np.array(v) for k, v in self.links.items()},
             "link_parents": {k: v for arm in ("left", "right") for k, v in self.world.link_parents(arm).items()},
             "robot_description": self.world.robot_description(),
+            "phases": list(self.phases),
         }
