@@ -18,6 +18,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from lfd.app.confirm import ConfirmConfig, ConfirmMode  # noqa: F401 (ConfirmMode: its old place)
 from lfd.errors import ParameterError, PluginError
 from lfd.params import Interval, check_param
 from lfd.stages import SLOTS, Stage
@@ -45,27 +46,6 @@ class LibraryAction(str, Enum):
     show = "show"
     delete = "delete"
     activate = "activate"
-
-
-class ConfirmMode(str, Enum):
-    """How the green light is given: ``auto`` asks on a terminal and accepts without one; ``ask`` insists."""
-
-    auto = "auto"
-    ask = "ask"
-    console = "console"
-    yes = "yes"
-    no = "no"
-
-
-@dataclass
-class ConfirmConfig:
-    """``confirm=auto|ask|console|yes|no`` (a config group: ``conf/confirm/``); host to open_browser: the console's."""
-
-    mode: ConfirmMode = ConfirmMode.auto
-    timeout_s: float | None = None  # no answer within it: rejected (None: wait)
-    host: str = "127.0.0.1"
-    port: int = 0  # 0: a free port
-    open_browser: Any = "auto"  # auto (when a display exists), true or false
 
 
 @dataclass

@@ -12,14 +12,39 @@ import sys
 import time
 import warnings
 from collections.abc import Callable
+from dataclasses import dataclass
+from enum import Enum
 from typing import Any
 
 from lfd.errors import StageUnavailableError
 from lfd.types import Decided, ExecutionReport
 
-__all__ = ["CONFIRM_CHOICES", "confirm_choice", "decide", "confirm", "confirm_decision"]
+__all__ = ["CONFIRM_CHOICES", "ConfirmConfig", "ConfirmMode", "confirm_choice", "decide", "confirm", "confirm_decision"]
 
-CONFIRM_CHOICES = ("auto", "ask", "console", "yes", "no")
+
+class ConfirmMode(str, Enum):
+    """How the green light is given: ``auto`` asks on a terminal and accepts without one; ``ask`` insists;
+    ``console`` waits for Execute or Reject on the operator console; ``yes`` and ``no`` decide in advance."""
+
+    auto = "auto"
+    ask = "ask"
+    console = "console"
+    yes = "yes"
+    no = "no"
+
+
+@dataclass
+class ConfirmConfig:
+    """``confirm=auto|ask|console|yes|no`` (a config group: ``conf/confirm/``); host to open_browser: the console's."""
+
+    mode: ConfirmMode = ConfirmMode.auto
+    timeout_s: float | None = None  # no answer within it: rejected (None: wait)
+    host: str = "127.0.0.1"
+    port: int = 0  # 0: a free port
+    open_browser: Any = "auto"  # auto (when a display exists), true or false
+
+
+CONFIRM_CHOICES = tuple(mode.value for mode in ConfirmMode)
 
 
 def confirm_choice(cfg: Any) -> str:

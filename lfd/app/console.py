@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import contextlib
 import io
-import logging
 import os
 import queue
 import threading
@@ -257,44 +256,23 @@ class OperatorConsole:
         """Show ``text`` (markdown) under the buttons: the decision, the execution, what to do next."""
         self.outcome.content = text
 
-    def close(self) -> None:
+    def close(self, linger_s: float = 0.5) -> None:
+        """Stop serving; the page keeps its last state, told that the run has ended (``linger_s`` to send it)."""
         self._closed.set()
         self._playing.clear()
+        self.execute.disabled = self.reject.disabled = True
+        self.outcome.content += "\n\n*The run has ended: this page no longer updates.*"
+        self.server.flush()
+        time.sleep(linger_s)
         with contextlib.redirect_stdout(io.StringIO()):
             self.server.stop()
 
 
 def open_console(confirm_cfg: Any) -> OperatorConsole:
     """The console of ``confirm=console`` (``confirm.host``, ``confirm.port``, ``confirm.open_browser``), announced."""
-    import importlib.util
+    from lfd.app.console_settings import console_settings
 
-    from lfd.errors import StageUnavailableError
-
-    missing = [name for name in ("viser", "trimesh") if importlib.util.find_spec(name) is None]
-    if missing:
-        raise StageUnavailableError(
-            f"confirm=console needs {' and '.join(missing)}, which are not installed: expected the console extra. "
-            "Install it with pip install 'lfd[console]', or decide on the terminal with confirm=ask."
-        )
-    get = confirm_cfg.get if hasattr(confirm_cfg, "get") else lambda key, default=None: default
-    host, port, choice = get("host", "127.0.0.1"), get("port", 0), get("open_browser", "auto")
-    if not isinstance(port, int) or isinstance(port, bool) or not 0 <= port <= 65535:
-        raise StageUnavailableError(
-            f"confirm.port={port!r} is not a TCP port: expected an integer from 1 to 65535, or 0 for a free one. "
-            "Set confirm.port=0, or a port of your choice such as confirm.port=8765."
-        )
-    if not isinstance(host, str) or not host.strip():
-        raise StageUnavailableError(
-            f"confirm.host={host!r} names no address to listen on: expected an address such as 127.0.0.1 "
-            "(this machine only, the default). Set confirm.host=127.0.0.1."
-        )
-    if choice not in ("auto", None, True, False):
-        raise StageUnavailableError(
-            f"confirm.open_browser={choice!r} is not a choice: expected auto, true or false. "
-            "Set confirm.open_browser=false to only print the URL."
-        )
-    if host.strip() not in ("127.0.0.1", "localhost", "::1"):
-        logging.getLogger("lfd.console").warning("the console listens on %s: reachable beyond this machine", host)
-    console = OperatorConsole(host.strip(), port, None if choice in (None, "auto") else bool(choice))
+    host, port, open_browser = console_settings(confirm_cfg)
+    console = OperatorConsole(host, port, open_browser)
     console.announce()
     return console

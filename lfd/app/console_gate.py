@@ -130,11 +130,11 @@ def gated_viser_server(host: str, port: int, gate: TokenGate) -> Any:
     )
     with _START_LOCK:
         real = _infra.websockets
-        _infra.websockets = shim  # type: ignore[attr-defined]
+        setattr(_infra, "websockets", shim)  # noqa: B010 (a module attribute swapped, for mypy too)
         try:
             server = viser.ViserServer(host=host, port=port, verbose=False)
         finally:
-            _infra.websockets = real  # type: ignore[attr-defined]
+            setattr(_infra, "websockets", real)  # noqa: B010
     if not wrapped:
         server.stop()
         raise StageUnavailableError(

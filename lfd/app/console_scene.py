@@ -57,7 +57,7 @@ def _origin(visual: ET.Element) -> np.ndarray:
 def _mesh(path: str) -> tuple[np.ndarray, np.ndarray]:
     import trimesh
 
-    mesh = trimesh.load(path, force="mesh")
+    mesh: Any = trimesh.load(path, force="mesh")  # force="mesh": one Trimesh, the file's parts joined
     return np.asarray(mesh.vertices, np.float32), np.asarray(mesh.faces, np.uint32)
 
 

@@ -154,7 +154,9 @@ def test_confirm_options_decide_the_green_light(option: str, small_paths: dict[s
 def test_wrong_confirm_value_is_refused_listing_the_choices(small_paths: dict[str, Path]):
     with hydra_context(), pytest.raises(ConfigCompositionException, match=r"confirm\.mode") as info:
         compose_filled(["confirm.mode=maybe"], small_paths)
-    assert re.search(r"Invalid value 'maybe', expected one of \[auto, ask, yes, no\]", str(info.value.__cause__))
+    assert re.search(
+        r"Invalid value 'maybe', expected one of \[auto, ask, console, yes, no\]", str(info.value.__cause__)
+    )
 
 
 def _numeric_parameters() -> list[tuple[str, str, str]]:

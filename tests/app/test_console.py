@@ -16,11 +16,11 @@ from lfd.types import ExecutionReport
 
 pytest.importorskip("viser", reason="confirm=console needs the console extra (pip install 'lfd[console]')")
 
-from lfd.app import console as console_module  # noqa: E402
-from lfd.app.confirm import confirm, confirm_decision, decide  # noqa: E402
-from lfd.app.console import OperatorConsole, console_url, open_console  # noqa: E402
-from lfd.app.console_gate import COOKIE, REFUSED, TokenGate, gated_viser_server  # noqa: E402
-from lfd.app.console_scene import check_value, link_visuals, wxyz  # noqa: E402
+from lfd.app import console as console_module
+from lfd.app.confirm import confirm, confirm_decision, decide
+from lfd.app.console import OperatorConsole, console_url, open_console
+from lfd.app.console_gate import COOKIE, REFUSED, TokenGate, gated_viser_server
+from lfd.app.console_scene import check_value, link_visuals, wxyz
 
 REPORT = ExecutionReport(success=True, checks={"A_on_C": True})
 
@@ -48,7 +48,8 @@ def _websocket(port: int, headers: dict[str, str]) -> str:
     async def connect() -> str:
         url = f"ws://127.0.0.1:{port}/"
         try:
-            async with websockets.connect(url, additional_headers=headers, subprotocols=[f"viser-v{viser.__version__}"]):
+            protocols = [f"viser-v{viser.__version__}"]
+            async with websockets.connect(url, additional_headers=headers, subprotocols=protocols):
                 return "open"
         except websockets.exceptions.InvalidStatus as refused:
             return f"refused {refused.response.status_code}"
@@ -178,7 +179,8 @@ def test_link_visuals_read_meshes_and_primitives_as_data(tmp_path):
     mesh = tmp_path / "part.stl"
     trimesh.creation.box(extents=(0.2, 0.2, 0.2)).export(mesh)
     urdf = f"""<robot name="r">
-      <link name="base"><visual><origin xyz="0 0 1" rpy="0 0 0"/><geometry><box size="1 2 3"/></geometry></visual></link>
+      <link name="base"><visual><origin xyz="0 0 1" rpy="0 0 0"/>
+        <geometry><box size="1 2 3"/></geometry></visual></link>
       <link name="tool"><visual><geometry><mesh filename="{mesh.as_uri()}" scale="2 2 2"/></geometry></visual>
         <visual><geometry><mesh filename="package://elsewhere/missing.dae"/></geometry></visual></link>
     </robot>"""

@@ -1,0 +1,323 @@
+"""The operator console in a real browser: Debian's chromium, driven by playwright, against the real CLI.
+
+One module-scoped ``stage=all`` run (two simulated teachers) stores a task; each test then starts
+``python -m lfd stage=online confirm=console`` as a subprocess, opens the URL it prints in
+headless chromium, and acts as the person would. Screenshots go to the test's directory
+(their paths are in the failure message; ``LFD_CONSOLE_SHOT=<file>`` also copies the
+scrubbed console's there, as ``docs/console.png`` was made). ``.ci/run`` installs chromium and sets
+``LFD_BROWSER_TESTS=required``, so that there a missing browser fails these tests instead of
+skipping them.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import os
+import queue
+import re
+import shutil
+import subprocess
+import sys
+import threading
+from collections.abc import Iterator
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pybullet", reason="the simulated cell's preview needs pybullet")
+pytest.importorskip("viser", reason="confirm=console needs the console extra (pip install 'lfd[console]')")
+
+from lfd.app.cli import run
+from lfd.app.console_gate import REFUSED
+from tests.app.test_stages_in_process import compose_cfg
+
+CHROMIUM = Path(os.environ.get("LFD_CHROMIUM", "/usr/bin/chromium"))
+# Headless, and none of chromium's own connections: this machine's network is closed.
+CHROMIUM_ARGS = [
+    "--headless=new",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+WAIT_MS = 90_000
+URL_LINE = re.compile(r"^console: (http://127\.0\.0\.1:\d+/\?token=[\w-]+)$")
+
+
+def _need_a_browser() -> None:
+    reasons = []
+    if not CHROMIUM.is_file():
+        reasons.append(f"no chromium at {CHROMIUM} (Debian: apt-get install chromium)")
+    try:
+        import playwright.sync_api  # noqa: F401
+    except ImportError:
+        reasons.append("playwright is not installed (pip install 'lfd[test]')")
+    if reasons:
+        message = "the console's browser tests need a browser: " + "; ".join(reasons)
+        if os.environ.get("LFD_BROWSER_TESTS") == "required":
+            pytest.fail(message)
+        pytest.skip(message)
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[Any]:
+    _need_a_browser()
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        launched = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
+        yield launched
+        launched.close()
+
+
+@pytest.fixture(scope="module")
+def home(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A task library holding the simulated cell's task (``stage=all``, two teachers, decided in advance)."""
+    home = tmp_path_factory.mktemp("lfd-home")
+    cfg = compose_cfg(
+        home, "stage=all", "source.n_teachers=2", "executor=dryrun", "confirm=yes", "figures=false", "seed=0"
+    )
+    with pytest.MonkeyPatch.context() as mp, contextlib.redirect_stdout(io.StringIO()):
+        mp.setenv("LFD_HOME", str(home))
+        assert run(cfg, tmp_path_factory.mktemp("runs") / "all") == 0
+    return home
+
+
+class OnlineRun:
+    """``python -m lfd stage=online confirm=console`` in a subprocess, its output read line by line."""
+
+    def __init__(self, home: Path, run_dir: Path, *overrides: str) -> None:
+        self.run_dir = run_dir
+        args = [
+            "stage=online",
+            "confirm=console",
+            "confirm.timeout_s=120",
+            "executor.render=false",  # no video: the page is what these tests look at
+            "figures=false",
+            f"hydra.run.dir={run_dir}",
+            *overrides,
+        ]
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "lfd", *args],
+            cwd=run_dir.parent,
+            env={**os.environ, "LFD_HOME": str(home)},
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
+        self.lines: queue.Queue[str | None] = queue.Queue()
+        self.output: list[str] = []
+        self.reader = threading.Thread(target=self._read, daemon=True)
+        self.reader.start()
+
+    def _read(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            self.lines.put(line.rstrip("\n"))
+        self.lines.put(None)
+
+    def url(self) -> str:
+        """The URL of the one ``console: ...`` line."""
+        while True:
+            try:
+                line = self.lines.get(timeout=WAIT_MS / 1000)
+            except queue.Empty:
+                raise AssertionError("no console line in time:\n" + "\n".join(self.output)) from None
+            if line is None:
+                raise AssertionError("lfd ended without a console line:\n" + "\n".join(self.output))
+            self.output.append(line)
+            if match := URL_LINE.match(line):
+                return match.group(1)
+
+    def finish(self) -> tuple[int, str, dict[str, Any]]:
+        """Exit status, the whole output, and ``summary.json``."""
+        status = self.proc.wait(timeout=WAIT_MS / 1000)
+        self.reader.join(timeout=10)
+        while not self.lines.empty():
+            line = self.lines.get()
+            if line is not None:
+                self.output.append(line)
+        summary = json.loads((self.run_dir / "summary.json").read_text())
+        return status, "\n".join(self.output), summary
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait(timeout=30)
+
+
+@pytest.fixture
+def online(home: Path, tmp_path: Path) -> Iterator[OnlineRun]:
+    started = OnlineRun(home, tmp_path / "online")
+    yield started
+    started.stop()
+
+
+def _shot(page: Any, path: Path) -> Path:
+    page.screenshot(path=str(path))
+    return path
+
+
+def _open(browser: Any, url: str) -> Any:
+    """The console's page, loaded, its predicted checks in, the software-rendering notice closed."""
+    from playwright.sync_api import expect
+
+    page = browser.new_page(viewport={"width": 1400, "height": 900})
+    response = page.goto(url)
+    assert response is not None and response.status == 200
+    expect(page.get_by_role("button", name="Execute")).to_be_enabled(timeout=WAIT_MS)
+    expect(page.get_by_text("Predicted checks")).to_be_visible()
+    notice = page.locator(".mantine-Notification-closeButton")
+    if notice.count():
+        notice.first.click()
+    return page
+
+
+def _scene_nodes(page: Any, unfold: tuple[str, ...]) -> list[str]:
+    """The nodes of the browser's own scene (viser's scene tree panel, ``unfold`` opened), then back to the console."""
+    from playwright.sync_api import expect
+
+    settings = page.locator(".mantine-ActionIcon-root").first  # "Configuration & diagnostics"
+    settings.click()
+    expect(page.get_by_text("Scene tree")).to_be_visible()
+    for node in unfold:
+        row = page.locator(f'[data-scene-node="{node}"]')
+        expect(row).to_be_visible(timeout=WAIT_MS)
+        row.click()
+        expect(page.locator(f'[data-scene-node^="{node}/"]').first).to_be_visible(timeout=WAIT_MS)
+    nodes = page.locator("[data-scene-node]").evaluate_all("rows => rows.map(r => r.dataset.sceneNode)")
+    settings.click()
+    expect(page.get_by_role("button", name="Execute")).to_be_visible()
+    return list(nodes)
+
+
+def _canvas(page: Any) -> np.ndarray:
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(page.locator("canvas").first.screenshot())).convert("RGB"), np.int16)
+
+
+def _scrub(page: Any, fraction: float) -> None:
+    """Drag the timeline's slider from its start to ``fraction`` of its length, as a person scrubbing does."""
+    track = page.get_by_role("slider").first.locator("xpath=..").bounding_box()
+    y = track["y"] + track["height"] / 2
+    page.mouse.move(track["x"] + 1, y)
+    page.mouse.down()
+    for step in range(1, 11):
+        page.mouse.move(track["x"] + track["width"] * fraction * step / 10, y)
+    page.mouse.up()
+
+
+def _shown_time(page: Any) -> float:
+    match = re.search(r"t = (\d+\.\d\d) s", page.locator("body").inner_text())
+    assert match, "no time shown on the console"
+    return float(match.group(1))
+
+
+def test_execute_in_the_console_runs_the_task_and_records_who_decided(browser, online, tmp_path):
+    from playwright.sync_api import expect
+
+    url = online.url()
+    page = _open(browser, url)
+    shots = [_shot(page, tmp_path / "console-loaded.png")]
+    nodes = _scene_nodes(page, unfold=("/robot", "/boxes"))
+    for arm in ("left", "right"):  # the UR10's links, both arms
+        assert {f"/robot/{arm}_shoulder_link", f"/robot/{arm}_wrist_3_link"} <= set(nodes), nodes
+    assert {"/boxes/A", "/boxes/B", "/boxes/C", "/paths"} <= set(nodes), nodes
+    before = _canvas(page)
+    assert _shown_time(page) < 0.5
+    _scrub(page, 0.4)
+    expect(page.get_by_text(re.compile(r"t = (?!0\.)\d+\.\d\d s"))).to_be_visible(timeout=WAIT_MS)
+    assert 0.25 * 30 < _shown_time(page) < 0.55 * 30  # the preview lasts about 30 s
+    page.wait_for_timeout(1000)  # the client draws the frame it was sent
+    moved = np.abs(_canvas(page) - before).max(axis=2) > 30
+    shots.append(_shot(page, tmp_path / "console-scrubbed.png"))
+    if os.environ.get("LFD_CONSOLE_SHOT"):  # where the docs want the console's picture
+        shutil.copy(shots[-1], os.environ["LFD_CONSOLE_SHOT"])
+    assert moved.mean() > 0.002, f"the robot did not move on the page after scrubbing: {shots}"
+    page.get_by_role("button", name="Execute").click()
+    status, out, summary = online.finish()
+    assert status == 0, out
+    decision = summary["online"]
+    assert (decision["decision"], decision["decision_by"]) == ("accepted", "console"), shots
+    assert "execute" in summary["seconds"] and "checks" in decision and isinstance(decision["success"], bool)
+    assert decision["seconds_asking"] > 0 and decision["decided_at"].startswith("20")
+    assert [line for line in out.splitlines() if line.startswith("console: ")] == [f"console: {url}"]
+
+
+def test_reject_in_the_console_executes_nothing_and_shows_how_to_relearn(browser, online, tmp_path):
+    from playwright.sync_api import expect
+
+    page = _open(browser, online.url())
+    page.get_by_role("button", name="Reject").click()
+    expect(page.get_by_text("Rejected")).to_be_visible(timeout=WAIT_MS)
+    expect(page.get_by_text(re.compile(r"python -m lfd stage=acquire"))).to_be_visible()
+    shot = _shot(page, tmp_path / "console-rejected.png")
+    expect(page.get_by_role("button", name="Execute")).to_be_disabled()
+    status, out, summary = online.finish()
+    assert status == 0, out
+    decision = summary["online"]
+    assert (decision["decision"], decision["decision_by"]) == ("rejected", "console"), shot
+    assert "execute" not in summary["seconds"] and decision["success"] is False
+    assert "nothing was executed" in out
+
+
+def test_the_page_without_its_token_is_refused(browser, tmp_path):
+    from lfd.app.console import OperatorConsole
+
+    console = OperatorConsole(open_browser=False)
+    try:
+        page = browser.new_page()
+        base = console.url.split("?")[0]
+        for url in (base, base + "?token=guess"):
+            response = page.goto(url)
+            assert response is not None and response.status == 403
+            assert page.locator("body").inner_text().strip() == REFUSED
+            assert page.locator("canvas").count() == 0
+        _shot(page, tmp_path / "console-refused.png")
+        response = page.goto(console.url)  # the printed URL opens it
+        assert response is not None and response.status == 200
+    finally:
+        console.close(linger_s=0)
+
+
+def test_another_page_on_this_machine_cannot_use_the_consoles_cookie(browser, tmp_path):
+    """A page of another local server is same-site: the browser sends it the cookie; the Origin check refuses it."""
+    import http.server
+
+    from lfd.app.console import OperatorConsole
+
+    (tmp_path / "index.html").write_text("<html><body>another local page</body></html>")
+    handler = partial(http.server.SimpleHTTPRequestHandler, directory=str(tmp_path))
+    other_server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    threading.Thread(target=other_server.serve_forever, daemon=True).start()
+    console = OperatorConsole(open_browser=False)
+    context = browser.new_context()
+    try:
+        context.new_page().goto(console.url)  # the browser now holds the console's cookie
+        other = context.new_page()
+        other.goto(f"http://127.0.0.1:{other_server.server_address[1]}/index.html")
+        opened = other.evaluate(
+            """port => new Promise(done => {
+                const ws = new WebSocket(`ws://127.0.0.1:${port}/`, ["viser-v1.1.1"]);
+                ws.onopen = () => done("open"); ws.onerror = () => done("refused");
+            })""",
+            console.gate.port,
+        )
+        assert opened == "refused"
+        assert console.gate.refused >= 1
+    finally:
+        context.close()
+        console.close(linger_s=0)
+        other_server.shutdown()
