@@ -188,6 +188,7 @@ def _ask_and_execute(
     )
     files = (summary["animation"],) if "animation" in summary else ()
     timeout = run.cfg.confirm.get("timeout_s") if hasattr(run.cfg.confirm, "get") else None
+    summary["seconds_to_question"] = round(time.perf_counter() - started, 3)  # the checks are in: ask now
     decided = step(
         run.hook,
         "confirm",

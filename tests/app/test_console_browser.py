@@ -80,6 +80,14 @@ def browser() -> Iterator[Any]:
         launched.close()
 
 
+@pytest.fixture
+def context(browser: Any) -> Iterator[Any]:
+    """A fresh browser context per test, closed after it: an open console page keeps drawing (WebGL, on the CPU)."""
+    opened = browser.new_context(viewport={"width": 1400, "height": 900})
+    yield opened
+    opened.close()
+
+
 @pytest.fixture(scope="module")
 def home(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A task library holding the simulated cell's task (``stage=all``, two teachers, decided in advance)."""
@@ -169,11 +177,11 @@ def _shot(page: Any, path: Path) -> Path:
     return path
 
 
-def _open(browser: Any, url: str) -> Any:
+def _open(context: Any, url: str) -> Any:
     """The console's page, loaded, its predicted checks in, the software-rendering notice closed."""
     from playwright.sync_api import expect
 
-    page = browser.new_page(viewport={"width": 1400, "height": 900})
+    page = context.new_page()
     response = page.goto(url)
     assert response is not None and response.status == 200
     expect(page.get_by_role("button", name="Execute")).to_be_enabled(timeout=WAIT_MS)
@@ -205,7 +213,9 @@ def _scene_nodes(page: Any, unfold: tuple[str, ...]) -> list[str]:
 def _canvas(page: Any) -> np.ndarray:
     from PIL import Image
 
-    return np.asarray(Image.open(io.BytesIO(page.locator("canvas").first.screenshot())).convert("RGB"), np.int16)
+    box = page.locator("canvas").first.bounding_box()  # the 3D view; a page screenshot of it (no waiting for "stable")
+    png = page.screenshot(clip={"x": box["x"], "y": box["y"], "width": box["width"], "height": box["height"]})
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), np.int16)
 
 
 def _scrub(page: Any, fraction: float) -> None:
@@ -225,11 +235,11 @@ def _shown_time(page: Any) -> float:
     return float(match.group(1))
 
 
-def test_execute_in_the_console_runs_the_task_and_records_who_decided(browser, online, tmp_path):
+def test_execute_in_the_console_runs_the_task_and_records_who_decided(context, online, tmp_path):
     from playwright.sync_api import expect
 
     url = online.url()
-    page = _open(browser, url)
+    page = _open(context, url)
     shots = [_shot(page, tmp_path / "console-loaded.png")]
     nodes = _scene_nodes(page, unfold=("/robot", "/boxes"))
     for arm in ("left", "right"):  # the UR10's links, both arms
@@ -256,10 +266,10 @@ def test_execute_in_the_console_runs_the_task_and_records_who_decided(browser, o
     assert [line for line in out.splitlines() if line.startswith("console: ")] == [f"console: {url}"]
 
 
-def test_reject_in_the_console_executes_nothing_and_shows_how_to_relearn(browser, online, tmp_path):
+def test_reject_in_the_console_executes_nothing_and_shows_how_to_relearn(context, online, tmp_path):
     from playwright.sync_api import expect
 
-    page = _open(browser, online.url())
+    page = _open(context, online.url())
     page.get_by_role("button", name="Reject").click()
     expect(page.get_by_text("Rejected")).to_be_visible(timeout=WAIT_MS)
     expect(page.get_by_text(re.compile(r"python -m lfd stage=acquire"))).to_be_visible()
@@ -273,12 +283,12 @@ def test_reject_in_the_console_executes_nothing_and_shows_how_to_relearn(browser
     assert "nothing was executed" in out
 
 
-def test_the_page_without_its_token_is_refused(browser, tmp_path):
+def test_the_page_without_its_token_is_refused(context, tmp_path):
     from lfd.app.console import OperatorConsole
 
     console = OperatorConsole(open_browser=False)
     try:
-        page = browser.new_page()
+        page = context.new_page()
         base = console.url.split("?")[0]
         for url in (base, base + "?token=guess"):
             response = page.goto(url)
@@ -292,7 +302,7 @@ def test_the_page_without_its_token_is_refused(browser, tmp_path):
         console.close(linger_s=0)
 
 
-def test_another_page_on_this_machine_cannot_use_the_consoles_cookie(browser, tmp_path):
+def test_another_page_on_this_machine_cannot_use_the_consoles_cookie(context, tmp_path):
     """A page of another local server is same-site: the browser sends it the cookie; the Origin check refuses it."""
     import http.server
 
@@ -303,7 +313,6 @@ def test_another_page_on_this_machine_cannot_use_the_consoles_cookie(browser, tm
     other_server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
     threading.Thread(target=other_server.serve_forever, daemon=True).start()
     console = OperatorConsole(open_browser=False)
-    context = browser.new_context()
     try:
         context.new_page().goto(console.url)  # the browser now holds the console's cookie
         other = context.new_page()
@@ -318,6 +327,5 @@ def test_another_page_on_this_machine_cannot_use_the_consoles_cookie(browser, tm
         assert opened == "refused"
         assert console.gate.refused >= 1
     finally:
-        context.close()
         console.close(linger_s=0)
         other_server.shutdown()
