@@ -168,6 +168,9 @@ class Recording:
         Where it came from (file name, ``sim-teacher-3``); used in error messages.
     meta : dict
         JSON-serialisable extras (teacher style, mistakes, source).
+    robot_description : str
+        The URDF of the robot that recorded it (its links named as in ``ArmStream.joints``'
+        model), where the source knows it; ``""`` otherwise. Recording files carry it for Foxglove.
     """
 
     arms: dict[str, ArmStream]
@@ -175,6 +178,7 @@ class Recording:
     teacher: str = ""
     name: str = ""
     meta: dict[str, Any] = field(default_factory=dict)
+    robot_description: str = ""
 
     def __post_init__(self) -> None:
         if not self.arms:

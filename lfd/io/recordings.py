@@ -12,6 +12,7 @@ channel                     schema                   content
 ``/scene/objects``          foxglove.SceneUpdate     one cube per object (pose and size)
 ``/objects``                lfd.Objects              ``[{"name", "pose", "size"}]``
 ``/lfd/recording``          lfd.Recording            teacher, name, meta, lfd version, schema version
+``/robot_description``      std_msgs/String          ``{"data": <URDF>}``, once (if the source knows it)
 ==========================  =======================  ===========================================
 
 The exact float64 arrays travel as ``.npy`` attachments (``arms/<arm>/t.npy``, ...)
@@ -27,6 +28,7 @@ are ``t`` in nanoseconds, shifted by ``-min(t)`` only if a recording has negativ
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import os
@@ -52,6 +54,8 @@ __all__ = [
     "is_lfd_recording",
     "recordings_equal",
 ]
+
+URDF = "robot_description.urdf"  # the attachment with the recording robot's URDF (optional)
 
 _OBJECT_COLOR = foxglove.color(0.9, 0.6, 0.1, 0.8)
 
@@ -84,6 +88,8 @@ def write_recording(rec: Recording, stream: IO[bytes]) -> None:
                 "Drop or interpolate the broken samples before storing."
             )
     blobs = {name: mcap.npy_bytes(a) for name, a in arrays.items()}
+    if rec.robot_description:  # listed with its SHA-256 like the arrays: read back exactly, or refused
+        blobs[URDF] = rec.robot_description.encode()
     header = {
         "schema_version": SCHEMA_VERSION,
         "lfd_version": _version.__version__,
@@ -103,13 +109,15 @@ def write_recording(rec: Recording, stream: IO[bytes]) -> None:
     w.attach(MANIFEST, manifest_bytes, "application/json")
     w.metadata(DIGEST_METADATA, {"manifest_sha256": digest(manifest_bytes)})
     for name, blob in blobs.items():
-        w.attach(name, blob, "application/x-npy")
+        w.attach(name, blob, "application/xml" if name == URDF else "application/x-npy")
     # MCAP log times are unsigned: shift only recordings that have negative times
     shift = -min(0.0, min((float(s.t.min()) for s in rec.arms.values() if len(s)), default=0.0))
     t0 = shift + min((float(s.t[0]) for s in rec.arms.values() if len(s)), default=0.0)
     w.write("/lfd/recording", "lfd.Recording", t0, foxglove.jsonable({**header, "meta": rec.meta}))
     objects = [{"name": o.name, "pose": o.pose, "size": o.size} for o in rec.objects]
     w.write("/objects", "lfd.Objects", t0, foxglove.jsonable(objects))
+    if rec.robot_description:  # Foxglove's 3D panel: a URDF layer on this topic shows the robot
+        w.write("/robot_description", "std_msgs/String", t0, {"data": rec.robot_description})
     cubes = [
         foxglove.entity(
             t0,
@@ -189,12 +197,31 @@ def decode_recording(path: Path, contents: mcap.McapContents) -> Recording:
             )
         return arr
 
+    def text(name: str) -> str:
+        blob = contents.attachments.get(name)
+        if blob is None or hashlib.sha256(blob).hexdigest() != man.sha256[name]:
+            problem = "missing" if blob is None else "corrupt: its SHA-256 does not match the manifest"
+            raise DataError(
+                f"{where}: the attachment {name!r} is {problem}: expected the exact text listed in {MANIFEST}, "
+                f"received {'nothing' if blob is None else f'{len(blob)} other bytes'}. Re-copy or re-record the file."
+            )
+        try:
+            return blob.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise DataError(
+                f"{where}: the attachment {name!r} is not UTF-8 text ({exc}): expected the robot's URDF. "
+                "Re-copy or re-record the file."
+            ) from exc
+
     try:
-        return _recording(man, array)
+        recording = _recording(man, array)
     except DataError as exc:  # the data types' own checks: say which file
         if where in str(exc):
             raise
         raise DataError(f"{where}: {exc}") from exc
+    if URDF in man.sha256:
+        recording = dataclasses.replace(recording, robot_description=text(URDF))
+    return recording
 
 
 def _recording(man: Manifest, array: Any) -> Recording:
@@ -236,6 +263,7 @@ def recordings_equal(a: Sequence[Recording], b: Sequence[Recording]) -> bool:
             r.teacher == s.teacher
             and r.name == s.name
             and r.meta == s.meta
+            and r.robot_description == s.robot_description
             and list(r.arms) == list(s.arms)
             and all(
                 same(getattr(r.arms[k], f), getattr(s.arms[k], f))

@@ -189,4 +189,11 @@ class SimSource(Source):
             "check_details": details,
             "final_objects": {k: v.tolist() for k, v in world.object_poses().items()},
         }
-        return Recording(arms=arms, objects=seen, teacher=f"teacher-{index}", name=f"sim-teacher-{index}", meta=meta)
+        return Recording(
+            arms=arms,
+            objects=seen,
+            teacher=f"teacher-{index}",
+            name=f"sim-teacher-{index}",
+            meta=meta,
+            robot_description=world.robot_description(),  # the recordings store shows the robot in Foxglove too
+        )
