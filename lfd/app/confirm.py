@@ -133,7 +133,10 @@ def _console_decision(console: Any, task: str, files: tuple[str, ...], timeout_s
     print(f"waiting for the decision on task {task!r} in the console{where}: {console.url}", flush=True)
     answer = console.wait(timeout_s)
     if answer is None:
-        print(f"no decision in the console within confirm.timeout_s={timeout_s}: the task is not executed")
+        said = f"no decision in the console within confirm.timeout_s={timeout_s}: the task is not executed"
+        print(said)
+        if hasattr(console, "say"):
+            console.say(f"**No decision in time**: {said}.")
         return "rejected"
     return answer
 

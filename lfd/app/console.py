@@ -72,6 +72,7 @@ class OperatorConsole:
         self._boxes: dict[str, Any] = {}
         self._report: ExecutionReport | None = None
         self._assignment: dict[str, str] = {}
+        self._meshes: threading.Thread | None = None
         self._build_panel()
 
     # ------------------------------------------------------------------ the page's skeleton
@@ -119,7 +120,7 @@ class OperatorConsole:
             self.server.scene.add_grid("/floor", width=3.0, height=3.0, cell_size=0.25, position=(0.0, 0.0, top))
             centre = np.mean([b.pose[:3] for b in scene], axis=0)
             self.server.initial_camera.look_at = tuple(float(v) for v in centre)
-            self.server.initial_camera.position = tuple(float(v) for v in centre + np.array([1.5, -1.2, 1.0]))
+            self.server.initial_camera.position = tuple(float(v) for v in centre + np.array([1.2, -1.0, 0.8]))
         for k, box in enumerate(scene):
             self._boxes[box.name] = self.server.scene.add_box(
                 f"/boxes/{box.name}",
@@ -164,17 +165,21 @@ class OperatorConsole:
         self.execute.disabled = self.reject.disabled = False
 
     def _draw_robot(self, report: ExecutionReport) -> None:
+        """Every link's frame now; its meshes from a thread (reading them takes 0.5 s): the question need not wait."""
         scene = self.server.scene
-        visuals = link_visuals(report.robot_description) if report.robot_description else []
         for link in report.link_tracks:
             self._frames[link] = scene.add_frame(f"/robot/{link}", show_axes=False)
-        for k, visual in enumerate(visuals):
-            if visual.link in self._frames:
-                scene.add_mesh_simple(
-                    f"/robot/{visual.link}/visual_{k}", visual.vertices, visual.faces, color=ROBOT_COLOUR
-                )
+        self._meshes = threading.Thread(target=self._draw_meshes, args=(report.robot_description,), daemon=True)
+        self._meshes.start()
         for arm in report.arm_tracks:  # the tool, also where no robot model is reported (executor=dryrun)
             self._frames[f"tool:{arm}"] = scene.add_frame(f"/tools/{arm}", axes_length=0.08, axes_radius=0.006)
+
+    def _draw_meshes(self, urdf: str) -> None:
+        for k, visual in enumerate(link_visuals(urdf) if urdf else []):
+            if visual.link in self._frames and not self._closed.is_set():  # each link's meshes move with its frame
+                self.server.scene.add_mesh_simple(
+                    f"/robot/{visual.link}/visual_{k}", visual.vertices, visual.faces, color=ROBOT_COLOUR
+                )
 
     def _draw_paths(self, task: Task, report: ExecutionReport) -> None:
         scene = self.server.scene
@@ -258,6 +263,8 @@ class OperatorConsole:
 
     def close(self, linger_s: float = 0.5) -> None:
         """Stop serving; the page keeps its last state, told that the run has ended (``linger_s`` to send it)."""
+        if self._meshes is not None:
+            self._meshes.join(timeout=10)
         self._closed.set()
         self._playing.clear()
         self.execute.disabled = self.reject.disabled = True

@@ -95,6 +95,7 @@ def test_without_a_click_in_time_nothing_is_executed(console, capsys):
     assert f"waiting for the decision on task 'assembly' in the console: {console.url}" in out
     assert "no decision in the console within confirm.timeout_s=0.05: the task is not executed" in out
     assert console.execute.disabled and console.reject.disabled
+    assert console.outcome.content.startswith("**No decision in time**: no decision in the console within")
 
 
 def test_the_first_click_decides_and_disables_both_buttons(console):

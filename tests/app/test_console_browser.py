@@ -270,6 +270,14 @@ def test_reject_in_the_console_executes_nothing_and_shows_how_to_relearn(context
     from playwright.sync_api import expect
 
     page = _open(context, online.url())
+    page.get_by_role("button", name="Play").click()  # the preview plays on the page; Pause stops it
+    expect(page.get_by_role("button", name="Pause")).to_be_visible(timeout=WAIT_MS)
+    expect(page.get_by_text(re.compile(r"t = (?!0\.)\d+\.\d\d s"))).to_be_visible(timeout=WAIT_MS)
+    page.get_by_role("button", name="Pause").click()
+    expect(page.get_by_role("button", name="Play")).to_be_visible(timeout=WAIT_MS)
+    paused = _shown_time(page)
+    page.wait_for_timeout(1500)
+    assert _shown_time(page) == paused  # paused: the time stays
     page.get_by_role("button", name="Reject").click()
     expect(page.get_by_text("Rejected")).to_be_visible(timeout=WAIT_MS)
     expect(page.get_by_text(re.compile(r"python -m lfd stage=acquire"))).to_be_visible()
