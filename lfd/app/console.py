@@ -251,11 +251,15 @@ class OperatorConsole:
 
     def wait(self, timeout_s: float | None = None) -> str | None:
         """``"accepted"`` (Execute) or ``"rejected"`` (Reject); ``None`` when ``timeout_s`` passes first."""
-        try:
-            return self._answers.get(timeout=timeout_s)
-        except queue.Empty:
-            self.execute.disabled = self.reject.disabled = True
-            return None
+        deadline = None if timeout_s is None else time.monotonic() + float(timeout_s)
+        while deadline is None or time.monotonic() < deadline:
+            left = 0.25 if deadline is None else min(0.25, max(0.0, deadline - time.monotonic()))
+            try:  # short waits: Ctrl-C on the terminal is answered at once
+                return self._answers.get(timeout=left)
+            except queue.Empty:
+                continue
+        self.execute.disabled = self.reject.disabled = True
+        return None
 
     def say(self, text: str) -> None:
         """Show ``text`` (markdown) under the buttons: the decision, the execution, what to do next."""

@@ -217,3 +217,12 @@ def test_the_preview_fills_the_page_and_enables_the_buttons(console, synth):
 
 def test_the_console_module_imports_viser_lazily():
     assert "viser" not in vars(console_module)
+
+
+def test_ctrl_c_while_waiting_for_a_click_is_answered_at_once(console):
+    import _thread
+    import threading
+
+    threading.Timer(0.3, _thread.interrupt_main).start()
+    with pytest.raises(KeyboardInterrupt):
+        console.wait(None)  # no timeout: only a click, or Ctrl-C, ends it
