@@ -18,6 +18,8 @@ from urllib.parse import unquote, urlsplit
 
 import numpy as np
 
+from lfd.io.urdf_joints import rpy_quaternion, urdf_numbers
+
 __all__ = ["Visual", "check_value", "link_visuals", "wxyz"]
 
 
@@ -36,19 +38,15 @@ def wxyz(pose: np.ndarray) -> tuple[float, float, float, float]:
     return float(q[3]), float(q[0]), float(q[1]), float(q[2])
 
 
-def _numbers(text: str | None, default: tuple[float, ...]) -> np.ndarray:
-    return np.array([float(v) for v in text.split()]) if text else np.array(default, float)
-
-
 def _origin(visual: ET.Element) -> np.ndarray:
-    """The visual's ``<origin>`` as a 4x4 matrix (URDF: fixed-axis roll, pitch, yaw)."""
+    """The visual's ``<origin>`` as a 4x4 matrix (URDF's fixed-axis roll, pitch, yaw, as the joints read it)."""
     from scipy.spatial.transform import Rotation
 
     origin = visual.find("origin")
-    xyz = _numbers(origin.get("xyz") if origin is not None else None, (0, 0, 0))
-    rpy = _numbers(origin.get("rpy") if origin is not None else None, (0, 0, 0))
+    xyz = urdf_numbers(origin.get("xyz") if origin is not None else None, (0, 0, 0))
+    rpy = urdf_numbers(origin.get("rpy") if origin is not None else None, (0, 0, 0))
     matrix = np.eye(4)
-    matrix[:3, :3] = Rotation.from_euler("xyz", rpy).as_matrix()
+    matrix[:3, :3] = Rotation.from_quat(rpy_quaternion(rpy)).as_matrix()  # (x, y, z, w), as lfd's
     matrix[:3, 3] = xyz
     return matrix
 
@@ -71,9 +69,9 @@ def _geometry(geometry: ET.Element) -> Any:
         if not Path(path).is_file():  # package:// or a missing file: nothing to draw for it
             return None
         vertices, faces = _mesh(path)
-        return trimesh.Trimesh(vertices * _numbers(geometry.get("scale"), (1, 1, 1)), faces, process=False)
+        return trimesh.Trimesh(vertices * urdf_numbers(geometry.get("scale"), (1, 1, 1)), faces, process=False)
     if geometry.tag == "box":
-        return trimesh.creation.box(extents=_numbers(geometry.get("size"), (0.1, 0.1, 0.1)))
+        return trimesh.creation.box(extents=urdf_numbers(geometry.get("size"), (0.1, 0.1, 0.1)))
     if geometry.tag == "cylinder":
         return trimesh.creation.cylinder(float(geometry.get("radius", 0.05)), float(geometry.get("length", 0.1)))
     if geometry.tag == "sphere":

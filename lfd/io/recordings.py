@@ -2,18 +2,23 @@
 
 A recording file is viewable in Foxglove and exact for lfd:
 
-==========================  =======================  ===========================================
-channel                     schema                   content
-==========================  =======================  ===========================================
-``/<arm>/ee_pose``          foxglove.PoseInFrame     one per sample, log time = recording ``t``
-``/<arm>/path``             foxglove.PosesInFrame    the whole path, once
-``/<arm>/gripper``          lfd.Bool                 ``{"data": bool}`` per sample
-``/<arm>/joints``           lfd.JointState           ``{"position": [...]}`` per sample (if any)
-``/scene/objects``          foxglove.SceneUpdate     one cube per object (pose and size)
-``/objects``                lfd.Objects              ``[{"name", "pose", "size"}]``
-``/lfd/recording``          lfd.Recording            teacher, name, meta, lfd version, schema version
-``/robot_description``      std_msgs/String          ``{"data": <URDF>}``, once (if the source knows it)
-==========================  =======================  ===========================================
+==========================  ========================  ===========================================
+channel                     schema                    content
+==========================  ========================  ===========================================
+``/<arm>/ee_pose``          foxglove.PoseInFrame      one per sample, log time = recording ``t``
+``/<arm>/path``             foxglove.PosesInFrame     the whole path, once
+``/<arm>/gripper``          lfd.Bool                  ``{"data": bool}`` per sample
+``/<arm>/joints``           lfd.JointState            ``{"position": [...]}`` per sample (if any)
+``/scene/objects``          foxglove.SceneUpdate      one cube per object (pose and size)
+``/objects``                lfd.Objects               ``[{"name", "pose", "size"}]``
+``/lfd/recording``          lfd.Recording             teacher, name, meta, lfd version, schema version
+``/robot_description``      std_msgs/String           ``{"data": <URDF>}``, once (if the source knows it)
+``/<arm>/robot``            foxglove.FrameTransforms  the arm's joint transforms, at most 30 Hz
+``/robot``                  foxglove.FrameTransforms  the URDF's other joints (mounts, tools), once
+==========================  ========================  ===========================================
+
+The robot's topics need the URDF (``Recording.robot_description``) and, for ``/<arm>/robot``, the
+names of the joint columns in ``meta["joint_names"][arm]``.
 
 The exact float64 arrays travel as ``.npy`` attachments (``arms/<arm>/t.npy``, ...)
 listed with their SHA-256 in the ``lfd/recording.json`` attachment (the manifest),
@@ -42,6 +47,7 @@ from lfd import _version
 from lfd.errors import DataError
 from lfd.io import foxglove, mcap
 from lfd.io.manifest import DIGEST_METADATA, MANIFEST, SCHEMA_VERSION, Manifest, digest, parse_manifest
+from lfd.io.urdf_joints import robot_transforms
 from lfd.types import ArmStream, ObjectObservation, Recording
 
 __all__ = [
@@ -118,6 +124,15 @@ def write_recording(rec: Recording, stream: IO[bytes]) -> None:
     w.write("/objects", "lfd.Objects", t0, foxglove.jsonable(objects))
     if rec.robot_description:  # Foxglove's 3D panel: a URDF layer on this topic shows the robot
         w.write("/robot_description", "std_msgs/String", t0, {"data": rec.robot_description})
+        given = rec.meta.get("joint_names")
+        names: dict[str, Any] = given if isinstance(given, dict) else {}
+        moving = {  # the arms whose joint angles have names: their joints' transforms move the model
+            arm: (shift + s.t, s.joints, names[arm])
+            for arm, s in rec.arms.items()
+            if s.joints is not None and isinstance(names.get(arm), list) and len(names[arm]) == s.joints.shape[1]
+        }
+        for topic, ti, message in robot_transforms(rec.robot_description, moving) if moving else []:
+            w.write(topic, "foxglove.FrameTransforms", ti, message)
     cubes = [
         foxglove.entity(
             t0,

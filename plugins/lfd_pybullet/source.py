@@ -188,6 +188,7 @@ class SimSource(Source):
             "checks": checks,
             "check_details": details,
             "final_objects": {k: v.tolist() for k, v in world.object_poses().items()},
+            "joint_names": {arm: world.joint_names(arm) for arm in ARMS},  # the joints' columns, as in the URDF
         }
         return Recording(
             arms=arms,
