@@ -111,8 +111,8 @@ STEPS: dict[str, StepSpec] = {
     "preview": StepSpec(("task",), ("report",), "The task played in the virtual environment: predicted checks."),
     "confirm": StepSpec(
         ("choice",),
-        ("decision", "decided_by", "seconds"),
-        "The human's green light: accepted or rejected, how it was decided, and the seconds spent asking.",
+        ("decision", "decided_by", "seconds", "decided_at"),
+        "The human's green light: accepted or rejected, how it was decided, the seconds spent asking, and when.",
     ),
     "execute": StepSpec(("task",), ("report",), "The task performed, with its success checks."),
     "correct": StepSpec(

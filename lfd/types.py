@@ -739,5 +739,6 @@ class Corrected(NamedTuple):
 
 class Decided(NamedTuple):
     decision: str
-    decided_by: str = ""  # terminal | auto-no-terminal | preset-yes | preset-no
+    decided_by: str = ""  # console | terminal | auto-no-terminal | preset-yes | preset-no
     seconds: float = 0.0  # spent asking
+    decided_at: str = ""  # when, ISO 8601 in UTC (``2026-12-16T22:57:37+00:00``)

@@ -13,6 +13,7 @@ import time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from enum import Enum
 from typing import Any
 
@@ -78,7 +79,8 @@ def decide(
 ) -> Decided:
     start = time.perf_counter()
     decision, decided_by = confirm_decision(choice, report, task, files=files, timeout_s=timeout_s, console=console)
-    return Decided(decision, decided_by, round(time.perf_counter() - start, 3))
+    decided_at = datetime.now(UTC).isoformat(timespec="seconds")
+    return Decided(decision, decided_by, round(time.perf_counter() - start, 3), decided_at)
 
 
 def _ask_with_timeout(prompt: str, timeout_s: float | None, ask: Callable[[str], str]) -> str:

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import inspect
 import time
-from datetime import UTC, datetime
 from typing import Any
 
 from lfd.app.config import stage_params
@@ -206,7 +205,7 @@ def _ask_and_execute(
         decision_by=decided.decided_by,
         seconds_to_decision=round(time.perf_counter() - started, 3),
         seconds_asking=decided.seconds,
-        decided_at=datetime.now(UTC).isoformat(timespec="seconds"),
+        decided_at=decided.decided_at,
     )
     if decision == "rejected":
         summary["success"] = False

@@ -45,7 +45,12 @@ def log_match(log: RunLog, arm: str, out: dict[str, Any]) -> None:
 def log_confirm(log: RunLog, arm: str, out: dict[str, Any]) -> None:
     log.json(
         "/confirm",
-        {"decision": out.get("decision"), "decided_by": out.get("decided_by"), "seconds": out.get("seconds")},
+        {
+            "decision": out.get("decision"),
+            "decided_by": out.get("decided_by"),
+            "seconds": out.get("seconds"),
+            "decided_at": out.get("decided_at"),  # ISO 8601, UTC; also the message's (wall-clock) log time
+        },
     )
 
 

@@ -53,3 +53,11 @@ def test_no_answer_within_the_timeout_executes_nothing(monkeypatch, capsys):
 def test_decide_records_how_and_how_long():
     out = decide("yes", REPORT, "assembly")
     assert out.decision == "accepted" and out.decided_by == "preset-yes" and out.seconds >= 0.0
+
+
+def test_a_decision_says_when_it_was_made():
+    from datetime import UTC, datetime, timedelta
+
+    out = decide("yes", REPORT, "assembly")
+    when = datetime.fromisoformat(out.decided_at)
+    assert when.tzinfo is not None and abs(datetime.now(UTC) - when) < timedelta(seconds=5)

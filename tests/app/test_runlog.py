@@ -125,7 +125,12 @@ def _outputs(seed: int = 0) -> dict[str, dict]:
             "candidates": [{"task": "assembly", "score": 0.93}],
         },
         "preview": {"report": report},
-        "confirm": {"decision": "yes", "decided_by": "preset-yes", "seconds": 0.5},
+        "confirm": {
+            "decision": "yes",
+            "decided_by": "preset-yes",
+            "seconds": 0.5,
+            "decided_at": "2026-12-16T22:57:37+00:00",
+        },
         "execute": {"report": report},
         "correct": {"task": task, "record": {"arm": "left", "action": {"kind": "carry"}, "window": [0, 2]}},
         "quality": {"report": {"r0": {"left": {"rank": 1, "selected": True, "suggestion": "nothing to redo"}}}},
@@ -273,7 +278,12 @@ def test_message_counts_and_contents(written):
     assert (sel["reference"], sel["partners"], sel["reference_recording"]) == (2, [0], 2)
     np.testing.assert_array_equal(msgs["/left/distances"][0][3]["distances"], outputs["distances"]["distances"])
     np.testing.assert_array_equal(msgs["/left/gmr"][0][3]["covariance"], outputs["gmr"]["trajectory"].covariance)
-    assert msgs["/confirm"][0][3] == {"decision": "yes", "decided_by": "preset-yes", "seconds": 0.5}
+    assert msgs["/confirm"][0][3] == {
+        "decision": "yes",
+        "decided_by": "preset-yes",
+        "seconds": 0.5,
+        "decided_at": "2026-12-16T22:57:37+00:00",
+    }
     assert msgs["/library"][0][3]["version"] == 3 and msgs["/match"][0][3]["score"] == 0.93
     assert msgs["/match"][0][3]["task"] == "assembly"  # the step hands over the Task; the log names it
     assert msgs["/library"][0][3]["labels"] == outputs["store"]["task"].labels
