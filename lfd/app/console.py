@@ -30,7 +30,7 @@ from lfd.app.console_gate import TokenGate, gated_viser_server, new_token
 from lfd.app.console_scene import check_value, link_visuals, wxyz
 from lfd.types import ExecutionReport, ObjectObservation, Task
 
-__all__ = ["OperatorConsole", "console_url"]
+__all__ = ["OperatorConsole", "console_url", "open_console"]
 
 BOX_COLOURS = ((230, 126, 34), (52, 152, 219), (155, 89, 182), (46, 204, 113), (241, 196, 15))
 ARM_COLOURS = {"left": (41, 128, 185), "right": (192, 57, 43)}

@@ -7,8 +7,9 @@ handler is wrapped, for that one server's start, by a :class:`TokenGate`:
 - a page request must carry ``?token=<token>`` (the URL the terminal prints); its answer sets a
   cookie with the token, ``HttpOnly`` and ``SameSite=Strict``, so the page's own requests and
   its WebSocket (which carry no query) get in;
-- any other request needs that cookie; a WebSocket also needs an ``Origin`` on the console's
-  own host and port (another site's page cannot drive the console from the browser);
+- any other request needs that cookie; a browser's WebSocket also needs an ``Origin`` naming the
+  host and port it connects to (the console's own page): another page, even one served by this
+  machine on another port, which the browser would give the cookie, cannot drive the console;
 - everything else is refused with ``403`` and a page that says what to open.
 
 If the wrapping cannot be put in place (a viser release that starts its server differently),
@@ -56,7 +57,7 @@ class TokenGate:
 
     def __init__(self, token: str) -> None:
         self.token = token
-        self.port: int | None = None  # set once the server is bound: a WebSocket's Origin must name it
+        self.port: int | None = None  # set once the server is bound
         self.refused = 0  # requests turned away, for the record
 
     def _same(self, candidate: str | None) -> bool:
@@ -76,11 +77,11 @@ class TokenGate:
         return cookie[COOKIE].value if COOKIE in cookie else None
 
     def _origin_ok(self, headers: Any) -> bool:
+        """A browser's WebSocket must come from the console's own page: its ``Origin`` names the ``Host`` it asks."""
         origin = headers.get("Origin")
         if origin is None:  # not a browser: the cookie is the check
             return True
-        parts = urlsplit(origin)
-        return parts.hostname in ("127.0.0.1", "localhost", "::1") and parts.port == self.port
+        return urlsplit(origin).netloc.lower() == str(headers.get("Host", "")).lower()
 
     def wrap(self, serve_page: Callable[..., Any] | None) -> Callable[..., Any]:
         """``serve_page`` (viser's ``process_request``) behind the token check."""
