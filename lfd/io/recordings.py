@@ -187,15 +187,19 @@ def decode_recording(path: Path, contents: mcap.McapContents) -> Recording:
     man = parse_manifest(path, contents.attachments[MANIFEST], contents.metadata)
     where = f"Recording file {str(path)!r} (recording {man.name!r})"
 
-    def array(name: str, kind: str, shape: tuple[int | None, ...], why: str = "") -> np.ndarray:
+    def listed(name: str, part: str, content: str) -> bytes:
+        """The attachment ``name``, exactly as the manifest lists it (its SHA-256), or a DataError."""
         blob = contents.attachments.get(name)
         if blob is None or hashlib.sha256(blob).hexdigest() != man.sha256[name]:
             problem = "missing" if blob is None else "corrupt: its SHA-256 does not match the manifest"
             raise DataError(
-                f"{where}: the array {name!r} is {problem}: expected the exact array listed in {MANIFEST}, "
+                f"{where}: the {part} {name!r} is {problem}: expected the exact {content} listed in {MANIFEST}, "
                 f"received {'nothing' if blob is None else f'{len(blob)} other bytes'}. Re-copy or re-record the file."
             )
-        arr = mcap.npy_array(blob, f"{where}: the array {name!r}")
+        return blob
+
+    def array(name: str, kind: str, shape: tuple[int | None, ...], why: str = "") -> np.ndarray:
+        arr = mcap.npy_array(listed(name, "array", "array"), f"{where}: the array {name!r}")
         ok = arr.ndim == len(shape) and all(s is None or s == d for s, d in zip(shape, arr.shape))
         if arr.dtype.kind != kind or not ok:
             want = "(" + ", ".join("any" if s is None else str(s) for s in shape) + ("," * (len(shape) == 1)) + ")"
@@ -213,15 +217,8 @@ def decode_recording(path: Path, contents: mcap.McapContents) -> Recording:
         return arr
 
     def text(name: str) -> str:
-        blob = contents.attachments.get(name)
-        if blob is None or hashlib.sha256(blob).hexdigest() != man.sha256[name]:
-            problem = "missing" if blob is None else "corrupt: its SHA-256 does not match the manifest"
-            raise DataError(
-                f"{where}: the attachment {name!r} is {problem}: expected the exact text listed in {MANIFEST}, "
-                f"received {'nothing' if blob is None else f'{len(blob)} other bytes'}. Re-copy or re-record the file."
-            )
         try:
-            return blob.decode("utf-8")
+            return listed(name, "attachment", "text").decode("utf-8")
         except UnicodeDecodeError as exc:
             raise DataError(
                 f"{where}: the attachment {name!r} is not UTF-8 text ({exc}): expected the robot's URDF. "
