@@ -72,6 +72,10 @@ def online(run: Any) -> int:
     console = _open_console(run, choice, matched, scene, obstacles)
     try:
         return _preview_and_decide(run, choice, started, matched, scene, obstacles, summary, console)
+    except Exception as exc:  # the page says why nothing is asked (no collision-free path, ...)
+        if console is not None:
+            console.say(f"**The run stopped**: {exc}")
+        raise
     finally:
         if console is not None:
             console.close()
