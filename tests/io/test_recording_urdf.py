@@ -80,3 +80,12 @@ def test_the_simulated_teachers_recordings_move_the_cells_robot_in_foxglove(tmp_
     tool = rec.arms["left"].pose[0]
     gaps = [np.linalg.norm(pose(link)[:3] - tool[:3]) for link in local if link.startswith("left_")]
     assert min(gaps) < 1e-4
+
+
+def test_a_forged_urdf_that_is_not_text_is_refused(tmp_path):
+    from tests.io import forge
+
+    manifest, arrays = forge.parts(tmp_path)
+    path = forge.write(tmp_path / "forged.mcap", manifest, {**arrays, URDF: b"\xff\xfe<robot/>"})  # digests recomputed
+    with pytest.raises(DataError, match=rf"the attachment '{URDF}' is not UTF-8 text .*expected the robot's URDF"):
+        read_recording(path)
