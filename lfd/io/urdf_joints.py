@@ -14,6 +14,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -98,6 +99,11 @@ def joint_tracks(urdf: str, names: Sequence[str], positions: np.ndarray) -> dict
 
     Joints of ``urdf`` not in ``names`` keep position 0 (fixed ones: their origin).
     """
+    return _tracks(parse_joints(urdf), names, positions)
+
+
+def _tracks(joints: Sequence[Joint], names: Sequence[str], positions: np.ndarray) -> dict[str, tuple[str, np.ndarray]]:
+    """:func:`joint_tracks` of already parsed ``joints``."""
     positions = np.asarray(positions, float)
     if positions.ndim != 2 or positions.shape[1] != len(names):
         raise DataError(
@@ -107,7 +113,7 @@ def joint_tracks(urdf: str, names: Sequence[str], positions: np.ndarray) -> dict
     column = {name: k for k, name in enumerate(names)}
     n = len(positions)
     tracks = {}
-    for joint in parse_joints(urdf):
+    for joint in joints:
         q = positions[:, column[joint.name]] if joint.name in column else np.zeros(n)
         motion = np.tile([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], (n, 1))
         if joint.kind in ("revolute", "continuous"):
@@ -129,26 +135,22 @@ def robot_transforms(
     125 Hz would otherwise write 125 transforms of every joint a second); every other joint of the
     URDF (the mounts, the tools) once, at the first sample, on ``/robot``.
     """
+    joints = parse_joints(urdf)  # once: each arm below computes only its own joints
     named = {name for _t, _q, names in arms.values() for name in names}
-    starts = [float(t[0]) for t, _q, _names in arms.values() if len(t)]
-    t0 = min(starts, default=0.0)
+    t0 = min((float(t[0]) for t, _q, _names in arms.values() if len(t)), default=0.0)
     out: list[tuple[str, float, dict]] = []
-    still = {j.child: (j.parent, j) for j in parse_joints(urdf) if j.name not in named}
+    still: dict[str, Any] = {j.child: (j.parent, j.origin) for j in joints if j.name not in named}  # position 0
     if still:
-        fixed = joint_tracks(urdf, [], np.zeros((1, 0)))
-        steps = {child: (parent, fixed[child][1][0]) for child, (parent, _j) in still.items()}
-        out.append(("/robot", t0, foxglove.frame_transforms(t0, steps)))
-    moving = {j.name: j.child for j in parse_joints(urdf) if j.name in named}
+        out.append(("/robot", t0, foxglove.frame_transforms(t0, still)))
     for arm, (t, q, names) in arms.items():
-        tracks = joint_tracks(urdf, names, q)
+        tracks = _tracks([j for j in joints if j.name in names], names, q)
         keep, last = [], -np.inf
         for i, ti in enumerate(np.asarray(t, float)):
             if ti - last >= 1.0 / max_hz - 1e-9:
                 keep.append(i)
                 last = ti
-        children = [moving[name] for name in names if name in moving]
         for i in keep:
             ti = float(t[i])
-            steps = {child: (tracks[child][0], tracks[child][1][i]) for child in children}
+            steps = {child: (parent, poses[i]) for child, (parent, poses) in tracks.items()}
             out.append((f"/{arm}/robot", ti, foxglove.frame_transforms(ti, steps)))
     return out
