@@ -8,9 +8,13 @@ one-time token (:mod:`lfd.app.console_gate`). The online phase drives it in thre
    which stored object went to which perceived object, and the perceived boxes;
 2. :meth:`OperatorConsole.show_preview`, once the preview is done: the robot moving through the
    preview on a timeline (play, pause, scrub), each arm's learned and adapted path with its
-   action points labelled, each arm's phase, every predicted check with its value; only now are
-   **Execute** and **Reject** enabled: the page asks for nothing that is not decided yet;
+   action points labelled, each arm's phase, every predicted check with its value (a failed one a
+   red row that says what went wrong, :mod:`lfd.app.console_checks`), and what Execute drives (a
+   simulation or a robot); only now are **Execute** and **Reject** enabled: the page asks for
+   nothing that is not decided yet;
 3. :meth:`OperatorConsole.wait`: the person's click (``None`` when ``confirm.timeout_s`` passes).
+   When a predicted check failed, the first click on Execute only turns it into **Execute
+   anyway**, the failure stated beside it: executing a predicted failure takes a second click.
 """
 
 from __future__ import annotations
@@ -26,8 +30,9 @@ from typing import Any
 
 import numpy as np
 
+from lfd.app.console_checks import checks_table, executor_words, failure_words
 from lfd.app.console_gate import TokenGate, gated_viser_server, new_token
-from lfd.app.console_scene import check_value, link_visuals, wxyz
+from lfd.app.console_scene import link_visuals, wxyz
 from lfd.types import ExecutionReport, ObjectObservation, Task
 
 __all__ = ["OperatorConsole", "console_url", "open_console"]
@@ -66,6 +71,8 @@ class OperatorConsole:
         if open_browser is not None:
             self.open_browser = bool(open_browser)
         self._answers: queue.Queue[str] = queue.Queue()
+        self._clicks = threading.RLock()  # two clicks at once (two tabs): one decides
+        self._armed = False  # Execute was clicked once on a predicted failure: the next click executes
         self._playing = threading.Event()
         self._closed = threading.Event()
         self._frames: dict[str, Any] = {}
@@ -90,13 +97,15 @@ class OperatorConsole:
         self.timeline = gui.add_slider("time (s)", min=0.0, max=1.0, step=0.01, initial_value=0.0, disabled=True)
         self.play = gui.add_button("Play", icon="player-play", disabled=True)
         self.phase_text = gui.add_markdown("")
-        self.checks_text = gui.add_markdown("")
+        self.checks_table = gui.add_html("")
+        self.target = gui.add_markdown("")
         self.execute = gui.add_button("Execute", color="green", icon="check", disabled=True)
+        self.warning = gui.add_markdown("", visible=False)
         self.reject = gui.add_button("Reject", color="red", icon="x", disabled=True)
         self.outcome = gui.add_markdown("")
         self.timeline.on_update(lambda _: self._show_frame(self._frame_at(float(self.timeline.value))))
         self.play.on_click(lambda _: self._toggle_play())
-        self.execute.on_click(lambda _: self._answer("accepted"))
+        self.execute.on_click(lambda _: self._execute_clicked())
         self.reject.on_click(lambda _: self._answer("rejected"))
 
     def announce(self) -> None:
@@ -145,8 +154,17 @@ class OperatorConsole:
             )
 
     # ------------------------------------------------------------------ step 2: the preview
-    def show_preview(self, task: Task, report: ExecutionReport) -> None:
-        """The robot on a timeline, the paths, the predicted checks; then the buttons are enabled."""
+    def show_preview(self, task: Task, report: ExecutionReport, executor: str | None = None) -> None:
+        """The robot on a timeline, the paths, the predicted checks; then the buttons are enabled.
+
+        Parameters
+        ----------
+        task, report : Task, ExecutionReport
+            The matched task and its preview.
+        executor : str or None
+            The executor's name (``executor.name``: ``pybullet``, ``dryrun``, or a robot's): the page
+            says whether Execute drives a simulation or a robot; ``None``: it says to treat it as a robot.
+        """
         self._report = report
         self._draw_robot(report)
         self._draw_paths(task, report)
@@ -154,12 +172,9 @@ class OperatorConsole:
         self.timeline.max = float(times[-1]) if len(times) else 1.0
         self.timeline.step = float(np.median(np.diff(times))) if len(times) > 1 else 0.1
         self.timeline.disabled = self.play.disabled = False
-        rows = "\n".join(
-            f"| {'pass' if ok else '**FAIL**'} | {name} | {check_value(name, report.details)} |"
-            for name, ok in report.checks.items()
-        )
         verdict = "**succeed**" if report.success else f"**FAIL** ({', '.join(report.failed)})"
-        self.checks_text.content = f"#### Predicted checks\n| | check | value |\n|---|---|---|\n{rows}"
+        self.checks_table.content = checks_table(report)
+        self.target.content = executor_words(executor)
         self.status.content = f"Preview: the task is predicted to {verdict}. Scrub or play it, then decide."
         self._show_frame(0)
         self.execute.disabled = self.reject.disabled = False
@@ -244,10 +259,26 @@ class OperatorConsole:
         self.play.label = "Play"
 
     # ------------------------------------------------------------------ step 3: the decision
+    def _execute_clicked(self) -> None:
+        """Execute: at once when every predicted check passed; else the first click asks for a second one."""
+        with self._clicks:
+            report = self._report
+            if self.execute.disabled or report is None or report.success or self._armed:
+                self._answer("accepted")
+                return
+            self._armed = True
+            self.execute.label, self.execute.color, self.execute.icon = "Execute anyway", "orange", "alert-triangle"
+            self.warning.content = (
+                f"**Predicted to fail**: {failure_words(report)}. Click **Execute anyway** to execute it "
+                "regardless, or **Reject** to execute nothing."
+            )
+            self.warning.visible = True
+
     def _answer(self, decision: str) -> None:
-        if not self.execute.disabled:  # the first click decides
-            self.execute.disabled = self.reject.disabled = True
-            self._answers.put(decision)
+        with self._clicks:
+            if not self.execute.disabled:  # the first click decides
+                self.execute.disabled = self.reject.disabled = True
+                self._answers.put(decision)
 
     def wait(self, timeout_s: float | None = None) -> str | None:
         """``"accepted"`` (Execute) or ``"rejected"`` (Reject); ``None`` when ``timeout_s`` passes first."""

@@ -1,4 +1,4 @@
-"""What the operator console draws: the robot's links, the perceived boxes, the paths, the checks.
+"""What the operator console draws: the robot's links, the perceived boxes, the paths.
 
 The robot is drawn from the executor's URDF (``ExecutionReport.robot_description``): every
 link's visual meshes, placed at the link's world pose of the current frame
@@ -8,7 +8,6 @@ exactly what the simulation did. Mesh files are read as data (``trimesh``), neve
 
 from __future__ import annotations
 
-import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from functools import lru_cache
@@ -20,7 +19,7 @@ import numpy as np
 
 from lfd.io.urdf_joints import rpy_quaternion, urdf_numbers
 
-__all__ = ["Visual", "check_value", "link_visuals", "wxyz"]
+__all__ = ["Visual", "link_visuals", "wxyz"]
 
 
 @dataclass(frozen=True)
@@ -92,29 +91,3 @@ def link_visuals(urdf: str) -> list[Visual]:
             faces = np.asarray(mesh.faces, np.uint32)
             visuals.append(Visual(str(link.get("name")), np.asarray(mesh.vertices, np.float32), faces))
     return visuals
-
-
-_PLACED = re.compile(r"^(?P<box>.+?)_(on|next_to|in)_(?P<base>.+)$")
-
-
-def check_value(name: str, details: dict[str, Any]) -> str:
-    """The measurement behind a success check, in words (``place error 4.1 mm``), or ``""``."""
-
-    def mm(key: str) -> str:
-        value = details.get(key)
-        return f"{1000 * float(value):.1f} mm" if isinstance(value, (int, float)) else ""
-
-    if name.endswith("_in_place"):
-        return f"moved {mm(name[: -len('_in_place')] + '_shift_m')}"
-    placed = _PLACED.match(name)
-    if placed and f"{placed['box']}_place_error_m" in details:
-        return f"place error {mm(placed['box'] + '_place_error_m')}"
-    if name.endswith("_retreated"):
-        return f"clearance {mm(name[: -len('_retreated')] + '_clearance_m')}"
-    if name == "nothing_dropped":
-        lost, fallen = details.get("lost") or [], details.get("fallen") or []
-        return f"lost {', '.join(lost) or 'none'}, fallen {', '.join(fallen) or 'none'}"
-    if name == "no_collision":
-        collisions = details.get("collisions") or {}
-        return "no contact" if not collisions else "contacts: " + ", ".join(map(str, collisions))
-    return ""

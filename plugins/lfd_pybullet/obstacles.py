@@ -75,8 +75,17 @@ def link_shortfall(world: Any, arm: str, orientations: np.ndarray, clearance_m: 
     return extra
 
 
+def _link_name(client: Any, body: int, link: int) -> str:
+    """The URDF name of ``body``'s link ``link`` (-1: its base link)."""
+    return str((client.getBodyInfo(body)[0] if link < 0 else client.getJointInfo(body, link)[12]).decode())
+
+
 class ContactWatch:
-    """Collisions with the obstacles while a run plays, and the closest the arms came to them."""
+    """Collisions with the obstacles while a run plays, and the closest the arms came to them.
+
+    ``collisions``: per arm, up to 20 contacts, each ``{"t": s, "obstacle": name, "with": "arm" or
+    the held box's name, "link": pybullet link index, "link_name": its URDF name ("" for a box)}``.
+    """
 
     def __init__(self, world: Any, every: int = 10) -> None:
         self.world, self.every, self.count = world, every, 0
@@ -98,7 +107,13 @@ class ContactWatch:
                     if hits and len(self.collisions.get(arm, [])) < 20:
                         link = int(hits[0][3])
                         self.collisions.setdefault(arm, []).append(
-                            {"t": round(float(w.time), 3), "obstacle": name, "with": what, "link": link}
+                            {
+                                "t": round(float(w.time), 3),
+                                "obstacle": name,
+                                "with": what,
+                                "link": link,
+                                "link_name": _link_name(w._client, b, link) if what == "arm" else "",
+                            }
                         )
                 if self.count % self.every == 0:
                     d, _, _ = _closest(w, b, 0.5)

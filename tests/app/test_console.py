@@ -19,8 +19,9 @@ pytest.importorskip("viser", reason="confirm=console needs the console extra (pi
 from lfd.app import console as console_module
 from lfd.app.confirm import confirm, confirm_decision, decide
 from lfd.app.console import OperatorConsole, console_url, open_console
+from lfd.app.console_checks import check_value, checks_table, executor_words, failure_words
 from lfd.app.console_gate import COOKIE, REFUSED, TokenGate, gated_viser_server
-from lfd.app.console_scene import check_value, link_visuals, wxyz
+from lfd.app.console_scene import link_visuals, wxyz
 
 REPORT = ExecutionReport(success=True, checks={"A_on_C": True})
 
@@ -169,7 +170,7 @@ def test_check_values_in_words():
     assert check_value("C_in_place", details) == "moved 0.1 mm"
     assert check_value("left_retreated", details) == "clearance 660.0 mm"
     assert check_value("nothing_dropped", details) == "lost B, fallen none"
-    assert check_value("no_collision", {"collisions": {"left_wrist": 3}}) == "contacts: left_wrist"
+    assert check_value("no_collision", {"collisions": {}}) == "no contact"
     assert check_value("left_grasps_A", details) == ""
     assert wxyz(np.array([1, 2, 3, 0, 0, 0, 1.0])) == (1.0, 0.0, 0.0, 0.0)
 
@@ -210,7 +211,12 @@ def test_the_preview_fills_the_page_and_enables_the_buttons(console, synth):
     console.show_preview(task, report)
     assert not console.execute.disabled and not console.reject.disabled
     assert "**FAIL** (A_on_C)" in console.status.content
-    assert "| **FAIL** | A_on_C | place error 20.0 mm |" in console.checks_text.content
+    assert '<tr data-check="A_on_C" data-ok="false" style="color:#b71c1c' in console.checks_table.content
+    assert "<td>FAIL</td><td>A_on_C</td><td>place error 20.0 mm</td>" in console.checks_table.content
+    assert (
+        console.target.content
+        == "Execute drives this run's executor; the page was not told which: **treat it as a real robot**."
+    )
     console._show_frame(console._frame_at(1.0))
     assert console.phase_text.content == "**t = 1.00 s** · left: carry A 2"
 
@@ -226,3 +232,94 @@ def test_ctrl_c_while_waiting_for_a_click_is_answered_at_once(console):
     threading.Timer(0.3, _thread.interrupt_main).start()
     with pytest.raises(KeyboardInterrupt):
         console.wait(None)  # no timeout: only a click, or Ctrl-C, ends it
+
+
+CONTACTS = {  # as lfd_pybullet.obstacles.ContactWatch records them
+    "left": [
+        {"t": 9.5, "obstacle": "post_1", "with": "arm", "link": 7, "link_name": "wrist_3_link"},
+        {"t": 10.25, "obstacle": "post_1", "with": "arm", "link": 6, "link_name": "wrist_2_link"},
+    ],
+    "right": [{"t": 21.04, "obstacle": "post_2", "with": "B", "link": -1, "link_name": ""}],
+}
+COLLIDING = ExecutionReport(
+    success=False,
+    checks={"A_on_C": True, "no_collision": False},
+    details={"A_place_error_m": 0.001, "collisions": CONTACTS},
+)
+
+
+def test_a_collision_says_what_touched_what_and_when():
+    assert failure_words(COLLIDING) == (
+        "no_collision: left arm's wrist_3_link touched obstacle post_1 at t = 9.5 s "
+        "(2 contacts recorded, the last at t = 10.2 s); right arm's held box B touched obstacle post_2 at t = 21.0 s"
+    )
+    old = {"left": [{"t": 1.0, "obstacle": "post", "with": "arm", "link": 7}]}  # before link_name was recorded
+    assert check_value("no_collision", {"collisions": old}) == "left arm (link 7) touched obstacle post at t = 1.0 s"
+    dry = {"obstacle_clearance_m": {"left": -0.012, "right": 0.3}}  # executor=dryrun: geometry only
+    assert check_value("no_collision", dry) == "left arm's tool or held box reaches 12.0 mm into an obstacle"
+    assert check_value("no_collision", {"infeasible": "left arm: the path stays 1 cm away"}) == (
+        "left arm: the path stays 1 cm away"
+    )
+    assert failure_words(REPORT) == ""
+
+
+def test_a_failed_check_is_a_red_row_and_names_are_escaped():
+    table = checks_table(COLLIDING)
+    assert '<tr data-check="A_on_C" data-ok="true"><td>pass</td>' in table
+    assert '<tr data-check="no_collision" data-ok="false" style="color:#b71c1c;background:#fdecea' in table
+    hostile = {"left": [{"t": 1.0, "obstacle": "<img src=x onerror=alert(1)>", "with": "arm", "link_name": "l"}]}
+    table = checks_table(
+        ExecutionReport(success=False, checks={"no_collision": False}, details={"collisions": hostile})
+    )
+    assert "<img" not in table and "&lt;img src=x onerror=alert(1)&gt;" in table
+
+
+def test_the_page_says_what_execute_drives():
+    assert (
+        executor_words("pybullet") == "Execute drives **the pybullet simulation** (executor=pybullet): no robot moves."
+    )
+    assert executor_words("dryrun") == (
+        "Execute drives **a dry run (a kinematic prediction)** (executor=dryrun): no robot moves."
+    )
+    assert executor_words("ur_rtde") == (
+        "Execute drives **a robot** (executor=ur_rtde): not one of lfd's simulations; it moves for real."
+    )
+
+
+def _previewed(console, synth, report: ExecutionReport, executor: str | None = "pybullet") -> None:
+    console.show_preview(synth.task(seed=0), report, executor=executor)
+    assert not console.execute.disabled and not console.reject.disabled
+
+
+def test_a_predicted_failure_executes_only_on_a_second_click_of_execute_anyway(console, synth):
+    _previewed(console, synth, COLLIDING)
+    assert console.target.content.startswith("Execute drives **the pybullet simulation**")
+    assert not console.warning.visible
+    console._execute_clicked()
+    assert console._answers.empty()  # the first click decides nothing
+    assert (console.execute.label, console.execute.color) == ("Execute anyway", "orange")
+    assert console.warning.visible and console.warning.content == (
+        "**Predicted to fail**: no_collision: left arm's wrist_3_link touched obstacle post_1 at t = 9.5 s "
+        "(2 contacts recorded, the last at t = 10.2 s); right arm's held box B touched obstacle post_2 at t = 21.0 s. "
+        "Click **Execute anyway** to execute it regardless, or **Reject** to execute nothing."
+    )
+    assert not console.execute.disabled and not console.reject.disabled
+    console._execute_clicked()
+    assert console.wait(0.01) == "accepted"
+    assert console.execute.disabled and console.reject.disabled
+
+
+def test_reject_still_decides_after_a_first_click_on_a_predicted_failure(console, synth):
+    _previewed(console, synth, COLLIDING)
+    console._execute_clicked()
+    console._answer("rejected")
+    console._execute_clicked()  # too late
+    assert console.wait(0.01) == "rejected"
+    assert console.wait(0.01) is None
+
+
+def test_a_predicted_success_executes_on_the_first_click(console, synth):
+    _previewed(console, synth, ExecutionReport(success=True, checks={"no_collision": True}))
+    console._execute_clicked()
+    assert console.wait(0.01) == "accepted"
+    assert console.execute.label == "Execute" and not console.warning.visible

@@ -40,6 +40,21 @@ def test_an_obstacle_on_the_carry_is_hit_as_learned_and_cleared_when_avoided(ass
     assert clear.details["avoidance"]["right"]["max_deviation_m"] == 0.0  # the other arm plays as learned
 
 
+def test_a_contact_names_the_arms_link_or_held_box_and_when(assembly, scene, executors):
+    low = executors[False].preview(assembly, scene, obstacles=[obstacle_on_path(assembly, scene, "left")])
+    tall = executors[False].preview(
+        assembly, scene, obstacles=[obstacle_on_path(assembly, scene, "left", overlap_m=0.3)]
+    )
+    assert {c["with"] for c in low.details["collisions"]["left"]} == {"A"}  # the carried box hits a low post
+    first = tall.details["collisions"]["left"][0]
+    assert (first["with"], first["link_name"]) == ("arm", "wrist_2_link")  # the wrist hits a tall one
+    for report in (low, tall):
+        for contact in report.details["collisions"]["left"]:
+            touched = f"left_{contact['link_name']}" if contact["with"] == "arm" else contact["with"]
+            assert touched in {*report.link_tracks, *report.object_tracks}, contact
+            assert report.frame_times[0] <= contact["t"] <= report.frame_times[-1]
+
+
 def test_no_way_around_is_said_before_anything_moves(assembly, scene, executors):
     # a post right beside the grasp point: the arm's wrist cannot keep 5 cm from it at the grasp
     a = {o.name: o for o in scene}["A"]
