@@ -111,8 +111,9 @@ STEPS: dict[str, StepSpec] = {
     "preview": StepSpec(("task",), ("report",), "The task played in the virtual environment: predicted checks."),
     "confirm": StepSpec(
         ("choice",),
-        ("decision", "decided_by", "seconds", "decided_at"),
-        "The human's green light: accepted or rejected, how it was decided, the seconds spent asking, and when.",
+        ("decision", "decided_by", "seconds", "decided_at", "refused"),
+        "The human's green light: accepted or rejected, how it was decided, the seconds spent asking, when, and "
+        "why lfd refused without a person (a predicted failure; empty otherwise).",
     ),
     "execute": StepSpec(("task",), ("report",), "The task performed, with its success checks."),
     "correct": StepSpec(

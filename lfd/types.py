@@ -742,3 +742,4 @@ class Decided(NamedTuple):
     decided_by: str = ""  # console | terminal | auto-no-terminal | preset-yes | preset-no
     seconds: float = 0.0  # spent asking
     decided_at: str = ""  # when, ISO 8601 in UTC (``2026-12-16T22:57:37+00:00``)
+    refused: str = ""  # why lfd rejected without a person (a predicted failure under confirm=auto|yes); "" otherwise

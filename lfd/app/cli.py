@@ -18,7 +18,10 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import signal
 import sys
+import threading
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +30,14 @@ from lfd.errors import LfdError, NoMatchError
 EXIT_INTERNAL = 1
 EXIT_ERROR = 2
 EXIT_NO_MATCH = 3
-EXIT_INTERRUPTED = 130
+EXIT_NOT_DONE = 4  # the task was not done: the execution failed, or a predicted failure was not executed
+EXIT_INTERRUPTED = 130  # Ctrl-C (SIGINT)
+EXIT_TERMINATED = 143  # SIGTERM: what timeout, systemd and docker stop send
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread as Ctrl-C is: the run stops the same way (summary, run log closed)."""
+
 
 _log = logging.getLogger("lfd.app")
 
@@ -46,7 +56,16 @@ def run(cfg: Any, run_dir: Path) -> int:
             f"{type(exc).__name__}: {exc.strerror or exc}. Choose another one (hydra.run.dir=<folder>)."
         )
         return EXIT_ERROR
-    status = _perform(cfg, run_dir, summary)
+    try:
+        with _sigterm_as_interrupt():
+            status = _perform(cfg, run_dir, summary)
+    except KeyboardInterrupt as exc:  # summary.json is written and the run log closed (in _perform)
+        what = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted (Ctrl-C)"
+        print(
+            f"lfd: {what}: the run stopped; summary.json and run.mcap are in {Path(run_dir).absolute()}",
+            file=sys.stderr,
+        )
+        raise
     try:
         print(summary.report())
     except Exception as exc:  # the summary.json is written; a report that fails must not hide it
@@ -92,8 +111,11 @@ def _perform(cfg: Any, run_dir: Path, summary: Any) -> int:
                 status = _failed(summary, exc, EXIT_ERROR)
             except Exception as exc:  # lfd's own bug (a plugin's is a StageError): said, its traceback in lfd.log
                 status = _failed(summary, exc, EXIT_INTERNAL)
-            except KeyboardInterrupt:
-                summary.error, status = "interrupted (Ctrl-C)", EXIT_INTERRUPTED
+            except KeyboardInterrupt as exc:
+                if isinstance(exc, Terminated):
+                    summary.error, status = "terminated (SIGTERM)", EXIT_TERMINATED
+                else:
+                    summary.error, status = "interrupted (Ctrl-C)", EXIT_INTERRUPTED
                 raise
             finally:
                 summary.repairs = dict(repairs)
@@ -102,6 +124,24 @@ def _perform(cfg: Any, run_dir: Path, summary: Any) -> int:
         summary.exit_status = status
         _write_summary(summary, run_dir / "summary.json")
     return status
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """While the run lasts, SIGTERM raises :class:`Terminated` in the main thread (once; a second one waits)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield  # signal handlers live in the main thread only (a sweep's job in a worker thread)
+        return
+
+    def terminate(signum: int, frame: Any) -> None:
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)  # the run is stopping: let it write its summary
+        raise Terminated()
+
+    previous = signal.signal(signal.SIGTERM, terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _failed(summary: Any, exc: BaseException, status: int) -> int:
@@ -264,6 +304,8 @@ def cli() -> None:
     try:
         main()
         code = 0
+    except KeyboardInterrupt as exc:  # said in one line by run(); no traceback for a stop the user asked for
+        code = EXIT_TERMINATED if isinstance(exc, Terminated) else EXIT_INTERRUPTED
     except SystemExit as exc:
         if exc.code is None or isinstance(exc.code, int):
             code = exc.code or 0

@@ -20,7 +20,7 @@ from typing import Any
 
 from lfd.app.confirm import ConfirmConfig, ConfirmMode  # noqa: F401 (ConfirmMode: its old place)
 from lfd.errors import ParameterError, PluginError
-from lfd.params import Interval, check_param
+from lfd.params import Interval, Options, check_param
 from lfd.stages import SLOTS, Stage
 
 #: samples of the learned trajectory: at least 2; at most 100,000 (39 MB of covariances per arm)
@@ -99,6 +99,7 @@ class ExportConfig:
 
     format: ExportFormat = ExportFormat.csv
     path: str | None = None  # None: <run directory>/export
+    overwrite: bool = False  # replace an earlier export there (else refused); lfd.io.export_target
     frame: str = "world"  # the frame_id of the exported poses (ros2)
     rate_hz: float = 25.0  # points per second of the exported joint trajectory (ros2)
     fps: float | None = None  # frames per second of a LeRobot dataset; None: the recordings' rate
@@ -212,15 +213,92 @@ def _config_type(hint: Any, default: Any) -> Any:
     return base | None if optional else base
 
 
-def check_config(cfg: Any) -> None:
-    """The checks of the top-level keys that a type cannot say (ranges), at start-up, before anything runs."""
-    try:
-        check_param("lfd's config", "n_points", cfg.n_points, N_POINTS)
-    except ParameterError as exc:
-        raise ParameterError(f"{exc} Set n_points=<samples of the learned trajectory> (400 by default).") from None
-    from lfd.app.figures import figure_settings
+#: The ranges of the top-level options that a type cannot say: key -> (constraints, how to fix it).
+#: Each is checked at start-up (:func:`check_config`), whatever the stage, before any data is loaded.
+OPTION_RANGES: dict[str, tuple[list[Any], str]] = {
+    "n_points": (N_POINTS, "Set n_points=<samples of the learned trajectory> (400 by default)."),
+    "library.version": ([Interval(int, 1, None), None], "Set library.version=<a stored version, 1 or more>."),
+    "confirm.timeout_s": (
+        [Interval(float, 0, 7 * 86400, closed="right"), None],
+        "Set confirm.timeout_s=<seconds to wait for the decision>, or null to wait.",
+    ),
+    "correct.version": ([Interval(int, 1, None), None], "Set correct.version=<a stored version>, or leave it out."),
+    "correct.blend_s": (
+        [Interval(float, 0, 60)],
+        "Set correct.blend_s=<seconds of cross-fade at each end of the corrected part> (0.5 by default).",
+    ),
+    "export.rate_hz": ([Interval(float, 0, 10_000, closed="right")], "Set export.rate_hz=<points per second> (25)."),
+    "export.fps": ([Interval(float, 0, 10_000, closed="right"), None], "Set export.fps=<frames per second>, or null."),
+    "export.urscript.motion": ([Options(("movel", "servoj"))], "Set export.urscript.motion=movel or servoj."),
+    "export.urscript.gripper_output": ([Interval(int, 0, 7)], "Set export.urscript.gripper_output=<0 to 7>."),
+    "export.urscript.speed": ([Interval(float, 0, 3, closed="right")], "Set export.urscript.speed=<m/s> (0.25)."),
+    "export.urscript.acceleration": (
+        [Interval(float, 0, 15, closed="right")],
+        "Set export.urscript.acceleration=<m/s^2> (0.5).",
+    ),
+    "export.urscript.blend_m": ([Interval(float, 0, 0.5)], "Set export.urscript.blend_m=<metres> (0.005)."),
+    "export.urscript.step_m": ([Interval(float, 0, 1, closed="right")], "Set export.urscript.step_m=<metres> (0.01)."),
+    "export.urscript.dwell_s": ([Interval(float, 0, 60)], "Set export.urscript.dwell_s=<seconds> (0.4)."),
+}
 
+
+def check_config(cfg: Any, tty: bool | None = None) -> None:
+    """Every option checked at start-up, before anything runs or any data is loaded, whatever the stage.
+
+    The top-level options' ranges (:data:`OPTION_RANGES`), the figures, the task name, the green light
+    (``confirm=ask`` needs a terminal where the stage asks), and every slot's stage object built from
+    its options, so that ``dtw.window=-1`` is refused at once, also under ``stage=library``.
+    """
+    from lfd.app.confirm import check_confirm_can_ask, confirm_choice
+    from lfd.app.figures import figure_settings
+    from lfd.app.library_command import check_task_option
+
+    for key, (constraints, fix) in OPTION_RANGES.items():
+        value = _option(cfg, key)
+        if value is _MISSING:
+            continue
+        try:
+            check_param("lfd's config", key, getattr(value, "value", value), constraints)  # an Enum: its value
+        except ParameterError as exc:
+            raise ParameterError(f"{exc} {fix}") from None
+    if "figures" not in cfg:  # a partial config (a test's): only its own keys are checked
+        return
     figure_settings(cfg.figures)
+    check_task_option(cfg)  # task=../x: refused before any data is loaded
+    stage = str(getattr(cfg.stage, "value", cfg.stage))
+    if stage in ("online", "all"):
+        choice = confirm_choice(cfg)
+        check_confirm_can_ask(choice, tty)
+        if choice == "console":
+            from lfd.app.console_settings import console_settings
+
+            console_settings(cfg.confirm)
+    check_stage_options(cfg)
+
+
+_MISSING = object()
+
+
+def _option(cfg: Any, key: str) -> Any:
+    """``cfg``'s value at the dotted ``key``, or ``_MISSING`` where a partial config leaves it out."""
+    node: Any = cfg
+    for part in key.split("."):
+        if not hasattr(node, "get") or part not in node:
+            return _MISSING
+        node = node.get(part)
+    return node
+
+
+def check_stage_options(cfg: Any) -> None:
+    """Build every configured slot's stage object once: unknown keys and bad values are refused now."""
+    from lfd.plugins import create
+
+    for slot in SLOTS:
+        node = cfg.get(slot) if hasattr(cfg, "get") else None
+        if node is None:
+            continue  # removed with ~slot: refused by the stage that needs it, with its own message
+        name, params = stage_params(node, slot)
+        create(slot, name, **params)
 
 
 def stage_params(node: Any, slot: str = "stage") -> tuple[str, dict[str, Any]]:

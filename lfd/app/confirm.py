@@ -1,7 +1,10 @@
 """The human's green light (paper section 4): ``confirm=auto | ask | console | yes | no``, audited.
 
 Every decision says how it was made (``decided_by``: ``console``, ``terminal``, ``auto-no-terminal``,
-``preset-yes``, ``preset-no``), and after how many seconds of asking. ``console`` waits for a click
+``preset-yes``, ``preset-no``), and after how many seconds of asking. Nothing decides for a person
+to execute a preview that is predicted to fail: ``confirm=auto`` without a terminal rejects it, and
+``confirm=yes`` does too unless ``confirm.allow_predicted_failure=true`` (``Decided.refused`` says
+why; the run then exits with status 4). ``console`` waits for a click
 on the operator console's Execute or Reject (:mod:`lfd.app.console`). A terminal prompt names
 the preview's files; with ``confirm.timeout_s``, no answer in time is a rejection (nothing runs).
 """
@@ -20,7 +23,17 @@ from typing import Any
 from lfd.errors import StageUnavailableError
 from lfd.types import Decided, ExecutionReport
 
-__all__ = ["CONFIRM_CHOICES", "ConfirmConfig", "ConfirmMode", "confirm_choice", "decide", "confirm", "confirm_decision"]
+__all__ = [
+    "CONFIRM_CHOICES",
+    "ConfirmConfig",
+    "ConfirmMode",
+    "confirm_choice",
+    "check_confirm_can_ask",
+    "refusal",
+    "decide",
+    "confirm",
+    "confirm_decision",
+]
 
 
 class ConfirmMode(str, Enum):
@@ -43,6 +56,7 @@ class ConfirmConfig:
     host: str = "127.0.0.1"
     port: int = 0  # 0: a free port
     open_browser: Any = "auto"  # auto (when a display exists), true or false
+    allow_predicted_failure: bool = False  # confirm=yes only: execute even when the preview predicts a failure
 
 
 CONFIRM_CHOICES = tuple(mode.value for mode in ConfirmMode)
@@ -69,6 +83,41 @@ def confirm_choice(cfg: Any) -> str:
     return choice
 
 
+def check_confirm_can_ask(choice: str, tty: bool | None = None) -> None:
+    """Refuse ``confirm=ask`` without a terminal at start-up, before anything runs (not after the preview)."""
+    interactive = sys.stdin.isatty() if tty is None else tty
+    if choice == "ask" and not interactive:
+        raise StageUnavailableError(
+            "confirm=ask needs a terminal to ask for the green light, but standard input is not a terminal "
+            "(received a pipe, a file or nothing: cron, CI, a service, ssh host cmd). Nothing was run. Run it in a "
+            "terminal, use the operator console (confirm=console), or decide in advance with confirm=yes or confirm=no."
+        )
+
+
+def refusal(
+    choice: str, report: ExecutionReport, allow_predicted_failure: bool = False, tty: bool | None = None
+) -> str:
+    """Why lfd rejects ``report`` without a person, or ``""``: no automatic decision executes a predicted failure.
+
+    ``auto`` without a terminal and ``yes`` (unless ``allow_predicted_failure``) would decide for
+    nobody; a person on a terminal or on the console sees the failure and decides themselves.
+    """
+    if report.success:
+        return ""
+    from lfd.app.console_checks import failure_words
+
+    why = failure_words(report)
+    if choice == "yes" and not allow_predicted_failure:
+        return (
+            f"the preview predicts a failure ({why}), and confirm=yes executes a predicted failure only with "
+            "confirm.allow_predicted_failure=true"
+        )
+    interactive = sys.stdin.isatty() if tty is None else tty
+    if choice == "auto" and not interactive:
+        return f"the preview predicts a failure ({why}), and confirm=auto has no terminal to ask a person"
+    return ""
+
+
 def decide(
     choice: str,
     report: ExecutionReport,
@@ -76,9 +125,24 @@ def decide(
     files: tuple[str, ...] = (),
     timeout_s: float | None = None,
     console: Any = None,
+    allow_predicted_failure: bool = False,
+    tty: bool | None = None,
 ) -> Decided:
+    """The green light for ``report`` (the preview), timed and dated; a predicted failure is never auto-executed."""
     start = time.perf_counter()
-    decision, decided_by = confirm_decision(choice, report, task, files=files, timeout_s=timeout_s, console=console)
+    refused = refusal(choice, report, allow_predicted_failure, tty)
+    if refused:
+        decided_by = "preset-yes" if choice == "yes" else "auto-no-terminal"
+        print(
+            f"confirm={choice}: task {task!r} is not executed: {refused}. Look at the preview"
+            + (f" ({', '.join(files)})" if files else "")
+            + ", then decide on a terminal (confirm=ask) or in the operator console (confirm=console), "
+            "or remove the cause and preview again."
+        )
+        return Decided("rejected", decided_by, 0.0, datetime.now(UTC).isoformat(timespec="seconds"), refused)
+    decision, decided_by = confirm_decision(
+        choice, report, task, files=files, timeout_s=timeout_s, console=console, tty=tty
+    )
     decided_at = datetime.now(UTC).isoformat(timespec="seconds")
     return Decided(decision, decided_by, round(time.perf_counter() - start, 3), decided_at)
 

@@ -7,7 +7,9 @@ around them and checks ``no_collision`` (:mod:`lfd.online.avoidance`). When no
 collision-free path exists, the run stops after the preview with an error that
 says why, and nothing is executed. A rejection, or a failed execution, offers
 the two ways on: more whole demonstrations, or one corrective demonstration of
-the part that went wrong (``stage=correct``).
+the part that went wrong (``stage=correct``). A failed execution, and a predicted
+failure that no person agreed to execute, end the run with exit status 4 (the task
+was not done); a person's rejection is a decision, and ends it with 0.
 """
 
 from __future__ import annotations
@@ -16,7 +18,9 @@ import inspect
 import time
 from typing import Any
 
+from lfd.app.cli import EXIT_NOT_DONE
 from lfd.app.config import stage_params
+from lfd.app.console_checks import failure_words
 from lfd.app.preview_video import VIDEO_FILE, BackgroundVideo, renders_frames
 from lfd.app.steps import match_scene, perceive, play, progress_of, step
 from lfd.errors import DataError, StageUnavailableError
@@ -187,10 +191,10 @@ def _ask_and_execute(
 
     print(
         f"preview: task {task.name!r} v{task.version} (match score {summary['score']:.3f}) is predicted to "
-        + ("succeed" if preview.success else f"fail: {', '.join(preview.failed)}")
+        + ("succeed" if preview.success else "fail: " + failure_words(preview))
     )
     files = (summary["animation"],) if "animation" in summary else ()
-    timeout = run.cfg.confirm.get("timeout_s") if hasattr(run.cfg.confirm, "get") else None
+    options = run.cfg.confirm if hasattr(run.cfg.confirm, "get") else {}
     summary["seconds_to_question"] = round(time.perf_counter() - started, 3)  # the checks are in: ask now
     decided = step(
         run.hook,
@@ -200,8 +204,9 @@ def _ask_and_execute(
         report=preview,
         task=task.name,
         files=files,
-        timeout_s=timeout,
+        timeout_s=options.get("timeout_s"),
         console=console,
+        allow_predicted_failure=bool(options.get("allow_predicted_failure", False)),
     )
     decision = decided.decision
     summary.update(
@@ -211,6 +216,12 @@ def _ask_and_execute(
         seconds_asking=decided.seconds,
         decided_at=decided.decided_at,
     )
+    if decided.refused:  # no person agreed to a predicted failure: the task was not done
+        summary.update(success=False, refused=decided.refused)
+        print(correction_hint(task, list(preview.failed), preview.details))
+        if console is not None:
+            console.say(f"**Not executed**: {decided.refused}.")
+        return EXIT_NOT_DONE
     if decision == "rejected":
         summary["success"] = False
         hint = correction_hint(task, list(preview.failed), preview.details)
@@ -237,4 +248,5 @@ def _ask_and_execute(
     if not report.success:
         hint = correction_hint(task, list(report.failed), report.details)
         print(f"execution failed: {', '.join(report.failed)}\n" + RELEARN_HINT + "\n" + hint)
+        return EXIT_NOT_DONE
     return 0
