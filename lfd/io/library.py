@@ -46,6 +46,7 @@ from lfd.io.library_rows import (
     CHOSEN,
     CHOSEN_WITHOUT_NAMES,
     TaskSummary,
+    check_references,
     damaged,
     decode_candidates,
     decode_summary,
@@ -146,6 +147,13 @@ class TaskLibrary:
 
         ``activate=False`` keeps what matching uses for the name (a sweep job's result).
         """
+        try:
+            check_references(task)
+        except ValueError as exc:  # it could be stored, but never read back
+            raise LibraryError(
+                f"Task {task.name!r} cannot be stored: {exc}. Expected a task whose actions, action points and "
+                "labels name its own objects and arms, as the segmenter builds it."
+            ) from exc
         try:
             provenance = schema.to_json(task.provenance)
         except (TypeError, ValueError) as exc:

@@ -35,6 +35,8 @@ from lfd.types import (
 __all__ = [
     "TaskSummary",
     "CHOSEN",
+    "MAX_LABEL",
+    "check_references",
     "damaged",
     "decoding",
     "decode_task",
@@ -124,9 +126,9 @@ def decode_task(
         arm_models[str(arm)] = ArmModel(
             MixtureModel(array(pri), array(mu), array(cov)), LearnedTrajectory(array(t), array(pose), array(pcov))
         )
-    return Task(
+    task = Task(
         name=name,
-        objects=tuple(ObjectObservation(str(label), array(p), array(s)) for label, p, s in objects),
+        objects=tuple(ObjectObservation(_label(label), array(p), array(s)) for label, p, s in objects),
         arms=arm_models,
         actions=tuple(Action(str(k), str(a), str(o), int(s), int(e)) for k, a, o, s, e in _json(actions, list)),
         provenance=_json(provenance, dict),
@@ -134,6 +136,51 @@ def decode_task(
         labels=_json(labels, dict),
         action_points=schema.action_points_from_json(points),
     )
+    check_references(task)
+    return task
+
+
+#: the longest object label lfd reads back (the segmenter writes ``<arm>_pick_<k>``, a few characters)
+MAX_LABEL = 200
+
+
+def _label(value: Any) -> str:
+    """A stored object label: non-empty printable text (``\\n`` separates labels in the shapes table)."""
+    if not isinstance(value, str) or not value or not value.isprintable() or len(value) > MAX_LABEL:
+        raise ValueError(
+            f"the object label {value!r:.80} is not a label lfd writes (printable text of 1 to {MAX_LABEL} "
+            "characters, e.g. 'left_pick_1')"
+        )
+    return value
+
+
+def check_references(task: Task) -> None:
+    """Every object label, arm and action the task refers to is one of its own (a hand-edited row may break this).
+
+    Raises ``ValueError`` naming the label (turned into a damaged-row :class:`LibraryError` by :func:`decoding`).
+    """
+    labels = [o.name for o in task.objects]
+    repeated = sorted({x for x in labels if labels.count(x) > 1})
+    if repeated:
+        raise ValueError(f"the object labels {labels} repeat {repeated}: expected each label once")
+    known = set(labels)
+    refs = [(f"its {a.kind} action of arm {a.arm!r}", a.object_id) for a in task.actions]
+    refs += [
+        (f"an action point of arm {arm!r}", x)
+        for arm, pts in task.action_points.items()
+        for p in pts
+        for x in (p.pick, p.place)
+    ]
+    refs += [("its labels (label -> perceived object)", x) for x in task.labels]
+    for what, label in refs:
+        if label not in known:
+            raise ValueError(
+                f"{what} names the object label {label!r:.80}, which is not one of its stored object labels "
+                f"{sorted(known)}"
+            )
+    arms = sorted({a.arm for a in task.actions} - set(task.arms))
+    if arms:
+        raise ValueError(f"its actions name the arms {arms}, which have no stored model (arms {list(task.arms)})")
 
 
 def decode_candidates(rows: Sequence[Sequence[Any]]) -> list[Candidate]:

@@ -243,7 +243,16 @@ def match(
     from dataclasses import replace
 
     result = best_match(library.candidates(), scene, size_tolerance_m, position_tolerance_m)
-    return replace(result, loaded=library.get(result.task, result.version))
+    loaded = library.get(result.task, result.version)
+    stored = {o.name for o in loaded.objects}
+    if set(result.assignment) != stored:  # the shapes table disagrees with the task's objects (edited by hand)
+        from lfd.io.library_rows import damaged
+
+        wrong = ValueError(
+            f"its shapes name the labels {sorted(result.assignment)}, its objects {sorted(stored)}: expected the same"
+        )
+        raise damaged(library.path, "matching it", wrong, result.task, result.version)
+    return replace(result, loaded=loaded)
 
 
 def assign(
