@@ -39,6 +39,29 @@ def lfd_cli(args: list[str], home: Path, run_dir: Path, as_nobody: bool = False)
     return subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env, cwd=REPO)
 
 
+def _nobody_can_start_lfd() -> None:
+    """Skip unless the user ``nobody`` can start this interpreter and import lfd.
+
+    A clone in root's home folder, or in a folder that ``mktemp -d`` made (mode 0700), keeps its
+    ``.venv`` from every other user: the runs as ``nobody`` would fail with "No module named lfd"
+    for a reason that has nothing to do with the library.
+    """
+    probe = subprocess.run(
+        [*NOBODY, sys.executable, "-c", "import lfd"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd="/",
+        env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"},
+    )
+    if probe.returncode != 0:
+        last = (probe.stderr.strip().splitlines() or ["no output"])[-1]
+        pytest.skip(
+            f"the user nobody cannot start {sys.executable} with lfd ({last}): the clone or its .venv is in a "
+            "folder other users cannot enter (e.g. root's home or a mktemp -d folder); these runs need it readable"
+        )
+
+
 def summary(run_dir: Path) -> dict:
     return json.loads((run_dir / "summary.json").read_text())
 
@@ -60,6 +83,8 @@ def read_only_folder(world: Path, synth, wal_files: bool) -> tuple[Path, Path, b
     as_nobody = os.geteuid() == 0
     if as_nobody and shutil.which("setpriv") is None:
         pytest.skip("running as root without setpriv: a read-only folder cannot be made that binds")
+    if as_nobody:
+        _nobody_can_start_lfd()
     home, runs = world / "home", world / "runs"
     home.mkdir()
     runs.mkdir()
