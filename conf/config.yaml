@@ -64,6 +64,7 @@ correct:
 export:
   format: csv       # csv (CSV + npy + JSON) | ros2 (a bag folder) | urscript (one program per arm) | lerobot
   path: null        # the folder written into; null: <run directory>/export
+  overwrite: false  # true: replace an earlier export there (the old one stays whole if this one fails)
   frame: world      # frame_id of the exported poses (ros2)
   rate_hz: 25.0     # points per second of the exported joint trajectory (ros2)
   fps: null         # LeRobot frames per second; null: the recordings' rate

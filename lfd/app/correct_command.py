@@ -22,6 +22,7 @@ from typing import Any
 
 from lfd.app.steps import read_source, step, store
 from lfd.errors import DataError, LibraryError, StageUnavailableError
+from lfd.io.task_names import check_task_name
 from lfd.learning.correction import INSTANTS, action_list
 from lfd.learning.correction_fit import correct_task
 from lfd.plugins import create
@@ -43,6 +44,7 @@ def correct_command(run: Any) -> int:
             "the library file of a learn stage. Run `python -m lfd` (or stage=learn) first, or set paths.library."
         )
     with TaskLibrary(run.library_path) as lib:
+        name = check_task_name(name, "task", lib)  # a name stored by an older lfd is still corrected
         task = lib.get(name, options.version)
     if options.arm is None or options.action is None:
         raise DataError(

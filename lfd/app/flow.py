@@ -163,9 +163,10 @@ def learn(run: Run, recordings: list[Recording]) -> Task | None:
             run.hook, "segment", segment, recordings=recordings, results=results, segmenter=run.build("segmenter")
         ).segmentation
         from lfd.app.library_command import default_task_name, sweep_job
+        from lfd.io.task_names import check_task_name
 
         activate = not sweep_job()  # a -m sweep's jobs never replace the task that stage=online uses
-        name = default_task_name(cfg)  # task=<name>, else derived from the source
+        name = check_task_name(default_task_name(cfg), "task")  # task=<name>, else derived from the source
         learned = assemble_task(name, segmentation, results, provenance(cfg, recordings, results))
         task = step(run.hook, "store", store, task=learned, path=run.library_path, activate=activate).task
         run.summary.task = {**task_summary(task), "activated": activate}

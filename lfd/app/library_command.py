@@ -14,9 +14,17 @@ import numpy as np
 
 from lfd.errors import LibraryError
 from lfd.io.library import TaskLibrary
+from lfd.io.task_names import check_task_name, safe_task_name
 from lfd.types import Task
 
-__all__ = ["library_command", "default_task_name", "sweep_job", "format_listing", "format_task"]
+__all__ = [
+    "library_command",
+    "default_task_name",
+    "check_task_option",
+    "sweep_job",
+    "format_listing",
+    "format_task",
+]
 
 _NEEDS_TASK = ("show", "delete", "activate")
 
@@ -46,6 +54,8 @@ def library_command(run: Any) -> int:
             f"List the versions of {cfg.task!r} with stage=library library.action=list."
         )
     with TaskLibrary(run.library_path) as lib:
+        if action in _NEEDS_TASK:  # a name stored before the grammar existed can still be shown and deleted
+            check_task_name(cfg.task, "library.task", lib)
         if action == "list":
             print(format_listing(lib))
         elif action == "show":
@@ -70,8 +80,10 @@ def default_task_name(cfg: Any) -> str:
 
     ``source=sim``, and ``source=mcap`` reading the recordings store (``paths.recordings``),
     teach the assembly: ``"assembly"``. A source reading a path (``files``, ``mcap`` elsewhere)
-    gives the file's or folder's stem (``.../robottasks9/pouring.npy`` -> ``"pouring"``). Any
-    other source gives its own name (``source=synthetic`` -> ``"synthetic"``).
+    gives the file's or folder's stem (``.../robottasks9/pouring.npy`` -> ``"pouring"``), made a
+    valid task name (``my data (1).npy`` -> ``"my_data_1"``, :func:`lfd.io.task_names.safe_task_name`).
+    Any other source gives its own name (``source=synthetic`` -> ``"synthetic"``). An explicit
+    ``task`` is returned as given: where it enters, :func:`lfd.io.task_names.check_task_name` checks it.
     """
     if cfg.get("task"):
         return str(cfg.task)
@@ -85,8 +97,19 @@ def default_task_name(cfg: Any) -> str:
         if name == "mcap" and store and Path(str(path)).absolute() == Path(str(store)).absolute():
             return "assembly"
         stem = Path(str(path).rstrip("/\\")).stem
-        return stem or name
-    return name
+        return safe_task_name(stem or name, safe_task_name(name))
+    return safe_task_name(name)
+
+
+def check_task_option(cfg: Any) -> None:
+    """At start-up: refuse a ``task=`` that a learning stage would store under a name outside the grammar.
+
+    The stages that read a stored task (library, correct, export) check their name against the
+    library instead, where a name stored by an older lfd is still accepted.
+    """
+    stage = str(getattr(cfg.get("stage"), "value", cfg.get("stage")))
+    if stage in ("learn", "all") and cfg.get("task"):
+        check_task_name(cfg.task, "task")
 
 
 def sweep_job() -> bool:

@@ -16,10 +16,11 @@ from typing import Any
 
 import numpy as np
 
+from lfd.io.task_names import safe_task_name
 from lfd.online.reproduction import gripper_command
 from lfd.types import POSE_DIMS, Task
 
-__all__ = ["COLUMNS", "trajectory_table", "task_json", "write_files"]
+__all__ = ["COLUMNS", "stem", "file_part", "file_names", "trajectory_table", "task_json", "write_files"]
 
 _DIMS = list(POSE_DIMS)
 #: the columns of the CSV and the npy table
@@ -27,7 +28,22 @@ COLUMNS = ["t", *_DIMS, "gripper", *[f"cov_{a}_{b}" for a in _DIMS for b in _DIM
 
 
 def stem(task: Task) -> str:
-    return f"{task.name}_v{task.version}"
+    """``<task>_v<n>``, the start of every exported file's name: one file-name component, never a path.
+
+    A name stored before task names had a grammar (``../x``, ``my data``) is made safe here.
+    """
+    return f"{file_part(task.name)}_v{int(task.version)}"
+
+
+def file_part(name: str) -> str:
+    """``name`` (a task's or an arm's) as a safe part of a file name (:func:`lfd.io.task_names.safe_task_name`)."""
+    return safe_task_name(str(name), "task")
+
+
+def file_names(task: Task) -> list[str]:
+    """The names of the files :func:`write_files` writes for ``task``."""
+    per_arm = [f"{stem(task)}_{file_part(arm)}{ext}" for arm in task.arms for ext in (".csv", ".npy")]
+    return [*per_arm, f"{stem(task)}.json"]
 
 
 def trajectory_table(task: Task, arm: str) -> np.ndarray:
@@ -56,13 +72,14 @@ def write_files(task: Task, folder: Path) -> list[Path]:
     """Write the CSV, npy and JSON files of ``task`` into ``folder``; return their paths."""
     folder.mkdir(parents=True, exist_ok=True)
     out = []
+    names = iter(file_names(task))
     for arm in task.arms:
         table = trajectory_table(task, arm)
-        csv = folder / f"{stem(task)}_{arm}.csv"
+        csv = folder / next(names)
         np.savetxt(csv, table, delimiter=",", header=",".join(COLUMNS), comments="", fmt="%.10g")
-        npy = folder / f"{stem(task)}_{arm}.npy"
+        npy = folder / next(names)
         np.save(npy, table, allow_pickle=False)
         out += [csv, npy]
-    meta = folder / f"{stem(task)}.json"
+    meta = folder / next(names)
     meta.write_text(json.dumps(task_json(task), indent=2, default=lambda v: np.asarray(v).tolist()))
     return [*out, meta]

@@ -22,9 +22,10 @@ from typing import Any
 import numpy as np
 
 from lfd.errors import StageUnavailableError
+from lfd.io.export_files import stem
 from lfd.types import Task
 
-__all__ = ["DEFINITIONS", "write_bag"]
+__all__ = ["DEFINITIONS", "bag_name", "write_bag"]
 
 _SEP = "=" * 80
 _TIME = "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec"
@@ -85,6 +86,11 @@ def _pose(ns: int, frame: str, p: np.ndarray) -> dict[str, Any]:
     }
 
 
+def bag_name(task: Task) -> str:
+    """The name of the bag folder :func:`write_bag` writes for ``task``: ``<task>_v<n>``."""
+    return stem(task)
+
+
 def write_bag(
     task: Task, folder: Path, plans: dict[str, dict[str, Any]], frame: str = "world", rate_hz: float = 25.0
 ) -> Path:
@@ -103,7 +109,7 @@ def write_bag(
             f"export.format=ros2 writes with mcap-ros2-support: expected it to be importable, received ImportError "
             f"({exc}). Install the ROS extra: pip install 'lfd[ros]'."
         ) from exc
-    name = f"{task.name}_v{task.version}"
+    name = bag_name(task)
     bag = folder / name
     bag.mkdir(parents=True, exist_ok=True)
     file = bag / f"{name}_0.mcap"

@@ -27,10 +27,11 @@ import numpy as np
 from lfd import quaternion as quat
 from lfd._version import __version__
 from lfd.geometry import compose, relative
+from lfd.io.export_files import file_part, stem
 from lfd.online.reproduction import active_window, gripper_command
 from lfd.types import Task
 
-__all__ = ["rotation_vector", "from_rotation_vector", "program", "write_scripts", "read_movel"]
+__all__ = ["rotation_vector", "from_rotation_vector", "program", "file_names", "write_scripts", "read_movel"]
 
 
 def rotation_vector(q: np.ndarray) -> np.ndarray:
@@ -107,14 +108,19 @@ def program(
     return "\n".join(lines)
 
 
+def file_names(task: Task) -> list[str]:
+    """The names of the programs :func:`write_scripts` writes for ``task``, one per arm."""
+    return [f"{stem(task)}_{file_part(arm)}.script" for arm in task.arms]
+
+
 def write_scripts(task: Task, folder: Path, frames: dict[str, dict[str, Any]], **options: Any) -> list[Path]:
     """One ``.script`` per arm into ``folder``; ``frames[arm]`` holds ``base`` (7,) and ``tcp`` (7,), and
     optionally ``plan`` (the joint trajectory, for ``motion="servoj"``)."""
     folder.mkdir(parents=True, exist_ok=True)
     out = []
-    for arm in task.arms:
+    for arm, file_name in zip(task.arms, file_names(task)):
         f = frames[arm]
-        path = folder / f"{task.name}_v{task.version}_{arm}.script"
+        path = folder / file_name
         path.write_text(program(task, arm, f["base"], f["tcp"], f.get("plan"), **options))
         out.append(path)
     return out
