@@ -1,5 +1,8 @@
 """Shared fixtures: where the real recorded data lives, isolated lfd paths, and the synthetic data sets.
 
+The session compiles numba's kernels into a private cache (:func:`pytest_configure`),
+never into the package's ``__pycache__`` or the user's numba cache.
+
 The synthetic data are plain seeded builders in helper modules (``tests/online/synthetic_task.py``:
 the assembly task; ``tests/maths/mixtures.py``: Gaussian mixtures and pose demonstrations),
 exposed here as fixtures because tests of several layers use them.
@@ -7,6 +10,9 @@ exposed here as fixtures because tests of several layers use them.
 
 from __future__ import annotations
 
+import os
+import shutil
+import tempfile
 import types
 from pathlib import Path
 
@@ -14,6 +20,18 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED_DATA = REPO.parent / "shared" / "data"
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Point numba's disk cache at a folder of this session, before any test imports numba.
+
+    Subprocesses that the tests start inherit it. A test run must not leave compiled
+    kernels in the package's ``__pycache__`` (issue 19: a wrong entry written there by
+    the test suite was loaded by every later process), nor load a stale one from there.
+    """
+    cache = tempfile.mkdtemp(prefix="lfd-test-numba-cache-")
+    os.environ["NUMBA_CACHE_DIR"] = cache
+    config.add_cleanup(lambda: shutil.rmtree(cache, ignore_errors=True))
 
 
 def shared_data(*parts: str) -> Path:

@@ -36,6 +36,8 @@ import llvmlite.binding as llvm
 from numba.core import config, types
 from numba.extending import intrinsic
 
+from lfd_numba._selfcheck import Check, trust
+
 WIDE_VECTORS = True
 """Whether :func:`prefer_wide_vectors` asks for 512-bit vectors; the benchmark
 switches it off for uncached copies of the kernels to measure the difference."""
@@ -102,7 +104,7 @@ _LOCK = threading.Lock()
 _READY: set[Any] = set()
 
 
-def call(kernel: Callable[..., Any], *args: Any) -> Any:
+def call(kernel: Callable[..., Any], *args: Any, check: Check | None = None) -> Any:
     """Call a cached kernel; its first call (compilation or cache load) runs with the SLP vectoriser on.
 
     The first call holds a lock, so that another thread's first call cannot
@@ -110,10 +112,18 @@ def call(kernel: Callable[..., Any], *args: Any) -> Any:
     not part of numba's cache key: a kernel compiled without it would stay slow
     on disk). The stage always passes the same argument types, so each kernel
     has one signature and compiles at most once per process.
+
+    ``check`` (:mod:`lfd_numba._selfcheck`) makes that first call on a tiny case
+    against the exact reference, and recompiles a wrong kernel from the cache,
+    before ``args`` are computed.
     """
-    if kernel in _READY:
-        return kernel(*args)
-    with _LOCK, vectorising_compiler():
-        out = kernel(*args)
-        _READY.add(kernel)
-    return out
+    if kernel not in _READY:
+        with _LOCK, vectorising_compiler():
+            if kernel not in _READY:  # another thread's first call may have finished meanwhile
+                if check is None:
+                    out = kernel(*args)
+                    _READY.add(kernel)
+                    return out
+                trust(kernel, check)
+                _READY.add(kernel)
+    return kernel(*args)

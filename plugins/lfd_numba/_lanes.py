@@ -74,72 +74,80 @@ def _cell(cost, a, b, diag, up, left):
 
 
 # ----------------------------------------------------------------- one pair, one cost
-def pair_kernel(cost):
-    """The compiled DTW of one pair for the local cost ``cost``: ``pair(a, b, buf) -> 8 accumulated costs``.
-
-    A function of its own, not inlined into the parallel loop by numba: numba's
-    IR inlining of this body and the parallel-loop analysis over the result took
-    about two thirds of the first compilation (6 s of 8 on 2 cores), and LLVM
-    inlines the call anyway. Being its own function, it is vectorised on its own,
-    so it asks for 512-bit vectors itself. One closure per cost, so that the
-    cost function is a compile-time constant (an argument would be a run-time
-    function pointer, which numba cannot cache).
-    """
-
-    @njit
-    def _pair(a, b, buf):
-        """Accumulated cost ``R[n, m]`` of the 8 lanes; ``buf`` is scratch of shape (>= m + 1, 8)."""
-        prefer_wide_vectors()  # type: ignore[call-arg]  # numba passes an @intrinsic's typing context itself
-        n = a.shape[0]
-        m = b.shape[0]
-        inf8 = (INF, INF, INF, INF, INF, INF, INF, INF)
-        _store(buf, 0, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))  # R[-1, -1] = 0: the path starts at (0, 0)
+@njit(inline="always")
+def _pair(cost, a, b, buf):
+    """Accumulated cost ``R[n, m]`` of the 8 lanes; ``buf`` is scratch of shape (>= m + 1, 8)."""
+    n = a.shape[0]
+    m = b.shape[0]
+    inf8 = (INF, INF, INF, INF, INF, INF, INF, INF)
+    _store(buf, 0, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))  # R[-1, -1] = 0: the path starts at (0, 0)
+    for j in range(1, m + 1):
+        _store(buf, j, inf8)
+    i = 0
+    while i + STRIP <= n:
+        a0 = _load(a, i)
+        a1 = _load(a, i + 1)
+        a2 = _load(a, i + 2)
+        a3 = _load(a, i + 3)
+        l0 = inf8  # left neighbours: column -1 is the inf boundary
+        l1 = inf8
+        l2 = inf8
+        l3 = inf8
+        d0 = _load(buf, 0)
         for j in range(1, m + 1):
-            _store(buf, j, inf8)
-        i = 0
-        while i + STRIP <= n:
-            a0 = _load(a, i)
-            a1 = _load(a, i + 1)
-            a2 = _load(a, i + 2)
-            a3 = _load(a, i + 3)
-            l0 = inf8  # left neighbours: column -1 is the inf boundary
-            l1 = inf8
-            l2 = inf8
-            l3 = inf8
-            d0 = _load(buf, 0)
-            for j in range(1, m + 1):
-                bj = _load(b, j - 1)
-                up = _load(buf, j)
-                n0 = _cell(cost, a0, bj, d0, up, l0)
-                n1 = _cell(cost, a1, bj, l0, n0, l1)
-                n2 = _cell(cost, a2, bj, l1, n1, l2)
-                n3 = _cell(cost, a3, bj, l2, n2, l3)
-                _store(buf, j, n3)
-                d0 = up
-                l0 = n0
-                l1 = n1
-                l2 = n2
-                l3 = n3
-            _store(buf, 0, inf8)
-            i += STRIP
-        while i < n:  # the last n % 4 rows, one at a time
-            a0 = _load(a, i)
-            l0 = inf8
-            d0 = _load(buf, 0)
-            for j in range(1, m + 1):
-                up = _load(buf, j)
-                l0 = _cell(cost, a0, _load(b, j - 1), d0, up, l0)
-                _store(buf, j, l0)
-                d0 = up
-            _store(buf, 0, inf8)
-            i += 1
-        return _load(buf, m)
-
-    return _pair
+            bj = _load(b, j - 1)
+            up = _load(buf, j)
+            n0 = _cell(cost, a0, bj, d0, up, l0)
+            n1 = _cell(cost, a1, bj, l0, n0, l1)
+            n2 = _cell(cost, a2, bj, l1, n1, l2)
+            n3 = _cell(cost, a3, bj, l2, n2, l3)
+            _store(buf, j, n3)
+            d0 = up
+            l0 = n0
+            l1 = n1
+            l2 = n2
+            l3 = n3
+        _store(buf, 0, inf8)
+        i += STRIP
+    while i < n:  # the last n % 4 rows, one at a time
+        a0 = _load(a, i)
+        l0 = inf8
+        d0 = _load(buf, 0)
+        for j in range(1, m + 1):
+            up = _load(buf, j)
+            l0 = _cell(cost, a0, _load(b, j - 1), d0, up, l0)
+            _store(buf, j, l0)
+            d0 = up
+        _store(buf, 0, inf8)
+        i += 1
+    return _load(buf, m)
 
 
-pair_squared = pair_kernel(squared)
-pair_absolute = pair_kernel(absolute)
+# One named module-level function per cost, never a closure made by a factory:
+# numba names a compiled function by module, qualified name and a counter that
+# restarts in every process, and links cached libraries by those names alone
+# (shared helpers are weak symbols, the first one loaded wins). Two closures of
+# one factory got the same name in two processes, and the cached absolute kernel
+# ran the squared kernel's pair function (issue 19).
+#
+# Each is its own function, not inlined into the parallel loop by numba: numba's
+# IR inlining of this body and the parallel-loop analysis over the result took
+# about two thirds of the first compilation (6 s of 8 on 2 cores), and LLVM
+# inlines the call anyway. Being its own function, it is vectorised on its own,
+# so it asks for 512-bit vectors itself. The cost is a compile-time constant
+# (an argument would be a run-time function pointer, which numba cannot cache).
+@njit
+def pair_squared(a, b, buf):
+    """The DTW of one pair with local cost ``(a - b)**2``: the 8 accumulated costs (see :func:`_pair`)."""
+    prefer_wide_vectors()  # type: ignore[call-arg]  # numba passes an @intrinsic's typing context itself
+    return _pair(squared, a, b, buf)
+
+
+@njit
+def pair_absolute(a, b, buf):
+    """The DTW of one pair with local cost ``|a - b|``: the 8 accumulated costs (see :func:`_pair`)."""
+    prefer_wide_vectors()  # type: ignore[call-arg]  # numba passes an @intrinsic's typing context itself
+    return _pair(absolute, a, b, buf)
 
 
 @njit(inline="always")
@@ -190,13 +198,21 @@ def uncached_copy(cost: str = "squared"):
     Not cached: it compiles on its first call under the settings in force then
     (:data:`lfd_numba._codegen.WIDE_VECTORS`, :data:`~lfd_numba._codegen.SLP`,
     inside :func:`~lfd_numba._codegen.vectorising_compiler`), and
-    ``inspect_asm()`` shows its machine code. For the benchmarks and the tests;
-    ``njit(...)(pairs_squared.py_func)`` would reuse the pair function already compiled.
+    ``inspect_asm()`` shows its machine code. For the benchmarks, the tests and
+    the recompilation of a wrong cached kernel; ``njit(...)(pairs_squared.py_func)``
+    would reuse the pair function already compiled. Its names
+    (``uncached_copy.<locals>.uncached_pair``) are never in a cached library, so it
+    cannot link to a cached kernel's code.
     """
-    pair = pair_kernel(squared if cost == "squared" else absolute)
+    cost_function = squared if cost == "squared" else absolute
+
+    @njit
+    def uncached_pair(a, b, buf):
+        prefer_wide_vectors()  # type: ignore[call-arg]  # numba passes an @intrinsic's typing context itself
+        return _pair(cost_function, a, b, buf)
 
     @njit(parallel=True)
-    def pairs(X, starts, stops, pi, pj, out):
-        _pairs(pair, X, starts, stops, pi, pj, X.shape[0], out)
+    def uncached_pairs(X, starts, stops, pi, pj, out):
+        _pairs(uncached_pair, X, starts, stops, pi, pj, X.shape[0], out)
 
-    return pairs
+    return uncached_pairs

@@ -100,20 +100,20 @@ class NumbaDTW(DTW):
         """
         self.validate_params()
         a, b = check_pair(a, b)
-        from lfd_numba import _codegen, _path
+        from lfd_numba import _codegen, _path, _selfcheck
 
         kernel = _path.path_squared if self.cost == "squared" else _path.path_absolute
-        p, _ = _codegen.call(kernel, a, np.ascontiguousarray(b.T))
+        p, _ = _codegen.call(kernel, a, np.ascontiguousarray(b.T), check=_selfcheck.path_check(self.cost))
         return p
 
     def _pairs(
         self, X: np.ndarray, starts: np.ndarray, stops: np.ndarray, pi: np.ndarray, pj: np.ndarray
     ) -> np.ndarray:
         """Accumulated costs (P, G * 8) of the pairs ``(pi, pj)``; imports numba on first use."""
-        from lfd_numba import _codegen, _lanes
+        from lfd_numba import _codegen, _lanes, _selfcheck
 
         kernel = _lanes.pairs_squared if self.cost == "squared" else _lanes.pairs_absolute
         out = np.empty((len(pi), X.shape[0] * LANES))
         if len(pi):
-            _codegen.call(kernel, X, starts, stops, pi, pj, out)
+            _codegen.call(kernel, X, starts, stops, pi, pj, out, check=_selfcheck.pairs_check(self.cost))
         return out

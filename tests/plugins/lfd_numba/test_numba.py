@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 import json
+import re
+import shutil
 import subprocess
 import sys
+import types
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import lfd
+from lfd.errors import StageUnavailableError
 from lfd.maths import dtw as ref
 from tests.conftest import REPO
 
@@ -19,15 +24,20 @@ def walks(seed: int, lengths, n_dims: int = 7) -> list[np.ndarray]:
     return [np.cumsum(rng.normal(size=(int(k), n_dims)), axis=0) for k in lengths]
 
 
-def run_python(code: str, **env: str) -> dict:
-    """Run ``code`` in a fresh interpreter (cwd = repository) and return the JSON it prints last."""
+def run_logged(code: str, **env: str) -> tuple[dict, str]:
+    """Run ``code`` in a fresh interpreter (cwd = repository): the JSON it prints last, and its stderr."""
     import os
 
     proc = subprocess.run(
         [sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=300, env={**os.environ, **env}
     )
     assert proc.returncode == 0, proc.stderr
-    return json.loads(proc.stdout.strip().splitlines()[-1])
+    return json.loads(proc.stdout.strip().splitlines()[-1]), proc.stderr
+
+
+def run_python(code: str, **env: str) -> dict:
+    """Run ``code`` in a fresh interpreter (cwd = repository) and return the JSON it prints last."""
+    return run_logged(code, **env)[0]
 
 
 @pytest.mark.parametrize("n_dims", [1, 8, 9, 16, 17])
@@ -91,9 +101,10 @@ def test_creating_the_stage_does_not_import_numba():
 
 
 def kernel_stats(costs=("squared", "absolute"), paths: bool = True) -> str:
-    """Code for a fresh process: results, then how many kernels came from the disk cache."""
+    """Code for a fresh process: results, then how many kernels came from the disk cache; warnings to stderr."""
     return (
-        "import json, numpy as np, lfd\n"
+        "import json, logging, numpy as np, lfd\n"
+        "logging.basicConfig(format='%(levelname)s %(name)s: %(message)s')\n"
         "rng = np.random.default_rng(1)\n"
         "s = [rng.normal(size=(n, 7)) for n in (9, 14, 5)]\n"
         "out = {}\n"
@@ -115,19 +126,177 @@ def _check_results(report: dict) -> None:
         if cost not in report:
             continue
         D, p = report[cost]
-        np.testing.assert_allclose(np.array(D), ref.pairwise_block(s, s, cost), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(
+            np.array(D), ref.pairwise_block(s, s, cost), rtol=1e-12, atol=1e-12, err_msg=f"cost={cost}"
+        )
         if p is not None:
             assert ref.path_cost(s[0], s[1], np.array(p), cost) == pytest.approx(
                 ref.optimal_cost(s[0], s[1], cost), rel=1e-12
-            )
+            ), f"cost={cost}"
 
 
 @pytest.mark.slow
-def test_second_process_loads_every_kernel_from_the_cache():
-    run_python(kernel_stats())  # fills the cache if this checkout has none yet
-    report = run_python(kernel_stats())
-    assert report["misses"] == 0 and report["hits"] == 4
+def test_second_process_loads_every_kernel_from_the_cache(tmp_path):
+    """Issue 19's three processes on one empty cache: squared; squared then absolute; all four loaded, all exact.
+
+    Before the fix the third process's absolute distances were the squared kernel's sums (87 % off): both
+    costs' pair functions were closures of one factory, one symbol name for two functions. The self-check
+    would now repair that with a warning and a recompilation; here neither may happen.
+    """
+    cache = {"NUMBA_CACHE_DIR": str(tmp_path / "numba-cache")}
+    counts = []
+    for costs in (("squared",), ("squared", "absolute"), ("squared", "absolute")):
+        report, stderr = run_logged(kernel_stats(costs), **cache)
+        _check_results(report)
+        assert "lfd.numba" not in stderr, stderr
+        counts.append((report["hits"], report["misses"]))
+    assert counts == [(0, 2), (2, 2), (4, 0)]  # (loaded, compiled): every kernel compiled once, then loaded
+
+
+def cache_files(cache: Path, kernel) -> list[Path]:
+    """The index (.nbi) and data (.nbc) files of ``kernel`` in numba's cache folder ``cache``."""
+    return sorted(cache.rglob(f"{kernel.py_func.__module__.rsplit('.', 1)[-1]}.{kernel.__name__}-*"))
+
+
+@pytest.mark.slow
+def test_a_wrong_cached_kernel_is_recompiled_with_a_warning(tmp_path):
+    """The squared kernels' cache files copied over the absolute ones' (as the bug did): found, fixed, said.
+
+    numba accepts the copies (same source stamp, same bytecode hash: the two entry points differ only in a
+    global's name), so without the self-check ``cost=absolute`` would return squared sums.
+    """
+    from lfd_numba import _lanes, _path
+
+    cache = tmp_path / "numba-cache"
+    env = {"NUMBA_CACHE_DIR": str(cache)}
+    run_python(kernel_stats(costs=("squared",)), **env)
+    for squared, absolute in ((_lanes.pairs_squared, _lanes.pairs_absolute), (_path.path_squared, _path.path_absolute)):
+        files = cache_files(cache, squared)
+        assert [f.suffix for f in files] == [".nbc", ".nbi"], files
+        stem = f"{squared.__name__}-{squared.py_func.__code__.co_firstlineno}."
+        for f in files:
+            assert stem in f.name, (stem, f.name)  # numba's naming: <module>.<qualname>-<first line>.py<version>
+            shutil.copyfile(
+                f, f.with_name(f.name.replace(stem, f"{absolute.__name__}-{absolute.py_func.__code__.co_firstlineno}."))
+            )
+
+    report, stderr = run_logged(kernel_stats(costs=("absolute",)), **env)
     _check_results(report)
+    for kernel, error in (
+        ("pairs_absolute", r"dimension \d of a 6 x 5 pair summed to [\d.e+-]+, the exact DTW to [\d.e+-]+"),
+        (
+            "path_absolute",
+            r"the 6 x 5 path had \d+ steps and cost [\d.e+-]+, the exact DTW path \d+ steps and [\d.e+-]+",
+        ),
+    ):
+        assert re.search(
+            rf"WARNING lfd\.numba: numba's disk cache in {re.escape(str(cache))}\S* gave a wrong {kernel} kernel "
+            rf"\({error}\): compiling it afresh, which replaces its cache entry",
+            stderr,
+        ), stderr
+    report, stderr = run_logged(kernel_stats(costs=("absolute",)), **env)  # the recompiled entries replaced them
+    _check_results(report)
+    assert "lfd.numba" not in stderr, stderr
+    assert (report["hits"], report["misses"]) == (2, 0)
+
+
+class FakeKernel:
+    """Stands in for a numba dispatcher in the unit tests of :func:`lfd_numba._selfcheck.trust`."""
+
+    __name__ = "pairs_absolute"
+
+    def __init__(self, from_cache: bool, heals: bool) -> None:
+        self.stats = types.SimpleNamespace(cache_hits={"sig": int(from_cache)}, cache_path="/cache/lfd_numba")
+        self.heals, self.recompiled = heals, 0
+
+    def recompile(self) -> None:
+        self.recompiled += 1
+
+    def check(self, kernel) -> str | None:
+        return None if kernel.recompiled and kernel.heals else "dimension 3 was 19.7, the exact DTW 8.53"
+
+
+def test_a_cached_kernel_that_recompiling_fixes_is_used_after_a_warning(caplog):
+    from lfd_numba._selfcheck import trust
+
+    kernel = FakeKernel(from_cache=True, heals=True)
+    with caplog.at_level("WARNING", logger="lfd.numba"):
+        trust(kernel, kernel.check)
+    assert kernel.recompiled == 1
+    assert re.fullmatch(
+        r"numba's disk cache in /cache/lfd_numba gave a wrong pairs_absolute kernel \(dimension 3 was 19\.7, "
+        r"the exact DTW 8\.53\): compiling it afresh, which replaces its cache entry \(a few seconds, once\)\. "
+        r"A cache copied from another machine or written by another version of lfd_numba does this; "
+        r"if it happens again, delete that folder\.",
+        "\n".join(r.getMessage() for r in caplog.records if r.name == "lfd.numba"),
+    )
+
+
+@pytest.mark.parametrize(
+    ("from_cache", "where"),
+    [(True, "loaded from numba's disk cache and compiled afresh"), (False, "compiled afresh")],
+)
+def test_a_kernel_that_stays_wrong_is_refused(from_cache, where, caplog):
+    """Never a silent wrong answer: a kernel wrong even when compiled afresh stops the run with what to do."""
+    from lfd_numba._selfcheck import trust
+
+    kernel = FakeKernel(from_cache=from_cache, heals=False)
+    refused = pytest.raises(
+        StageUnavailableError,
+        match=(
+            rf"^dtw=numba cannot give exact DTW here: its pairs_absolute kernel, {where}, disagrees with the "
+            r"exact DTW on a tiny check case \(dimension 3 was 19\.7, the exact DTW 8\.53\)\. Expected the kernel "
+            r"to agree with lfd\.maths\.dtw to 1e-12\. Delete numba's cache folder /cache/lfd_numba \(or point "
+            r"NUMBA_CACHE_DIR at an empty folder\) and run again, or use another backend: dtw=dtaidistance\.$"
+        ),
+    )
+    with refused, caplog.at_level("WARNING", logger="lfd.numba"):
+        trust(kernel, kernel.check)
+    assert kernel.recompiled == int(from_cache)  # a fresh compilation is not repeated
+    assert len([r for r in caplog.records if r.name == "lfd.numba"]) == int(from_cache)
+
+
+def test_the_checks_tell_each_cost_from_the_other():
+    """Each check passes its own kernel and fails the other cost's: the bug's wrong kernel is caught."""
+    from lfd_numba import _codegen, _lanes, _path
+    from lfd_numba._selfcheck import pairs_check, path_check
+
+    for make_check, module, work in ((pairs_check, _lanes, "pairs"), (path_check, _path, "path")):
+        for cost, other in (("squared", "absolute"), ("absolute", "squared")):
+            kernel = getattr(module, f"{work}_{cost}")
+            with _codegen.vectorising_compiler():
+                assert make_check(cost)(kernel) is None
+                assert make_check(other)(kernel) is not None, (work, cost)
+
+
+def test_no_kernel_is_a_closure_of_a_factory():
+    """numba names compiled code by module, qualified name and a per-process counter, and links cached
+    libraries by name: two closures of one factory shared a name across processes (issue 19)."""
+    from numba.core.registry import CPUDispatcher
+
+    from lfd_numba import _lanes, _path
+
+    names = [
+        f"{module.__name__}.{obj.py_func.__qualname__}"
+        for module in (_lanes, _path)
+        for obj in vars(module).values()
+        if isinstance(obj, CPUDispatcher)
+    ]
+    assert len(names) >= 8 and len(set(names)) == len(names), names
+    assert not [n for n in names if "<locals>" in n]
+
+
+def test_the_session_numba_cache_is_private():
+    """No test writes the package's cache: the session's NUMBA_CACHE_DIR (tests/conftest.py), inherited."""
+    import os
+
+    from lfd_numba import _lanes
+
+    session = Path(os.environ["NUMBA_CACHE_DIR"])
+    assert not session.resolve().is_relative_to(REPO.resolve())
+    assert Path(_lanes.pairs_squared.stats.cache_path).is_relative_to(session)
+    code = "import json; from lfd_numba import _path; print(json.dumps(_path.path_squared.stats.cache_path))"
+    assert Path(run_python(code)).is_relative_to(session)
 
 
 def target_flags() -> dict[str, bool]:
