@@ -26,6 +26,10 @@ How it is fast (details in the modules):
   and ``NUMBA_CPU_FEATURES``, so a changed feature set compiles its own copy.
   numba does not track imported modules: after editing ``_codegen.py``, touch
   ``_lanes.py`` and ``_path.py`` so that their cached kernels are rebuilt.
+  Every kernel and helper is a named module-level function (numba links cached
+  code by name: two closures of one factory once shared one, issue 19), and
+  :mod:`lfd_numba._selfcheck` checks each kernel once per process against the
+  exact DTW (under a millisecond), recompiling a wrong cached one with a warning.
 
 Measure it: ``python -m tests.bench.bench_dtw`` (from the repository root);
 ``python -m tests.bench.bench_numba_cpus`` compares this CPU with an AVX2-only target.
