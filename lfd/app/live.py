@@ -4,8 +4,8 @@
 and Foxglove schemas) with :class:`LiveWriter` in place of the MCAP file: every message goes out
 on a foxglove-sdk channel as it is made, acquisition, learning, preview and execution alike.
 Open Foxglove, "Open connection", "Foxglove WebSocket", and the printed ``ws://`` address.
-Message times are the wall clock of the run (its start plus the log's own timeline), so plots
-line up with the moment things happened. foxglove-sdk is the extra ``lfd[live]``.
+Message times are the wall clock of the moment each message was made (the run log's clock), so
+they line up with the moment things happened. foxglove-sdk is the extra ``lfd[live]``.
 """
 
 from __future__ import annotations

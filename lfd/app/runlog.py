@@ -4,21 +4,27 @@
 Register it with the plugin manager for a run, then :meth:`RunLog.close` it (or use
 ``with RunLog(path) as log:``).
 
-Timeline convention
--------------------
-The log's clock starts at 0 (the wall-clock start of the run is in the ``lfd.run``
-metadata record) and runs on a *cursor*, not on the wall clock, so that Foxglove
-can scrub through every trajectory at its own speed (and float seconds stay
-exact to the nanosecond):
+Clock
+-----
+Every message is logged when it happened: its log time (and its ``timestamp``, where its
+schema has one) is the wall-clock time at which lfd knew it, in integer nanoseconds. The run's
+wall-clock start is the ``origin_ns`` of the ``lfd.run`` metadata record, and later times come
+from a monotonic clock counted from it, so that log times in a file follow the order things
+happened, whatever the system clock does meanwhile:
 
-- events (``foxglove.Log`` on ``/lfd/log``) and results without a time axis
-  (matrices, the selection, the GMM, the scene, the match, the decision) are
-  stamped at the cursor;
-- time series (each recording, the aligned demonstrations, the GMR trajectory,
-  the preview and execution frames) start at the cursor and keep their own
-  relative times (``t - t[0]``); the cursor then moves past the series plus a
-  one-second gap, so that series never overlap. Recordings follow one another;
-  the aligned reference and partners share one window (they are aligned).
+- a step's start and end (``foxglove.Log`` on ``/lfd/log``) and Python's log records of the run
+  are logged as they happen;
+- a step's outputs are logged as the step ends (when they exist), the decision (``/confirm``)
+  as it is made;
+- a time series (each recording, the aligned demonstrations, the GMR trajectory, the preview and
+  the execution) is logged whole, at the moment it is known: all its messages share that one log
+  time, in sample order. Its own times (a recording's ``t``, a plan's ``t = 0 .. T``) are data, not
+  log times: in the arrays of its ``lfd.Json`` message (``t``, ``frame_times_s`` in
+  ``/<preview|execute>/report``) and, for each preview and execution frame, in the ``plan_t_s``
+  metadata of its ``SceneUpdate`` entities. A preview is a prediction made before the person
+  decides: logging its frame at ``t`` seconds ahead would date a prediction in the future, after
+  the decision it informed. Foxglove draws each series whole (its ``path``); the animation is
+  ``preview.gif`` and the console's timeline.
 
 Channels (``<i>`` = index in load order, ``<arm>`` = left/right)
 ----------------------------------------------------------------
@@ -51,9 +57,8 @@ from lfd.io import foxglove
 from lfd.io.mcap import JsonMcapWriter
 from lfd.types import ObjectObservation, Recording
 
-__all__ = ["RunLog", "N_STD", "GAP_S", "VIEW_RATE_HZ"]
+__all__ = ["RunLog", "N_STD", "VIEW_RATE_HZ"]
 
-GAP_S = 1.0
 VIEW_RATE_HZ = 30.0  # time series in the log are thinned to this rate (the exact data is elsewhere)
 
 
@@ -95,11 +100,12 @@ class RunLog:
             writer = JsonMcapWriter(self._file, origin_ns=time.time_ns())
         self.writer = writer
         started = self.writer.origin_ns
+        # the clock: monotonic (log times follow the order of events), counted from the writer's wall-clock origin
+        self._clock0_ns = time.monotonic_ns() - (time.time_ns() - started)
         self.writer.metadata(
             "lfd.run",
-            {"started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "timeline": "cursor", "origin_ns": str(started)},
+            {"started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "timeline": "wall-clock", "origin_ns": str(started)},
         )
-        self._cursor = 0.0
         self._started: dict[str, float] = {}
         self.sizes: dict[str, np.ndarray] = {}  # object name -> box size, for the preview tracks
         self.robot_described = False  # /robot_description is written once, with the first preview
@@ -120,14 +126,12 @@ class RunLog:
     def __exit__(self, *exc: Any) -> None:
         self.close()
 
-    def now(self, dt: float = 0.0) -> float:
-        return self._cursor + dt
+    def now(self) -> float:
+        """The log time of this moment: seconds since the origin (exact to the nanosecond for days)."""
+        return (time.monotonic_ns() - self._clock0_ns) / 1e9
 
-    def advance(self, duration: float) -> None:
-        self._cursor += max(0.0, float(duration)) + GAP_S
-
-    def json(self, topic: str, value: Any, dt: float = 0.0) -> None:
-        self.writer.write(topic, "lfd.Json", self.now(dt), foxglove.jsonable(value))
+    def json(self, topic: str, value: Any) -> None:
+        self.writer.write(topic, "lfd.Json", self.now(), foxglove.jsonable(value))
 
     def _log(self, stage: str, level: str, message: str) -> None:
         if self.closed:
@@ -135,14 +139,14 @@ class RunLog:
                 f"RunLog {self.path!r} is closed: expected an open run log for stage {stage!r}, received hook "
                 "calls after close(). Unregister the run log from the plugin manager before closing it."
             )
-        self.writer.write(
-            "/lfd/log", "foxglove.Log", self.now(), foxglove.log_msg(self.now(), level, message, f"lfd.{stage}")
-        )
+        at = self.now()
+        self.writer.write("/lfd/log", "foxglove.Log", at, foxglove.log_msg(at, level, message, f"lfd.{stage}"))
 
     def log_record(self, logger: str, level: str, message: str) -> None:
         """A Python log record of the run (``lfd.repairs``, ``lfd.observers``, ...) as a ``/lfd/log`` message."""
         level = level if level in foxglove.LOG_LEVELS else "error" if level == "critical" else "info"
-        self.writer.write("/lfd/log", "foxglove.Log", self.now(), foxglove.log_msg(self.now(), level, message, logger))
+        at = self.now()
+        self.writer.write("/lfd/log", "foxglove.Log", at, foxglove.log_msg(at, level, message, logger))
 
     @staticmethod
     def _label(stage: str, inputs: dict[str, Any]) -> str:
@@ -181,40 +185,38 @@ class RunLog:
         self._log(step, "error", f"{self._label(step, inputs)} failed: {type(error).__name__}: {error}")
 
     # ------------------------------------------------------ time series
-    def series(self, topic: str, t: np.ndarray, pose: np.ndarray) -> float:
-        """A path (PosesInFrame) and PoseInFrame messages at up to VIEW_RATE_HZ; returns the duration.
+    def series(self, topic: str, t: np.ndarray, pose: np.ndarray, at: float | None = None) -> None:
+        """A path (PosesInFrame) and PoseInFrame messages at up to VIEW_RATE_HZ of its time ``t``, all logged
+        at ``at`` (default: now), the moment the series is known (module docstring, "Clock").
 
         The log is for viewing: the exact samples are in the recording files and
         the arrays; thinning a 125 Hz stream keeps the log small and fast to write.
         """
+        at = self.now() if at is None else at
         rel = np.asarray(t, float) - float(t[0]) if len(t) else np.zeros(0)
-        self.writer.write(
-            f"{topic}/path", "foxglove.PosesInFrame", self.now(), foxglove.poses_in_frame(self.now(), pose)
-        )
+        self.writer.write(f"{topic}/path", "foxglove.PosesInFrame", at, foxglove.poses_in_frame(at, pose))
         keep = _thin(rel)
-        times = [self.now(dt) for dt in rel[keep].tolist()]
-        poses = foxglove.poses_in_frame_json(times, np.asarray(pose)[keep], origin_ns=self.writer.origin_ns)
-        for at, data in zip(times, poses):
+        poses = foxglove.poses_in_frame_json([at] * len(keep), np.asarray(pose)[keep], origin_ns=self.writer.origin_ns)
+        for data in poses:
             self.writer.write_encoded(f"{topic}/ee_pose", "foxglove.PoseInFrame", at, data)
-        return float(rel[-1]) if len(rel) else 0.0
 
     def cubes(self, topic: str, objects: Sequence[ObjectObservation]) -> None:
+        at = self.now()
         ents = [
             foxglove.entity(
-                self.now(),
+                at,
                 f"object/{o.name}",
                 cubes=[foxglove.shape(o.pose, o.size, OBJECT_COLOR)],
                 texts=[foxglove.text(o.pose, o.name, WHITE)],
             )
             for o in objects
         ]
-        self.writer.write(topic, "foxglove.SceneUpdate", self.now(), foxglove.scene_update(ents))
+        self.writer.write(topic, "foxglove.SceneUpdate", at, foxglove.scene_update(ents))
         self.sizes.update({o.name: o.size for o in objects})
 
     def recordings(self, prefix: str, recordings: Sequence[Recording]) -> None:
-        """Each recording in its own window of the timeline, one after the other."""
+        """Each recording whole, as it is loaded: its objects, what it is, its paths and gripper signals."""
         for i, rec in enumerate(recordings):
-            longest = 0.0
             self.cubes(f"{prefix}/{i}/objects", rec.objects)
             self.json(
                 f"{prefix}/{i}/info",
@@ -226,8 +228,8 @@ class RunLog:
                 },
             )
             for arm, s in rec.arms.items():
-                longest = max(longest, self.series(f"{prefix}/{i}/{arm}", s.t, s.pose))
+                at = self.now()
+                self.series(f"{prefix}/{i}/{arm}", s.t, s.pose, at)
                 keep = _steps(s.gripper)  # a step signal: its changes say everything
-                for dt, g in zip((s.t - s.t[0])[keep].tolist(), s.gripper[keep].tolist()):
-                    self.writer.write(f"{prefix}/{i}/{arm}/gripper", "lfd.Bool", self.now(dt), {"data": bool(g)})
-            self.advance(longest)
+                for g in s.gripper[keep].tolist():
+                    self.writer.write(f"{prefix}/{i}/{arm}/gripper", "lfd.Bool", at, {"data": bool(g)})

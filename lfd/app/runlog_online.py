@@ -56,10 +56,16 @@ def log_confirm(log: RunLog, arm: str, out: dict[str, Any]) -> None:
 
 @handles("preview")
 def log_preview(log: RunLog, arm: str, out: dict[str, Any], stage: str = "preview") -> None:
-    rep = out["report"]
-    log.json(
-        f"/{stage}/report", {"success": rep.success, "checks": rep.checks, "failed": rep.failed, "details": rep.details}
-    )
+    """The report, then every frame, all at the moment the preview (or execution) ended: a frame's own
+    time on the plan (``t = 0 .. T``) is in ``frame_times_s`` and its entities' ``plan_t_s`` (see
+    :mod:`lfd.app.runlog`, "Clock")."""
+    rep, at = out["report"], log.now()
+    tracks = {**rep.object_tracks, **rep.arm_tracks}
+    n = min((len(v) for v in tracks.values()), default=0)
+    ft = np.arange(n) / 30.0 if rep.frame_times is None else np.asarray(rep.frame_times, float)[:n]
+    rel = ft - ft[0] if n else ft
+    report = {"success": rep.success, "checks": rep.checks, "failed": rep.failed, "details": rep.details}
+    log.writer.write(f"/{stage}/report", "lfd.Json", at, foxglove.jsonable({**report, "frame_times_s": rel}))
     for name, a in (rep.details.get("avoidance") or {}).items():  # the learned path next to the one played
         for kind, topic in (("learned_path", "learned_path"), ("path", "bent_path")):
             if a.get(kind):
@@ -68,26 +74,25 @@ def log_preview(log: RunLog, arm: str, out: dict[str, Any], stage: str = "previe
                 log.writer.write(
                     f"/{stage}/{name}/avoidance/{topic}",
                     "foxglove.PosesInFrame",
-                    log.now(),
-                    foxglove.poses_in_frame(log.now(), pose),
+                    at,
+                    foxglove.poses_in_frame(at, pose),
                 )
-    tracks = {**rep.object_tracks, **rep.arm_tracks}
-    n = min((len(v) for v in tracks.values()), default=0)
-    ft = np.arange(n) / 30.0 if rep.frame_times is None else np.asarray(rep.frame_times, float)[:n]
-    rel = ft - ft[0] if n else ft
     for f in range(n):
+        plan_t = {"plan_t_s": f"{rel[f]:.6f}"}  # where on the plan this frame is
         ents = [
             foxglove.entity(
-                log.now(rel[f]),
+                at,
                 f"object/{name}",
+                metadata=plan_t,
                 cubes=[foxglove.shape(track[f], log.sizes.get(name, DEFAULT_SIZE), OBJECT_COLOR)],
             )
             for name, track in rep.object_tracks.items()
         ]
         ents += [
             foxglove.entity(
-                log.now(rel[f]),
+                at,
                 f"arm/{name}",
+                metadata=plan_t,
                 arrows=[
                     {
                         "pose": foxglove.pose_msg(track[f]),
@@ -101,35 +106,31 @@ def log_preview(log: RunLog, arm: str, out: dict[str, Any], stage: str = "previe
             )
             for name, track in rep.arm_tracks.items()
         ]
-        log.writer.write(f"/{stage}/scene", "foxglove.SceneUpdate", log.now(rel[f]), foxglove.scene_update(ents))
+        log.writer.write(f"/{stage}/scene", "foxglove.SceneUpdate", at, foxglove.scene_update(ents))
     for name, track in rep.arm_tracks.items():
-        log.series(f"/{stage}/{name}", ft, np.asarray(track)[:n])
+        log.series(f"/{stage}/{name}", ft, np.asarray(track)[:n], at)
         for f in range(n):  # the end effector as a frame, for Foxglove's transform tree
             log.writer.write(
-                f"/{stage}/tf",
-                "foxglove.FrameTransform",
-                log.now(rel[f]),
-                foxglove.frame_transform(log.now(rel[f]), track[f], f"{name}_ee"),
+                f"/{stage}/tf", "foxglove.FrameTransform", at, foxglove.frame_transform(at, track[f], f"{name}_ee")
             )
-    log_robot(log, rep, stage, rel)
-    log.advance(float(rel[-1]) if n else 0.0)
+    log_robot(log, rep, stage, n, at)
 
 
-def log_robot(log: RunLog, rep: Any, stage: str, rel: np.ndarray) -> None:
+def log_robot(log: RunLog, rep: Any, stage: str, n: int, at: float) -> None:
     """The robot model once (``/robot_description`` and the attachment ``robot_description.urdf``), then
-    each frame's joint transforms, parent link -> child link, on ``/<stage>/robot`` (``FrameTransforms``)."""
+    each of the ``n`` frames' joint transforms, parent link -> child link, on ``/<stage>/robot``
+    (``FrameTransforms``), logged at ``at``."""
     if not rep.robot_description or not rep.link_tracks:
         return
     if not log.robot_described:
-        log.writer.write("/robot_description", "std_msgs/String", log.now(), {"data": rep.robot_description})
+        log.writer.write("/robot_description", "std_msgs/String", at, {"data": rep.robot_description})
         log.writer.attach("robot_description.urdf", rep.robot_description.encode(), "application/xml")
         log.robot_described = True
     tracks, parents = rep.link_tracks, rep.link_parents
     joints = {c: p for c, p in parents.items() if c in tracks and (p == foxglove.FRAME or p in tracks)}
     # each joint's transform over all frames at once: the child's pose in its parent's frame
     local = {c: tracks[c] if p == foxglove.FRAME else geo.relative(tracks[p], tracks[c]) for c, p in joints.items()}
-    for f in range(min(len(rel), min(len(v) for v in tracks.values()))):
-        at = log.now(rel[f])
+    for f in range(min(n, min(len(v) for v in tracks.values()))):
         steps = {child: (parent, local[child][f]) for child, parent in joints.items()}
         log.writer.write(f"/{stage}/robot", "foxglove.FrameTransforms", at, foxglove.frame_transforms(at, steps))
 
@@ -145,4 +146,4 @@ def log_correct(log: RunLog, arm: str, out: dict[str, Any]) -> None:
     record = out["record"]
     log.json("/correct", record)
     traj = out["task"].arms[record["arm"]].trajectory
-    log.advance(log.series(f"/correct/{record['arm']}", traj.t, traj.pose))
+    log.series(f"/correct/{record['arm']}", traj.t, traj.pose)

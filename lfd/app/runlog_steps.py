@@ -118,11 +118,10 @@ def log_select(log: RunLog, arm: str, out: dict[str, Any]) -> None:
         },
     )
     log.json(f"/{arm}/aligned", {"t": sel.t, "path": sel.path, "aligned": sel.aligned})
-    duration = 0.0
+    at = log.now()  # the aligned demonstrations share one moment, as they share one time axis
     for k, demo in enumerate(sel.aligned):
         role = "reference" if k == 0 else f"partner_{k}"
-        duration = max(duration, log.series(f"/{arm}/aligned/{role}", sel.t, demo))
-    log.advance(duration)
+        log.series(f"/{arm}/aligned/{role}", sel.t, demo, at)
 
 
 @handles("gmm")
@@ -140,17 +139,15 @@ def log_gmm(log: RunLog, arm: str, out: dict[str, Any]) -> None:
     first = model.means.shape[1] - 7  # the pose is the last 7 columns (after t)
     if first < 0:
         return
-    ents = []
+    ents, at = [], log.now()
     for k in range(model.n_components):
         vals, vecs = np.linalg.eigh(model.covariances[k, first : first + 3, first : first + 3])
         if np.linalg.det(vecs) < 0:  # a rotation, not a reflection
             vecs[:, 0] = -vecs[:, 0]
         pose = np.concatenate([model.means[k, first : first + 3], quaternion.from_matrix(vecs)])
         size = 2 * N_STD * np.sqrt(np.clip(vals, 0, None))
-        ents.append(
-            foxglove.entity(log.now(), f"{arm}/gmm/{k}", spheres=[foxglove.shape(pose, size, color_of(arm, 0.3))])
-        )
-    log.writer.write(f"/{arm}/gmm/ellipsoids", "foxglove.SceneUpdate", log.now(), foxglove.scene_update(ents))
+        ents.append(foxglove.entity(at, f"{arm}/gmm/{k}", spheres=[foxglove.shape(pose, size, color_of(arm, 0.3))]))
+    log.writer.write(f"/{arm}/gmm/ellipsoids", "foxglove.SceneUpdate", at, foxglove.scene_update(ents))
 
 
 @handles("gmr")
@@ -164,11 +161,10 @@ def log_gmr(log: RunLog, arm: str, out: dict[str, Any]) -> None:
         )
         for i in picks
     ]
-    ent = foxglove.entity(
-        log.now(), f"{arm}/gmr", spheres=tube, lines=[foxglove.line_strip(traj.pose[:, :3], color_of(arm))]
-    )
-    log.writer.write(f"/{arm}/gmr/covariance", "foxglove.SceneUpdate", log.now(), foxglove.scene_update([ent]))
-    log.advance(log.series(f"/{arm}/gmr", traj.t, traj.pose))
+    at = log.now()
+    ent = foxglove.entity(at, f"{arm}/gmr", spheres=tube, lines=[foxglove.line_strip(traj.pose[:, :3], color_of(arm))])
+    log.writer.write(f"/{arm}/gmr/covariance", "foxglove.SceneUpdate", at, foxglove.scene_update([ent]))
+    log.series(f"/{arm}/gmr", traj.t, traj.pose, at)
 
 
 @handles("quality")

@@ -1,11 +1,14 @@
 """Foxglove's schemas and message builders: JSON messages that Foxglove draws with no extension.
 
 lfd writes MCAP files with ``json`` message encoding and ``jsonschema`` schema
-encoding, under Foxglove's schema NAMES and field layouts (``foxglove.PoseInFrame``,
+encoding, under Foxglove's schemas (:data:`FOXGLOVE_SCHEMAS`: ``foxglove.PoseInFrame``,
 ``foxglove.PosesInFrame``, ``foxglove.SceneUpdate``, ``foxglove.FrameTransform``,
-``foxglove.Log``). The JSON Schemas below are faithful minimal versions of Foxglove's
-(same names, same fields; optional fields lfd never writes are left out).
-lfd's own channels use ``lfd.*`` schema names with a permissive object schema.
+``foxglove.FrameTransforms``, ``foxglove.Log``). Their JSON Schemas are Foxglove's own,
+as published (``@foxglove/schemas`` 2.1.0, MIT), shipped unchanged in
+``lfd/io/foxglove_schemas/`` and embedded as they are in every file lfd writes; every
+message the builders below make validates against them (every field Foxglove requires
+is written, empty lists included; times are ``{sec, nsec}``). lfd's own channels use
+``lfd.*`` schema names with a permissive object schema.
 Times are seconds here; :func:`to_ns` gives MCAP's integer nanoseconds (negative
 times are clipped to 0, since MCAP times are unsigned).
 """
@@ -15,12 +18,24 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Sequence
+from importlib.resources import files
 from typing import Any, TypeAlias
 
 import numpy as np
 
 __all__ = [
-    *("SCHEMAS", "LOG_LEVELS", "FRAME", "schema_bytes", "to_ns", "stamp", "pose_msg", "pose_array", "pose_in_frame"),
+    *(
+        "SCHEMAS",
+        "FOXGLOVE_SCHEMAS",
+        "LOG_LEVELS",
+        "FRAME",
+        "schema_bytes",
+        "to_ns",
+        "stamp",
+        "pose_msg",
+        "pose_array",
+        "pose_in_frame",
+    ),
     *("poses_in_frame", "frame_transform", "frame_transforms", "color", "shape", "line_strip", "text", "entity"),
     *("scene_update", "log_msg", "jsonable", "poses_in_frame_json"),
 ]
@@ -28,111 +43,30 @@ __all__ = [
 _Vector: TypeAlias = Sequence[float] | np.ndarray  # a pose (7,) or a size (3,): list, tuple or array
 
 # ---------------------------------------------------------------- JSON Schemas
-_NUM, _STR, _BOOL, _INT = {"type": "number"}, {"type": "string"}, {"type": "boolean"}, {"type": "integer"}
-
-
-def _obj(title: str, **props: Any) -> dict[str, Any]:
-    return {"title": title, "type": "object", "properties": props, "required": list(props)}
-
-
-def _arr(item: dict[str, Any]) -> dict[str, Any]:
-    return {"type": "array", "items": item}
-
-
-_TIME = {
-    "type": "object",
-    "title": "time",
-    "properties": {
-        "sec": {"type": "integer", "minimum": 0},
-        "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999},
-    },
-}
-_VEC3 = _obj("foxglove.Vector3", x=_NUM, y=_NUM, z=_NUM)
-_POINT3 = _obj("foxglove.Point3", x=_NUM, y=_NUM, z=_NUM)
-_QUAT = _obj("foxglove.Quaternion", x=_NUM, y=_NUM, z=_NUM, w=_NUM)
-_POSE = _obj("foxglove.Pose", position=_VEC3, orientation=_QUAT)
-_COLOR = _obj("foxglove.Color", r=_NUM, g=_NUM, b=_NUM, a=_NUM)
-_SHAPE = dict(pose=_POSE, size=_VEC3, color=_COLOR)
-_ENTITY = {
-    "title": "foxglove.SceneEntity",
-    "type": "object",
-    "properties": {
-        "timestamp": _TIME,
-        "frame_id": _STR,
-        "id": _STR,
-        "lifetime": {"type": "object", "title": "duration", "properties": {"sec": _INT, "nsec": _INT}},
-        "frame_locked": _BOOL,
-        "metadata": _arr(_obj("foxglove.KeyValuePair", key=_STR, value=_STR)),
-        "cubes": _arr(_obj("foxglove.CubePrimitive", **_SHAPE)),
-        "spheres": _arr(_obj("foxglove.SpherePrimitive", **_SHAPE)),
-        "arrows": _arr(
-            _obj(
-                "foxglove.ArrowPrimitive",
-                pose=_POSE,
-                shaft_length=_NUM,
-                shaft_diameter=_NUM,
-                head_length=_NUM,
-                head_diameter=_NUM,
-                color=_COLOR,
-            )
-        ),
-        "lines": _arr(
-            _obj(
-                "foxglove.LinePrimitive",
-                type={"type": "integer", "description": "0 LINE_STRIP, 1 LINE_LOOP, 2 LINE_LIST"},
-                pose=_POSE,
-                thickness=_NUM,
-                scale_invariant=_BOOL,
-                points=_arr(_POINT3),
-                color=_COLOR,
-                colors=_arr(_COLOR),
-                indices=_arr(_INT),
-            )
-        ),
-        "texts": _arr(
-            _obj(
-                "foxglove.TextPrimitive",
-                pose=_POSE,
-                billboard=_BOOL,
-                font_size=_NUM,
-                scale_invariant=_BOOL,
-                color=_COLOR,
-                text=_STR,
-            )
-        ),
-    },
-}
-_TRANSFORM = _obj(
+#: the Foxglove schemas lfd writes, Foxglove's own JSON Schemas as published (lfd/io/foxglove_schemas/)
+FOXGLOVE_SCHEMAS = (
+    "foxglove.PoseInFrame",
+    "foxglove.PosesInFrame",
+    "foxglove.SceneUpdate",
     "foxglove.FrameTransform",
-    timestamp=_TIME,
-    parent_frame_id=_STR,
-    child_frame_id=_STR,
-    translation=_VEC3,
-    rotation=_QUAT,
+    "foxglove.FrameTransforms",
+    "foxglove.Log",
 )
+
+
+def _published(name: str) -> dict[str, Any]:
+    return json.loads((files("lfd.io") / "foxglove_schemas" / f"{name}.json").read_text(encoding="utf-8"))
+
+
 SCHEMAS: dict[str, dict[str, Any]] = {
-    "foxglove.PoseInFrame": _obj("foxglove.PoseInFrame", timestamp=_TIME, frame_id=_STR, pose=_POSE),
-    "foxglove.PosesInFrame": _obj("foxglove.PosesInFrame", timestamp=_TIME, frame_id=_STR, poses=_arr(_POSE)),
-    "foxglove.SceneUpdate": {
-        "title": "foxglove.SceneUpdate",
+    **{name: _published(name) for name in FOXGLOVE_SCHEMAS},
+    # /robot_description: the URDF, as ROS publishes it (Foxglove's URDF layer reads this topic)
+    "std_msgs/String": {
+        "title": "std_msgs/String",
         "type": "object",
-        "properties": {
-            "deletions": _arr({"type": "object", "title": "foxglove.SceneEntityDeletion"}),
-            "entities": _arr(_ENTITY),
-        },
+        "properties": {"data": {"type": "string"}},
+        "required": ["data"],
     },
-    "foxglove.FrameTransform": _TRANSFORM,
-    "foxglove.FrameTransforms": _obj("foxglove.FrameTransforms", transforms=_arr(_TRANSFORM)),
-    "std_msgs/String": _obj("std_msgs/String", data=_STR),  # /robot_description: the URDF, as ROS publishes it
-    "foxglove.Log": _obj(
-        "foxglove.Log",
-        timestamp=_TIME,
-        level={"type": "integer", "description": "0 UNKNOWN, 1 DEBUG, 2 INFO, 3 WARNING, 4 ERROR, 5 FATAL"},
-        message=_STR,
-        name=_STR,
-        file=_STR,
-        line={"type": "integer", "minimum": 0},
-    ),
 }
 LOG_LEVELS = {"debug": 1, "info": 2, "warning": 3, "error": 4, "fatal": 5}
 FRAME = "world"
@@ -250,17 +184,27 @@ def text(pose: _Vector, label: str, rgba: dict[str, float], font_size: float = 0
     }
 
 
-def entity(t: float, entity_id: str, frame: str = FRAME, **primitives: list[dict[str, Any]]) -> dict[str, Any]:
-    """A ``SceneEntity`` with primitives by kind: ``cubes=[...]``, ``spheres=[...]``, ``lines=[...]``."""
+_PRIMITIVES = ("arrows", "cubes", "spheres", "cylinders", "lines", "triangles", "texts", "models")
+
+
+def entity(
+    t: float,
+    entity_id: str,
+    frame: str = FRAME,
+    metadata: dict[str, str] | None = None,
+    **primitives: list[dict[str, Any]],
+) -> dict[str, Any]:
+    """A ``SceneEntity`` with primitives by kind: ``cubes=[...]``, ``spheres=[...]``, ``lines=[...]``;
+    ``metadata`` as Foxglove's key-value pairs."""
     ent: dict[str, Any] = {
         "timestamp": stamp(t),
         "frame_id": frame,
         "id": entity_id,
         "lifetime": {"sec": 0, "nsec": 0},
         "frame_locked": False,
-        "metadata": [],
+        "metadata": [{"key": str(k), "value": str(v)} for k, v in (metadata or {}).items()],
     }
-    for kind in ("arrows", "cubes", "spheres", "lines", "texts"):
+    for kind in _PRIMITIVES:  # Foxglove's schema requires every list, empty or not
         ent[kind] = list(primitives.get(kind, ()))
     return ent
 

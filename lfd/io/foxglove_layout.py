@@ -2,7 +2,7 @@
 
 Four areas: a 3D panel (the robot from ``/robot_description`` moved by ``/preview/robot`` and
 ``/execute/robot``, the boxes, the GMR tube and the learned paths), plots of the selection (the
-aligned reference and partner, x, y and z over time) and of the GMR output, the log
+aligned reference and partner, x, y and z by sample) and of the GMR output, the log
 (``/lfd/log``), and the decision (``/confirm``, with the preview's predicted checks). Every run
 directory gets a copy (``foxglove_layout.json``); ``docs/foxglove_layout.json`` is the same file.
 """
@@ -22,6 +22,8 @@ _AXES = ("x", "y", "z")
 
 
 def _plot(title: str, series: list[tuple[str, str]]) -> dict[str, Any]:
+    """A plot of whole paths against their sample index: a series is logged whole, at one moment
+    (:mod:`lfd.app.runlog`, "Clock"), so its samples are plotted by index, not by log time."""
     return {
         "title": title,
         "paths": [
@@ -31,8 +33,8 @@ def _plot(title: str, series: list[tuple[str, str]]) -> dict[str, Any]:
         "showYAxisLabels": True,
         "showLegend": True,
         "legendDisplay": "floating",
-        "isSynced": True,
-        "xAxisVal": "timestamp",
+        "isSynced": False,
+        "xAxisVal": "index",
         "sidebarDimension": 240,
     }
 
@@ -69,17 +71,17 @@ def layout() -> dict[str, Any]:
         },
     }
     selection = _plot(
-        "selection: aligned demonstrations [m]",
+        "selection: aligned demonstrations [m] by sample",
         [
-            (f"/{arm}/aligned/{role}/ee_pose.pose.position.{axis}", f"{arm} {role} {axis}")
+            (f"/{arm}/aligned/{role}/path.poses[:].position.{axis}", f"{arm} {role} {axis}")
             for arm in ARMS
             for role in ("reference", "partner_1")
             for axis in _AXES
         ],
     )
     gmr = _plot(
-        "GMR: learned trajectory [m]",
-        [(f"/{arm}/gmr/ee_pose.pose.position.{axis}", f"{arm} {axis}") for arm in ARMS for axis in _AXES],
+        "GMR: learned trajectory [m] by sample",
+        [(f"/{arm}/gmr/path.poses[:].position.{axis}", f"{arm} {axis}") for arm in ARMS for axis in _AXES],
     )
     panels = {
         "3D!lfd": three_d,

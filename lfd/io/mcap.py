@@ -73,9 +73,10 @@ class JsonMcapWriter:
     stream : binary file object
         Opened by the caller (the caller decides about exclusive create, temp files).
     origin_ns : int
-        Added to every time, in integer nanoseconds: the log times and each message's
-        ``timestamp`` (the run log passes its wall-clock start, so Foxglove shows the date the run
-        was made, not 1970; the times stay exact, which a float of epoch seconds would not).
+        Added to every time, in integer nanoseconds: the log times, each message's ``timestamp``
+        and the attachments' times (the run log passes its wall-clock start, a recording file its
+        recording's start, so Foxglove shows the date things happened, not 1970; the times stay
+        exact, which a float of epoch seconds would not).
     """
 
     def __init__(self, stream: IO[bytes], origin_ns: int = 0) -> None:
@@ -110,7 +111,9 @@ class JsonMcapWriter:
         self._writer.add_message(self.channel(topic, schema), log_time=ns, data=data, publish_time=ns)
 
     def attach(self, name: str, data: bytes, media_type: str = "application/octet-stream") -> None:
-        self._writer.add_attachment(create_time=0, log_time=0, name=name, media_type=media_type, data=data)
+        self._writer.add_attachment(
+            create_time=self.origin_ns, log_time=self.origin_ns, name=name, media_type=media_type, data=data
+        )
 
     def metadata(self, name: str, values: dict[str, str]) -> None:
         self._writer.add_metadata(name, {str(k): str(v) for k, v in values.items()})
@@ -177,13 +180,20 @@ def scan(path: Path) -> McapContents:
                 out.attachments[record.name] = record.data
             elif isinstance(record, rec.Metadata):
                 out.metadata[record.name] = dict(record.metadata)
-    except McapDamage as exc:
-        out.complete, out.problem = False, str(exc)
-    except (
-        Exception
-    ) as exc:  # mcap raises several types for damage (McapError, struct.error, EOF, UnicodeDecodeError...)
-        out.complete, out.problem = False, f"{type(exc).__name__}: {exc}"
+    except Exception as exc:  # mcap raises several types for damage (McapError, struct.error, EOF, ...)
+        out.complete, out.problem = False, _damage(exc)
     return out
+
+
+def _damage(exc: BaseException) -> str:
+    """What is wrong with a file, for a message: never its bytes (mcap's InvalidMagic quotes the first eight)."""
+    from mcap.exceptions import InvalidMagic
+
+    if isinstance(exc, McapDamage):
+        return str(exc)
+    if isinstance(exc, InvalidMagic):  # a file that is not MCAP at all: its bytes may be anyone's
+        return "InvalidMagic: not an MCAP file, it does not begin with the MCAP magic bytes"
+    return f"{type(exc).__name__}: {str(exc)[:200]}"
 
 
 def iter_json(path: Path, topics: Sequence[str] | None = None) -> Iterator[tuple[str, int, Any]]:
@@ -247,7 +257,7 @@ def _messages(path: Path, topics: Sequence[str] | None) -> list[tuple[Any, Any, 
     try:
         return messages(path, topics)
     except Exception as exc:  # damage, as in scan()
-        problem = str(exc) if isinstance(exc, McapDamage) else f"{type(exc).__name__}: {exc}"
+        problem = _damage(exc)
         raise DataError(
             f"MCAP file {str(path)!r} is truncated or corrupt: expected a complete MCAP file, received one whose "
             f"messages cannot be read ({problem}). Re-record or re-copy the file, or remove it from the folder."

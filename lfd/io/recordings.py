@@ -5,13 +5,13 @@ A recording file is viewable in Foxglove and exact for lfd:
 ==========================  ========================  ===========================================
 channel                     schema                    content
 ==========================  ========================  ===========================================
-``/<arm>/ee_pose``          foxglove.PoseInFrame      one per sample, log time = recording ``t``
+``/<arm>/ee_pose``          foxglove.PoseInFrame      one per sample, log time = start + ``t``
 ``/<arm>/path``             foxglove.PosesInFrame     the whole path, once
 ``/<arm>/gripper``          lfd.Bool                  ``{"data": bool}`` per sample
 ``/<arm>/joints``           lfd.JointState            ``{"position": [...]}`` per sample (if any)
 ``/scene/objects``          foxglove.SceneUpdate      one cube per object (pose and size)
 ``/objects``                lfd.Objects               ``[{"name", "pose", "size"}]``
-``/lfd/recording``          lfd.Recording             teacher, name, meta, lfd version, schema version
+``/lfd/recording``          lfd.Recording             teacher, name, meta, versions, its date
 ``/robot_description``      std_msgs/String           ``{"data": <URDF>}``, once (if the source knows it)
 ``/<arm>/robot``            foxglove.FrameTransforms  the arm's joint transforms, at most 30 Hz
 ``/robot``                  foxglove.FrameTransforms  the URDF's other joints (mounts, tools), once
@@ -26,9 +26,17 @@ so that ``read_recording(write_recording(rec))`` equals ``rec`` bit for bit. The
 manifest's own SHA-256 is in the metadata record ``lfd/recording``. Reading checks
 both digests, every key of the manifest, every array's header, dtype and shape
 (:mod:`lfd.io.manifest`, :mod:`lfd.io.npy`): a damaged or forged file ends in one
-:class:`~lfd.errors.DataError` that names the file and the recording. Log times
-are ``t`` in nanoseconds, shifted by ``-min(t)`` only if a recording has negative times.
-``meta`` must be plain JSON (str keys; tuples come back as lists).
+:class:`~lfd.errors.DataError` that names the file and the recording. ``meta`` must be
+plain JSON (str keys; tuples come back as lists).
+
+Dates. A file is dated when its recording was made: every log time, ``timestamp`` and
+attachment time is the recording's start plus ``t`` (shifted by ``-min(t)`` only if a
+recording has negative times), in integer nanoseconds. The start is
+``meta["recorded_at_ns"]``, the Unix time of ``t = 0``, when the source knows it (the
+simulated teachers take the wall clock as they start recording; the ``mcap`` source takes
+a ROS 2 bag's first stamp when its stamps are wall-clock times), else the moment the file
+is written (an import of relative times: ``files``, ``lerobot``, a bag in simulated time).
+``/lfd/recording`` says which (``recorded_at_ns``, ``dated_by``: ``recording`` or ``import``).
 """
 
 from __future__ import annotations
@@ -37,6 +45,7 @@ import dataclasses
 import hashlib
 import json
 import os
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import IO, Any
@@ -53,7 +62,9 @@ from lfd.types import ArmStream, ObjectObservation, Recording
 __all__ = [
     "SCHEMA_VERSION",
     "MANIFEST",
+    "RECORDED_AT",
     "write_recording",
+    "recorded_at",
     "save_recording",
     "read_recording",
     "decode_recording",
@@ -62,6 +73,8 @@ __all__ = [
 ]
 
 URDF = "robot_description.urdf"  # the attachment with the recording robot's URDF (optional)
+RECORDED_AT = "recorded_at_ns"  # meta key: the Unix time of the recording's t = 0, integer nanoseconds
+_LATEST_NS = 2**62  # the year 2116: past it, log times would overflow MCAP's unsigned 64-bit times
 
 _OBJECT_COLOR = foxglove.color(0.9, 0.6, 0.1, 0.8)
 
@@ -110,7 +123,8 @@ def write_recording(rec: Recording, stream: IO[bytes]) -> None:
         "sha256": {n: hashlib.sha256(b).hexdigest() for n, b in blobs.items()},
     }
 
-    w = mcap.JsonMcapWriter(stream)
+    origin_ns, dated_by = recorded_at(rec)
+    w = mcap.JsonMcapWriter(stream, origin_ns=origin_ns)
     manifest_bytes = json.dumps(manifest).encode()
     w.attach(MANIFEST, manifest_bytes, "application/json")
     w.metadata(DIGEST_METADATA, {"manifest_sha256": digest(manifest_bytes)})
@@ -119,7 +133,8 @@ def write_recording(rec: Recording, stream: IO[bytes]) -> None:
     # MCAP log times are unsigned: shift only recordings that have negative times
     shift = -min(0.0, min((float(s.t.min()) for s in rec.arms.values() if len(s)), default=0.0))
     t0 = shift + min((float(s.t[0]) for s in rec.arms.values() if len(s)), default=0.0)
-    w.write("/lfd/recording", "lfd.Recording", t0, foxglove.jsonable({**header, "meta": rec.meta}))
+    dated = {RECORDED_AT: origin_ns, "dated_by": dated_by}
+    w.write("/lfd/recording", "lfd.Recording", t0, foxglove.jsonable({**header, **dated, "meta": rec.meta}))
     objects = [{"name": o.name, "pose": o.pose, "size": o.size} for o in rec.objects]
     w.write("/objects", "lfd.Objects", t0, foxglove.jsonable(objects))
     if rec.robot_description:  # Foxglove's 3D panel: a URDF layer on this topic shows the robot
@@ -148,13 +163,38 @@ def write_recording(rec: Recording, stream: IO[bytes]) -> None:
             w.write(
                 f"/{arm}/path", "foxglove.PosesInFrame", shift + s.t[0], foxglove.poses_in_frame(shift + s.t[0], s.pose)
             )
-        for i in range(len(s)):
-            ti = shift + float(s.t[i])
-            w.write(f"/{arm}/ee_pose", "foxglove.PoseInFrame", ti, foxglove.pose_in_frame(ti, s.pose[i]))
-            w.write(f"/{arm}/gripper", "lfd.Bool", ti, {"data": bool(s.gripper[i])})
-            if s.joints is not None:
-                w.write(f"/{arm}/joints", "lfd.JointState", ti, {"position": foxglove.jsonable(s.joints[i])})
+        times = (shift + s.t).tolist()
+        poses = foxglove.poses_in_frame_json(times, s.pose, origin_ns=origin_ns)  # stamps already dated
+        joints = None if s.joints is None else s.joints.tolist()
+        for i, ti in enumerate(times):  # no stamps in lfd's own messages: encoded here, not walked for them
+            w.write_encoded(f"/{arm}/ee_pose", "foxglove.PoseInFrame", ti, poses[i])
+            w.write_encoded(f"/{arm}/gripper", "lfd.Bool", ti, b'{"data":true}' if s.gripper[i] else b'{"data":false}')
+            if joints is not None:
+                w.write_encoded(f"/{arm}/joints", "lfd.JointState", ti, _compact({"position": joints[i]}))
     w.finish()
+
+
+def _compact(value: Any) -> bytes:
+    return json.dumps(value, separators=(",", ":"), allow_nan=False).encode()
+
+
+def recorded_at(rec: Recording) -> tuple[int, str]:
+    """When ``rec``'s ``t = 0`` was, in Unix integer nanoseconds, and who says so (``"recording"`` or ``"import"``).
+
+    ``meta["recorded_at_ns"]`` when the source knows it (the simulated teachers, ROS 2 bags with
+    wall-clock stamps), else now: the moment the recording is written (imported) into a file.
+    """
+    given = rec.meta.get(RECORDED_AT)
+    if given is None:
+        return time.time_ns(), "import"
+    if isinstance(given, bool) or not isinstance(given, int) or not 0 <= given <= _LATEST_NS:
+        raise DataError(
+            f"Recording {rec.name!r} has a meta[{RECORDED_AT!r}] lfd cannot date it by: expected the Unix time of its "
+            f"t = 0 in integer nanoseconds (0 to {_LATEST_NS}), received {type(given).__name__} {given!r:.100}. "
+            f"Set it to an int such as time.time_ns() at the recording's start, or remove it (the file is then "
+            "dated when it is written)."
+        )
+    return given, "recording"
 
 
 def save_recording(rec: Recording, path: str | os.PathLike[str]) -> Path:

@@ -243,7 +243,24 @@ def read_bag(bag: Any, source: Any, contents: Any = None) -> Recording:
         "frame": base,
         "topics": {role: topic for topic, role, _ in wanted},
     }
+    recorded_at_ns = _recorded_at_ns(clock, t0)
+    if recorded_at_ns is not None:  # the recordings store dates the file by it
+        meta["recorded_at_ns"] = recorded_at_ns
     return Recording(arms=streams, objects=objects, teacher="", name=bag.name, meta=meta)
+
+
+_WALL_CLOCK_NS = 946_684_800 * 10**9  # 2000-01-01: earlier stamps are simulated time (use_sim_time), not dates
+
+
+def _recorded_at_ns(clock: msgs.Clock, t0: float) -> int | None:
+    """The Unix time (ns) of the recording's ``t = 0``: the bag's first stamp when its stamps are wall-clock
+    times (else its log times', which rosbag2 takes from the recorder's clock), None when neither is."""
+    base = clock.header0 if clock.use_header else clock.log0
+    if base >= _WALL_CLOCK_NS:
+        return base + round(t0 * 1e9)
+    if clock.log0 >= _WALL_CLOCK_NS:  # simulated header stamps: the same instant on the log clock
+        return clock.log0 + round((t0 - clock.offset_s) * 1e9)
+    return None
 
 
 def _objects(where: str, source: Any, messages: dict, topics: dict, tree: TfTree, base: str, bag: Any):

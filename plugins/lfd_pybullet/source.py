@@ -13,6 +13,7 @@ camera perceives them at the start.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from typing import Any, ClassVar
 
@@ -153,6 +154,7 @@ class SimSource(Source):
         log = {arm: (np.empty((n, 7)), np.empty((n, world.n_joints)), np.zeros(n, bool)) for arm in ARMS}
         grasped: dict[str, list[str | None]] = {arm: [] for arm in ARMS}
         i = 0
+        recorded_at_ns = time.time_ns()  # the wall clock at t = 0: the recordings store dates the file by it
         for arm, hand, grip in plans:
             for pose, on in zip(hand, grip):
                 world.set_ee_target(arm, pose)
@@ -189,6 +191,7 @@ class SimSource(Source):
             "check_details": details,
             "final_objects": {k: v.tolist() for k, v in world.object_poses().items()},
             "joint_names": {arm: world.joint_names(arm) for arm in ARMS},  # the joints' columns, as in the URDF
+            "recorded_at_ns": recorded_at_ns,
         }
         return Recording(
             arms=arms,

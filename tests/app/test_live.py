@@ -42,16 +42,17 @@ def test_channels_are_advertised_and_messages_arrive():
             ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 7, "channelId": channel["id"]}]}))
             time.sleep(0.2)
             before = time.time_ns()
-            live.advance(2.0)
+            time.sleep(0.05)
             live.json("/learn", {"left": {"n_components": 21}})
+            after = time.time_ns()
             frame = ws.recv(timeout=5)
             while isinstance(frame, str):
                 frame = ws.recv(timeout=5)
             opcode, subscription, log_time = struct.unpack_from("<BIQ", frame)
             assert (opcode, subscription) == (1, 7)
             assert json.loads(frame[13:]) == {"left": {"n_components": 21}}
-            # wall-clock times: the run's start plus the log's timeline (3 s here: 2 s + the 1 s gap)
-            assert log_time - live.writer.origin_ns == 3_000_000_000 and log_time > before
+            # wall-clock times: when the message was made
+            assert before + 50_000_000 <= log_time <= after
     finally:
         live.close()
 

@@ -3,8 +3,6 @@ with mcap."""
 
 from __future__ import annotations
 
-from itertools import pairwise
-
 import numpy as np
 import pluggy
 import pytest
@@ -43,7 +41,7 @@ from lfd.types import (
     Stored,
     Task,
 )
-from tests.io.helpers import conforms, make_recording, read_messages, schema_of, unit_quaternions
+from tests.io.helpers import conforms, foxglove_problems, make_recording, read_messages, schema_of, unit_quaternions
 
 
 def _outputs(seed: int = 0) -> dict[str, dict]:
@@ -262,12 +260,10 @@ def test_message_counts_and_contents(written):
             gripper = msgs[f"/recordings/{i}/{arm}/gripper"]
             changes = np.flatnonzero(np.diff(s.gripper.astype(np.int8)))
             assert len(gripper) == 2 + 2 * len(changes) and len(changes) > 0
-            # relative to the first message: log times are wall-clock ns (~1.7e18), beyond a float's exactness
-            since = [m[2] - gripper[0][2] for m in gripper]
-            held = np.searchsorted(since, (s.t - s.t[0]) * 1e9 + 1, side="right") - 1
-            assert [gripper[k][3]["data"] for k in held] == s.gripper.tolist()  # the step drawn = every sample
-            gaps = np.diff([m[2] for m in msgs[f"/recordings/{i}/{arm}/ee_pose"]][:-1])
-            assert (gaps >= 1e9 / runlog.VIEW_RATE_HZ * 0.5).all()
+            # both sides of every change, in sample order: the step signal drawn is every sample's
+            assert [m[3]["data"] for m in gripper] == s.gripper[runlog._steps(s.gripper)].tolist()
+            path = msgs[f"/recordings/{i}/{arm}/path"][0][3]["poses"]
+            assert [p["position"]["x"] for p in path] == s.pose[:, 0].tolist()
     assert len(msgs["/left/gmr/ee_pose"]) == 50 and len(msgs["/left/gmr/path"][0][3]["poses"]) == 50
     assert len(msgs["/left/aligned/reference/ee_pose"]) == 30
     assert len(msgs["/preview/scene"]) == 12 == len(msgs["/execute/scene"]) == len(msgs["/preview/tf"])
@@ -310,23 +306,61 @@ def test_step_events_are_foxglove_logs(written):
     assert not [log for log in logs if log["level"] == 3]  # no handler failed
 
 
-def test_timeline_recordings_do_not_overlap(written):
-    _, outputs, msgs = written
-    windows = [
-        (
-            min(m[2] for m in msgs[f"/recordings/{i}/left/ee_pose"] + msgs[f"/recordings/{i}/right/ee_pose"]),
-            max(m[2] for m in msgs[f"/recordings/{i}/left/ee_pose"] + msgs[f"/recordings/{i}/right/ee_pose"]),
-        )
-        for i in range(3)
-    ]
-    assert all(end < nxt for (_, end), (nxt, _) in pairwise(windows))
-    gmr = [m[2] for m in msgs["/left/gmr/ee_pose"]]
-    assert gmr[0] > windows[-1][1]
-    np.testing.assert_allclose(np.diff(gmr) / 1e9, np.diff(outputs["gmr"]["trajectory"].t), atol=1e-9)
+def _file_order(path):
+    """``(topic, log_time_ns)`` of every message of ``path`` in the order the file holds them."""
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as f:
+        return [(c.topic, m.log_time) for _, c, m in make_reader(f).iter_messages(log_time_order=False)]
+
+
+def test_log_times_follow_the_order_things_happened(written):
+    path, _, msgs = written
+    order = _file_order(path)
+    times = [t for _, t in order]
+    assert len(order) > 300 and times == sorted(times)  # written as they happen: file order is time order
+    said = [(m[3]["message"], m[2]) for m in msgs["/lfd/log"]]
+    # each step's outputs are logged between its start and its end
+    for name, topic in (("load", "/recordings/1/right/path"), ("confirm", "/confirm"), ("preview", "/preview/scene")):
+        started = next(t for text, t in said if text.startswith(f"{name} started"))
+        ended = next(t for text, t in said if text.startswith(f"{name} finished"))
+        assert started <= msgs[topic][0][2] <= msgs[topic][-1][2] <= ended, name
+
+
+def test_a_series_is_logged_whole_at_the_moment_it_is_known(written):
+    """Each recording, aligned pair, GMR trajectory and preview: its messages share one log time, and its own
+    times (a plan's t = 0 .. T) are data: in the report's frame_times_s and each frame's plan_t_s."""
+    _, _, msgs = written
+    for topic in ("/recordings/0/left", "/recordings/2/right", "/left/gmr", "/left/aligned/reference", "/preview/left"):
+        assert len({m[2] for m in msgs[f"{topic}/ee_pose"] + msgs[f"{topic}/path"]}) == 1, topic
     ref, partner = msgs["/left/aligned/reference/ee_pose"], msgs["/left/aligned/partner_1/ee_pose"]
-    assert [m[2] for m in ref] == [m[2] for m in partner]  # aligned demos share their window
-    frames = [m[2] for m in msgs["/preview/scene"]]
-    np.testing.assert_allclose((np.array(frames) - frames[0]) / 1e9, np.linspace(0, 1.1, 12), atol=1e-9)
+    assert {m[2] for m in ref} == {m[2] for m in partner}  # the aligned demonstrations share their moment
+    recordings = [msgs[f"/recordings/{i}/left/ee_pose"][0][2] for i in range(3)]
+    assert recordings == sorted(recordings) < [msgs["/left/gmr/ee_pose"][0][2]]  # loaded before they are learned
+    for stage in ("preview", "execute"):
+        frames = msgs[f"/{stage}/scene"]
+        assert len({m[2] for m in frames + msgs[f"/{stage}/report"] + msgs[f"/{stage}/tf"]}) == 1
+        plan_t = [float(e["metadata"][0]["value"]) for m in frames for e in m[3]["entities"][:1]]
+        np.testing.assert_allclose(plan_t, np.linspace(0, 1.1, 12), atol=1e-6)  # frame_times 10.0 .. 11.1
+        np.testing.assert_allclose(msgs[f"/{stage}/report"][0][3]["frame_times_s"], np.linspace(0, 1.1, 12))
+        assert {e["metadata"][0]["key"] for m in frames for e in m[3]["entities"]} == {"plan_t_s"}
+    # the preview is logged before the decision it informs, the execution after it
+    assert msgs["/preview/scene"][-1][2] <= msgs["/confirm"][0][2] <= msgs["/execute/scene"][0][2]
+
+
+def test_every_foxglove_message_validates_against_foxgloves_published_schemas(written):
+    path, _, msgs = written
+    seen, problems = foxglove_problems(path)
+    assert problems == []
+    assert seen == {
+        "foxglove.PoseInFrame",
+        "foxglove.PosesInFrame",
+        "foxglove.SceneUpdate",
+        "foxglove.FrameTransform",
+        "foxglove.Log",
+    }
+    entity = msgs["/preview/scene"][0][3]["entities"][0]  # SceneUpdate's entities: every list Foxglove requires
+    assert {"cylinders", "triangles", "models", "arrows", "cubes", "spheres", "lines", "texts"} <= set(entity)
 
 
 def test_gmm_ellipsoids_match_the_position_covariance(written):
@@ -396,22 +430,102 @@ def test_acquire_writes_paths_and_the_new_recordings(tmp_path):
     assert "started" in scan(tmp_path / "run.mcap").metadata["lfd.run"]
 
 
-def test_times_start_at_the_runs_wall_clock_time(tmp_path):
+def test_every_message_is_logged_at_the_wall_clock_time_it_happened(tmp_path):
     import time as _time
 
     from mcap.reader import make_reader
 
     before = _time.time_ns()
     with RunLog(tmp_path / "run.mcap") as log:
+        _time.sleep(0.2)
+        made = _time.time_ns()
         log.series("/left/gmr", np.array([0.0, 0.5, 1.0]), np.tile([0.1, 0.2, 0.3, 0, 0, 0, 1.0], (3, 1)))
+        _time.sleep(0.3)
+        said = _time.time_ns()
         log._log("learn", "info", "learn finished")
     after = _time.time_ns()
     with open(tmp_path / "run.mcap", "rb") as f:
         reader = make_reader(f)
-        origin = int(next(m for m in reader.iter_metadata() if m.name == "lfd.run").metadata["origin_ns"])
-    assert before <= origin <= after
+        run = next(m for m in reader.iter_metadata() if m.name == "lfd.run").metadata
+    assert before <= int(run["origin_ns"]) <= made and run["timeline"] == "wall-clock"
     msgs = read_messages(tmp_path / "run.mcap")
-    poses = msgs["/left/gmr/ee_pose"]
-    assert [m[2] - origin for m in poses] == [0, 500_000_000, 1_000_000_000]  # exact: integer nanoseconds
-    for _, _, log_time, message in poses + msgs["/lfd/log"]:  # each message's own stamp is its log time
+    poses, [line] = msgs["/left/gmr/ee_pose"], msgs["/lfd/log"]
+    assert {m[2] for m in poses} == {poses[0][2]} and made <= poses[0][2] < said  # the series, when it was logged
+    assert said <= line[2] <= after  # not 0.5 s of the series' own time after it: 0.3 s of waiting after it
+    for _, _, log_time, message in [*poses, line]:  # each message's own stamp is its log time
         assert message["timestamp"]["sec"] * 1_000_000_000 + message["timestamp"]["nsec"] == log_time
+
+
+@pytest.fixture(scope="module")
+def real_run(tmp_path_factory: pytest.TempPathFactory):
+    """A real ``stage=all`` in this process (two simulated teachers, dry-run, confirm=yes): its run log, its
+    summary and its recordings store, with the wall clock around it."""
+    import contextlib
+    import io
+    import json
+    import time as _time
+
+    pytest.importorskip("pybullet", reason="the simulated teachers of source=sim need pybullet")
+    from lfd.app.cli import run
+    from tests.app.test_stages_in_process import compose_cfg
+
+    home = tmp_path_factory.mktemp("lfd-home")
+    run_dir = tmp_path_factory.mktemp("runs") / "all"
+    cfg = compose_cfg(
+        home, "stage=all", "source.n_teachers=2", "executor=dryrun", "confirm=yes", "figures=false", "seed=0"
+    )
+    before = _time.time_ns()
+    with pytest.MonkeyPatch.context() as mp, contextlib.redirect_stdout(io.StringIO()):
+        mp.setenv("LFD_HOME", str(home))
+        assert run(cfg, run_dir) == 0
+    after = _time.time_ns()
+    summary = json.loads((run_dir / "summary.json").read_text())
+    return run_dir / "run.mcap", summary, sorted((home / "recordings").glob("rec-*.mcap")), before, after
+
+
+@pytest.mark.slow
+def test_a_real_runs_decision_is_logged_when_it_was_made(real_run):
+    from datetime import datetime
+
+    path, summary, _, before, after = real_run
+    decided_at = datetime.fromisoformat(summary["online"]["decided_at"]).timestamp() * 1e9  # whole seconds
+    [(_, _, confirm_ns, message)] = read_messages(path)["/confirm"]
+    assert message["decided_at"] == summary["online"]["decided_at"]
+    assert decided_at - 0.1e9 <= confirm_ns <= decided_at + 1.5e9  # within the second it names (+ a margin)
+    assert before <= confirm_ns <= after
+    times = [t for _, t in _file_order(path)]
+    assert times == sorted(times) and before <= times[0] and times[-1] <= after
+
+
+@pytest.mark.slow
+def test_a_real_run_log_and_its_recordings_validate_against_foxgloves_schemas(real_run):
+    path, _, recordings, _, _ = real_run
+    seen, problems = foxglove_problems(path)
+    assert problems == [] and {"foxglove.SceneUpdate", "foxglove.PoseInFrame", "foxglove.Log"} <= seen
+    for rec in recordings:
+        seen, problems = foxglove_problems(rec)
+        assert problems == [] and {"foxglove.SceneUpdate", "foxglove.FrameTransforms"} <= seen, rec.name
+
+
+@pytest.mark.slow
+def test_a_real_runs_recordings_are_dated_when_they_were_recorded(real_run):
+    from mcap.reader import make_reader
+
+    from lfd.io.recordings import read_recording
+
+    _, _, recordings, before, after = real_run
+    assert len(recordings) == 2
+    starts = []
+    for path in recordings:
+        rec = read_recording(path)
+        with open(path, "rb") as f:
+            reader = make_reader(f)
+            stats = reader.get_summary().statistics
+            attachments = list(reader.iter_attachments())
+        start = rec.meta["recorded_at_ns"]  # the teacher's wall clock as it started recording
+        assert before <= start <= after and stats.message_start_time == start
+        duration = max(float(s.t[-1]) for s in rec.arms.values())
+        assert stats.message_end_time == start + round(duration * 1e9)
+        assert {a.log_time for a in attachments} == {start} == {a.create_time for a in attachments}
+        starts.append(start)
+    assert starts == sorted(starts) and starts[0] < starts[1]  # the teachers recorded one after the other

@@ -1,4 +1,4 @@
-"""Test helpers: seeded synthetic recordings, reading MCAP files back, a minimal JSON Schema check."""
+"""Test helpers: seeded synthetic recordings, reading MCAP files back, JSON Schema checks (jsonschema)."""
 
 from __future__ import annotations
 
@@ -60,31 +60,45 @@ def schema_of(path: Path, name: str) -> dict[str, Any]:
     return next(json.loads(s.data) for s in summary.schemas.values() if s.name == name)
 
 
-_TYPES = {"object": dict, "array": list, "string": str, "boolean": bool, "integer": int, "number": (int, float)}
+def conforms(value: Any, schema: dict[str, Any]) -> list[str]:
+    """Problems of ``value`` against the JSON Schema ``schema`` (``jsonschema``'s full validation), one per line."""
+    import jsonschema
+
+    validator = jsonschema.validators.validator_for(schema)(schema)
+    return [f"$.{'.'.join(map(str, e.absolute_path))}: {e.message}" for e in validator.iter_errors(value)]
 
 
-def conforms(value: Any, schema: dict[str, Any], where: str = "$") -> list[str]:
-    """Problems of ``value`` against the subset of JSON Schema lfd uses (type, properties, required, items)."""
-    kinds = schema.get("type")
+def published_schema(name: str) -> dict[str, Any]:
+    """Foxglove's own JSON Schema of ``name`` (``foxglove.SceneUpdate``, ...), as shipped in lfd/io/foxglove_schemas."""
+    return json.loads((Path(__file__).parents[2] / "lfd" / "io" / "foxglove_schemas" / f"{name}.json").read_text())
+
+
+def foxglove_problems(path: Path) -> tuple[set[str], list[str]]:
+    """Every ``foxglove.*`` message of the MCAP file ``path`` checked against Foxglove's published schema.
+
+    Returns the schema names seen and the problems: an embedded schema that is not Foxglove's, or a
+    message that does not validate (topic, log time and what is wrong).
+    """
+    import jsonschema
+    from mcap.reader import make_reader
+
+    seen: set[str] = set()
     problems: list[str] = []
-    if kinds is not None:
-        kinds = kinds if isinstance(kinds, list) else [kinds]
-        ok = any(
-            isinstance(value, _TYPES[k]) and not (k in ("integer", "number") and isinstance(value, bool)) for k in kinds
-        )
-        if not ok:
-            return [f"{where}: expected {kinds}, got {type(value).__name__}"]
-    if isinstance(value, dict):
-        problems += [f"{where}.{k}: missing" for k in schema.get("required", []) if k not in value]
-        for k, sub in schema.get("properties", {}).items():
-            if k in value:
-                problems += conforms(value[k], sub, f"{where}.{k}")
-    if isinstance(value, list) and "items" in schema:
-        for i, item in enumerate(value):
-            problems += conforms(item, schema["items"], f"{where}[{i}]")
-    if "minimum" in schema and isinstance(value, (int, float)) and value < schema["minimum"]:
-        problems.append(f"{where}: {value} < {schema['minimum']}")
-    return problems
+    validators: dict[str, Any] = {}
+    with open(path, "rb") as f:
+        for schema, channel, message in make_reader(f).iter_messages():
+            if not schema.name.startswith("foxglove."):
+                continue
+            if schema.name not in validators:
+                published = published_schema(schema.name)
+                if json.loads(schema.data) != published:
+                    problems.append(f"{channel.topic}: the embedded {schema.name} schema is not Foxglove's")
+                validators[schema.name] = jsonschema.validators.validator_for(published)(published)
+            seen.add(schema.name)
+            for error in validators[schema.name].iter_errors(json.loads(message.data)):
+                where = ".".join(map(str, error.absolute_path))
+                problems.append(f"{channel.topic} @{message.log_time}: {where}: {error.message}")
+    return seen, problems
 
 
 def saved_recording(tmp_path: Path, seed: int = 7) -> Path:

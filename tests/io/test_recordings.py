@@ -13,7 +13,7 @@ from lfd.errors import DataError, PluginError
 from lfd.io.mcap import JsonMcapWriter, npy_bytes
 from lfd.io.recordings import MANIFEST, read_recording, recordings_equal, save_recording
 from lfd.types import ArmStream, Recording
-from tests.io.helpers import conforms, make_recording, read_messages, saved_recording, schema_of
+from tests.io.helpers import conforms, foxglove_problems, make_recording, read_messages, saved_recording, schema_of
 
 
 def test_round_trip_is_exact(tmp_path):
@@ -66,10 +66,13 @@ def test_recording_file_is_foxglove_layout(tmp_path):
     assert len(msgs["/left/ee_pose"]) == len(left) == len(msgs["/left/gripper"])
     first = msgs["/left/ee_pose"][5][3]
     assert first["pose"]["orientation"]["w"] == left.pose[5, 6] and first["pose"]["position"]["x"] == left.pose[5, 0]
-    assert msgs["/left/ee_pose"][5][2] == round(left.t[5] * 1e9)
+    dated = msgs["/lfd/recording"][0][3]["recorded_at_ns"]  # no meta["recorded_at_ns"]: dated as it is written
+    assert msgs["/left/ee_pose"][5][2] == dated + round(left.t[5] * 1e9)
     assert first["timestamp"]["sec"] * 10**9 + first["timestamp"]["nsec"] == msgs["/left/ee_pose"][5][2]
     assert [m[3]["data"] for m in msgs["/left/gripper"]] == left.gripper.tolist()
     assert len(msgs["/left/path"][0][3]["poses"]) == len(left)
+    seen, problems = foxglove_problems(path)  # every message, against Foxglove's own schemas
+    assert problems == [] and seen == {"foxglove.PoseInFrame", "foxglove.PosesInFrame", "foxglove.SceneUpdate"}
     cubes = [e["cubes"][0] for e in msgs["/scene/objects"][0][3]["entities"]]
     assert [c["size"]["x"] for c in cubes] == [o.size[0] for o in rec.objects]
     header = msgs["/lfd/recording"][0][3]
@@ -186,3 +189,54 @@ def test_without_the_files_source_the_error_says_so(tmp_path, monkeypatch):
         r"received \['mcap', 'sim'\]",
     ):
         load_recordings(tmp_path / "demo.npy")
+
+
+def test_a_recording_file_is_dated_when_the_recording_was_made(tmp_path):
+    """meta["recorded_at_ns"] (the simulated teachers', a ROS 2 bag's first wall-clock stamp) dates every time."""
+    from mcap.reader import make_reader
+
+    rec = make_recording(5, t0=2.0)
+    start = 1_750_000_000_123_456_789  # 2025-06-15, exact to the nanosecond
+    rec = Recording(
+        arms=rec.arms, objects=rec.objects, teacher=rec.teacher, name=rec.name, meta={"recorded_at_ns": start}
+    )
+    path = save_recording(rec, tmp_path / "dated.mcap")
+    assert read_recording(path).meta == {"recorded_at_ns": start}  # read back exactly, as every meta
+    msgs = read_messages(path)
+    left = rec.arms["left"]
+    assert [m[2] for m in msgs["/left/ee_pose"]] == [start + round(t * 1e9) for t in left.t]
+    for _, _, log_time, message in msgs["/left/ee_pose"] + msgs["/scene/objects"] + msgs["/left/path"]:
+        stamps = [message["timestamp"]] if "timestamp" in message else [e["timestamp"] for e in message["entities"]]
+        assert {s["sec"] * 10**9 + s["nsec"] for s in stamps} == {log_time}
+    assert msgs["/lfd/recording"][0][3]["recorded_at_ns"] == start
+    assert msgs["/lfd/recording"][0][3]["dated_by"] == "recording"
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        stats = reader.get_summary().statistics
+        attachments = list(reader.iter_attachments())
+    assert stats.message_start_time == start + round(min(s.t[0] for s in rec.arms.values()) * 1e9)
+    assert {a.log_time for a in attachments} == {start}
+
+
+def test_a_recording_without_a_date_is_dated_when_it_is_imported(tmp_path):
+    import time
+
+    before = time.time_ns()
+    path = save_recording(make_recording(6), tmp_path / "imported.mcap")
+    after = time.time_ns()
+    header = read_messages(path)["/lfd/recording"][0][3]
+    assert before <= header["recorded_at_ns"] <= after and header["dated_by"] == "import"
+    assert min(m[2] for m in read_messages(path)["/left/ee_pose"]) >= before  # not 1970
+
+
+@pytest.mark.parametrize("bad", ["2025-06-15", 1.75e18, True, -1, 2**70])
+def test_a_date_lfd_cannot_use_is_refused(tmp_path, bad):
+    rec = make_recording(7)
+    rec = Recording(arms=rec.arms, name="odd-date", meta={"recorded_at_ns": bad})
+    with pytest.raises(
+        DataError,
+        match=r"'odd-date' has a meta\['recorded_at_ns'\] lfd cannot date it by: expected the Unix time of its t = 0 "
+        r"in integer nanoseconds .*received .*Set it to an int such as time\.time_ns\(\)",
+    ):
+        save_recording(rec, tmp_path / "odd.mcap")
+    assert not (tmp_path / "odd.mcap").exists()
