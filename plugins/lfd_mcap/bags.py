@@ -22,8 +22,10 @@ from pathlib import Path
 
 from lfd.errors import DataError
 
-__all__ = ["Bag", "SPLIT", "find_bags", "metadata_files"]
+__all__ = ["Bag", "METADATA_MAX_BYTES", "SPLIT", "find_bags", "metadata_files"]
 
+#: the size limit of a bag folder's metadata.yaml (rosbag2 writes a few kB; ~100 kB for hundreds of topics)
+METADATA_MAX_BYTES = 1 << 20
 #: ``<name>_<index>.mcap``: a file of a split bag
 SPLIT = re.compile(r"^(?P<name>.+)_(?P<index>\d+)\.mcap$")
 
@@ -44,27 +46,28 @@ class Bag:
 def metadata_files(folder: Path) -> list[Path]:
     """The files a bag folder's ``metadata.yaml`` lists, in its order (every ``.mcap`` if it lists none).
 
+    ``relative_file_paths`` (else ``files[].path``) name them; each must stay inside the folder.
+
     Raises
     ------
     DataError
-        ``metadata.yaml`` is not YAML, or names a file that is not there.
+        ``metadata.yaml`` is not YAML (or crosses a bound of :mod:`lfd.io.bounded`), lists a file
+        outside the folder, or names a file that is not there.
     """
-    import yaml
+    from lfd.io.bounded import read_yaml
 
-    meta_path = folder / "metadata.yaml"
-    try:
-        meta = yaml.safe_load(meta_path.read_text())
-        info = meta["rosbag2_bagfile_information"]
-        names = list(info.get("relative_file_paths") or [])
-    except (OSError, yaml.YAMLError, KeyError, TypeError, AttributeError) as exc:
+    meta = read_yaml(folder / "metadata.yaml", "Bag metadata file", METADATA_MAX_BYTES, "METADATA_MAX_BYTES")
+    info = meta.get("rosbag2_bagfile_information") if isinstance(meta, dict) else None
+    if not isinstance(info, dict):
         raise DataError(
-            f"Bag folder {str(folder)!r}: its metadata.yaml cannot be read ({type(exc).__name__}: {str(exc)[:160]}): "
-            "expected the rosbag2_bagfile_information that `ros2 bag record` writes. Restore it, or remove it "
-            "to read the folder's .mcap files in the order of their names."
-        ) from exc
+            f"Bag folder {str(folder)!r}: its metadata.yaml cannot be read: expected the mapping "
+            f"rosbag2_bagfile_information that `ros2 bag record` writes, received {_kind(meta)}. Restore it, or "
+            "remove it to read the folder's .mcap files in the order of their names."
+        )
+    names = _listed(folder, info)
     if not names:
         return sorted(folder.glob("*.mcap"), key=_split_key)
-    files = [folder / str(n) for n in names]
+    files = [_inside(folder, name) for name in names]
     missing = [str(f.name) for f in files if not f.is_file()]
     if missing:
         raise DataError(
@@ -73,6 +76,57 @@ def metadata_files(folder: Path) -> list[Path]:
             "Copy the whole bag folder, or run `ros2 bag reindex` on it."
         )
     return [f for f in files if f.suffix == ".mcap"] or files
+
+
+def _listed(folder: Path, info: dict) -> list[str]:
+    """The file names of ``relative_file_paths``, else of ``files[].path`` (both are checked)."""
+    relative = info.get("relative_file_paths") or []
+    entries = info.get("files") or []
+    if not isinstance(relative, list) or not isinstance(entries, list):
+        raise DataError(
+            f"Bag folder {str(folder)!r}: metadata.yaml's relative_file_paths or files is not a list: expected "
+            f"lists of file names, received {_kind(relative)} and {_kind(entries)}. Restore the metadata.yaml "
+            "that `ros2 bag record` wrote, or remove it."
+        )
+    paths = [e.get("path") if isinstance(e, dict) else e for e in entries]
+    for name in relative + paths:
+        if not isinstance(name, str) or not name or "\x00" in name:
+            raise DataError(
+                f"Bag folder {str(folder)!r}: metadata.yaml lists the file {name!r:.120}: expected file names "
+                "(text) relative to the bag folder. Restore the metadata.yaml that `ros2 bag record` wrote, or "
+                "remove it."
+            )
+        _inside(folder, name)
+    return [str(n) for n in relative or paths]
+
+
+def _inside(folder: Path, name: str) -> Path:
+    """``folder / name``, refused when it leaves the folder (absolute, ``..``, or a symlink out)."""
+    from pathlib import PurePath
+
+    path = folder / name
+    if PurePath(name).is_absolute():
+        why = "an absolute path"
+    elif ".." in PurePath(name).parts:
+        why = "a path through '..'"
+    else:
+        try:
+            inside = path.resolve().is_relative_to(folder.resolve())
+            why = "a symbolic link to a file outside it"
+        except (OSError, RuntimeError):  # a symlink loop (RuntimeError before Python 3.13)
+            inside, why = False, "a symbolic link that cannot be resolved"
+        if inside:
+            return path
+    # the name only: the file it leads to is not the user's bag, and none of its bytes is read
+    raise DataError(
+        f"Bag folder {str(folder)!r}: metadata.yaml lists {name!r:.120}, which is outside the folder ({why}): "
+        "expected the bag's own files, inside its folder, as `ros2 bag record` writes them. Copy the files into "
+        "the bag folder and list them by name, or fix metadata.yaml."
+    )
+
+
+def _kind(value: object) -> str:
+    return "nothing" if value is None else f"a {type(value).__name__}"
 
 
 def _split_key(p: Path) -> tuple[str, int, str]:
