@@ -1,5 +1,8 @@
 """The recordings store: a folder of recording files, appended to and never overwritten.
 
+Each file is dated when its recording was made (``meta["recorded_at_ns"]``), or, for data with
+relative times only, when it was appended: see :mod:`lfd.io.recordings`, "Dates".
+
 Bad files. A store collects files over months; one damaged or tampered file must
 not block every later learn. :meth:`RecordingStore.load` (and the ``mcap`` source
 reading a folder, through :func:`read_each`) therefore reports each file that
