@@ -9,7 +9,6 @@ Two layouts:
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import Any, ClassVar
@@ -41,10 +40,12 @@ def _object(path: Path, index: int, item: Any) -> ObjectObservation:
 
 def read_scene_json(path: Path) -> tuple[ObjectObservation, ...]:
     """Objects of a JSON scene file (see the module docstring)."""
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise DataError(f"Scene file {path} cannot be read as JSON: {exc}. Expected a file like {EXAMPLE}.") from exc
+    from lfd.io.bounded import read_json
+
+    try:  # bounded: size, nesting and integers (a 100,000-deep file once ended in a RecursionError)
+        data = read_json(path, "Scene file")
+    except DataError as exc:
+        raise DataError(f"{exc} Expected a file like {EXAMPLE}.") from exc
     items = data.get("objects") if isinstance(data, dict) else data
     if not isinstance(items, list) or not items:
         raise DataError(

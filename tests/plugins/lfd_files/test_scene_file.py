@@ -34,8 +34,24 @@ def test_json_scene_errors(tmp_path):
         lfd.create("scene", "file", path=str(_write(tmp_path, [{"name": "A"}]))).perceive()
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
-    with pytest.raises(DataError, match="cannot be read as JSON"):
+    with pytest.raises(DataError, match=r"Scene file '.*bad\.json' is not valid JSON: .*line 1, column 2"):
         lfd.create("scene", "file", path=str(bad)).perceive()
+
+
+@pytest.mark.parametrize(
+    ("text", "pattern"),
+    [
+        ('{"objects": ' + "[" * 100_000 + "]" * 100_000 + "}", r"is refused: it nests deeper than 100 levels"),
+        ('{"objects": [' + "9" * 5000 + "]}", r"is refused: it holds an integer of 5000 digits"),
+        ('{"objects": []}' + " " * (1 << 20), r"is too large: expected at most 1048576 bytes"),
+    ],
+    ids=["100000 deep", "5000 digits", "over 1 MiB"],
+)
+def test_a_hostile_json_scene_is_refused_naming_the_file(tmp_path, text, pattern):
+    path = tmp_path / "scene.json"
+    path.write_text(text)
+    with pytest.raises(DataError, match=r"Scene file '.*scene\.json' " + pattern + r".*Expected a file like"):
+        lfd.create("scene", "file", path=str(path)).perceive()
 
 
 def test_mcap_scene_from_a_recording(tmp_path):
