@@ -256,3 +256,12 @@ def test_the_rosbags_reader_reads_what_the_helper_wrote(tmp_path, m, demo):
         count = sum(1 for _ in reader.messages())
     assert topics["/tf"] == "tf2_msgs/msg/TFMessage" and topics["/objects"] == "vision_msgs/msg/Detection3DArray"
     assert count == len(demonstration(demo, m))
+
+
+def test_a_bag_with_wall_clock_stamps_dates_its_recording_by_its_first_stamp(tmp_path, m, demo):
+    """The recordings store dates a file by meta["recorded_at_ns"]: a bag's first stamp when stamps are dates."""
+    (rec,) = source(write_bag(tmp_path / "dated", demonstration(demo, m), m)).load()
+    assert rec.meta["recorded_at_ns"] == T0_NS + round(float(demo.arms["left"].t[0]) * 1e9)
+    simulated = demonstration(demo, m, offset_ns=5_000_000_000)  # use_sim_time: stamps 5 s after 1970
+    (rec,) = source(write_bag(tmp_path / "sim_time", simulated, m)).load()
+    assert "recorded_at_ns" not in rec.meta  # not a date: the file is dated when it is imported
