@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from lfd import quaternion as quat
-from lfd.errors import DataError, StageUnavailableError
+from lfd.errors import DataError, LfdError, StageUnavailableError
 from lfd.types import ArmStream, ObjectObservation, Recording
 
 __all__ = ["CODEBASE_VERSION", "DATA_PATH", "state_names", "write_dataset", "read_dataset"]
@@ -210,15 +210,44 @@ def read_dataset(root: Path) -> list[Recording]:
     DataError
         No ``meta/info.json``, another codebase version, or a state without the arms' pose names.
     """
-    pa, pq = _pyarrow()
+    from lfd.io.bounded import read_json
+
     info_path = root / "meta" / "info.json"
-    try:
-        info = json.loads(info_path.read_text())
-    except (OSError, ValueError) as exc:
+    if not info_path.is_file():
         raise DataError(
-            f"{str(root)!r} is not a LeRobot dataset: expected meta/info.json, received {type(exc).__name__}: {exc}. "
-            "Point source.path at the dataset's root folder."
-        ) from exc
+            f"{str(root)!r} is not a LeRobot dataset: expected meta/info.json (a file), received a folder without "
+            "it. Point source.path at the dataset's root folder."
+        )
+    info = read_json(info_path, "LeRobot dataset info")  # bounded: size, nesting, integers
+    if not isinstance(info, dict) or not isinstance(info.get("features"), dict):
+        raise DataError(
+            f"LeRobot dataset info {str(info_path)!r} is damaged: expected a JSON object with a 'features' object, "
+            f"received {type(info).__name__}{' without features' if isinstance(info, dict) else ''}. "
+            "Export the dataset again, or restore meta/info.json."
+        )
+    try:
+        return _read_episodes(root, info)
+    except LfdError:  # said already, with its own message
+        raise
+    except Exception as exc:
+        if type(exc).__module__.startswith("pyarrow"):  # a parquet file that is not one
+            raise DataError(
+                f"LeRobot dataset {str(root)!r} has a data file pyarrow cannot read: {type(exc).__name__}: "
+                f"{str(exc)[:200]}. Export the dataset again."
+            ) from exc
+        if isinstance(exc, (KeyError, TypeError, ValueError, IndexError, AttributeError, OSError)):
+            raise DataError(  # a table without a column, an lfd.json of another shape
+                f"LeRobot dataset {str(root)!r} is damaged: expected the tables and meta/lfd.json that its "
+                f"meta/info.json describes, received {type(exc).__name__}: {str(exc)[:200]}. Export the dataset again."
+            ) from exc
+        raise
+
+
+def _read_episodes(root: Path, info: dict[str, Any]) -> list[Recording]:
+    """The episodes of the dataset at ``root`` whose ``meta/info.json`` is ``info``."""
+    from lfd.io.bounded import read_json
+
+    pa, pq = _pyarrow()
     if info.get("codebase_version") != CODEBASE_VERSION:
         raise DataError(
             f"LeRobot dataset {str(root)!r} has codebase_version {info.get('codebase_version')!r}: expected "
@@ -234,7 +263,7 @@ def read_dataset(root: Path) -> list[Recording]:
     tables = [pq.read_table(p) for p in sorted((root / "data").glob("chunk-*/file-*.parquet"))]
     table = pa.concat_tables(tables).to_pydict()
     extra = root / "meta" / "lfd.json"
-    episodes_meta = json.loads(extra.read_text())["episodes"] if extra.is_file() else []
+    episodes_meta = read_json(extra, "LeRobot dataset's lfd metadata")["episodes"] if extra.is_file() else []
     episode = np.asarray(table["episode_index"])
     out = []
     for e in np.unique(episode):
