@@ -22,20 +22,35 @@ from lfd.types import ObjectObservation
 EXAMPLE = '{"objects": [{"name": "A", "pose": [0.65, 0.3, 0.78, 0, 0, 0, 1], "size": [0.06, 0.06, 0.06]}]}'
 
 
+def _numbers(value: Any, n: int) -> np.ndarray | None:
+    """``value`` as ``n`` finite floats, or None when it is not that (text, nested lists, NaN, ...)."""
+    try:
+        out = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return None
+    return out if out.shape == (n,) and np.isfinite(out).all() else None
+
+
 def _object(path: Path, index: int, item: Any) -> ObjectObservation:
-    if not isinstance(item, dict) or not {"name", "pose", "size"} <= set(item):
+    if not isinstance(item, dict) or not {"name", "pose", "size"} <= set(item) or not isinstance(item["name"], str):
         raise DataError(
             f"Scene file {path.name}: object {index} is not understood: expected a mapping with keys "
-            f"name, pose (7 numbers) and size (3 numbers), received {item!r}. Example: {EXAMPLE}"
+            f"name (text), pose (7 numbers) and size (3 numbers), received {str(item)[:200]}. Example: {EXAMPLE}"
         )
-    pose = np.asarray(item["pose"], dtype=float)
-    if pose.shape != (7,) or not np.isfinite(pose).all() or abs(np.linalg.norm(pose[3:]) - 1.0) > 0.05:
+    pose = _numbers(item["pose"], 7)
+    if pose is None or abs(np.linalg.norm(pose[3:]) - 1.0) > 0.05:
         raise DataError(
             f"Scene file {path.name}: object {item['name']!r} has a broken pose: expected 7 finite numbers "
-            f"(x, y, z, qx, qy, qz, qw) with a unit quaternion, received {item['pose']!r}. Fix the pose."
+            f"(x, y, z, qx, qy, qz, qw) with a unit quaternion, received {str(item['pose'])[:200]}. Fix the pose."
+        )
+    size = _numbers(item["size"], 3)
+    if size is None or (size <= 0).any():
+        raise DataError(
+            f"Scene file {path.name}: object {item['name']!r} has a broken size: expected 3 finite numbers above 0 "
+            f"(the box's dimensions in metres), received {str(item['size'])[:200]}. Fix the size."
         )
     pose[3:] /= np.linalg.norm(pose[3:])
-    return ObjectObservation(str(item["name"]), pose, np.asarray(item["size"], dtype=float))
+    return ObjectObservation(item["name"], pose, size)
 
 
 def read_scene_json(path: Path) -> tuple[ObjectObservation, ...]:

@@ -63,3 +63,23 @@ def test_mcap_scene_from_a_recording(tmp_path):
     path = save_recording(rec, tmp_path / "r.mcap")
     (got,) = lfd.create("scene", "file", path=str(path)).perceive()
     assert got.name == "C" and np.array_equal(got.pose, obj.pose)
+
+
+GOOD_POSE = [0.65, 0.3, 0.78, 0, 0, 0, 1]
+
+
+@pytest.mark.parametrize(
+    ("obj", "pattern"),
+    [
+        ({"name": "A", "pose": GOOD_POSE, "size": [0.06, -0.06, 0.06]}, r"object .A. has a broken size: expected 3"),
+        ({"name": "A", "pose": GOOD_POSE, "size": [0.06, 0.06, "nan"]}, r"object 'A' has a broken size"),
+        ({"name": "A", "pose": GOOD_POSE, "size": [0.06, 0.06]}, r"object 'A' has a broken size"),
+        ({"name": "A", "pose": GOOD_POSE, "size": 0}, r"object 'A' has a broken size"),
+        ({"name": "A", "pose": ["x", 0, 0, 0, 0, 0, 1], "size": [0.1, 0.1, 0.1]}, r"object 'A' has a broken pose"),
+        ({"name": "A", "pose": [[0.6], 0, 0, 0, 0, 0, 1], "size": [0.1, 0.1, 0.1]}, r"object 'A' has a broken pose"),
+        ({"name": ["A"], "pose": GOOD_POSE, "size": [0.1, 0.1, 0.1]}, r"object 0 is not understood: .*name \(text\)"),
+    ],
+)
+def test_a_scene_object_with_a_bad_size_pose_or_name_is_refused(tmp_path, obj, pattern):
+    with pytest.raises(DataError, match=r"Scene file scene\.json: " + pattern):
+        lfd.create("scene", "file", path=str(_write(tmp_path, {"objects": [obj]}))).perceive()
