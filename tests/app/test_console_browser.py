@@ -7,6 +7,11 @@ headless chromium, and acts as the person would. Screenshots go to the test's di
 scrubbed console's there, as ``docs/console.png`` was made). ``.ci/run`` installs chromium and sets
 ``LFD_BROWSER_TESTS=required``, so that there a missing browser fails these tests instead of
 skipping them.
+
+Every browser step has a generous timeout of its own (:data:`STEP_MS`, the context's default and
+each call's): on a loaded 2-core machine the page draws its 3D view on the CPU, and one click can
+wait tens of seconds for the browser's main thread; playwright's 30 s default then fails a
+correct console.
 """
 
 from __future__ import annotations
@@ -50,7 +55,8 @@ CHROMIUM_ARGS = [
     "--disable-component-update",
     "--disable-sync",
 ]
-WAIT_MS = 90_000
+STEP_MS = 120_000  # each click, wait and navigation in the browser
+PROCESS_S = 600.0  # the lfd subprocess: its console line (after start-up and matching), its end (after execution)
 URL_LINE = re.compile(r"^console: (http://127\.0\.0\.1:\d+/\?token=[\w-]+)$")
 
 
@@ -83,7 +89,12 @@ def browser() -> Iterator[Any]:
 @pytest.fixture
 def context(browser: Any) -> Iterator[Any]:
     """A fresh browser context per test, closed after it: an open console page keeps drawing (WebGL, on the CPU)."""
+    from playwright.sync_api import expect
+
     opened = browser.new_context(viewport={"width": 1400, "height": 900})
+    opened.set_default_timeout(STEP_MS)
+    opened.set_default_navigation_timeout(STEP_MS)
+    expect.set_options(timeout=STEP_MS)  # expect's own default is 5 s
     yield opened
     opened.close()
 
@@ -101,6 +112,26 @@ def home(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return home
 
 
+@pytest.fixture(scope="module")
+def post(home: Path) -> str:
+    """``scene.obstacles=...``: a tall post on the left arm's carry, in the scene the online run perceives (seed 0)."""
+    import lfd
+    from lfd.app.config import stage_params
+    from lfd.app.online_phase import perceive_scene
+    from lfd.app.steps import match_scene
+    from lfd_pybullet.faults import obstacle_on_path
+
+    cfg = compose_cfg(home, "stage=online")
+    name, params = stage_params(cfg.scene, "scene")
+    scene = perceive_scene(int(cfg.seed), lfd.create("scene", name, **params)).scene
+    task = match_scene(scene, Path(cfg.paths.library)).task
+    box = obstacle_on_path(task, scene, "left", overlap_m=0.3)  # tall: the arm's wrist hits it, not only the box
+    numbers = {
+        key: ",".join(f"{v:.4f}" for v in values) for key, values in (("position", box.pose[:3]), ("size", box.size))
+    }
+    return f"scene.obstacles=[{{name:post_1,position:[{numbers['position']}],size:[{numbers['size']}]}}]"
+
+
 class OnlineRun:
     """``python -m lfd stage=online confirm=console`` in a subprocess, its output read line by line."""
 
@@ -109,7 +140,7 @@ class OnlineRun:
         args = [
             "stage=online",
             "confirm=console",
-            "confirm.timeout_s=120",
+            f"confirm.timeout_s={PROCESS_S:g}",
             "executor.render=false",  # no video: the page is what these tests look at
             "figures=false",
             f"hydra.run.dir={run_dir}",
@@ -139,7 +170,7 @@ class OnlineRun:
         """The URL of the one ``console: ...`` line."""
         while True:
             try:
-                line = self.lines.get(timeout=WAIT_MS / 1000)
+                line = self.lines.get(timeout=PROCESS_S)
             except queue.Empty:
                 raise AssertionError("no console line in time:\n" + "\n".join(self.output)) from None
             if line is None:
@@ -150,7 +181,7 @@ class OnlineRun:
 
     def finish(self) -> tuple[int, str, dict[str, Any]]:
         """Exit status, the whole output, and ``summary.json``."""
-        status = self.proc.wait(timeout=WAIT_MS / 1000)
+        status = self.proc.wait(timeout=PROCESS_S)
         self.reader.join(timeout=10)
         while not self.lines.empty():
             line = self.lines.get()
@@ -173,7 +204,7 @@ def online(home: Path, tmp_path: Path) -> Iterator[OnlineRun]:
 
 
 def _shot(page: Any, path: Path) -> Path:
-    page.screenshot(path=str(path))
+    page.screenshot(path=str(path), timeout=STEP_MS)
     return path
 
 
@@ -182,13 +213,15 @@ def _open(context: Any, url: str) -> Any:
     from playwright.sync_api import expect
 
     page = context.new_page()
-    response = page.goto(url)
+    page.set_default_timeout(STEP_MS)
+    page.set_default_navigation_timeout(STEP_MS)
+    response = page.goto(url, timeout=STEP_MS)
     assert response is not None and response.status == 200
-    expect(page.get_by_role("button", name="Execute")).to_be_enabled(timeout=WAIT_MS)
-    expect(page.get_by_text("Predicted checks")).to_be_visible()
+    expect(page.get_by_role("button", name="Execute")).to_be_enabled(timeout=STEP_MS)
+    expect(page.get_by_text("Predicted checks")).to_be_visible(timeout=STEP_MS)
     notice = page.locator(".mantine-Notification-closeButton")
     if notice.count():
-        notice.first.click()
+        notice.first.click(timeout=STEP_MS)
     return page
 
 
@@ -197,30 +230,33 @@ def _scene_nodes(page: Any, unfold: tuple[str, ...]) -> list[str]:
     from playwright.sync_api import expect
 
     settings = page.locator(".mantine-ActionIcon-root").first  # "Configuration & diagnostics"
-    settings.click()
-    expect(page.get_by_text("Scene tree")).to_be_visible()
+    settings.click(timeout=STEP_MS)
+    expect(page.get_by_text("Scene tree")).to_be_visible(timeout=STEP_MS)
     for node in unfold:
         row = page.locator(f'[data-scene-node="{node}"]')
-        expect(row).to_be_visible(timeout=WAIT_MS)
-        row.click()
-        expect(page.locator(f'[data-scene-node^="{node}/"]').first).to_be_visible(timeout=WAIT_MS)
-    nodes = page.locator("[data-scene-node]").evaluate_all("rows => rows.map(r => r.dataset.sceneNode)")
-    settings.click()
-    expect(page.get_by_role("button", name="Execute")).to_be_visible()
+        expect(row).to_be_visible(timeout=STEP_MS)
+        row.click(timeout=STEP_MS)
+        expect(page.locator(f'[data-scene-node^="{node}/"]').first).to_be_visible(timeout=STEP_MS)
+    nodes = page.locator("[data-scene-node]").evaluate_all(
+        "rows => rows.map(r => r.dataset.sceneNode)", timeout=STEP_MS
+    )
+    settings.click(timeout=STEP_MS)
+    expect(page.get_by_role("button", name="Execute")).to_be_visible(timeout=STEP_MS)
     return list(nodes)
 
 
 def _canvas(page: Any) -> np.ndarray:
     from PIL import Image
 
-    box = page.locator("canvas").first.bounding_box()  # the 3D view; a page screenshot of it (no waiting for "stable")
-    png = page.screenshot(clip={"x": box["x"], "y": box["y"], "width": box["width"], "height": box["height"]})
+    box = page.locator("canvas").first.bounding_box(timeout=STEP_MS)  # the 3D view; a page screenshot of it
+    clip = {"x": box["x"], "y": box["y"], "width": box["width"], "height": box["height"]}
+    png = page.screenshot(clip=clip, timeout=STEP_MS)  # (no waiting for "stable")
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), np.int16)
 
 
 def _scrub(page: Any, fraction: float) -> None:
     """Drag the timeline's slider from its start to ``fraction`` of its length, as a person scrubbing does."""
-    track = page.get_by_role("slider").first.locator("xpath=..").bounding_box()
+    track = page.get_by_role("slider").first.locator("xpath=..").bounding_box(timeout=STEP_MS)
     y = track["y"] + track["height"] / 2
     page.mouse.move(track["x"] + 1, y)
     page.mouse.down()
@@ -230,7 +266,7 @@ def _scrub(page: Any, fraction: float) -> None:
 
 
 def _shown_time(page: Any) -> float:
-    match = re.search(r"t = (\d+\.\d\d) s", page.locator("body").inner_text())
+    match = re.search(r"t = (\d+\.\d\d) s", page.locator("body").inner_text(timeout=STEP_MS))
     assert match, "no time shown on the console"
     return float(match.group(1))
 
@@ -248,7 +284,7 @@ def test_execute_in_the_console_runs_the_task_and_records_who_decided(context, o
     before = _canvas(page)
     assert _shown_time(page) < 0.5
     _scrub(page, 0.4)
-    expect(page.get_by_text(re.compile(r"t = (?!0\.)\d+\.\d\d s"))).to_be_visible(timeout=WAIT_MS)
+    expect(page.get_by_text(re.compile(r"t = (?!0\.)\d+\.\d\d s"))).to_be_visible(timeout=STEP_MS)
     assert 0.25 * 30 < _shown_time(page) < 0.55 * 30  # the preview lasts about 30 s
     page.wait_for_timeout(1000)  # the client draws the frame it was sent
     moved = np.abs(_canvas(page) - before).max(axis=2) > 30
@@ -256,7 +292,7 @@ def test_execute_in_the_console_runs_the_task_and_records_who_decided(context, o
     if os.environ.get("LFD_CONSOLE_SHOT"):  # where the docs want the console's picture
         shutil.copy(shots[-1], os.environ["LFD_CONSOLE_SHOT"])
     assert moved.mean() > 0.002, f"the robot did not move on the page after scrubbing: {shots}"
-    page.get_by_role("button", name="Execute").click()
+    page.get_by_role("button", name="Execute").click(timeout=STEP_MS)
     status, out, summary = online.finish()
     assert status == 0, out
     decision = summary["online"]
@@ -270,19 +306,19 @@ def test_reject_in_the_console_executes_nothing_and_shows_how_to_relearn(context
     from playwright.sync_api import expect
 
     page = _open(context, online.url())
-    page.get_by_role("button", name="Play").click()  # the preview plays on the page; Pause stops it
-    expect(page.get_by_role("button", name="Pause")).to_be_visible(timeout=WAIT_MS)
-    expect(page.get_by_text(re.compile(r"t = (?!0\.)\d+\.\d\d s"))).to_be_visible(timeout=WAIT_MS)
-    page.get_by_role("button", name="Pause").click()
-    expect(page.get_by_role("button", name="Play")).to_be_visible(timeout=WAIT_MS)
+    page.get_by_role("button", name="Play").click(timeout=STEP_MS)  # the preview plays on the page; Pause stops it
+    expect(page.get_by_role("button", name="Pause")).to_be_visible(timeout=STEP_MS)
+    expect(page.get_by_text(re.compile(r"t = (?!0\.)\d+\.\d\d s"))).to_be_visible(timeout=STEP_MS)
+    page.get_by_role("button", name="Pause").click(timeout=STEP_MS)
+    expect(page.get_by_role("button", name="Play")).to_be_visible(timeout=STEP_MS)
     paused = _shown_time(page)
     page.wait_for_timeout(1500)
     assert _shown_time(page) == paused  # paused: the time stays
-    page.get_by_role("button", name="Reject").click()
-    expect(page.get_by_text("Rejected")).to_be_visible(timeout=WAIT_MS)
-    expect(page.get_by_text(re.compile(r"python -m lfd stage=acquire"))).to_be_visible()
+    page.get_by_role("button", name="Reject").click(timeout=STEP_MS)
+    expect(page.get_by_text("Rejected")).to_be_visible(timeout=STEP_MS)
+    expect(page.get_by_text(re.compile(r"python -m lfd stage=acquire"))).to_be_visible(timeout=STEP_MS)
     shot = _shot(page, tmp_path / "console-rejected.png")
-    expect(page.get_by_role("button", name="Execute")).to_be_disabled()
+    expect(page.get_by_role("button", name="Execute")).to_be_disabled(timeout=STEP_MS)
     status, out, summary = online.finish()
     assert status == 0, out
     decision = summary["online"]
@@ -299,12 +335,12 @@ def test_the_page_without_its_token_is_refused(context, tmp_path):
         page = context.new_page()
         base = console.url.split("?")[0]
         for url in (base, base + "?token=guess"):
-            response = page.goto(url)
+            response = page.goto(url, timeout=STEP_MS)
             assert response is not None and response.status == 403
-            assert page.locator("body").inner_text().strip() == REFUSED
+            assert page.locator("body").inner_text(timeout=STEP_MS).strip() == REFUSED
             assert page.locator("canvas").count() == 0
         _shot(page, tmp_path / "console-refused.png")
-        response = page.goto(console.url)  # the printed URL opens it
+        response = page.goto(console.url, timeout=STEP_MS)  # the printed URL opens it
         assert response is not None and response.status == 200
     finally:
         console.close(linger_s=0)
@@ -324,7 +360,7 @@ def test_another_page_on_this_machine_cannot_use_the_consoles_cookie(context, tm
     try:
         context.new_page().goto(console.url)  # the browser now holds the console's cookie
         other = context.new_page()
-        other.goto(f"http://127.0.0.1:{other_server.server_address[1]}/index.html")
+        other.goto(f"http://127.0.0.1:{other_server.server_address[1]}/index.html", timeout=STEP_MS)
         opened = other.evaluate(
             """port => new Promise(done => {
                 const ws = new WebSocket(`ws://127.0.0.1:${port}/`, ["viser-v1.1.1"]);
@@ -337,3 +373,40 @@ def test_another_page_on_this_machine_cannot_use_the_consoles_cookie(context, tm
     finally:
         console.close(linger_s=0)
         other_server.shutdown()
+
+
+@pytest.mark.parametrize("second_click", ["Execute anyway", "Reject"])
+def test_a_predicted_collision_is_a_red_row_and_executes_only_on_execute_anyway(
+    context, home, post, tmp_path, second_click
+):
+    from playwright.sync_api import expect
+
+    run = OnlineRun(home, tmp_path / "online", "executor.avoid=false", post)
+    try:
+        page = _open(context, run.url())
+        row = page.locator('tr[data-check="no_collision"]')
+        said = re.compile(r"left arm's (\w+) touched obstacle post_1 at t = \d+\.\d s")
+        expect(row).to_contain_text(said, timeout=STEP_MS)
+        assert row.evaluate("r => getComputedStyle(r).color", timeout=STEP_MS) == "rgb(183, 28, 28)"  # red
+        body = page.locator("body")
+        expect(body).to_contain_text("Execute drives the pybullet simulation (executor=pybullet)", timeout=STEP_MS)
+        page.get_by_role("button", name="Execute", exact=True).click(timeout=STEP_MS)
+        anyway = page.get_by_role("button", name="Execute anyway", exact=True)
+        expect(anyway).to_be_enabled(timeout=STEP_MS)
+        expect(body).to_contain_text(re.compile(r"Predicted to fail: .*no_collision: left arm's"), timeout=STEP_MS)
+        shot = _shot(page, tmp_path / "console-execute-anyway.png")
+        page.wait_for_timeout(1000)
+        assert run.proc.poll() is None, "the first click on Execute decided: " + "\n".join(run.output)
+        page.get_by_role("button", name=second_click, exact=True).click(timeout=STEP_MS)
+        status, out, summary = run.finish()
+    finally:
+        run.stop()
+    decision = summary["online"]
+    assert decision["predicted_checks"]["no_collision"] is False, shot
+    if second_click == "Reject":
+        assert (status, decision["decision"], decision["decision_by"]) == (0, "rejected", "console"), out
+        assert "execute" not in summary["seconds"] and "nothing was executed" in out
+        return
+    assert (decision["decision"], decision["decision_by"]) == ("accepted", "console"), out
+    assert "execute" in summary["seconds"] and decision["checks"]["no_collision"] is False  # it did hit the post
+    assert status == 4, out  # executed, and failed: the task was not done
