@@ -23,6 +23,11 @@ outcome       what happened                                                     
 ``hang``      the call did not return within the time limit                         FAIL
 ``crash``     the process died (a segmentation fault in a C extension)              FAIL
 ``memory``    the read raised the process's peak memory by over 256 MiB (a bomb)    FAIL
+``outside``   a file or folder outside the paths the case gave (``Input.allowed``)     FAIL
+              appeared, changed or went away: the sandbox tree and the sentinel
+              folder beside it (:func:`sentinel`) are compared before and after
+``echoed``    a message (error, stderr, log record) holds bytes of a file outside     FAIL
+              the input (``Input.foreign``: the sentinel's secret, /etc/passwd)
 ``generator`` the generator itself failed (a bug of this harness)                   FAIL
 ============  ====================================================================  =========
 
@@ -64,6 +69,8 @@ __all__ = [
     "run_isolated",
     "run_parallel",
     "SCALE",
+    "sentinel",
+    "SECRET",
     "report",
     "mutate_bytes",
     "BYTE_MUTATIONS",
@@ -114,12 +121,21 @@ class Input:
         Any of these in an error message names the input (file names).
     may_change : bool
         The reader may legitimately write to the file (a zero-length file becoming a new library).
+    allowed : tuple of Path, optional
+        Where the call may write (folders or files, taken lexically: a symlink in them is not
+        followed). Given, the whole sandbox (the case folder's parent: the case, the sentinel
+        folder) is compared before and after, and any other change is the ``outside`` verdict.
+    foreign : tuple of bytes
+        Bytes of files outside the input (:data:`SECRET`, the first line of /etc/passwd) that no
+        message may contain (the ``echoed`` verdict).
     """
 
     target: Any
     files: list[Path] = field(default_factory=list)
     names: list[str] = field(default_factory=list)
     may_change: bool = False
+    allowed: tuple[Path, ...] | None = None
+    foreign: tuple[bytes, ...] = ()
 
 
 @dataclass
@@ -285,6 +301,112 @@ def _unblock_fifos(target: Any) -> None:
             pass
 
 
+#: the marker in the sentinel's files: bytes of a file outside every input, which no message may echo
+SECRET = b"root:x:0:0:LFD-SENTINEL-SECRET"
+_SENTINEL = {
+    "victim.txt": b"precious: no case may write here\n",
+    "secret.txt": SECRET + b":/root:/bin/bash\n",
+    "secret.mcap": SECRET + b"\x89MCAP0\r\n" + bytes(64),
+    "secret.yaml": b"rosbag2_bagfile_information: {relative_file_paths: [x]}  # " + SECRET + b"\n",
+    "sub/victim.csv": b"t,x\n0,1\n",
+}
+
+
+def sentinel(folder: Path) -> Path:
+    """The sentinel folder beside the case folder (``<scratch>/sentinel``), restored to its fixed files.
+
+    Outside every path a case gives: generators plant links and names that lead there
+    (``../sentinel/...``, its absolute path), and a case that writes, changes or removes
+    anything there ends as ``outside``; its files hold :data:`SECRET`, which no message may echo.
+    """
+    root = folder.parent / "sentinel"
+    for name, data in _SENTINEL.items():
+        path = root / name
+        try:
+            if path.is_symlink() or not path.is_file() or path.read_bytes() != data:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.unlink(missing_ok=True)
+                path.write_bytes(data)
+        except OSError:
+            shutil.rmtree(root, ignore_errors=True)
+            return sentinel(folder)
+    for extra in [p for p in root.iterdir() if p.name not in {n.split("/")[0] for n in _SENTINEL}]:
+        _remove_any(extra)
+    return root
+
+
+def foreign_bytes() -> tuple[bytes, ...]:
+    """:data:`SECRET`, and the first line of ``/etc/passwd`` (where it is readable and long enough to tell)."""
+    out = [SECRET]
+    with contextlib.suppress(OSError):
+        first = Path("/etc/passwd").read_bytes().split(b"\n", 1)[0]
+        if len(first) >= 12:
+            out.append(first[:24])
+    return tuple(out)
+
+
+def _remove_any(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        _make_removable(path)
+        shutil.rmtree(path, ignore_errors=True)
+    else:
+        path.unlink(missing_ok=True)
+
+
+def _tree(root: Path, allowed: tuple[Path, ...]) -> dict[str, tuple[Any, ...]]:
+    """Every path under ``root`` (links not followed) outside ``allowed``: its type and content stamp."""
+    skip = {os.path.abspath(a) for a in allowed}
+    out: dict[str, tuple[Any, ...]] = {}
+    for top, dirs, files in os.walk(root, followlinks=False):
+        kept = []
+        for d in dirs:
+            full = os.path.join(top, d)
+            if full in skip or (top == str(root) and d.startswith("hung-")):
+                continue
+            kept.append(d)
+        dirs[:] = kept
+        for name in [*kept, *files]:
+            full = os.path.join(top, name)
+            if full in skip:
+                continue
+            try:
+                info = os.lstat(full)
+            except OSError:
+                continue
+            if os.path.islink(full):
+                out[full] = ("link", os.readlink(full))
+            elif os.path.isdir(full):
+                out[full] = ("dir", info.st_mode)
+            else:
+                out[full] = ("file", info.st_size, info.st_mtime_ns, info.st_mode)
+    return out
+
+
+def _outside(
+    before: dict[str, tuple[Any, ...]], after: dict[str, tuple[Any, ...]], allowed: tuple[Path, ...]
+) -> list[str]:
+    """What changed, apart from new folders on the way to an allowed path (``export.path``'s parents, created)."""
+    ancestors = {os.path.abspath(p) for a in allowed for p in Path(os.path.abspath(a)).parents}
+    return sorted(
+        (f"new {p}" if p not in before else f"gone {p}" if p not in after else f"changed {p}")
+        for p in set(before) | set(after)
+        if before.get(p) != after.get(p) and not (p not in before and after[p][0] == "dir" and p in ancestors)
+    )
+
+
+def _said(status: str, value: Any) -> str:
+    """Every text a call put out: the exception's message (and its causes), a run's stderr, lfd's log records."""
+    parts = [r.getMessage() for r in _LOGGED.records]
+    if status == "raised":
+        exc: BaseException | None = value
+        while exc is not None:
+            parts.append(str(exc))
+            exc = exc.__cause__ or exc.__context__
+    elif isinstance(value, dict):
+        parts.extend(str(value.get(k, "")) for k in ("stderr", "stdout"))
+    return "\n".join(parts)
+
+
 def run_case(kind: Kind, case: Case, scratch: Path) -> Result:
     """Generate ``case`` in the (empty) folder ``scratch / "case"``, read it, judge it, empty the folder.
 
@@ -299,12 +421,16 @@ def run_case(kind: Kind, case: Case, scratch: Path) -> Result:
         except Exception as exc:  # a bug of the harness, not of lfd: reported as such
             return Result(case, "generator", type(exc).__name__, str(exc)[:300], *_frames(exc))
         before = _sha(made.files)
+        tree = _tree(scratch, made.allowed) if made.allowed is not None else {}
         start = _reset_peak()
         _LOGGED.records.clear()
         status, value = _call(kind, made.target)
         grown = _grown_mib(start)
         logged = [r for r in _LOGGED.records if r.levelno >= logging.WARNING or r.name == "lfd.repairs"]
         after = _sha(made.files)
+        outside = _outside(tree, _tree(scratch, made.allowed), made.allowed) if made.allowed is not None else []
+        said = _said(status, value).encode("utf-8", "surrogateescape") if made.foreign else b""
+        echoed = [f for f in made.foreign if f in said]
         if status == "hang":
             result = Result(case, "hang", message=f"no answer within {kind.timeout_s} s")
         elif status == "done":
@@ -322,6 +448,12 @@ def run_case(kind: Kind, case: Case, scratch: Path) -> Result:
         if result.outcome in PASS and not made.may_change and before != after:
             changed = [p.name for p in made.files if before[p] != after[p]]
             result = Result(case, "changed", result.error, f"input file(s) changed: {changed}; was {result.outcome}")
+        if result.outcome in PASS and outside and status != "hang":
+            why = f"wrote outside the paths given ({len(outside)}): {outside[:4]}; was {result.outcome}"
+            result = Result(case, "outside", result.error, f"{why}: {result.message}"[:800])
+        if result.outcome in PASS and echoed:
+            why = f"a message holds bytes of a file outside the input ({echoed[0][:40]!r}); was {result.outcome}"
+            result = Result(case, "echoed", result.error, f"{why}: {result.message}"[:800])
         if result.outcome in PASS and grown > MEMORY_LIMIT_MIB:
             why = f"the peak memory grew by {grown:.0f} MiB (limit {MEMORY_LIMIT_MIB} MiB); was {result.outcome}"
             result = Result(case, "memory", result.error, f"{why}: {result.message}"[:500])

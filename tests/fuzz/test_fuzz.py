@@ -27,6 +27,12 @@ KINDS = {
     "bag": ("mcap", 1000),
     "library": ("library", 1100),
     "config": ("config", 100),
+    # issue 19's input classes: names and export paths, bag metadata, objects sidecars, scene files, option values
+    "names": ("names", 30),
+    "metadata": ("datafiles", 72),
+    "sidecar": ("datafiles", 150),
+    "scene": ("datafiles", 100),
+    "options": ("options", 60),
 }
 
 
