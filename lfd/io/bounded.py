@@ -108,10 +108,31 @@ class _BoundedLoader(yaml.composer.Composer, _Parser, yaml.constructor.SafeConst
                 f"line {node.start_mark.line + 1} holds an integer of {len(digits)} digits: expected at most "
                 f"{MAX_INT_DIGITS} (MAX_INT_DIGITS)"
             )
-        return int(super().construct_yaml_int(node))
+        return int(self._checked_scalar(super().construct_yaml_int, node, "an int"))
+
+    def construct_yaml_float(self, node: Any) -> Any:
+        return self._checked_scalar(super().construct_yaml_float, node, "a float")
+
+    def construct_yaml_bool(self, node: Any) -> Any:
+        return self._checked_scalar(super().construct_yaml_bool, node, "a bool")
+
+    def _checked_scalar(self, construct: Any, node: Any, what: str) -> Any:
+        """PyYAML's scalar constructor, whose IndexError or KeyError on an explicitly tagged misfit
+        (``!!int ''``, ``!!bool maybe``) becomes a ConstructorError at the node."""
+        try:
+            return construct(node)
+        except (IndexError, KeyError):
+            raise yaml.constructor.ConstructorError(
+                None, None, f"expected {what}, received a value that is not one", node.start_mark
+            ) from None
 
 
-_BoundedLoader.add_constructor("tag:yaml.org,2002:int", _BoundedLoader.construct_yaml_int)
+for _tag, _construct in (
+    ("int", _BoundedLoader.construct_yaml_int),
+    ("float", _BoundedLoader.construct_yaml_float),
+    ("bool", _BoundedLoader.construct_yaml_bool),
+):
+    _BoundedLoader.add_constructor(f"tag:yaml.org,2002:{_tag}", _construct)
 
 
 def read_text(path: Path, what: str, max_bytes: int = MAX_BYTES, limit_name: str = "MAX_BYTES") -> str:

@@ -145,3 +145,29 @@ def _catch(into: list[BaseException], call) -> None:
         call()
     except BaseException as exc:  # handed to the test thread
         into.append(exc)
+
+
+@pytest.mark.parametrize(
+    ("value", "tag"),
+    [
+        ("!!int ''", "int"),
+        ("!!int '-'", "int"),
+        ("!!float ''", "float"),
+        ("!!int '+'", "int"),
+        ("!!bool maybe", "bool"),
+        ("!!bool ''", "bool"),
+    ],
+)
+def test_an_explicit_tag_on_a_value_it_does_not_fit_is_refused(tmp_path, value, tag):
+    """PyYAML's safe constructors index the text and look it up unchecked: an IndexError or KeyError, not a YAML error
+    (found by the fuzz kind metadata, e.g. metadata:tags:3)."""
+    path = tmp_path / "tagged.yaml"
+    path.write_text(f"version: {value}\n")
+    with pytest.raises(
+        DataError,
+        match=rf"Test file '.*tagged\.yaml' is not valid YAML: expected one YAML document, received ConstructorError: "
+        rf"expected an? {tag}, received a value that is not one at line 1, column 10\. Fix the file\.",
+    ):
+        read_yaml(path, "Test file")
+    path.write_text("version: !!int '1_0'\nratio: !!float '-1.5'\nok: !!bool yes\n")
+    assert read_yaml(path, "Test file") == {"version": 10, "ratio": -1.5, "ok": True}
