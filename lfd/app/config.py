@@ -20,6 +20,7 @@ from typing import Any
 
 from lfd.app.confirm import ConfirmConfig, ConfirmMode  # noqa: F401 (ConfirmMode: its old place)
 from lfd.errors import ParameterError, PluginError
+from lfd.io.library_schema import MAX_VERSION
 from lfd.params import Interval, Options, check_param
 from lfd.stages import SLOTS, Stage
 
@@ -129,6 +130,8 @@ class LfdConfig:
     selector: Any = None
     gmm: Any = None
     segmenter: Any = None
+    perception: Any = None  # perception=truth | rgbd (interpolated into scene and source: ${perception})
+    camera: Any = None  # the depth camera over the table: position, target, noise, ...
     scene: Any = None
     executor: Any = None
 
@@ -217,12 +220,16 @@ def _config_type(hint: Any, default: Any) -> Any:
 #: Each is checked at start-up (:func:`check_config`), whatever the stage, before any data is loaded.
 OPTION_RANGES: dict[str, tuple[list[Any], str]] = {
     "n_points": (N_POINTS, "Set n_points=<samples of the learned trajectory> (400 by default)."),
-    "library.version": ([Interval(int, 1, None), None], "Set library.version=<a stored version, 1 or more>."),
+    # versions up to the library's MAX_VERSION (SQLite's integers end at 2**63 - 1)
+    "library.version": ([Interval(int, 1, MAX_VERSION), None], "Set library.version=<a stored version, 1 or more>."),
     "confirm.timeout_s": (
         [Interval(float, 0, 7 * 86400, closed="right"), None],
         "Set confirm.timeout_s=<seconds to wait for the decision>, or null to wait.",
     ),
-    "correct.version": ([Interval(int, 1, None), None], "Set correct.version=<a stored version>, or leave it out."),
+    "correct.version": (
+        [Interval(int, 1, MAX_VERSION), None],
+        "Set correct.version=<a stored version>, or leave it out.",
+    ),
     "correct.blend_s": (
         [Interval(float, 0, 60)],
         "Set correct.blend_s=<seconds of cross-fade at each end of the corrected part> (0.5 by default).",

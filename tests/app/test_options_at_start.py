@@ -24,7 +24,15 @@ from tests.app.test_run_robust import compose_cfg, summary_of
         ),
         (["stage=correct", "correct.blend_s=-1"], r"'correct.blend_s' parameter .* Got -1.0 instead"),
         (["stage=library", "gmm.n_components=0"], r"^The 'n_components' parameter of \w+ must be an int in \[1, inf\)"),
-        (["stage=library", "library.version=0"], r"'library.version' parameter .* Got 0 instead\. Set library.version="),
+        (
+            ["stage=library", "library.version=0"],
+            r"'library.version' parameter .* Got 0 instead\. Set library.version=",
+        ),
+        (  # above what SQLite stores: refused only once the library was opened (fuzz case options:values:99)
+            ["stage=export", "library.version=99999999999999999999999999999"],
+            r"'library.version' parameter .* must be an int in \[1, 4\.61169e\+18\]",
+        ),
+        (["stage=correct", "correct.version=9223372036854775808"], r"'correct.version' parameter .* Got 922"),
         (["stage=export", "export.rate_hz=0"], r"'export.rate_hz' parameter .* must be a float in \(0, 10000\]"),
         (["stage=export", "export.urscript.motion=fly"], r"'export.urscript.motion' .* one of 'movel', 'servoj'"),
         (["stage=online", "confirm.timeout_s=nan"], r"'confirm.timeout_s' parameter .* Got nan instead"),
