@@ -1,5 +1,5 @@
-# lfd recording files and ROS 2 bags (MCAP) as ROS users record them: one .mcap file, a bag folder
-# (with metadata.yaml; a split bag is one recording), or a folder searched for both.
+# lfd recording files and ROS 2 bags (MCAP or sqlite3 storage) as ROS users record them: one .mcap or
+# .db3 file, a bag folder (with metadata.yaml; a split bag is one recording), or a folder searched for both.
 # Defaults to the recordings store, so `source=mcap stage=learn` learns from what was acquired.
 name: mcap
 path: ${paths.recordings}

@@ -1,8 +1,12 @@
 """A stored task version as plain files: per arm a CSV and an ``.npy`` of the learned trajectory, and a JSON.
 
-``<task>_v<n>_<arm>.csv`` has the columns of :data:`COLUMNS`: ``t`` (s), the pose
-``x, y, z`` (m) and ``qx, qy, qz, qw``, ``gripper`` (1 while the gripper holds, from the
-action points), and the GMR covariance, row-major (``cov_x_x``, ``cov_x_y``, ...).
+``<task>_v<n>_<arm>.csv`` has the columns of :data:`COLUMNS`, each name ending in its unit:
+``t_s`` (seconds), the pose ``x_m, y_m, z_m`` (metres) and ``qx, qy, qz, qw`` (a unit
+quaternion, scalar last), ``gripper`` (1 while the gripper holds, from the action points),
+and the GMR covariance of ``(x, y, z, qx, qy, qz, qw)``, row-major: ``cov_x_x_m2`` (m²),
+``cov_x_qx_m`` (m), ``cov_qx_qy`` (no unit), ... (:data:`UNITS`). lfd's own CSV reader
+(``source=files``) reads it back as a recording of one arm (``source.arm``), the units
+taken from the names and the covariance columns ignored.
 ``<task>_v<n>_<arm>.npy`` is the same table as float64 (m, 58). ``<task>_v<n>.json``
 names the columns and holds the actions, the action points, the objects and the
 task's provenance. Everything is data: JSON, CSV and a plain ``.npy`` (no pickle).
@@ -20,11 +24,27 @@ from lfd.io.task_names import safe_task_name
 from lfd.online.reproduction import gripper_command
 from lfd.types import POSE_DIMS, Task
 
-__all__ = ["COLUMNS", "stem", "file_part", "file_names", "trajectory_table", "task_json", "write_files"]
+__all__ = ["COLUMNS", "UNITS", "stem", "file_part", "file_names", "trajectory_table", "task_json", "write_files"]
 
 _DIMS = list(POSE_DIMS)
-#: the columns of the CSV and the npy table
-COLUMNS = ["t", *_DIMS, "gripper", *[f"cov_{a}_{b}" for a in _DIMS for b in _DIMS]]
+_UNIT = {"x": "m", "y": "m", "z": "m"}  # the quaternion's components have no unit
+
+
+def _cov_name(a: str, b: str) -> str:
+    """``cov_x_y_m2``, ``cov_x_qw_m``, ``cov_qx_qy``: the covariance entry's name with its unit."""
+    unit = {2: "_m2", 1: "_m", 0: ""}[(a in _UNIT) + (b in _UNIT)]
+    return f"cov_{a}_{b}{unit}"
+
+
+#: the columns of the CSV and the npy table, each named with its unit
+COLUMNS = [
+    "t_s",
+    *[f"{d}_{_UNIT[d]}" if d in _UNIT else d for d in _DIMS],
+    "gripper",
+    *[_cov_name(a, b) for a in _DIMS for b in _DIMS],
+]
+#: the unit of every column (``1``: a number without unit), written into the JSON beside the tables
+UNITS = {c: "s" if c == "t_s" else "m" if c[-2:] == "_m" else "m^2" if c.endswith("_m2") else "1" for c in COLUMNS}
 
 
 def stem(task: Task) -> str:
@@ -59,6 +79,7 @@ def task_json(task: Task) -> dict[str, Any]:
         "task": task.name,
         "version": task.version,
         "columns": COLUMNS,
+        "units": UNITS,
         "arms": list(task.arms),
         "actions": [vars(a) for a in task.actions],
         "action_points": {arm: [p.to_json() for p in points] for arm, points in task.action_points.items()},

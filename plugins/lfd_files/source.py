@@ -39,7 +39,7 @@ from lfd.stages import Source
 from lfd.types import ARMS, Recording
 from lfd_files.detect import check_reach
 from lfd_files.readers import EXTENSIONS, FORMATS, LAYOUTS, read_file
-from lfd_files.tables import QUATERNION, UNIT_SCALE, Table, relabel_quaternion, to_streams
+from lfd_files.tables import QUATERNION, UNIT_SCALE, Table, relabel_quaternion, split_units, to_streams
 
 logger = logging.getLogger("lfd.files")
 
@@ -220,10 +220,16 @@ class FilesSource(Source):
 
     def _recording(self, table: Table) -> Recording:
         layout = LAYOUTS[table.format]
-        units = layout.units if self.units == "auto" else self.units
+        columns, named = split_units(table, relabel_quaternion(table.columns, self.quaternion))
+        if named and self.units not in ("auto", named):
+            raise DataError(
+                f"File {table.file!r} ({table.format}) names its positions in {named} (the columns "
+                f"{[c for c in table.columns if c.endswith('_' + named)]}), but source.units={self.units}: expected "
+                "one unit. Drop source.units (the names say it), or rename the columns."
+            )
+        units = named or (layout.units if self.units == "auto" else self.units)
         rate = layout.rate_hz if self.rate_hz == "auto" else float(self.rate_hz)
-        columns = relabel_quaternion(table.columns, self.quaternion)
-        if self.units == "auto":
+        if self.units == "auto" and not named:
             check_reach(table, columns, units, UNIT_SCALE[units])
         streams = to_streams(
             table,
@@ -238,15 +244,18 @@ class FilesSource(Source):
             "file": table.file,
             "format": table.format,
             "index": table.index,
-            "detected": self._detected(table, columns, units, rate),
+            "detected": self._detected(table, columns, units, rate, named),
         }
         return Recording(arms=streams, name=table.name, meta=meta)
 
-    def _detected(self, table: Table, columns: list[str], units: str, rate: float) -> dict[str, str]:
+    def _detected(self, table: Table, columns: list[str], units: str, rate: float, named: str | None) -> dict[str, str]:
         """``meta["detected"]``: the layout, units and quaternion order used, and why, in words."""
         fmt = table.format
         order = "".join(c[1] for c in columns if c in QUATERNION)
-        units_why = f"source.units={units}" if self.units != "auto" else f"the {fmt} layout's"
+        if named:
+            units_why = f"the column names (x_{named}, ...)"
+        else:
+            units_why = f"source.units={units}" if self.units != "auto" else f"the {fmt} layout's"
         if self.quaternion != "auto":
             quat_why = f"source.quaternion={self.quaternion}"
         elif self.columns is not None:

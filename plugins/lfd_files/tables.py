@@ -7,13 +7,15 @@ interprets those names, so all layouts share one set of rules:
 =================  ==========================================================================
 column name        meaning
 =================  ==========================================================================
-``t``              time in seconds; without it, ``t = index / rate_hz``
-``x, y, z``        position, in the source's ``units`` (required)
+``t``              time in seconds; without it, ``t = index / rate_hz`` (``t_s`` says the unit)
+``x, y, z``        position, in the source's ``units`` (required); ``x_m``, ``x_cm``, ``x_mm``
+                   state them (one unit for all; :func:`split_units`)
 ``qx, qy, qz, qw`` orientation quaternion, any column order (required; converted to scalar-last)
 ``gripper``        1 (or ``true``) while gripping, 0 (or ``false``) while open
 ``gripper_width``  finger opening in ``units``; gripping while below ``gripper_threshold`` metres
 ``joint_<k>``      joint angle ``k`` in radians (``joint_0, joint_1, ...``)
 ``_<anything>``    ignored on purpose (name a column ``_note`` to skip it)
+``cov_<a>_<b>``    ignored: the covariance columns of lfd's CSV export (:mod:`lfd.io.export_files`)
 =================  ==========================================================================
 
 Any other name is an error that lists the known names: guessing what ``quat_w`` or
@@ -39,6 +41,9 @@ QUATERNION = ("qx", "qy", "qz", "qw")
 NAMES = ("t", *POSITION, *QUATERNION, "gripper", "gripper_width")
 KNOWN = (*NAMES, "joint_<k>", "_<ignored>")  # as listed in error messages
 UNIT_SCALE = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+#: a quaternion whose norm is off by more than this is counted as renormalised (a repair); closer to 1 it is
+#: still normalised, silently: text with 10 digits is unit to ~1e-10, and that is rounding, not damage
+RENORMALISED_BEYOND = 1e-6
 _JOINT = re.compile(r"^joint_(\d+)$")
 
 
@@ -93,6 +98,40 @@ def relabel_quaternion(columns: Sequence[str], order: str) -> list[str]:
         for i, name in zip(where, ("qx", "qy", "qz", "qw") if order == "xyzw" else ("qw", "qx", "qy", "qz")):
             columns[i] = name
     return columns
+
+
+def split_units(table: Table, columns: Sequence[str]) -> tuple[list[str], str | None]:
+    """Column names with their units taken off, and the position unit they state (None: none stated).
+
+    ``t_s`` is ``t`` in seconds; ``x_m``, ``y_cm``, ``gripper_width_mm`` are positions (and widths)
+    in metres, centimetres or millimetres, one unit for all of them; ``cov_<a>_<b>[_unit]``
+    columns (the covariance of lfd's CSV export) are ignored, as ``_`` columns are.
+
+    Raises
+    ------
+    DataError
+        The names state two position units.
+    """
+    out, units = [], {}
+    for c in columns:
+        base, _, unit = c.rpartition("_")
+        if c.startswith("cov_"):
+            out.append(f"_{c}")
+        elif c == "t_s":
+            out.append("t")
+        elif base in (*POSITION, "gripper_width") and unit in UNIT_SCALE:
+            out.append(base)
+            units[c] = unit
+        else:
+            out.append(c)
+    stated = sorted(set(units.values()))
+    if len(stated) > 1:
+        raise DataError(
+            f"File {table.file!r} ({table.format}) names its positions in several units {stated} "
+            f"({', '.join(units)}): expected one unit for x, y, z (and gripper_width). Rename the columns to one "
+            "unit, e.g. x_m, y_m, z_m."
+        )
+    return out, (stated[0] if stated else None)
 
 
 def _check_columns(table: Table, columns: Sequence[str]) -> None:
@@ -190,7 +229,8 @@ def to_streams(
             norms = np.linalg.norm(quat, axis=1, keepdims=True)
         near_unit = np.abs(norms - 1.0) <= QUATERNION_NORM_TOLERANCE  # NaN compares False: left as is
         where = f"file {table.file!r}, recording {table.name!r}, arm {arm!r}"
-        repaired("quaternions_renormalised", int(np.count_nonzero(near_unit[:, 0] & (norms[:, 0] != 1.0))), where)
+        off = near_unit[:, 0] & (np.abs(norms[:, 0] - 1.0) > RENORMALISED_BEYOND)  # rounding is not a repair
+        repaired("quaternions_renormalised", int(np.count_nonzero(off)), where)
         quat = np.where(near_unit, quat / np.where(near_unit, norms, 1.0), quat)
         continuous = make_continuous(quat)
         flipped = np.any(continuous != quat, axis=1)  # a flipped sample differs in every non-zero component

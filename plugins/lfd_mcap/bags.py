@@ -1,13 +1,19 @@
 """Which bags a path holds, as ROS users record them: one recording per bag, whatever its split.
 
-- An ``.mcap`` file is one bag, named by its stem. A file that rosbag2 split
-  (``<name>_0.mcap``, ``<name>_1.mcap``, ...) belongs with its siblings: the files of one
-  split sit in one folder and share ``<name>``; they are one bag named ``<name>``.
+- An ``.mcap`` file (or a ``.db3`` file, rosbag2's sqlite3 storage) is one bag, named by its
+  stem. Loose files that rosbag2 split (``<name>_0.mcap``, ``<name>_1.mcap``, ...) belong
+  together when they can be one split: one folder, one ``<name>``, numbered from 0 without a
+  hole, each starting where the previous ends (within :data:`LOOSE_GAP_S`). Files named so
+  that cannot be one (``demo_1.mcap`` and ``demo_2.mcap`` recorded minutes apart) are
+  separate recordings, named by their stems, and the log (``lfd.mcap``) says why.
 - A bag folder (``ros2 bag record -o <name>``) holds ``metadata.yaml``: the bag is the
   folder, named by it, its files those that ``metadata.yaml`` lists
   (``rosbag2_bagfile_information.relative_file_paths``), in that order.
-- Any other folder is searched recursively for bag folders and ``.mcap`` files whose path
-  relative to it matches ``pattern`` (a glob, as in ``source=files``).
+  Its ``storage_identifier`` is ``mcap`` or ``sqlite3``; a compressed bag is refused.
+- Any other folder is searched recursively for bag folders and ``.mcap`` / ``.db3`` files whose
+  path relative to it matches ``pattern`` (a glob, as in ``source=files``). A bag folder found
+  so whose ``metadata.yaml`` cannot be used (an incomplete copy) is kept as a :class:`Bag` with
+  its ``problem``: the source reports it with a warning and skips it.
 
 lfd's own recording files (``rec-000001-<name>.mcap``, one recording each) are never
 grouped into splits.
@@ -15,6 +21,7 @@ grouped into splits.
 
 from __future__ import annotations
 
+import logging
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -22,12 +29,19 @@ from pathlib import Path
 
 from lfd.errors import DataError
 
-__all__ = ["Bag", "METADATA_MAX_BYTES", "SPLIT", "find_bags", "metadata_files"]
+__all__ = ["Bag", "METADATA_MAX_BYTES", "SPLIT", "STORAGES", "SUFFIXES", "find_bags", "metadata_files"]
+
+log = logging.getLogger("lfd.mcap")
 
 #: the size limit of a bag folder's metadata.yaml (rosbag2 writes a few kB; ~100 kB for hundreds of topics)
 METADATA_MAX_BYTES = 1 << 20
-#: ``<name>_<index>.mcap``: a file of a split bag
-SPLIT = re.compile(r"^(?P<name>.+)_(?P<index>\d+)\.mcap$")
+#: ``<name>_<index>.mcap`` (or ``.db3``): a file of a split bag
+SPLIT = re.compile(r"^(?P<name>.+)_(?P<index>\d+)\.(?:mcap|db3)$")
+#: the storages lfd reads (metadata.yaml's storage_identifier) and their files' suffixes
+STORAGES = ("mcap", "sqlite3")
+SUFFIXES = (".mcap", ".db3")
+#: loose files named like one split are one only when each starts at most this long after the previous ends
+LOOSE_GAP_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -37,6 +51,7 @@ class Bag:
     name: str
     files: tuple[Path, ...]
     folder: Path | None = None  # the bag folder (with metadata.yaml), if any
+    problem: str = ""  # why the bag cannot be read (found in a folder search: reported and skipped)
 
     @property
     def where(self) -> str:
@@ -64,18 +79,38 @@ def metadata_files(folder: Path) -> list[Path]:
             f"rosbag2_bagfile_information that `ros2 bag record` writes, received {_kind(meta)}. Restore it, or "
             "remove it to read the folder's .mcap files in the order of their names."
         )
+    _check_storage(folder, info)
     names = _listed(folder, info)
     if not names:
-        return sorted(folder.glob("*.mcap"), key=_split_key)
+        return sorted([*folder.glob("*.mcap"), *folder.glob("*.db3")], key=_split_key)
     files = [_inside(folder, name) for name in names]
     missing = [str(f.name) for f in files if not f.is_file()]
     if missing:
+        present = sorted(p.name for p in folder.iterdir() if p.suffix in SUFFIXES)
         raise DataError(
             f"Bag folder {str(folder)!r}: metadata.yaml lists {missing}, which are not in the folder: expected "
-            f"every file of relative_file_paths, received the files {sorted(p.name for p in folder.glob('*.mcap'))}. "
+            f"every file of relative_file_paths, received the files {present}. "
             "Copy the whole bag folder, or run `ros2 bag reindex` on it."
         )
-    return [f for f in files if f.suffix == ".mcap"] or files
+    return [f for f in files if f.suffix in SUFFIXES] or files
+
+
+def _check_storage(folder: Path, info: dict) -> None:
+    """The storage metadata.yaml names must be one lfd reads (mcap, sqlite3), uncompressed."""
+    storage = info.get("storage_identifier")
+    if storage not in (None, "", *STORAGES):
+        raise DataError(
+            f"Bag folder {str(folder)!r}: metadata.yaml names the storage {str(storage)[:60]!r}: expected one of "
+            f"{list(STORAGES)} (rosbag2's MCAP and sqlite3 storages). Convert the bag to MCAP with "
+            "`ros2 bag convert`."
+        )
+    compression = info.get("compression_format")
+    if compression:
+        raise DataError(
+            f"Bag folder {str(folder)!r} is compressed (compression_format {str(compression)[:40]!r}, mode "
+            f"{str(info.get('compression_mode'))[:20]!r}): expected an uncompressed bag (MCAP compresses its chunks "
+            "itself). Convert it with `ros2 bag convert` to an output without compression_format, then read that."
+        )
 
 
 def _listed(folder: Path, info: dict) -> list[str]:
@@ -147,11 +182,63 @@ def _group(files: Iterable[Path]) -> list[Bag]:
     bags: list[Bag] = []
     grouped: set[Path] = set()
     for (_, name), members in splits.items():
-        if len(members) > 1 or SPLIT.match(members[0].name).group("index") == "0":  # type: ignore[union-attr]
+        why = _not_one_split(members)
+        if not why:
             bags.append(Bag(name, tuple(members)))
             grouped.update(members)
+        elif len(members) > 1:
+            log.info(
+                "The files %s are named like the parts of one split bag %r but are not one (%s; no metadata.yaml "
+                "says otherwise): read as %d separate recordings. Put the parts of one split into a bag folder "
+                "with its metadata.yaml to read them as one.",
+                ", ".join(m.name for m in members),
+                name,
+                why,
+                len(members),
+            )
     bags += [Bag(f.stem, (f,)) for f in files if f not in grouped]
     return bags
+
+
+def _not_one_split(members: list[Path]) -> str:
+    """Why loose ``<name>_<k>`` files cannot be one split bag ('' when they can be).
+
+    rosbag2 numbers a split's files from 0 without a hole and starts each where the previous ends.
+    """
+    indices = [int(SPLIT.match(m.name).group("index")) for m in members]  # type: ignore[union-attr]
+    if indices != list(range(len(members))):
+        return f"their numbers {indices} do not count from 0 without a hole"
+    if len({m.suffix for m in members}) > 1:
+        return "they mix storages (.mcap and .db3)"
+    spans = [_span_ns(m) for m in members]
+    for a, b, sa, sb in zip(members, members[1:], spans, spans[1:]):
+        if sa is None or sb is None:
+            return f"{(a if sa is None else b).name} has no readable time span"
+        gap = (sb[0] - sa[1]) / 1e9
+        if gap < 0:
+            return f"{b.name} starts {-gap:.3f} s before {a.name} ends"
+        if gap > LOOSE_GAP_S:
+            return f"{b.name} starts {gap:.3f} s after {a.name} ends"
+    return ""
+
+
+def _span_ns(path: Path) -> tuple[int, int] | None:
+    """The first and last log time (ns) of a bag file, from its summary; None when it has none or is damaged."""
+    if path.suffix == ".db3":
+        from lfd_mcap.sqlite import span_ns
+
+        return span_ns(path)
+    try:
+        from mcap.reader import make_reader
+
+        with open(path, "rb") as fh:
+            summary = make_reader(fh).get_summary()
+        stats = summary.statistics if summary is not None else None
+        if stats is None or not stats.message_count:
+            return None
+        return int(stats.message_start_time), int(stats.message_end_time)
+    except Exception:  # damaged: the file is read on its own, and its error said then
+        return None
 
 
 def find_bags(path: Path, pattern: str = "*") -> list[Bag]:
@@ -166,10 +253,13 @@ def find_bags(path: Path, pattern: str = "*") -> list[Bag]:
     folders = sorted(p.parent for p in path.rglob("metadata.yaml") if p.is_file())
     for folder in folders:
         if _matches(folder, path, pattern):
-            bags.append(Bag(folder.name, tuple(metadata_files(folder)), folder))
+            try:
+                bags.append(Bag(folder.name, tuple(metadata_files(folder)), folder))
+            except DataError as exc:  # one incomplete bag: reported and skipped when the folder is read
+                bags.append(Bag(folder.name, (), folder, str(exc)))
     loose = [
         p
-        for p in path.rglob("*.mcap")
+        for p in [*path.rglob("*.mcap"), *path.rglob("*.db3")]
         if p.is_file()
         and not p.name.startswith(".")
         and not any(folder in p.parents for folder in folders)

@@ -1,6 +1,7 @@
-"""Reading one ROS 2 bag (one or more MCAP files, CDR messages) into a :class:`~lfd.types.Recording`.
+"""Reading one ROS 2 bag (one or more MCAP or sqlite3 files, CDR messages) into a :class:`~lfd.types.Recording`.
 
-Decoding uses ``mcap-ros2-support`` (``mcap_ros2.decoder.DecoderFactory``), imported
+MCAP files are decoded with ``mcap-ros2-support`` (``mcap_ros2.decoder.DecoderFactory``),
+sqlite3 files (``.db3``) with ``rosbags`` (:mod:`lfd_mcap.sqlite`), each imported
 here only, so that ``import lfd`` and plugin registration stay cheap. What is read
 from which topic is documented in :mod:`lfd_mcap.source`; the message fields in
 :mod:`lfd_mcap.messages`; the time checks in :mod:`lfd_mcap.stamps`.
@@ -18,6 +19,7 @@ from lfd.errors import DataError, StageUnavailableError
 from lfd.geometry import compose
 from lfd.types import ArmStream, ObjectObservation, Recording
 from lfd_mcap import messages as msgs
+from lfd_mcap import sqlite
 from lfd_mcap.stamps import check_series, check_splits
 from lfd_mcap.tf import TfTree
 
@@ -82,10 +84,13 @@ def _read(bag: Any, wanted: list[str]) -> tuple[dict[str, list], list[tuple[int,
     out: dict[str, list[tuple[int, Any]]] = {t: [] for t in wanted}
     spans = []
     for path in bag.files:
-        factory = _decoder_factory()  # one per file: it caches decoders by schema id, which each file numbers anew
         first: int | None = None
         last: int | None = None
-        for topic, log_ns, msg in mcap.iter_decoded(path, [factory], topics=wanted):
+        if sqlite.is_sqlite(path):  # rosbag2's sqlite3 storage, read with rosbags (lfd_mcap.sqlite)
+            decoded = sqlite.iter_decoded(path, wanted)
+        else:  # one factory per file: it caches decoders by schema id, which each file numbers anew
+            decoded = mcap.iter_decoded(path, [_decoder_factory()], topics=wanted)
+        for topic, log_ns, msg in decoded:
             out[topic].append((int(log_ns), msg))
             first = log_ns if first is None else min(first, log_ns)
             last = log_ns if last is None else max(last, log_ns)
@@ -183,7 +188,11 @@ def read_bag(bag: Any, source: Any, contents: Any = None) -> Recording:
     arms = {arm: cfg for arm in ("left", "right") if (cfg := source.arm(arm))["pose_topic"] is not None}
     topics: dict[str, str] = {}
     for path in bag.files:
-        topics.update((contents if contents is not None and len(bag.files) == 1 else mcap.check_readable(path)).topics)
+        if sqlite.is_sqlite(path):
+            topics.update(sqlite.read_topics(path))
+        else:
+            single = contents is not None and len(bag.files) == 1
+            topics.update((contents if single else mcap.check_readable(path)).topics)
     wanted = _wanted(source, arms)
     _check_topics(where, topics, wanted)
     names = list(dict.fromkeys([t for t, _, _ in wanted] + [t for t in TF_TOPICS if t in topics]))

@@ -1,8 +1,9 @@
 """The ``mcap`` source: lfd recording files and ROS 2 bags as ROS users record them.
 
-``path`` is an ``.mcap`` file, a bag folder (``ros2 bag record``, with ``metadata.yaml``),
-or a folder searched recursively for both (``pattern``); a split bag is one recording
-(:mod:`lfd_mcap.bags`). A file holding lfd's ``lfd/recording.json`` attachment is read
+``path`` is an ``.mcap`` or ``.db3`` file, a bag folder (``ros2 bag record``, with
+``metadata.yaml``; MCAP or sqlite3 storage, :mod:`lfd_mcap.sqlite`), or a folder searched
+recursively for both (``pattern``); a split bag is one recording (:mod:`lfd_mcap.bags`).
+A file holding lfd's ``lfd/recording.json`` attachment is read
 exactly (:mod:`lfd.io.recordings`); every other bag is read per arm as ``source.<arm>``
 says (:mod:`lfd_mcap.ros2`):
 
@@ -195,12 +196,14 @@ right_joint_prefix : str or None
         folder = Path(self.path)
         if not folder.is_dir() or (folder / "metadata.yaml").is_file():
             return [self._read_bag(bags[0])]
-        by_file = {bag.files[0]: bag for bag in bags}
-        recordings, self.skipped_ = read_each(list(by_file), lambda f: self._read_bag(by_file[f]), folder)
+        by_path = {Path(bag.where): bag for bag in bags}
+        recordings, self.skipped_ = read_each(list(by_path), lambda f: self._read_bag(by_path[f]), folder)
         return recordings
 
     def _read_bag(self, bag: Any) -> Recording:
-        if len(bag.files) == 1 and bag.folder is None:
+        if bag.problem:
+            raise DataError(bag.problem)
+        if len(bag.files) == 1 and bag.folder is None and bag.files[0].suffix != ".db3":
             return self._read(bag.files[0])
         from lfd.checks import check_recordings
         from lfd_mcap.ros2 import read_bag

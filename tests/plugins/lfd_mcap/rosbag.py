@@ -182,9 +182,16 @@ def _invert(a: np.ndarray) -> np.ndarray:
     return np.concatenate([-quat.rotate(q, a[:3]), q])
 
 
-def write_bag(folder: Path, messages: list[tuple[str, str, int, Any]], m: Messages, parts: int = 1) -> Path:
-    """A bag folder ``folder`` (named by it) of ``messages``, in ``parts`` files as rosbag2 splits them."""
+def write_bag(
+    folder: Path, messages: list[tuple[str, str, int, Any]], m: Messages, parts: int = 1, storage: str = "mcap"
+) -> Path:
+    """A bag folder ``folder`` (named by it) of ``messages``, in ``parts`` files as rosbag2 splits them.
+
+    ``storage``: ``"mcap"`` (rosbag2's default from Jazzy) or ``"sqlite3"`` (``.db3``, the default before).
+    """
     from rosbags.rosbag2 import StoragePlugin, Writer
+
+    plugin, ext = (StoragePlugin.MCAP, "mcap") if storage == "mcap" else (StoragePlugin.SQLITE3, "db3")
 
     messages = sorted(messages, key=lambda x: x[2])
     chunks = np.array_split(np.arange(len(messages)), parts)
@@ -192,15 +199,15 @@ def write_bag(folder: Path, messages: list[tuple[str, str, int, Any]], m: Messag
     metas = []
     for k, idx in enumerate(chunks):
         part = folder.parent / f".{folder.name}_{k}"
-        with Writer(part, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        with Writer(part, version=9, storage_plugin=plugin) as w:
             conns: dict[str, Any] = {}
             for i in idx:
                 topic, type_, ns, msg = messages[i]
                 if topic not in conns:
                     conns[topic] = w.add_connection(topic, type_, typestore=m.store)
                 w.write(conns[topic], ns, m.store.serialize_cdr(msg, type_))
-        name = f"{folder.name}_{k}.mcap" if parts > 1 else f"{folder.name}.mcap"
-        shutil.move(str(part / f"{part.name}.mcap"), folder / name)
+        name = f"{folder.name}_{k}.{ext}" if parts > 1 else f"{folder.name}.{ext}"
+        shutil.move(str(part / f"{part.name}.{ext}"), folder / name)
         meta = yaml.safe_load((part / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
         meta["relative_file_paths"] = [name]
         meta["files"][0]["path"] = name
