@@ -4,8 +4,9 @@ Written (``stage=export export.format=lerobot``, from the recordings store)::
 
     <root>/meta/info.json                        codebase_version "v3.0", fps, features, totals, paths
     <root>/meta/tasks.parquet                    task_index, task
-    <root>/meta/episodes/chunk-000/file-000.parquet   one row per episode: index ranges, length, tasks
-    <root>/meta/stats.json                       min, max, mean, std of every numeric feature
+    <root>/meta/episodes/chunk-000/file-000.parquet   one row per episode: index ranges, length, tasks,
+                                                 and its statistics (stats/<feature>/<stat>)
+    <root>/meta/stats.json                       every feature's min, max, mean, std, count, q01 ... q99
     <root>/meta/lfd.json                         lfd's own: per episode its name, teacher and objects
     <root>/data/chunk-000/file-000.parquet       one row per frame
 
@@ -15,8 +16,9 @@ gripper held). ``observation.state`` is, per arm in order, ``x, y, z, qx, qy, qz
 gripper`` (float32); ``action`` is the next frame's state (the last frame repeats
 itself), as LeRobot's teleoperation datasets store commanded poses;
 ``observation.joints.<arm>`` holds the joint angles where the recordings have them.
-:func:`read_dataset` reads such a dataset (lfd's, or one LeRobot wrote with a state of
-that layout, named in ``features["observation.state"]["names"]``) back into recordings.
+:func:`read_dataset` reads such a dataset back into recordings: lfd's, or one LeRobot wrote
+(``LeRobotDataset.create`` / ``add_frame`` / ``save_episode``) whose state names are lfd's or
+are mapped to them (``state_names``; :mod:`lfd.io.lerobot_read`).
 Parquet is read and written with pyarrow (the ``lerobot`` extra).
 """
 
@@ -31,7 +33,10 @@ import numpy as np
 
 from lfd import quaternion as quat
 from lfd.errors import DataError, LfdError, StageUnavailableError
-from lfd.types import ArmStream, ObjectObservation, Recording
+from lfd.io.lerobot_stats import dataset_stats, flat_episode_stats
+from lfd.types import ArmStream, Recording
+
+StateNames = dict[str, str] | Sequence[str] | None
 
 __all__ = ["CODEBASE_VERSION", "DATA_PATH", "state_names", "write_dataset", "read_dataset"]
 
@@ -109,7 +114,9 @@ def write_dataset(
         for k in ("observation.state", "action", "timestamp", "frame_index", "episode_index", "index", "task_index")
     }
     joints_by_arm: dict[str, list] = {}
-    episodes, lfd_meta, index = [], [], 0
+    episodes: list[dict[str, Any]] = []
+    lfd_meta: list[dict[str, Any]] = []
+    index = 0
     for e, rec in enumerate(recordings):
         end = min(float(rec.arms[a].t[-1]) for a in arms)
         t = np.arange(0.0, end + 0.5 / fps, 1.0 / fps)
@@ -153,11 +160,18 @@ def write_dataset(
         "index": {"dtype": "int64", "shape": [1], "names": None},
         "task_index": {"dtype": "int64", "shape": [1], "names": None},
     }
-    table = {k: v for k, v in columns.items()}
+    table: dict[str, Any] = {k: v for k, v in columns.items()}
     if len(joints_by_arm) == len(arms) and all(len(v) == index for v in joints_by_arm.values()):
         for a, rows in joints_by_arm.items():
             table[f"observation.joints.{a}"] = rows
             features[f"observation.joints.{a}"] = {"dtype": "float32", "shape": [len(rows[0])], "names": None}
+    stored = {  # each column as its parquet type holds it: the statistics are of what is stored, as LeRobot's
+        key: np.asarray(values, np.float32 if features[key]["dtype"] == "float32" else np.int64)
+        for key, values in table.items()
+    }
+    for row in episodes:  # each episode's statistics in its meta/episodes row, as LeRobot's save_episode writes them
+        span = slice(int(row["dataset_from_index"]), int(row["dataset_to_index"]))
+        row.update(flat_episode_stats(dataset_stats(stored, span)))
     arrays = {}
     for key, values in table.items():
         if features[key]["shape"] != [1]:
@@ -171,16 +185,7 @@ def write_dataset(
     eps.parent.mkdir(parents=True, exist_ok=True)
     pq.write_table(pa.Table.from_pylist(episodes), eps)
     pq.write_table(_tasks_table(pa, task or "demonstration"), root / "meta" / "tasks.parquet")
-    stats = {}
-    for key in ("observation.state", "action"):
-        matrix = np.asarray(table[key], float)
-        stats[key] = {
-            "min": matrix.min(0).tolist(),
-            "max": matrix.max(0).tolist(),
-            "mean": matrix.mean(0).tolist(),
-            "std": matrix.std(0).tolist(),
-            "count": [len(matrix)],
-        }
+    stats = dataset_stats(stored)
     info = {
         "codebase_version": CODEBASE_VERSION,
         "robot_type": robot_type,
@@ -202,15 +207,25 @@ def write_dataset(
     return root
 
 
-def read_dataset(root: Path) -> list[Recording]:
-    """The episodes of a LeRobot v3.0 dataset at ``root`` as recordings (see the module docstring).
+def read_dataset(root: Path, state_names: StateNames = None) -> list[Recording]:
+    """The episodes of a LeRobot v3.0 dataset at ``root`` as recordings (see :mod:`lfd.io.lerobot_read`).
+
+    Parameters
+    ----------
+    root : Path
+        The dataset's folder (``meta/info.json``).
+    state_names : dict or list of str, optional
+        ``{dataset name: lfd name}`` for the state's names that are not lfd's (``left.x``, ...,
+        ``left.gripper``), or one lfd name per state dimension, in order.
 
     Raises
     ------
     DataError
-        No ``meta/info.json``, another codebase version, or a state without the arms' pose names.
+        No ``meta/info.json``, another codebase version, a state without the arms' pose names,
+        a damaged table, or episodes that their data files do not hold.
     """
     from lfd.io.bounded import read_json
+    from lfd.io.lerobot_read import read_episodes
 
     info_path = root / "meta" / "info.json"
     if not info_path.is_file():
@@ -226,7 +241,7 @@ def read_dataset(root: Path) -> list[Recording]:
             "Export the dataset again, or restore meta/info.json."
         )
     try:
-        return _read_episodes(root, info)
+        return read_episodes(root, info, state_names)
     except LfdError:  # said already, with its own message
         raise
     except Exception as exc:
@@ -241,53 +256,3 @@ def read_dataset(root: Path) -> list[Recording]:
                 f"meta/info.json describes, received {type(exc).__name__}: {str(exc)[:200]}. Export the dataset again."
             ) from exc
         raise
-
-
-def _read_episodes(root: Path, info: dict[str, Any]) -> list[Recording]:
-    """The episodes of the dataset at ``root`` whose ``meta/info.json`` is ``info``."""
-    from lfd.io.bounded import read_json
-
-    pa, pq = _pyarrow()
-    if info.get("codebase_version") != CODEBASE_VERSION:
-        raise DataError(
-            f"LeRobot dataset {str(root)!r} has codebase_version {info.get('codebase_version')!r}: expected "
-            f"{CODEBASE_VERSION!r}. Convert it with LeRobot's convert_dataset_v21_to_v30."
-        )
-    names = list(info["features"].get("observation.state", {}).get("names") or [])
-    arms = [a for a in ("left", "right") if all(f"{a}.{n}" in names for n in _STATE)]
-    if not arms:
-        raise DataError(
-            f"LeRobot dataset {str(root)!r}: observation.state names {names[:10]}...: expected the pose and gripper "
-            f"of an arm, e.g. {state_names(['left'])}. Export the state with those names."
-        )
-    tables = [pq.read_table(p) for p in sorted((root / "data").glob("chunk-*/file-*.parquet"))]
-    table = pa.concat_tables(tables).to_pydict()
-    extra = root / "meta" / "lfd.json"
-    episodes_meta = read_json(extra, "LeRobot dataset's lfd metadata")["episodes"] if extra.is_file() else []
-    episode = np.asarray(table["episode_index"])
-    out = []
-    for e in np.unique(episode):
-        rows = np.flatnonzero(episode == e)
-        rows = rows[np.argsort(np.asarray(table["frame_index"])[rows])]
-        state = np.asarray([table["observation.state"][k] for k in rows], float)
-        t = np.asarray(table["timestamp"], float)[rows]
-        streams = {}
-        for a in arms:
-            cols = [names.index(f"{a}.{n}") for n in _STATE]
-            joints_key = f"observation.joints.{a}"
-            joints = np.asarray([table[joints_key][k] for k in rows], float) if joints_key in table else None
-            pose = state[:, cols[:7]]
-            pose[:, 3:] = quat.normalize(pose[:, 3:])
-            streams[a] = ArmStream(t=t - t[0], pose=pose, gripper=state[:, cols[7]] > 0.5, joints=joints)
-        meta = episodes_meta[int(e)] if int(e) < len(episodes_meta) else {}
-        objects = tuple(ObjectObservation(o["name"], o["pose"], o["size"]) for o in meta.get("objects", []))
-        out.append(
-            Recording(
-                arms=streams,
-                objects=objects,
-                teacher=meta.get("teacher", ""),
-                name=meta.get("name") or f"episode_{int(e):06d}",
-                meta={"source": "lerobot", "path": str(root), "episode_index": int(e)},
-            )
-        )
-    return out

@@ -36,7 +36,7 @@ def _edit_info(root: Path, edit) -> None:
         (lambda r: _edit_info(r, lambda i: {**i, "features": 3}), r"expected a JSON object with a 'features' object"),
         (
             lambda r: _edit_info(r, lambda i: {**i, "features": {**i["features"], "observation.state": []}}),
-            r"LeRobot dataset '.*ds' is damaged: expected the tables .* received AttributeError: ",
+            r"LeRobot dataset '.*ds' has no observation.state feature: expected the robot's state",
         ),
         (lambda r: (r / "meta" / "lfd.json").write_text('{"episodes": 7}'), r"LeRobot dataset '.*ds' is damaged: "),
         (lambda r: (r / "meta" / "lfd.json").write_text("{" * 3000), r"lfd metadata '.*lfd.json' is"),
