@@ -57,6 +57,7 @@ CHROMIUM_ARGS = [
 ]
 STEP_MS = 120_000  # each click, wait and navigation in the browser
 PROCESS_S = 600.0  # the lfd subprocess: its console line (after start-up and matching), its end (after execution)
+CLICK_WAIT_S = 3600  # confirm.timeout_s: the console outwaits any test (one took 400 s at load 7 on 2 cores)
 URL_LINE = re.compile(r"^console: (http://127\.0\.0\.1:\d+/\?token=[\w-]+)$")
 
 
@@ -140,7 +141,7 @@ class OnlineRun:
         args = [
             "stage=online",
             "confirm=console",
-            f"confirm.timeout_s={PROCESS_S:g}",
+            f"confirm.timeout_s={CLICK_WAIT_S}",
             "executor.render=false",  # no video: the page is what these tests look at
             "figures=false",
             f"hydra.run.dir={run_dir}",
@@ -237,9 +238,7 @@ def _scene_nodes(page: Any, unfold: tuple[str, ...]) -> list[str]:
         expect(row).to_be_visible(timeout=STEP_MS)
         row.click(timeout=STEP_MS)
         expect(page.locator(f'[data-scene-node^="{node}/"]').first).to_be_visible(timeout=STEP_MS)
-    nodes = page.locator("[data-scene-node]").evaluate_all(
-        "rows => rows.map(r => r.dataset.sceneNode)", timeout=STEP_MS
-    )
+    nodes = page.locator("[data-scene-node]").evaluate_all("rows => rows.map(r => r.dataset.sceneNode)")  # no wait
     settings.click(timeout=STEP_MS)
     expect(page.get_by_role("button", name="Execute")).to_be_visible(timeout=STEP_MS)
     return list(nodes)
