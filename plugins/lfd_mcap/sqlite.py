@@ -108,8 +108,8 @@ def _damaged(path: Path, exc: BaseException) -> DataError:
 
 def read_topics(path: Path) -> dict[str, str]:
     """``{topic: type}`` of one ``.db3`` file."""
-    with _Db3(path) as db:
-        return {c.topic: c.msgtype for c in db.connections}
+    with _Db3(path) as db:  # str(): a damaged database may hold NULL or a number where a name belongs
+        return {str(c.topic): str(c.msgtype) for c in db.connections}
 
 
 def span_ns(path: Path) -> tuple[int, int] | None:

@@ -91,9 +91,19 @@ def test_a_damaged_db3_file_is_a_clear_error(tmp_path, m, demo):
     db3.write_bytes(db3.read_bytes()[:2048])  # cut off while copied
     with pytest.raises(DataError, match=r"demo\.db3' \(sqlite3 storage\) cannot be read: expected a rosbag2 SQLite"):
         source(bag).load()
+    bag = write_bag(tmp_path / "nulls" / "demo", demonstration(demo, m), m, storage="sqlite3")
+    with sqlite3.connect(bag / "demo.db3") as db:  # a valid database, damaged rows
+        db.execute("UPDATE topics SET type = 7 WHERE name = '/left/ee_pose'")
+    with pytest.raises(DataError, match=r"topic '/left/ee_pose' \(source.left.pose_topic\) has the type 7"):
+        source(bag).load()
+    with sqlite3.connect(bag / "demo.db3") as db:
+        db.execute("UPDATE topics SET type = 'geometry_msgs/msg/PoseStamped' WHERE name = '/left/ee_pose'")
+        db.execute("UPDATE messages SET data = x'00010000dead' WHERE id = 40")
+    with pytest.raises(DataError, match=r"demo.db3': the message on topic '.*' at log time \d+ ns cannot be decoded"):
+        source(bag).load()
     db3.write_bytes(b"not a database at all" * 100)
     with pytest.raises(DataError, match=r"\(sqlite3 storage\) cannot be read.*Re-copy the file"):
-        source(bag).load()
+        source(db3.parent).load()
 
 
 def test_a_db3_topic_of_a_type_nobody_defines_is_named(tmp_path, m, demo):
