@@ -8,7 +8,8 @@ defaults:
   - selector: paper     # demonstration selection (paper eq. 1-2)
   - gmm: numpy          # EM backend: numpy (own EM, motion-sliced init) | sklearn
   - segmenter: gripper  # high-level learning (paper section 3.2)
-  - scene: sim          # perception of the scene in the online phase: sim | file
+  - perception: truth   # objects from the camera: truth (the simulator's) | rgbd (depth image or point cloud)
+  - scene: sim          # perception of the scene in the online phase: sim | files | cloud
   - executor: pybullet  # preview and execution: pybullet | dryrun
   - confirm: auto       # the human's green light: auto | ask | console | yes | no
   - live: none          # stream the running flow: none | foxglove (foxglove-sdk's WebSocket server)
@@ -44,6 +45,18 @@ cell:
     A: {size: [0.06, 0.06, 0.06], position: [0.65, 0.30], yaw_deg: 0.0, mass: 0.2}
     B: {size: [0.08, 0.08, 0.06], position: [0.65, -0.30], yaw_deg: 0.0, mass: 0.3}
     C: {size: [0.12, 0.12, 0.06], position: [0.75, 0.0], yaw_deg: 0.0, mass: 1.0}
+
+# The depth camera over the table (the paper's Kinect): the simulated cell renders it when perception=rgbd;
+# scene=cloud places a file's camera-frame points with it. Robot (world) frame, metres.
+camera:
+  position: [0.62, 0.0, 1.85]   # about 1.1 m above the table top, a little behind the boxes
+  target: [0.72, 0.0, 0.75]
+  width: 640
+  height: 480
+  fov_deg: 43.0                 # vertical field of view, square pixels (about 55 degrees horizontal)
+  noise: kinect                 # kinect (Nguyen et al. 2012 axial noise, disparity quantisation, edge dropouts) | none
+  near: 0.4
+  far: 4.0
 
 # stage=library: list | show | delete | activate, with library.task and library.version
 # (activate: the version that matching in stage=online uses for that task)

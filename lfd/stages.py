@@ -16,6 +16,7 @@ compute    ``pairwise(dtw, series) -> (N, N, D)`` (blocks, local or cluster)
 selector   ``select(series, times, distances, dtw) -> Selection``
 gmm        ``fit(X) -> self``; ``model_``, ``log_likelihood_``
 segmenter  ``segment(recordings, arms) -> Segmentation``
+perception ``perceive(points, truth=None) -> tuple[ObjectObservation, ...]``
 scene      ``perceive(seed) -> tuple[ObjectObservation, ...]``
 executor   ``preview(task, scene)``, ``execute(task, scene) -> ExecutionReport``
 =========  ==============================================================
@@ -46,11 +47,12 @@ __all__ = [
     "Selector",
     "GMM",
     "Segmenter",
+    "Perception",
     "ScenePerception",
     "Executor",
 ]
 
-SLOTS = ("source", "dtw", "compute", "selector", "gmm", "segmenter", "scene", "executor")
+SLOTS = ("source", "dtw", "compute", "selector", "gmm", "segmenter", "perception", "scene", "executor")
 
 
 class Stage(ABC):  # noqa: B024 (no abstract method of its own: the slot bases below declare them)
@@ -260,6 +262,34 @@ class Segmenter(Stage):
         """Label the objects and order the actions of both arms."""
 
 
+class Perception(Stage):
+    """Objects (pose, size) from what a camera sees: the paper's environmental perception module.
+
+    ``needs_cloud`` says whether :meth:`perceive` reads the points (``rgbd``) or only the
+    simulator's truth (``truth``): a scene or source renders its camera only for the former.
+    After a call, ``detections_`` lists one dict per object ``{name, position, yaw_deg, size}``
+    (``yaw_deg`` None for an object that is not a box: a bottle, a mug).
+    """
+
+    slot = "perception"
+    needs_cloud: ClassVar[bool] = True
+    detections_: list[dict[str, Any]] | None = None
+
+    @abstractmethod
+    def perceive(
+        self, points: np.ndarray | None = None, *, truth: Sequence[ObjectObservation] | None = None
+    ) -> tuple[ObjectObservation, ...]:
+        """The objects standing on the table.
+
+        Parameters
+        ----------
+        points : ndarray, shape (N, 3) or (H, W, 3), optional
+            The cloud in the robot's frame (metres); NaN where a pixel has no depth.
+        truth : sequence of ObjectObservation, optional
+            The true objects, where known (the simulator).
+        """
+
+
 class ScenePerception(Stage):
     """Perceives the objects on the table for the online phase."""
 
@@ -272,6 +302,15 @@ class ScenePerception(Stage):
     def perceive_obstacles(self, *, seed: int = 0) -> tuple[ObjectObservation, ...]:
         """Boxes the demonstrations never saw (default: the ``obstacles`` parameter, ``scene.obstacles``)."""
         return parse_obstacles(getattr(self, "obstacles", None))
+
+    def truth(self, *, seed: int = 0) -> tuple[ObjectObservation, ...] | None:
+        """The true objects of :meth:`perceive` with the same seed, where known (a simulator); else None."""
+        return None
+
+    def perception_details(self) -> dict[str, Any] | None:
+        """What the last :meth:`perceive` saw beyond the objects (default None): ``detections``
+        (``Perception.detections_``) and, for a camera, ``cloud`` (an (N, 3) downsampled array)."""
+        return None
 
 
 class Executor(Stage):
@@ -295,6 +334,7 @@ CONTRACTS: dict[str, type[Stage]] = {
     "selector": Selector,
     "gmm": GMM,
     "segmenter": Segmenter,
+    "perception": Perception,
     "scene": ScenePerception,
     "executor": Executor,
 }

@@ -106,6 +106,19 @@ class Inputs:
         return path
 
     @cached_property
+    def tabletop(self) -> np.ndarray:
+        """A synthetic top-down cloud (N, 3) of the cell's table with its boxes A, B, C (robot frame)."""
+        from tests.plugins.lfd_rgbd.clouds import tabletop
+
+        return tabletop()
+
+    @cached_property
+    def cloud_pcd(self) -> Path:
+        from tests.plugins.lfd_rgbd.clouds import write_pcd
+
+        return write_pcd(self.folder / "view.pcd", self.tabletop, "binary")
+
+    @cached_property
     def synth(self) -> ModuleType:
         """``tests/**/synthetic_task.py``: the assembly task of the simulated cell, built in numpy."""
         found = sorted(TESTS.glob("**/synthetic_task.py"))
@@ -145,6 +158,8 @@ def required_params(impl: Implementation, inputs: Inputs) -> dict[str, Any]:
     if "path" in names and impl.slot == "source":
         folders = {"mcap": inputs.mcap_folder, "lerobot": inputs.lerobot_folder}
         return {"path": str(folders.get(impl.name) or inputs.csv_folder)}
+    if "path" in names and impl.slot == "scene" and impl.name == "cloud":
+        return {"path": str(inputs.cloud_pcd), "frame": "robot"}
     if "path" in names and impl.slot == "scene":
         return {"path": str(inputs.scene_json)}
     sig = inspect.signature(impl.cls.__init__)
@@ -348,6 +363,14 @@ def run_segmenter(stage: Any, inputs: Inputs) -> None:
     assert {o.name for o in seg.objects} == set(seg.labels)
 
 
+def run_perception(stage: Any, inputs: Inputs) -> None:
+    truth = inputs.cell_scene
+    seen = stage.perceive(inputs.tabletop if stage.needs_cloud else None, truth=truth)
+    assert isinstance(seen, tuple) and seen and all(isinstance(o, ObjectObservation) for o in seen)
+    assert [d["name"] for d in stage.detections_] == [o.name for o in seen]
+    assert {"name", "position", "yaw_deg", "size"} <= set(stage.detections_[0])
+
+
 def run_scene(stage: Any, inputs: Inputs) -> None:
     scene = stage.perceive(seed=3)
     assert isinstance(scene, tuple) and scene and all(isinstance(o, ObjectObservation) for o in scene)
@@ -387,6 +410,7 @@ CONTRACT_RUNS: dict[str, Callable[[Any, Inputs], None]] = {
     "selector": run_selector,
     "gmm": run_gmm,
     "segmenter": run_segmenter,
+    "perception": run_perception,
     "scene": run_scene,
     "executor": run_executor,
 }

@@ -11,3 +11,7 @@ objects: ${cell.objects}
 # boxes the demonstrations never saw, which the executor avoids (null: none), e.g.
 # scene.obstacles=[{name:post,position:[0.69,0.16,0.85],size:[0.05,0.05,0.2],yaw_deg:0}]
 obstacles: null
+# the perception that finds the boxes (perception=truth: the boxes as they are, plus the noise above;
+# perception=rgbd: found in the simulated depth camera's view, camera.*)
+perception: ${perception}
+camera: ${camera}

@@ -13,3 +13,7 @@ physics_substeps: 2         # physics steps per recorded sample (250 Hz physics 
 seed: ${seed}
 table_height: ${cell.table_height}
 objects: ${cell.objects}
+# the perception that records the boxes at each recording's start (perception=truth: as they are, plus
+# the noise above; perception=rgbd: found in the simulated depth camera's view, camera.*)
+perception: ${perception}
+camera: ${camera}

@@ -92,6 +92,11 @@ class SimScene(ScenePerception):
     obstacles : list of dict, optional
         Boxes in the cell that the demonstrations never saw, ``{name, position, size, yaw_deg}``
         (:func:`lfd.online.obstacles.parse_obstacles`); the executor keeps clear of them.
+    perception : dict, optional
+        The configured perception (``${perception}``): ``truth`` (or None) gives the true boxes with the
+        noise above; one that reads clouds (``rgbd``) gets the simulated depth camera's view of them.
+    camera : dict, optional
+        The depth camera (``${camera}``: position, target, noise, ...; :mod:`lfd_pybullet.camera`).
     """
 
     _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
@@ -103,6 +108,8 @@ class SimScene(ScenePerception):
         "objects": [dict, None],
         "table_height": [Interval(float, 0.3, 1.5)],
         "obstacles": [list, tuple, None],
+        "perception": [dict, None],
+        "camera": [dict, None],
     }
 
     def __init__(
@@ -115,6 +122,8 @@ class SimScene(ScenePerception):
         objects: dict | None = None,
         table_height: float = DEFAULT_TABLE_HEIGHT,
         obstacles: list | None = None,
+        perception: dict | None = None,
+        camera: dict | None = None,
     ) -> None:
         self.displacement_m = displacement_m
         self.rotation_deg = rotation_deg
@@ -124,6 +133,8 @@ class SimScene(ScenePerception):
         self.objects = objects
         self.table_height = table_height
         self.obstacles = obstacles
+        self.perception = perception
+        self.camera = camera
 
     def layout(self, *, seed: int | None = None) -> WorldLayout:
         """The true (noise-free) arrangement that :meth:`perceive` sees with the same seed."""
@@ -136,4 +147,49 @@ class SimScene(ScenePerception):
         """The boxes as the camera sees them: pose (7,) and size (3,) each, with camera noise."""
         truth = self.layout(seed=seed)
         rng = np.random.default_rng([self.seed if seed is None else int(seed), 1])
+        camera_rng = np.random.default_rng([self.seed if seed is None else int(seed), 2])
+        seen, self._details = perceive_layout(
+            truth.observations(), truth, self.perception, self.camera, camera_rng, type(self).__name__
+        )
+        if seen is not None:
+            return seen
         return perceive(truth.observations(), rng, self.perception_noise_m, self.perception_noise_deg)
+
+    def truth(self, *, seed: int | None = None) -> tuple[ObjectObservation, ...]:
+        """The true boxes that :meth:`perceive` sees with the same seed."""
+        return self.layout(seed=seed).observations()
+
+    def perception_details(self) -> dict[str, Any] | None:
+        return getattr(self, "_details", None)
+
+
+def perceive_layout(
+    objects: tuple[ObjectObservation, ...],
+    layout: WorldLayout,
+    perception: dict | None,
+    camera: dict | None,
+    rng: np.random.Generator,
+    owner: str,
+    stage: Any = None,
+) -> tuple[tuple[ObjectObservation, ...] | None, dict[str, Any] | None]:
+    """The boxes ``objects`` (on ``layout``'s table) as the configured perception finds them in the depth camera's view,
+    and what it saw (``detections``, a downsampled ``cloud``); ``(None, None)`` for a perception that
+    does not read clouds (``truth``: the caller adds its noise model). ``stage``: a perception stage
+    already built (kept across recordings, so that its names stay stable)."""
+    from lfd_pybullet.camera import camera_from_params
+
+    if stage is None:
+        if perception is None:
+            return None, None
+        from lfd.plugins import create
+
+        params = dict(perception)
+        stage = create("perception", str(params.pop("name", "truth")), **params)
+    if not stage.needs_cloud:
+        return None, None
+    cam = camera_from_params(camera, owner)
+    cloud = cam.cloud(cam.render_depth(objects, layout), rng)
+    seen = stage.perceive(cloud, truth=objects)
+    flat = cloud.reshape(-1, 3)
+    flat = flat[np.isfinite(flat).all(axis=1)]
+    return seen, {"detections": stage.detections_, "cloud": flat[:: max(1, len(flat) // 20000)]}

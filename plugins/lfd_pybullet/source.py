@@ -58,6 +58,12 @@ class SimSource(Source):
         (see :data:`lfd_pybullet.layout.DEFAULT_OBJECTS`).
     table_height : float
         Height of the table top (m).
+    perception : dict, optional
+        The configured perception (``${perception}``): ``truth`` (or None) records the true boxes with the
+        noise above; ``rgbd`` records the boxes it finds in the simulated depth camera's view at the start
+        of each recording, as the paper's data acquisition does (one stage for all: stable names).
+    camera : dict, optional
+        The depth camera (``${camera}``, :mod:`lfd_pybullet.camera`).
     """
 
     live: ClassVar[bool] = True
@@ -73,6 +79,8 @@ class SimSource(Source):
         "seed": [Interval(int, 0, None)],
         "objects": [dict, None],
         "table_height": [Interval(float, 0.3, 1.5)],
+        "perception": [dict, None],
+        "camera": [dict, None],
     }
 
     def __init__(
@@ -88,6 +96,8 @@ class SimSource(Source):
         seed: int = 0,
         objects: dict | None = None,
         table_height: float = DEFAULT_TABLE_HEIGHT,
+        perception: dict | None = None,
+        camera: dict | None = None,
     ) -> None:
         self.n_teachers = n_teachers
         self.rate_hz = rate_hz
@@ -100,6 +110,8 @@ class SimSource(Source):
         self.seed = seed
         self.objects = objects
         self.table_height = table_height
+        self.perception = perception
+        self.camera = camera
 
     def load(
         self, *, seed: int | None = None, start: int = 0, progress: Callable[[int, int], None] | None = None
@@ -121,6 +133,13 @@ class SimSource(Source):
         self.validate_params()
         seed = self.seed if seed is None else int(seed)
         layout = layout_from_params(self.objects, self.table_height, owner=type(self).__name__)
+        self._eyes = None
+        if self.perception is not None:
+            from lfd.plugins import create
+
+            params = dict(self.perception)
+            stage = create("perception", str(params.pop("name", "truth")), **params)
+            self._eyes = stage if getattr(stage, "needs_cloud", False) else None
         world = World(layout, robot=self.robot, gui=self.gui, timestep=1.0 / (self.rate_hz * self.physics_substeps))
         try:
             recordings = []
@@ -140,7 +159,16 @@ class SimSource(Source):
         rng = np.random.default_rng([seed, index])
         style = sample_style(rng, self.mistake_probability)
         world.reset()
-        seen = perceive(world.objects(), rng, self.perception_noise_m, self.perception_noise_deg)
+        if getattr(self, "_eyes", None) is not None:
+            from lfd_pybullet.scene import perceive_layout
+
+            camera_rng = np.random.default_rng([seed, index, 2])  # the teacher's own draws stay as they are
+            found, _ = perceive_layout(
+                world.objects(), world.layout, None, self.camera, camera_rng, type(self).__name__, stage=self._eyes
+            )
+            seen = found if found is not None else ()
+        else:
+            seen = perceive(world.objects(), rng, self.perception_noise_m, self.perception_noise_deg)
         layout, poses = world.layout, world.object_poses()
         goals = goal_poses(layout, poses)
         # the hand plans of both arms, played one after the other (one teacher, two arms)

@@ -106,10 +106,15 @@ def test_camera_noise_has_the_configured_spread():
 @pytest.mark.parametrize(("group", "cls"), [("source", SimSource), ("scene", SimScene)])
 def test_yaml_lists_every_parameter_with_its_default(group, cls):
     raw = OmegaConf.load(CONF / group / "sim.yaml")
-    cell = OmegaConf.load(CONF / "config.yaml").cell  # the teaching cell, said once in the primary config
-    cfg = OmegaConf.to_container(OmegaConf.create({"seed": 7, "cell": cell, group: raw})[group], resolve=True)
+    primary = OmegaConf.load(CONF / "config.yaml")
+    cell, camera = primary.cell, primary.camera  # the teaching cell and its camera, said once in the primary config
+    truth = OmegaConf.load(CONF / "perception" / "truth.yaml")
+    node = OmegaConf.create({"seed": 7, "cell": cell, "camera": camera, "perception": truth, group: raw})
+    cfg = OmegaConf.to_container(node[group], resolve=True)
     assert cfg.pop("name") == "sim"
     assert sorted(cfg) == sorted(cls.param_names())
+    assert cfg.pop("perception")["name"] == "truth"  # ${perception}: the configured perception
+    assert cfg.pop("camera")["noise"] == "kinect"  # ${camera}
     assert cfg.pop("seed") == 7  # ${seed} interpolation
     assert cfg.pop("objects") == DEFAULT_OBJECTS  # the None default means exactly these boxes
     defaults = cls.default_params()

@@ -1,0 +1,134 @@
+"""``scene=cloud``: the online phase's objects from a point-cloud file, seen through the configured perception.
+
+``scene.path`` is a ``.pcd`` (ascii, binary, binary_compressed; organized or not) or ``.ply`` file.
+Its points are in the camera's optical frame (z forward, x right, y down; ``scene.frame=camera``,
+the default), placed in the robot's frame by the camera's pose ``camera.position`` looking at
+``camera.target``; or already in the robot's frame (``scene.frame=robot``). ``scene.scale``
+converts the file's unit to metres (0.001 for millimetres).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+
+from lfd.errors import DataError, ParameterError
+from lfd.params import Interval, Options
+from lfd.stages import ScenePerception
+from lfd.types import ObjectObservation
+
+__all__ = ["CloudScene", "look_at", "build_perception"]
+
+_DEFAULT_PERCEPTION = {"name": "rgbd"}
+
+
+def look_at(position: Any, target: Any) -> np.ndarray:
+    """The camera-to-robot transform (4, 4) of an optical frame (z forward, x right, y down) at
+    ``position`` looking at ``target``, its image's up as close to the robot's +z as can be
+    (its +x when the camera looks straight down)."""
+    eye, at = np.asarray(position, float), np.asarray(target, float)
+    z = at - eye
+    if np.linalg.norm(z) < 1e-9:
+        raise ParameterError(f"camera.position and camera.target are the same point {eye.tolist()}: move one.")
+    z /= np.linalg.norm(z)
+    world_up = np.array([0.0, 0.0, 1.0]) if abs(z[2]) < 0.99 else np.array([1.0, 0.0, 0.0])
+    x = np.cross(z, world_up)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    out = np.eye(4)
+    out[:3, :3] = np.column_stack([x, y, z])
+    out[:3, 3] = eye
+    return out
+
+
+def build_perception(node: dict | None, owner: str) -> Any:
+    """The perception stage of a config node (``${perception}``), through the registry."""
+    from lfd.plugins import create
+
+    params = dict(_DEFAULT_PERCEPTION if node is None else node)
+    name = params.pop("name", None)
+    if not isinstance(name, str):
+        raise ParameterError(f"The 'perception' parameter of {owner} must name a perception (rgbd). Got {node!r}.")
+    return create("perception", name, **params)
+
+
+class CloudScene(ScenePerception):
+    """Perceived objects from a point-cloud file.
+
+    Parameters
+    ----------
+    path : str
+        The ``.pcd`` or ``.ply`` file.
+    frame : {"camera", "robot"}
+        The frame the file's points are in.
+    scale : float
+        Multiplies the file's coordinates to give metres.
+    camera : dict, optional
+        ``{position, target}`` of the camera in the robot's frame (``${camera}``).
+    perception : dict, optional
+        The perception's config (``${perception}``); it must read clouds (rgbd).
+    obstacles : list of dict, optional
+    """
+
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
+        "path": [str],
+        "frame": [Options(("camera", "robot"))],
+        "scale": [Interval(float, 0, None, closed="neither")],
+        "camera": [dict, None],
+        "perception": [dict, None],
+        "obstacles": [list, tuple, None],
+    }
+
+    def __init__(
+        self,
+        path: str = "",
+        frame: str = "camera",
+        scale: float = 1.0,
+        camera: dict | None = None,
+        perception: dict | None = None,
+        obstacles: list | None = None,
+    ) -> None:
+        self.path = path
+        self.frame = frame
+        self.scale = scale
+        self.camera = camera
+        self.perception = perception
+        self.obstacles = obstacles
+
+    def points(self) -> np.ndarray:
+        """The file's points in the robot's frame (metres), (N, 3) or (H, W, 3)."""
+        from lfd_rgbd.readers import read_cloud
+
+        self.validate_params()
+        if not self.path:
+            raise ParameterError("scene=cloud needs scene.path: the .pcd or .ply file of the camera's view.")
+        pts = read_cloud(Path(self.path)) * self.scale
+        if self.frame == "robot":
+            return pts
+        cam = self.camera or {}
+        if "position" not in cam or "target" not in cam:
+            raise ParameterError(
+                "scene=cloud with scene.frame=camera needs the camera's pose: camera.position and camera.target "
+                f"in the robot's frame. Got camera={self.camera!r}."
+            )
+        pose = look_at(cam["position"], cam["target"])
+        return pts @ pose[:3, :3].T + pose[:3, 3]
+
+    def perceive(self, *, seed: int = 0) -> tuple[ObjectObservation, ...]:
+        stage = build_perception(self.perception, type(self).__name__)
+        if not stage.needs_cloud:
+            raise DataError(
+                f"scene=cloud reads a cloud, but perception={type(stage).__name__} does not look at one: expected a "
+                "perception that finds objects in points. Use perception=rgbd."
+            )
+        pts = self.points()
+        objects = stage.perceive(pts)
+        flat = pts.reshape(-1, 3)
+        flat = flat[np.isfinite(flat).all(axis=1)]
+        self._details = {"detections": stage.detections_, "cloud": flat[:: max(1, len(flat) // 20000)]}
+        return objects
+
+    def perception_details(self) -> dict[str, Any] | None:
+        return getattr(self, "_details", None)
