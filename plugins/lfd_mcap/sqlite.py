@@ -8,9 +8,10 @@ Why ``rosbags`` here and lfd's own reader for MCAP (README, "From your robot"): 
 file holds no message definitions before Iron, so a decoder needs the distribution's
 definitions; ``rosbags`` (pure Python, Apache-2.0, maintained) ships them as type stores,
 reads every sqlite3 schema rosbag2 has written (1 to 4), opens the database read-only
-and immutable, and decodes CDR. lfd adds the definitions of the types it reads that no
-type store has (``vision_msgs`` detections, ``control_msgs/GripperCommand``), and uses the
-bag's own definitions where it has them. MCAP stays on lfd's reader, which bounds what a
+and immutable, and decodes CDR. lfd reads only the types of :mod:`lfd_mcap.messages`; it
+adds the definitions of those that ROS 2's type store lacks (``vision_msgs`` detections,
+``control_msgs/GripperCommand``; their definitions have not changed between Humble and
+Jazzy). MCAP stays on lfd's reader, which bounds what a
 file may inflate (:data:`lfd.io.mcap.LIMITS`) and is what the fuzz suite covers; a ``.db3``
 file is not compressed, so its bytes bound its messages. A compressed sqlite3 bag
 (``compression_format: zstd``) is refused with the command that decompresses it.
@@ -122,53 +123,17 @@ def span_ns(path: Path) -> tuple[int, int] | None:
         return None
 
 
-def _store_for(path: Path, connections: Sequence[Any]) -> Any:
-    """Humble's type store and lfd's extra types, plus the bag's own definitions (Iron on) of types they lack."""
-    from rosbags.interfaces import MessageDefinitionFormat
-    from rosbags.typesys import get_types_from_idl, get_types_from_msg
-
-    base = _base_store()
-    own: dict = {}
-    for c in connections:
-        fmt, text = c.msgdef.format, c.msgdef.data
-        if c.msgtype in base.fielddefs or not text or fmt == MessageDefinitionFormat.NONE:
-            continue
-        try:
-            parsed = (
-                get_types_from_msg(text, c.msgtype) if fmt == MessageDefinitionFormat.MSG else get_types_from_idl(text)
-            )
-        except Exception as exc:  # a damaged definition: rosbags' parser raises its own errors
-            raise DataError(
-                f"ROS 2 bag file {str(path)!r}: the message definition of topic {c.topic!r} ({c.msgtype}) cannot be "
-                f"parsed: {type(exc).__name__}: {str(exc)[:200]}. Re-record or re-copy the bag."
-            ) from exc
-        own.update({k: v for k, v in parsed.items() if k not in base.fielddefs})
-    if not own:
-        return base
-    from rosbags.typesys import Stores, get_typestore
-
-    store = get_typestore(Stores.ROS2_HUMBLE)
-    store.register({**{k: v for k, v in base.fielddefs.items() if k not in store.fielddefs}, **own})
-    return store
-
-
 def iter_decoded(path: Path, topics: Sequence[str]) -> Iterator[tuple[str, int, Any]]:
     """``(topic, log_time_ns, message)`` of the wanted ``topics`` of one ``.db3`` file, in log-time order.
 
-    :class:`DataError` naming the file (and the topic and time) for a damaged database, a type no
-    definition is known for, or bytes that do not decode.
+    The topics' types are among those lfd reads (:mod:`lfd_mcap.messages`; the source checks them
+    first). :class:`DataError` naming the file (and the topic and time) for a damaged database, a
+    serialisation other than CDR, or bytes that do not decode.
     """
     with _Db3(path) as db:
         wanted = [c for c in db.connections if c.topic in set(topics)]
-        store = _store_for(path, wanted)
+        store = _base_store()  # every type lfd reads (the source checked the topics' types before)
         for c in wanted:
-            if c.msgtype not in store.fielddefs:
-                raise DataError(
-                    f"ROS 2 bag file {str(path)!r}: topic {c.topic!r} has the type {c.msgtype}, whose definition the "
-                    "bag does not hold (rosbag2 stores definitions from Iron on) and lfd does not know: expected a "
-                    "ROS 2 Humble type or one of the types lfd reads. Convert the bag to MCAP (ros2 bag convert), "
-                    "which stores the definitions, or set that topic to null."
-                )
             if c.ext.serialization_format != "cdr":
                 raise DataError(
                     f"ROS 2 bag file {str(path)!r}: topic {c.topic!r} is serialised as "

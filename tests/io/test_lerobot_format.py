@@ -234,3 +234,13 @@ def test_stage_learn_stores_a_task_from_a_dataset_lerobot_wrote(tmp_path, synth)
     summary = summary_of(run)
     assert summary["task"]["name"] == "stack" and summary["task"]["version"] == 1
     assert sorted(r["name"] for r in summary["recordings"]) == ["episode_000000", "episode_000001", "episode_000002"]
+
+
+def test_a_data_path_out_of_the_dataset_or_a_state_names_of_another_kind_is_refused(dataset):
+    info = json.loads((dataset / "meta" / "info.json").read_text())
+    with pytest.raises(DataError, match=r"source.state_names is int: expected a mapping"):
+        read_dataset(dataset, 5)  # type: ignore[arg-type]
+    info["data_path"] = "../../elsewhere/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
+    (dataset / "meta" / "info.json").write_text(json.dumps(info))
+    with pytest.raises(DataError, match=r"data_path leads to '../../elsewhere/chunk-000/file-000.parquet', outside"):
+        read_dataset(dataset)

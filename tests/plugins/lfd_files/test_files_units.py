@@ -38,6 +38,8 @@ def test_lfds_csv_export_is_read_back_by_lfds_csv_reader(tmp_path, assembly, cap
         assert stream.gripper.tolist() == (table[:, 8] == 1.0).tolist()
         assert counts["quaternions_renormalised"] == 0  # unit to 1e-10: rounding, not a repair
         assert "renormalised" not in caplog.text
+    both = load(tmp_path, pattern="*.csv")  # the export folder: its npy tables have no column names
+    assert [r.name for r in both] == ["assembly_v0_left.csv", "assembly_v0_right.csv"]
 
 
 def test_units_in_the_names_are_taken_and_must_agree(tmp_path):

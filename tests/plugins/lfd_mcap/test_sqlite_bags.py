@@ -106,7 +106,7 @@ def test_a_damaged_db3_file_is_a_clear_error(tmp_path, m, demo):
         source(db3.parent).load()
 
 
-def test_a_db3_topic_of_a_type_nobody_defines_is_named(tmp_path, m, demo):
+def test_a_db3_topic_of_a_type_lfd_does_not_read_is_named(tmp_path, m, demo):
     bag = write_bag(tmp_path / "demo", demonstration(demo, m), m, storage="sqlite3")
     with sqlite3.connect(bag / "demo.db3") as db:
         db.execute("DELETE FROM message_definitions WHERE topic_type = 'vision_msgs/msg/Detection3DArray'")
@@ -191,3 +191,22 @@ def test_a_loose_db3_file_is_one_recording(tmp_path, m, demo):
     shutil.move(str(bag / "take.db3"), tmp_path / "take.db3")
     (rec,) = source(tmp_path / "take.db3").load()
     assert rec.name == "take" and rec.meta["files"] == [str(tmp_path / "take.db3")]
+
+
+def test_a_db3_topic_of_another_serialisation_is_refused(tmp_path, m, demo):
+    bag = write_bag(tmp_path / "json" / "demo", demonstration(demo, m), m, storage="sqlite3")
+    with sqlite3.connect(bag / "demo.db3") as db:
+        db.execute("UPDATE topics SET serialization_format = 'json' WHERE name = '/left/gripper'")
+    with pytest.raises(DataError, match=r"topic '/left/gripper' is serialised as 'json': expected 'cdr'"):
+        source(bag).load()
+
+
+def test_without_rosbags_a_db3_bag_says_which_extra_to_install(tmp_path, m, demo, monkeypatch):
+    import sys
+
+    from lfd.errors import StageUnavailableError
+
+    bag = write_bag(tmp_path / "demo", demonstration(demo, m), m, storage="sqlite3")
+    monkeypatch.setitem(sys.modules, "rosbags.rosbag2.storage_sqlite3", None)
+    with pytest.raises(StageUnavailableError, match=r"sqlite3 storage \(.db3\) needs the rosbags package.*lfd\[ros\]"):
+        source(bag).load()
