@@ -32,7 +32,9 @@ def _contact_words(arm: str, contacts: Any) -> str:
     if not isinstance(contacts, list) or not contacts or not isinstance(contacts[0], dict):
         return f"{arm} touched an obstacle"  # a count or another executor's form: which arm is all it says
     first, last = contacts[0], contacts[-1]
-    if first.get("with", "arm") != "arm":
+    if first.get("with") == "tool":  # executor=dryrun: the tool, holding nothing
+        what = f"{arm} arm's tool"
+    elif first.get("with", "arm") != "arm":
         what = f"{arm} arm's held box {first['with']}"
     elif first.get("link_name"):
         what = f"{arm} arm's {first['link_name']}"

@@ -18,6 +18,8 @@ outcome kinematically, assuming a rigid grasp:
 - ``<arm>_speed_ok``: no sample-to-sample speed above ``max_speed_m_s``;
 - ``no_collision``: the tool, its wrist and a carried box stay clear of every
   obstacle (``scene.obstacles``; geometry only, the dry run has no arm model).
+  ``details["collisions"]``: per arm, the first contact with each obstacle it reaches,
+  ``{"t": s on the tracks' timeline, "obstacle": name, "with": the held box, or "tool"}``.
 
 With obstacles and ``avoid``, the reproduction is first bent around them
 (:func:`lfd.online.detour.detour`, keeping ``clearance_m``).
@@ -172,6 +174,7 @@ class DryRunExecutor(Executor):
         checks["no_collision"] = all(g > 0.0 for g in gaps.values())
         if obstacles:
             details["obstacle_clearance_m"] = gaps
+            details["collisions"] = _contacts(task, rep, obstacles, moves)
         if avoidance:
             details["avoidance"] = avoidance
         times, arm_tracks, object_tracks = self._tracks(rep, scene, moves)
@@ -187,11 +190,7 @@ class DryRunExecutor(Executor):
 
     def _tracks(self, rep: Reproduction, scene: Sequence[ObjectObservation], moves: list) -> tuple:
         """End-effector and object poses at ``fps`` over the arms' sequential timeline (active windows)."""
-        starts, offset = {}, 0.0
-        for arm in rep.arm_order:
-            lo, hi = rep.window[arm]
-            starts[arm] = offset - float(rep.t[arm][lo])  # timeline time = arm time + starts[arm]
-            offset += float(rep.t[arm][hi - 1] - rep.t[arm][lo])
+        starts, offset = _timeline(rep)
         times = np.arange(0.0, offset + 1e-9, 1.0 / self.fps)
         arm_tracks, index = {}, {}
         for arm in rep.arm_order:
@@ -204,6 +203,35 @@ class DryRunExecutor(Executor):
             for f in np.flatnonzero(index[arm] >= grasp):
                 object_tracks[name][f] = geo.compose(rep.pose[arm][min(int(index[arm][f]), release)], held)
         return times, arm_tracks, object_tracks
+
+
+def _timeline(rep: Reproduction) -> tuple[dict[str, float], float]:
+    """The arms one after the other: per arm, timeline time = arm time + ``starts[arm]``; the total duration."""
+    starts, offset = {}, 0.0
+    for arm in rep.arm_order:
+        lo, hi = rep.window[arm]
+        starts[arm] = offset - float(rep.t[arm][lo])
+        offset += float(rep.t[arm][hi - 1] - rep.t[arm][lo])
+    return starts, offset
+
+
+def _contacts(
+    task: Task, rep: Reproduction, obstacles: Sequence[ObjectObservation], moves: list
+) -> dict[str, list[dict[str, Any]]]:
+    """Per arm, its first contact with each obstacle it reaches, in time order (see the module docstring)."""
+    starts, _ = _timeline(rep)
+    found: dict[str, list[dict[str, Any]]] = {}
+    for arm in rep.arm_order:
+        lo, hi = rep.window[arm]
+        for obstacle in obstacles:
+            inside = np.flatnonzero(path_clearance(task, rep, arm, [obstacle])[lo:hi] <= 0.0)
+            if len(inside):
+                i = lo + int(inside[0])
+                held = next((name for a, g, r, name, _ in moves if a == arm and g <= i < r), "tool")
+                t = round(float(rep.t[arm][i]) + starts[arm], 3)
+                found.setdefault(arm, []).append({"t": t, "obstacle": obstacle.name, "with": held})
+        found.get(arm, []).sort(key=lambda c: c["t"])
+    return found
 
 
 def _settle(

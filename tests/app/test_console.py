@@ -255,7 +255,9 @@ def test_a_collision_says_what_touched_what_and_when():
     )
     old = {"left": [{"t": 1.0, "obstacle": "post", "with": "arm", "link": 7}]}  # before link_name was recorded
     assert check_value("no_collision", {"collisions": old}) == "left arm (link 7) touched obstacle post at t = 1.0 s"
-    dry = {"obstacle_clearance_m": {"left": -0.012, "right": 0.3}}  # executor=dryrun: geometry only
+    tool = {"right": [{"t": 3.25, "obstacle": "post", "with": "tool"}]}  # executor=dryrun, holding nothing
+    assert check_value("no_collision", {"collisions": tool}) == "right arm's tool touched obstacle post at t = 3.2 s"
+    dry = {"obstacle_clearance_m": {"left": -0.012, "right": 0.3}}  # executor=dryrun before it said when
     assert check_value("no_collision", dry) == "left arm's tool or held box reaches 12.0 mm into an obstacle"
     assert check_value("no_collision", {"infeasible": "left arm: the path stays 1 cm away"}) == (
         "left arm: the path stays 1 cm away"

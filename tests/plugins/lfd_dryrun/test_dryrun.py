@@ -46,3 +46,20 @@ def test_a_scene_without_a_task_object(synth, assembly):
     scene = [o for o in synth.scene(0.0) if o.name != "B"]
     with pytest.raises(NoMatchError, match=r"right_pick_1 \(B, .*\) is missing from the scene"):
         lfd.create("executor", "dryrun").execute(assembly, scene)
+
+
+def test_a_post_on_the_carry_is_a_contact_of_the_held_box_at_its_time(synth, assembly):
+    from lfd_pybullet.faults import obstacle_on_path  # numpy only: a post where the left arm carries A
+
+    scene = synth.scene(seed=3)
+    post = obstacle_on_path(assembly, scene, "left")
+    report = lfd.create("executor", "dryrun", avoid=False).preview(assembly, scene, obstacles=[post])
+    assert report.checks["no_collision"] is False
+    (contact,) = report.details["collisions"]["left"]
+    assert (contact["obstacle"], contact["with"]) == ("post", "A") and "right" not in report.details["collisions"]
+    frame = int(np.searchsorted(report.frame_times, contact["t"]))  # on the tracks' timeline: A is at the post then
+    a_size = {o.name: o for o in scene}["A"].size
+    gap = np.abs(report.object_tracks["A"][frame, :2] - post.pose[:2]) - (a_size[:2] + post.size[:2]) / 2
+    assert gap.max() < 0.02, gap
+    clear = lfd.create("executor", "dryrun").preview(assembly, scene, obstacles=[post])  # bent around it
+    assert clear.checks["no_collision"] and clear.details["collisions"] == {}
