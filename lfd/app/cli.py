@@ -18,25 +18,18 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
-import signal
 import sys
 import threading
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from lfd.app.stopping import EXIT_INTERRUPTED, EXIT_TERMINATED, Terminated, sigterm_as_interrupt
 from lfd.errors import LfdError, NoMatchError
 
 EXIT_INTERNAL = 1
 EXIT_ERROR = 2
 EXIT_NO_MATCH = 3
 EXIT_NOT_DONE = 4  # the task was not done: the execution failed, or a predicted failure was not executed
-EXIT_INTERRUPTED = 130  # Ctrl-C (SIGINT)
-EXIT_TERMINATED = 143  # SIGTERM: what timeout, systemd and docker stop send
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised in the main thread as Ctrl-C is: the run stops the same way (summary, run log closed)."""
 
 
 _log = logging.getLogger("lfd.app")
@@ -57,7 +50,7 @@ def run(cfg: Any, run_dir: Path) -> int:
         )
         return EXIT_ERROR
     try:
-        with _sigterm_as_interrupt():
+        with sigterm_as_interrupt():
             status = _perform(cfg, run_dir, summary)
     except KeyboardInterrupt as exc:  # summary.json is written and the run log closed (in _perform)
         what = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted (Ctrl-C)"
@@ -124,24 +117,6 @@ def _perform(cfg: Any, run_dir: Path, summary: Any) -> int:
         summary.exit_status = status
         _write_summary(summary, run_dir / "summary.json")
     return status
-
-
-@contextlib.contextmanager
-def _sigterm_as_interrupt() -> Iterator[None]:
-    """While the run lasts, SIGTERM raises :class:`Terminated` in the main thread (once; a second one waits)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield  # signal handlers live in the main thread only (a sweep's job in a worker thread)
-        return
-
-    def terminate(signum: int, frame: Any) -> None:
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)  # the run is stopping: let it write its summary
-        raise Terminated()
-
-    previous = signal.signal(signal.SIGTERM, terminate)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
 
 
 def _failed(summary: Any, exc: BaseException, status: int) -> int:
@@ -299,7 +274,6 @@ def cli() -> None:
     """
     import atexit
     import multiprocessing
-    import threading
 
     try:
         main()

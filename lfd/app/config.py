@@ -9,7 +9,6 @@ before anything runs.
 
 from __future__ import annotations
 
-import os
 import typing
 from dataclasses import dataclass, field, make_dataclass
 from enum import Enum
@@ -19,9 +18,8 @@ from pathlib import Path
 from typing import Any
 
 from lfd.app.confirm import ConfirmConfig, ConfirmMode  # noqa: F401 (ConfirmMode: its old place)
-from lfd.errors import ParameterError, PluginError
-from lfd.io.library_schema import MAX_VERSION
-from lfd.params import Interval, Options, check_param
+from lfd.errors import PluginError
+from lfd.params import Interval
 from lfd.stages import SLOTS, Stage
 
 #: samples of the learned trajectory: at least 2; at most 100,000 (39 MB of covariances per arm)
@@ -91,7 +89,9 @@ class URScriptConfig:
     acceleration: float = 0.5  # m/s^2 (movel)
     blend_m: float = 0.005  # movel blend radius
     step_m: float = 0.01  # a movel waypoint every this much travel
-    dwell_s: float = 0.4  # wait at each gripper switch
+    dwell_s: float = 0.4  # wait at each gripper switch (movel)
+    lookahead_s: float = 0.1  # servoj's lookahead_time (0.03 to 0.2 s)
+    gain: int = 300  # servoj's gain (100 to 2000)
 
 
 @dataclass
@@ -103,6 +103,10 @@ class ExportConfig:
     overwrite: bool = False  # replace an earlier export there (else refused); lfd.io.export_target
     frame: str = "world"  # the frame_id of the exported poses (ros2)
     rate_hz: float = 25.0  # points per second of the exported joint trajectory (ros2)
+    start: Any = None  # per arm the joint configuration (rad) the robot programs start from; None: the cell's home
+    controller: str = "cb3"  # the UR controller servoj streams to: cb3 (125 Hz) | e-series (500 Hz)
+    speed_scale: float = 0.5  # the share of the joint velocity and acceleration limits the programs plan at
+    retime: bool = True  # slow the previewed plan to those limits (false: the preview's timing, refused if too fast)
     fps: float | None = None  # frames per second of a LeRobot dataset; None: the recordings' rate
     urscript: URScriptConfig = field(default_factory=URScriptConfig)
 
@@ -216,96 +220,11 @@ def _config_type(hint: Any, default: Any) -> Any:
     return base | None if optional else base
 
 
-#: The ranges of the top-level options that a type cannot say: key -> (constraints, how to fix it).
-#: Each is checked at start-up (:func:`check_config`), whatever the stage, before any data is loaded.
-OPTION_RANGES: dict[str, tuple[list[Any], str]] = {
-    "n_points": (N_POINTS, "Set n_points=<samples of the learned trajectory> (400 by default)."),
-    # versions up to the library's MAX_VERSION (SQLite's integers end at 2**63 - 1)
-    "library.version": ([Interval(int, 1, MAX_VERSION), None], "Set library.version=<a stored version, 1 or more>."),
-    "confirm.timeout_s": (
-        [Interval(float, 0, 7 * 86400, closed="right"), None],
-        "Set confirm.timeout_s=<seconds to wait for the decision>, or null to wait.",
-    ),
-    "correct.version": (
-        [Interval(int, 1, MAX_VERSION), None],
-        "Set correct.version=<a stored version>, or leave it out.",
-    ),
-    "correct.blend_s": (
-        [Interval(float, 0, 60)],
-        "Set correct.blend_s=<seconds of cross-fade at each end of the corrected part> (0.5 by default).",
-    ),
-    "export.rate_hz": ([Interval(float, 0, 10_000, closed="right")], "Set export.rate_hz=<points per second> (25)."),
-    "export.fps": ([Interval(float, 0, 10_000, closed="right"), None], "Set export.fps=<frames per second>, or null."),
-    "export.urscript.motion": ([Options(("movel", "servoj"))], "Set export.urscript.motion=movel or servoj."),
-    "export.urscript.gripper_output": ([Interval(int, 0, 7)], "Set export.urscript.gripper_output=<0 to 7>."),
-    "export.urscript.speed": ([Interval(float, 0, 3, closed="right")], "Set export.urscript.speed=<m/s> (0.25)."),
-    "export.urscript.acceleration": (
-        [Interval(float, 0, 15, closed="right")],
-        "Set export.urscript.acceleration=<m/s^2> (0.5).",
-    ),
-    "export.urscript.blend_m": ([Interval(float, 0, 0.5)], "Set export.urscript.blend_m=<metres> (0.005)."),
-    "export.urscript.step_m": ([Interval(float, 0, 1, closed="right")], "Set export.urscript.step_m=<metres> (0.01)."),
-    "export.urscript.dwell_s": ([Interval(float, 0, 60)], "Set export.urscript.dwell_s=<seconds> (0.4)."),
-}
-
-
 def check_config(cfg: Any, tty: bool | None = None) -> None:
-    """Every option checked at start-up, before anything runs or any data is loaded, whatever the stage.
+    """Every option checked at start-up, before any data is loaded (:func:`lfd.app.config_checks.check_options`)."""
+    from lfd.app.config_checks import check_options
 
-    The top-level options' ranges (:data:`OPTION_RANGES`), the figures, the task name, the green light
-    (``confirm=ask`` needs a terminal where the stage asks), and every slot's stage object built from
-    its options, so that ``dtw.window=-1`` is refused at once, also under ``stage=library``.
-    """
-    from lfd.app.confirm import check_confirm_can_ask, confirm_choice
-    from lfd.app.figures import figure_settings
-    from lfd.app.library_command import check_task_option
-
-    for key, (constraints, fix) in OPTION_RANGES.items():
-        value = _option(cfg, key)
-        if value is _MISSING:
-            continue
-        try:
-            check_param("lfd's config", key, getattr(value, "value", value), constraints)  # an Enum: its value
-        except ParameterError as exc:
-            raise ParameterError(f"{exc} {fix}") from None
-    if "figures" not in cfg:  # a partial config (a test's): only its own keys are checked
-        return
-    figure_settings(cfg.figures)
-    check_task_option(cfg)  # task=../x: refused before any data is loaded
-    stage = str(getattr(cfg.stage, "value", cfg.stage))
-    if stage in ("online", "all"):
-        choice = confirm_choice(cfg)
-        check_confirm_can_ask(choice, tty)
-        if choice == "console":
-            from lfd.app.console_settings import console_settings
-
-            console_settings(cfg.confirm)
-    check_stage_options(cfg)
-
-
-_MISSING = object()
-
-
-def _option(cfg: Any, key: str) -> Any:
-    """``cfg``'s value at the dotted ``key``, or ``_MISSING`` where a partial config leaves it out."""
-    node: Any = cfg
-    for part in key.split("."):
-        if not hasattr(node, "get") or part not in node:
-            return _MISSING
-        node = node.get(part)
-    return node
-
-
-def check_stage_options(cfg: Any) -> None:
-    """Build every configured slot's stage object once: unknown keys and bad values are refused now."""
-    from lfd.plugins import create
-
-    for slot in SLOTS:
-        node = cfg.get(slot) if hasattr(cfg, "get") else None
-        if node is None:
-            continue  # removed with ~slot: refused by the stage that needs it, with its own message
-        name, params = stage_params(node, slot)
-        create(slot, name, **params)
+    check_options(cfg, tty)
 
 
 def stage_params(node: Any, slot: str = "stage") -> tuple[str, dict[str, Any]]:
@@ -332,38 +251,6 @@ def stage_params(node: Any, slot: str = "stage") -> tuple[str, dict[str, Any]]:
 
 def run_paths(cfg: Any) -> tuple[Path, Path]:
     """The recordings store and the library, after every interpolation of the config resolved."""
-    from omegaconf import OmegaConf
-    from omegaconf.errors import OmegaConfBaseException
+    from lfd.app.config_checks import resolved_paths
 
-    try:
-        OmegaConf.to_container(cfg, resolve=True)  # every ${...} now, before anything runs
-        paths = {key: str(cfg.paths[key]) for key in ("root", "recordings", "library")}
-    except OmegaConfBaseException as exc:
-        key = getattr(exc, "full_key", None) or "?"
-        why = str(getattr(exc, "msg", None) or exc).splitlines()[0]
-        raise ParameterError(
-            f"The config cannot be resolved at {key!r}: {why}. Expected every "
-            "${...} interpolation to resolve: set the environment variable it names, or give it a default "
-            "(${oc.env:NAME,default}), or set the key itself (e.g. paths.root=<folder>)."
-        ) from None
-    for key, value in paths.items():
-        check_path(f"paths.{key}", value)
-    return Path(paths["recordings"]).absolute(), Path(paths["library"]).absolute()
-
-
-def check_path(key: str, value: str) -> None:
-    """Refuse an empty path (it would put the store at the file-system root) or one the OS cannot name."""
-    if not value.strip():
-        raise ParameterError(
-            f"{key} is empty: expected a folder or file path, received {value!r} (an empty paths.root puts the "
-            f"recordings store at /recordings). Set {key}=<path>, or leave it out for the default."
-        )
-    try:
-        os.stat(value)
-    except (FileNotFoundError, NotADirectoryError):
-        pass  # created when needed, or refused with its own message by the store or the library
-    except OSError as exc:  # a name too long, a symlink loop, no permission to look
-        raise ParameterError(
-            f"{key}={value[:80]!r}{'...' if len(value) > 80 else ''} cannot be used: expected a path the operating "
-            f"system accepts, received one it refuses ({exc.strerror or exc}). Choose a shorter or reachable path."
-        ) from None
+    return resolved_paths(cfg)

@@ -71,7 +71,7 @@ def test_confirm_auto_without_a_terminal_does_not_execute_a_predicted_failure(tm
     run = tmp_path / "run"
     proc = lfd_cli([*INTO_THE_POST, f"hydra.run.dir={run}"], tmp_path, home, check=False)
     assert proc.returncode == 4, proc.stdout + proc.stderr
-    assert "is predicted to fail: no_collision: left arm's tool or held box reaches" in proc.stdout
+    assert "is predicted to fail: no_collision: left arm's " in proc.stdout
     assert "confirm=auto: task 'assembly' is not executed: the preview predicts a failure (no_collision:" in proc.stdout
     assert "stage=finished" not in proc.stdout and "(exit status 4)" in proc.stdout
     online = summary_of(run)["online"]

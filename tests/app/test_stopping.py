@@ -97,9 +97,9 @@ def test_a_stopped_run_says_one_line_and_leaves_a_summary_and_a_readable_run_log
 
 def test_sigterm_outside_a_run_keeps_its_default(tmp_path):
     """The handler lives only while a run does: after it, SIGTERM is what it was."""
-    from lfd.app.cli import _sigterm_as_interrupt
+    from lfd.app.stopping import sigterm_as_interrupt
 
     before = signal.getsignal(signal.SIGTERM)
-    with _sigterm_as_interrupt():
+    with sigterm_as_interrupt():
         assert signal.getsignal(signal.SIGTERM) is not before
     assert signal.getsignal(signal.SIGTERM) is before
