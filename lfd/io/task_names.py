@@ -61,13 +61,22 @@ def check_task_name(name: object, key: str = "task", library: TaskLibrary | None
     """
     text = str(name)
     problem = task_name_problem(text)
-    if problem is None or (library is not None and library.versions(text)):
+    if problem is None or (library is not None and _storable(text) and library.versions(text)):
         return text
     shown = text if len(text) <= 80 else text[:80] + "..."
     raise ParameterError(
         f"{key}={shown!r} is not a valid task name ({problem}): expected {RULE}, received {shown!r}. "
         f"Choose a name such as {safe_task_name(text, 'my_task')!r}."
     )
+
+
+def _storable(text: str) -> bool:
+    """Whether ``text`` is text SQLite can hold (a lone surrogate, from bytes that are not UTF-8, is not)."""
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
 
 
 def safe_task_name(raw: str, fallback: str = "task") -> str:

@@ -177,11 +177,10 @@ def _name_case(rng: np.random.Generator, folder: Path) -> Input:
             f"correct.path={folder / 'nope.mcap'}",
         ]
     elif where == 2:
-        extra = [
-            "stage=library",
-            f"library.action={rng.choice(['show', 'delete', 'activate'])}",
-            f"library.task={quoted}",
-        ]
+        action = str(rng.choice(["show", "delete", "activate"]))
+        extra = ["stage=library", f"library.action={action}", f"library.task={quoted}"]
+        if action == "activate":
+            extra.insert(1, "library.version=1")  # activate needs one: the name is what is judged
     elif where == 3:
         extra = ["stage=export", f"export.format={rng.choice(FORMATS[:5])}", f"library.task={quoted}"]
     elif where == 4:

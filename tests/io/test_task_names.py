@@ -74,3 +74,13 @@ def test_a_name_an_older_lfd_stored_is_still_accepted_where_the_library_is_read(
         assert check_task_name("../legacy", "library.task", lib) == "../legacy"
         with pytest.raises(ParameterError, match=r"library\.task='\.\./other' is not a valid task name"):
             check_task_name("../other", "library.task", lib)  # not stored: refused
+
+
+@pytest.mark.parametrize("name", ["\ud800", "a\udcffb", "\udcff/../x"])
+def test_a_name_that_is_not_text_sqlite_can_store_is_refused_not_looked_up(tmp_path, assembly, name):
+    """A lone surrogate (what Python makes of bytes that are not UTF-8 in a command line) was bound in SQLite's
+    lookup of stored names: a UnicodeEncodeError, exit status 1 (found by the fuzz kind names, names:name:1000037)."""
+    with TaskLibrary(tmp_path / "library.sqlite") as lib:
+        lib.add(assembly)
+        with pytest.raises(ParameterError, match=r"task='.*' is not a valid task name \(it contains '\\+ud"):
+            check_task_name(name, "task", lib)
