@@ -80,15 +80,21 @@ export:
   overwrite: false  # true: replace an earlier export there (the old one stays whole if this one fails)
   frame: world      # frame_id of the exported poses (ros2)
   rate_hz: 25.0     # points per second of the exported joint trajectory (ros2)
+  start: null       # robot programs (ros2, urscript) start here: {left: [rad, ...], right: [...]}; null: the cell's home
+  controller: cb3   # cb3 (servoj at 125 Hz) | e-series (500 Hz)
+  speed_scale: 0.5  # the share of the joint velocity and acceleration limits the approach and the retiming plan at
+  retime: true      # slow the previewed plan to those limits; false: the preview's timing (refused if too fast)
   fps: null         # LeRobot frames per second; null: the recordings' rate
   urscript:
-    motion: movel   # movel (Cartesian waypoints) | servoj (the joint trajectory)
+    motion: movel   # movel (the previewed plan's tool poses) | servoj (its joints, streamed at the controller's rate)
     gripper_output: 0
     speed: 0.25
     acceleration: 0.5
     blend_m: 0.005
     step_m: 0.01
     dwell_s: 0.4
+    lookahead_s: 0.1  # servoj lookahead_time
+    gain: 300         # servoj gain
 
 hydra:
   run:

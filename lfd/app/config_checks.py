@@ -86,6 +86,11 @@ def check_options(cfg: Any, tty: bool | None = None) -> None:
             check_param("lfd's config", key, getattr(value, "value", value), constraints)  # an Enum: its value
         except ParameterError as exc:
             raise ParameterError(f"{exc} {fix}") from None
+    start = _option(cfg, "export.start")  # per arm a joint configuration: its form now, its size at export
+    if start is not _MISSING:
+        from lfd.app.export_command import check_start_option
+
+        check_start_option(start)
     if "figures" not in cfg:  # a partial config (a test's): only its own keys are checked
         return
     figure_settings(cfg.figures)

@@ -5,9 +5,14 @@ that rosbag2 writes, holding per arm:
 
 - ``/<arm>/path`` (``nav_msgs/msg/Path``): the learned Cartesian path, in ``frame``;
 - ``/<arm>_arm_controller/joint_trajectory`` (``trajectory_msgs/msg/JointTrajectory``):
-  one message with every point of the arm's joint trajectory (``time_from_start`` from the
-  task's start), as a ros2_control joint_trajectory_controller takes it;
-- ``/<arm>/gripper`` (``std_msgs/msg/Bool``): the gripper commands, each at the time it switches.
+  one message with the arm's whole program (:mod:`lfd.io.joint_program`: it holds its start
+  configuration until its turn, approaches the previewed plan, plays it), as a ros2_control
+  joint_trajectory_controller takes it: ``header.stamp`` zero ("start when received"), the
+  first point one step (``1 / rate_hz``) after the start, at the start configuration or on the
+  approach, ``time_from_start`` strictly increasing, positions and velocities (central
+  differences of the program) for every joint, no accelerations;
+- ``/<arm>/gripper`` (``std_msgs/msg/Bool``): the gripper state at the start, then each
+  switch at its time on the program's clock.
 
 The messages are written with mcap-ros2-support (the ``ros`` extra), with their ROS 2
 message definitions in the file, so that any ROS 2 reader decodes them.
@@ -23,9 +28,10 @@ import numpy as np
 
 from lfd.errors import StageUnavailableError
 from lfd.io.export_files import stem
+from lfd.io.joint_program import ArmProgram, JointLimitError, JointLimits, check_limits, thin
 from lfd.types import Task
 
-__all__ = ["DEFINITIONS", "bag_name", "write_bag"]
+__all__ = ["DEFINITIONS", "bag_name", "trajectory_points", "write_bag"]
 
 _SEP = "=" * 80
 _TIME = "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec"
@@ -91,16 +97,40 @@ def bag_name(task: Task) -> str:
     return stem(task)
 
 
+def trajectory_points(program: ArmProgram, rate_hz: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The points of ``program`` that the bag's JointTrajectory holds: ``t`` (k,) s, positions and velocities (k, n).
+
+    About ``rate_hz`` a second, and every point where the gripper switches, the arm's turn
+    begins and the approach ends; never the start itself (t = 0).
+    """
+    t, q = program.t, program.q
+    marks = [int(np.searchsorted(t, program.turn)), int(np.searchsorted(t, program.reached))]
+    switches = np.flatnonzero(program.gripper[1:] != program.gripper[:-1]) + 1
+    keep = thin(t, rate_hz, np.r_[marks, switches])
+    keep = keep[keep > 0]
+    v = np.zeros_like(q)
+    v[1:-1] = (q[2:] - q[:-2]) / (t[2:] - t[:-2])[:, None]
+    return t[keep], q[keep], v[keep]
+
+
 def write_bag(
-    task: Task, folder: Path, plans: dict[str, dict[str, Any]], frame: str = "world", rate_hz: float = 25.0
+    task: Task,
+    folder: Path,
+    programs: dict[str, ArmProgram],
+    frame: str = "world",
+    rate_hz: float = 25.0,
+    limits: dict[str, JointLimits] | None = None,
 ) -> Path:
     """Write the bag folder of ``task`` (see the module docstring) under ``folder``; return the bag folder.
 
     Parameters
     ----------
-    plans : dict of arm to dict
-        Per arm ``names``, ``t`` (k,) s, ``q`` (k, n) rad and ``gripper`` (k,) bool: the joint
-        trajectory (an executor's ``joint_plan``), thinned to ``rate_hz`` points.
+    programs : dict of arm to ArmProgram
+        Each arm's program (:func:`lfd.io.joint_program.build_program`).
+    limits : dict of arm to JointLimits, optional
+        Refuse (:class:`lfd.io.joint_program.JointLimitError`) a trajectory that leaves them, before
+        anything is written: positions, and the finite-difference velocities and accelerations of the
+        written points from the start configuration on.
     """
     try:
         from mcap_ros2.writer import Writer
@@ -109,6 +139,18 @@ def write_bag(
             f"export.format=ros2 writes with mcap-ros2-support: expected it to be importable, received ImportError "
             f"({exc}). Install the ROS extra: pip install 'lfd[ros]'."
         ) from exc
+    points = {arm: trajectory_points(p, rate_hz) for arm, p in programs.items()}
+    for arm, (t, q, v) in points.items():
+        if limits is not None:
+            check_limits(
+                "the ros2 export's joint trajectory",
+                arm,
+                programs[arm].names,
+                np.r_[0.0, t],
+                np.vstack([programs[arm].q[:1], q]),
+                limits[arm],
+            )
+            _check_speeds(arm, programs[arm].names, t, v, limits[arm])
     name = bag_name(task)
     bag = folder / name
     bag.mkdir(parents=True, exist_ok=True)
@@ -116,6 +158,7 @@ def write_bag(
     t0 = time.time_ns()
     counts: dict[tuple[str, str], int] = {}
     last = t0
+    zero = {"sec": 0, "nanosec": 0}  # "start when received": joint_trajectory_controller's own rule
     with open(file, "wb") as f:
         writer = Writer(f)
         schemas = {k: writer.register_msgdef(k, v) for k, v in DEFINITIONS.items()}
@@ -135,37 +178,42 @@ def write_bag(
                 t0,
                 {"header": {"stamp": _stamp(t0), "frame_id": frame}, "poses": poses},
             )
-        for arm, plan in plans.items():
-            t, q, grip = np.asarray(plan["t"], float), np.asarray(plan["q"], float), np.asarray(plan["gripper"], bool)
-            keep = _thin(t, rate_hz)
-            points = [
-                {
-                    "positions": q[k].tolist(),
-                    "velocities": [],
-                    "accelerations": [],
-                    "effort": [],
-                    "time_from_start": _stamp(int(round(t[k] * 1e9))),
-                }
-                for k in keep
-            ]
+        for arm, program in programs.items():
+            t, q, v = points[arm]
             message = {
-                "header": {"stamp": _stamp(t0), "frame_id": ""},
-                "joint_names": list(plan["names"]),
-                "points": points,
+                "header": {"stamp": zero, "frame_id": ""},
+                "joint_names": list(program.names),
+                "points": [
+                    {
+                        "positions": q[k].tolist(),
+                        "velocities": v[k].tolist(),
+                        "accelerations": [],
+                        "effort": [],
+                        "time_from_start": _stamp(int(round(t[k] * 1e9))),
+                    }
+                    for k in range(len(t))
+                ],
             }
             write(f"/{arm}_arm_controller/joint_trajectory", "trajectory_msgs/msg/JointTrajectory", t0, message)
-            switches = [0, *np.flatnonzero(grip[1:] != grip[:-1]) + 1]
-            for k in switches:
-                write(f"/{arm}/gripper", "std_msgs/msg/Bool", t0 + int(round(t[k] * 1e9)), {"data": bool(grip[k])})
+            grip = program.gripper
+            for k in [0, *np.flatnonzero(grip[1:] != grip[:-1]) + 1]:
+                ns = t0 + int(round(program.t[k] * 1e9))
+                write(f"/{arm}/gripper", "std_msgs/msg/Bool", ns, {"data": bool(grip[k])})
         writer.finish()
     _metadata(bag, file, counts, t0, last)
     return bag
 
 
-def _thin(t: np.ndarray, rate_hz: float) -> np.ndarray:
-    """Indices of the samples kept at about ``rate_hz`` (the first and the last always)."""
-    step = max(int(round(1.0 / (rate_hz * np.median(np.diff(t))))), 1) if len(t) > 1 else 1
-    return np.unique(np.r_[np.arange(0, len(t), step), len(t) - 1])
+def _check_speeds(arm: str, names: list[str], t: np.ndarray, v: np.ndarray, limits: JointLimits) -> None:
+    """The points' own velocity fields within the velocity limits."""
+    over = np.abs(v) > limits.velocity + 1e-9
+    if over.any():
+        k, j = np.argwhere(over)[0]
+        raise JointLimitError(
+            f"the ros2 export's joint trajectory would move {names[j]} ({arm} arm) at {abs(v[k, j]):.3f} rad/s at "
+            f"t = {t[k]:.3f} s, beyond the {limits.robot}'s velocity limit of {limits.velocity[j]:.3f} rad/s: "
+            "expected every joint within the robot model's limits. Nothing was written."
+        )
 
 
 def _metadata(bag: Path, file: Path, counts: dict[tuple[str, str], int], t0: int, last: int) -> None:

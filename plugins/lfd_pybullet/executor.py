@@ -21,7 +21,11 @@ Success checks (``ExecutionReport.checks``), on the simulated outcome:
 - ``nothing_dropped``: no box was lost between a grasp and its release, and
   every box stands upright on the table or on another box;
 - ``no_collision``: no link of an arm, no suction cup and no held box touched
-  an obstacle (``scene.obstacles``; always true without obstacles).
+  an obstacle (``scene.obstacles``; always true without obstacles);
+- ``within_joint_limits``: every joint target the controller sent lies inside the robot
+  model's position range (a target that inverse kinematics wanted beyond it is clipped onto
+  it: the arm could not follow the path there). Speeds and accelerations are the export's:
+  ``stage=export`` retimes the plan to the robot's limits (:mod:`lfd.io.joint_program`).
 
 With obstacles and ``avoid`` (the default), the reproduction is first bent
 around them (:func:`lfd.online.detour.detour`): the tool and the carried box
@@ -167,8 +171,53 @@ class PybulletExecutor(Executor):
                 "t": np.array([c[0] for c in ticks]),
                 "q": np.array([c[1] for c in ticks]),
                 "gripper": np.array([c[2] for c in ticks], bool),
+                "boxes_at_turn": dict(self.last_boxes_at_turn_.get(arm, {})),
             }
         return report, plans
+
+    def joint_limits(self, arm: str) -> dict[str, Any]:
+        """The joint limits of ``arm``'s model that an exported program keeps (:mod:`lfd_pybullet.limits`):
+        ``robot``, ``names``, ``lower``, ``upper``, ``velocity``, ``acceleration`` and ``source``."""
+        from lfd_pybullet.limits import joint_limits
+
+        world = self._world("preview")
+        p, body = world._client, world._arms[arm]
+        info = [p.getJointInfo(body, j) for j in world._joints[arm]]
+        limits = joint_limits(
+            world.robot.name,
+            np.array([i[8] for i in info]),
+            np.array([i[9] for i in info]),
+            np.array([i[11] for i in info]),
+        )
+        return {**limits, "names": world.joint_names(arm)}
+
+    def home_joints(self, arm: str) -> np.ndarray:
+        """The joint configuration (n,) of ``arm`` at the cell's home pose: where each run starts."""
+        return np.array(self._world("preview")._home_q[arm], float)
+
+    def tip_poses(self, arm: str, q: np.ndarray) -> np.ndarray:
+        """Forward kinematics of the robot model: the tool tip's world pose (k, 7) at each configuration (k, n)."""
+        world = self._world("preview")
+        p, body = world._client, world._arms[arm]
+        out = []
+        for row in np.atleast_2d(np.asarray(q, float)):
+            for j, a in zip(world._joints[arm], row):
+                p.resetJointState(body, j, a)
+            out.append(world.ee_pose(arm))
+        world.reset()
+        return np.array(out)
+
+    def program_collisions(
+        self,
+        scene: Sequence[ObjectObservation],
+        programs: dict[str, dict[str, Any]],
+        boxes_at_turn: dict[str, dict[str, np.ndarray]],
+        obstacles: Sequence[ObjectObservation] = (),
+    ) -> list[dict[str, Any]]:
+        """Contacts of an exported program's holds and approaches (:mod:`lfd_pybullet.program_check`)."""
+        from lfd_pybullet.program_check import program_collisions
+
+        return program_collisions(self._world("preview"), scene, obstacles, programs, boxes_at_turn)
 
     def robot_frames(self, arm: str) -> dict[str, np.ndarray]:
         """The robot's frames a robot program needs: ``base`` (7,), the controller's base frame in the world
@@ -242,7 +291,9 @@ class PybulletExecutor(Executor):
         rec = _Recorder(world, self, render, progress, self._ticks(world, rep), task)
         held_at_release: dict[int, str | None] = {}
         lost: list[str] = []
+        self.last_boxes_at_turn_: dict[str, dict[str, np.ndarray]] = {}  # for joint_plan (export's checks)
         for arm in rep.arm_order:
+            self.last_boxes_at_turn_[arm] = world.object_poses()
             self._play(world, rep, arm, rec, held_at_release, lost)
         for _ in range(int(round(self.settle_s / self._dt(world)))):
             world.step(self.physics_substeps)
@@ -251,6 +302,7 @@ class PybulletExecutor(Executor):
         self.last_commands_ = {arm: rec.commands.get(arm, []) for arm in rep.arm_order}  # for joint_plan
         checks, details = self._checks(world, task, rep, assignment, start, held_at_release, lost)
         checks["no_collision"] = not rec.watch.collisions
+        checks["within_joint_limits"], details["joint_limits"] = _position_margins(world, self.last_commands_)
         details.update(
             collisions=rec.watch.collisions,
             obstacle_clearance_m={arm: float(d) for arm, d in rec.watch.closest.items()},
@@ -404,6 +456,29 @@ class PybulletExecutor(Executor):
         checks["nothing_dropped"] = not lost and not fallen
         details.update({"lost": sorted(set(lost)), "fallen": fallen, "tilt_deg": tilt})
         return checks, details
+
+
+def _position_margins(
+    world: Any, commands: dict[str, list[tuple[float, np.ndarray, bool]]]
+) -> tuple[bool, dict[str, Any]]:
+    """Whether every commanded joint target is inside its position range; per arm the closest one to a limit."""
+    ok, out = True, {}
+    lower, upper = world._limits[:, 0], world._limits[:, 1]
+    for arm, ticks in commands.items():
+        if not ticks:
+            continue
+        q = np.array([c[1] for c in ticks])
+        margin = np.minimum(q - lower, upper - q)
+        k, j = np.unravel_index(int(np.argmin(margin)), margin.shape)
+        inside = bool(margin[k, j] > 1e-6)
+        ok = ok and inside
+        out[arm] = {
+            "margin_rad": float(margin[k, j]),
+            "joint": world.joint_names(arm)[j],
+            "t": round(float(ticks[k][0]), 3),
+            "inside": inside,
+        }
+    return ok, out
 
 
 class _Recorder:

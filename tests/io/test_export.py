@@ -50,25 +50,37 @@ def test_rotation_vectors_round_trip():
     np.testing.assert_allclose(rotation_vector(np.array([0.0, 0.0, 0.0, 1.0])), 0.0)
 
 
-def test_the_urscript_waypoints_lie_on_the_learned_trajectory(assembly):
-    text = program(assembly, "left", BASE, TCP)
+def _program_and_tips():
+    """A program like the cell's (tests/io/robot_programs.py) and a tool path for its points (a slow helix)."""
+    from lfd.io.joint_program import build_program
+    from tests.io.robot_programs import UR10, preview_like_plan, starts
+
+    prog = build_program(preview_like_plan(), starts(), {"left": UR10, "right": UR10})["left"]
+    s = np.linspace(0.0, 1.0, len(prog.t))
+    down = quat.from_axis_angle([1, 0, 0], np.pi)
+    tips = np.column_stack([0.5 + 0.1 * np.cos(3 * s), 0.2 * np.sin(3 * s), 1.0 + 0.1 * s, np.tile(down, (len(s), 1))])
+    return prog, tips
+
+
+def test_the_urscript_movel_waypoints_lie_on_the_plan_s_tool_path(assembly):
+    prog, tips = _program_and_tips()
+    text = program(assembly, "left", BASE, TCP, prog, tips)
     assert text.splitlines()[2] == "def lfd_assembly_v0_left():" and text.rstrip().endswith("lfd_assembly_v0_left()")
     assert "set_tcp(p[0.000000, 0.000000, 0.100000" in text
     assert (
-        text.count("set_standard_digital_out(0, True)") == 1 and text.count("set_standard_digital_out(0, False)") == 1
-    )
+        text.count("set_standard_digital_out(0, True)") == 1 and text.count("set_standard_digital_out(0, False)") == 2
+    )  # off at the start, on at the grasp, off at the release
     waypoints = read_movel(text, BASE)
-    traj = assembly.arms["left"].trajectory.pose
-    gaps = np.min(np.linalg.norm(waypoints[:, None, :3] - traj[None, :, :3], axis=2), axis=1)
+    gaps = np.min(np.linalg.norm(waypoints[:, None, :3] - tips[None, :, :3], axis=2), axis=1)
     assert gaps.max() < 2e-6  # printed with 6 decimals: the round trip loses a micrometre at most
-    grasp = traj[assembly.action_points["left"][0].grasp, :3]
+    grasp = tips[np.flatnonzero(np.diff(prog.gripper.astype(int)) == 1)[0] + 1, :3]
     assert np.linalg.norm(waypoints[:, :3] - grasp, axis=1).min() < 2e-6  # a waypoint at the grasp point
 
 
-def test_urscript_servoj_follows_the_joint_plan(assembly):
-    plan = {"t": np.arange(0, 2.0, 0.008), "q": np.zeros((250, 6)), "gripper": np.arange(250) > 100}
-    text = program(assembly, "left", BASE, TCP, plan=plan, motion="servoj", gripper_output=3)
-    assert text.count("servoj(") == 50  # every 40 ms: 51 points, the first reached by movej
+def test_urscript_servoj_switches_the_chosen_output(assembly):
+    prog, _ = _program_and_tips()
+    text = program(assembly, "left", BASE, TCP, prog, motion="servoj", gripper_output=3)
+    assert text.count("servoj(") == int(round(prog.t[-1] * 125))  # every 8 ms of a CB3
     assert "set_standard_digital_out(3, True)" in text
 
 

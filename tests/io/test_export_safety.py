@@ -40,7 +40,12 @@ def test_a_stored_name_with_a_path_never_leaves_export_path(tmp_path, assembly, 
     assert {p.parent for p in files} == {out} and all(p.is_file() for p in files)
     assert sorted(tree(tmp_path)) == sorted(f"a/b/out/{p.name}" for p in files)  # nothing anywhere else
     assert all("escaped_v0" in p.name for p in files)
-    scripts = write_scripts(task, tmp_path / "s", {arm: {"base": BASE, "tcp": TCP} for arm in task.arms})
+    from lfd.io.joint_program import build_program
+    from tests.io.robot_programs import UR10, preview_like_plan, starts
+
+    programs = build_program(preview_like_plan(), starts(), {"left": UR10, "right": UR10})
+    frames = {arm: {"base": BASE, "tcp": TCP, "plan": programs[arm]} for arm in task.arms}
+    scripts = write_scripts(task, tmp_path / "s", frames, motion="servoj")
     assert [p.parent for p in scripts] == [tmp_path / "s"] * 2
 
 
@@ -165,21 +170,15 @@ def test_overwrite_replaces_an_existing_file_with_the_export_folder(tmp_path, as
 def test_a_ros2_bag_goes_into_export_path_only(tmp_path, assembly):
     pytest.importorskip("mcap_ros2", reason="mcap-ros2-support (the ros extra) writes the bag")
     from lfd.io.export_ros2 import bag_name, write_bag
+    from lfd.io.joint_program import build_program
+    from tests.io.robot_programs import UR10, preview_like_plan, starts
 
     task = dataclasses.replace(assembly, name="../../../bag_escape")
-    plans = {
-        arm: {
-            "names": [f"j{k}" for k in range(6)],
-            "t": np.arange(50) * 0.04,
-            "q": np.zeros((50, 6)),
-            "gripper": np.arange(50) > 20,
-        }
-        for arm in task.arms
-    }
+    programs = build_program(preview_like_plan(), starts(), {"left": UR10, "right": UR10})
     out = tmp_path / "x" / "out"
 
     def bag(staging):
-        return sorted(write_bag(task, staging, plans).iterdir())
+        return sorted(write_bag(task, staging, programs).iterdir())
 
     files = write_export(out, bag, [bag_name(task)])
     assert sorted(tree(tmp_path)) == sorted(str(p.relative_to(tmp_path)) for p in files)

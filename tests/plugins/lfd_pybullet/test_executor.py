@@ -38,8 +38,12 @@ def test_adapted_execution_follows_moved_objects(executor, synth, assembly):
         "right_retreated",
         "nothing_dropped",
         "no_collision",
+        "within_joint_limits",
     }
     assert report.frames is None and report.details["adapted"] is True
+    assert (
+        report.details["joint_limits"]["left"]["inside"] and report.details["joint_limits"]["left"]["margin_rad"] > 0.1
+    )
 
 
 @pytest.mark.slow

@@ -9,6 +9,7 @@ import lfd
 from lfd.app.export_command import demonstrated_scene
 from lfd.io.export_ros2 import write_bag
 from lfd.io.export_urscript import program, read_movel
+from lfd.io.joint_program import JointLimits, build_program
 
 pytestmark = pytest.mark.slow
 pytest.importorskip("rosbags", reason="the rosbags package (the test extra) reads the exported bag back")
@@ -55,14 +56,16 @@ def test_the_exported_joint_trajectory_performs_the_task_in_the_simulator(tmp_pa
     scene = demonstrated_scene(assembly)
     report, plans = executor.joint_plan(assembly, scene)
     assert report.success, report.failed
-    bag = write_bag(assembly, tmp_path, plans, rate_hz=25.0)
+    limits = {arm: JointLimits.of(executor.joint_limits(arm)) for arm in plans}
+    programs = build_program(plans, {arm: executor.home_joints(arm) for arm in plans}, limits)
+    bag = write_bag(assembly, tmp_path, programs, rate_hz=25.0, limits=limits)
     back = read_back(bag)
     assert sorted(back) == ["left", "right"]
     for arm, entry in back.items():
         assert entry["names"] == plans[arm]["names"] and entry["names"][0] == f"{arm}_shoulder_pan_joint"
-        assert 20 < len(entry["t"]) / (entry["t"][-1] - entry["t"][0] + 1e-9) < 30  # about 25 points a second
+        assert 10 < len(entry["t"]) / entry["t"][-1] <= 26  # at most about 25 points a second
         np.testing.assert_array_equal(entry["path"], assembly.arms[arm].trajectory.pose[:, :3])
-        assert entry["switch"][1:] == [True, False]  # grasp, release
+        assert entry["switch"] == [False, True, False]  # at the start, grasp, release
     replayed = executor.replay(assembly, scene, back)
     assert replayed.success, (replayed.failed, replayed.details)
     assert replayed.details["replayed"] == "joint trajectories"
@@ -72,8 +75,11 @@ def test_the_urscript_frames_come_from_the_robot_model(assembly, executor):
     frames = executor.robot_frames("left")
     np.testing.assert_allclose(np.linalg.norm(frames["base"][3:]), 1.0)
     assert abs(frames["tcp"][2] - 0.1) < 0.05  # the vacuum gripper's length past the flange
-    text = program(assembly, "left", frames["base"], frames["tcp"])
+    _, plans = executor.joint_plan(assembly, demonstrated_scene(assembly))
+    limits = {arm: JointLimits.of(executor.joint_limits(arm)) for arm in plans}
+    prog = build_program(plans, {arm: executor.home_joints(arm) for arm in plans}, limits)["left"]
+    tips = executor.tip_poses("left", prog.q)
+    text = program(assembly, "left", frames["base"], frames["tcp"], prog, tips, limits["left"])
     waypoints = read_movel(text, frames["base"])
-    traj = assembly.arms["left"].trajectory.pose[:, :3]
-    gaps = np.min(np.linalg.norm(waypoints[:, None, :3] - traj[None], axis=2), axis=1)
-    assert gaps.max() < 2e-6
+    gaps = np.min(np.linalg.norm(waypoints[:, None, :3] - tips[None, :, :3], axis=2), axis=1)
+    assert gaps.max() < 2e-6  # on the previewed plan's tool path (6 decimals)
