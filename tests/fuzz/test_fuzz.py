@@ -28,11 +28,11 @@ KINDS = {
     "library": ("library", 1100),
     "config": ("config", 100),
     # issue 19's input classes: names and export paths, bag metadata, objects sidecars, scene files, option values
-    "names": ("names", 30),
+    "names": ("names", 12),
     "metadata": ("datafiles", 72),
     "sidecar": ("datafiles", 150),
     "scene": ("datafiles", 100),
-    "options": ("options", 60),
+    "options": ("options", 24),
 }
 
 
