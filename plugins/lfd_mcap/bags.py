@@ -81,6 +81,13 @@ def metadata_files(folder: Path) -> list[Path]:
         )
     _check_storage(folder, info)
     names = _listed(folder, info)
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:  # before any file is read: 5,000 listings of one file would read it 5,000 times
+        raise DataError(
+            f"Bag folder {str(folder)!r}: metadata.yaml lists {twice[:5]} more than once: expected each file of the "
+            "bag once, in the order rosbag2 wrote them. Restore the metadata.yaml that `ros2 bag record` wrote, or "
+            "remove it to read the folder's files in the order of their names."
+        )
     if not names:
         return sorted([*folder.glob("*.mcap"), *folder.glob("*.db3")], key=_split_key)
     files = [_inside(folder, name) for name in names]

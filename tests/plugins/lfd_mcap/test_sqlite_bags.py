@@ -210,3 +210,16 @@ def test_without_rosbags_a_db3_bag_says_which_extra_to_install(tmp_path, m, demo
     monkeypatch.setitem(sys.modules, "rosbags.rosbag2.storage_sqlite3", None)
     with pytest.raises(StageUnavailableError, match=r"sqlite3 storage \(.db3\) needs the rosbags package.*lfd\[ros\]"):
         source(bag).load()
+
+
+@pytest.mark.parametrize("key", ["relative_file_paths", "files"])
+def test_a_file_listed_twice_in_metadata_yaml_is_refused_before_any_is_read(tmp_path, m, demo, key):
+    bag = write_bag(tmp_path / "demo", demonstration(demo, m), m, parts=2)
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())
+    info = meta["rosbag2_bagfile_information"]
+    info[key] = [info[key][0]] * 500  # the fuzz case (5,000 times) took minutes: one file read again and again
+    if key == "files":
+        info["relative_file_paths"] = []
+    (bag / "metadata.yaml").write_text(yaml.safe_dump(meta))
+    with pytest.raises(DataError, match=r"metadata.yaml lists \['demo_0.mcap'\] more than once: expected each file"):
+        source(bag).load()
