@@ -22,11 +22,12 @@ from typing import Any
 from lfd.errors import DataError
 from lfd.io.mcap_records import LIMITS
 
-__all__ = ["MANIFEST", "DIGEST_METADATA", "SCHEMA_VERSION", "Manifest", "digest", "parse_manifest"]
+__all__ = ["MANIFEST", "DIGEST_METADATA", "SCHEMA_VERSION", "URDF", "Manifest", "digest", "parse_manifest"]
 
 MANIFEST = "lfd/recording.json"
 DIGEST_METADATA = "lfd/recording"  # MCAP metadata record: {"manifest_sha256": <hex>}
 SCHEMA_VERSION = 1
+URDF = "robot_description.urdf"  # the attachment with the recording robot's URDF (optional)
 _HEX64 = re.compile(r"^[0-9a-f]{64}$")
 _FIX = "Re-copy or re-record the file, or move it out of the folder."
 
