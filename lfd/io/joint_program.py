@@ -14,10 +14,12 @@ robot export plays (ros2 and URScript), per arm on one clock that starts at 0:
    joint exceeds ``scale`` times its velocity and acceleration limits: the path is the
    previewed one, only slower where the preview was too fast (into and out of each stop).
 
-:func:`check_limits` is the check every export runs on what it writes: positions within the
-robot model's range, velocities and accelerations (finite differences of the written points)
-within the limits. A program that is not is refused with :class:`JointLimitError`, naming the
-joint, the time, the value and the limit.
+The plan keeps every sample where it turns a corner (:func:`build_program`'s ``knot_s``).
+:func:`~lfd.io.joint_limits.check_limits` (exported here too) is the check every export runs
+on what it writes: positions within the robot model's range, velocities and accelerations
+(finite differences of the written points) within its limits; a program that is not is refused
+with :class:`~lfd.io.joint_limits.JointLimitError`, naming the joint, the time, the value and
+the limit.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from lfd.errors import ParameterError
+from lfd.io.joint_limits import JointLimitError, JointLimits, accelerations, check_limits
 
 __all__ = [
     "MIN_APPROACH_S",
@@ -48,46 +50,6 @@ MIN_APPROACH_S = 1.0
 PATH_TOLERANCE_RAD = 2e-4
 _PEAK_V = 15.0 / 8.0  # a quintic's peak velocity over its mean velocity
 _PEAK_A = 10.0 / np.sqrt(3.0)  # a quintic's peak acceleration, in units of distance / duration^2
-
-
-@dataclass(frozen=True)
-class JointLimits:
-    """One arm model's joint limits (n joints), and where the numbers come from.
-
-    Attributes
-    ----------
-    robot : str
-        The model's name as a person says it (``UR10``).
-    lower, upper : ndarray (n,)
-        Position range, rad.
-    velocity, acceleration : ndarray (n,)
-        Largest speed (rad/s) and acceleration (rad/s^2) of each joint.
-    source : str
-        Where the numbers come from (URDF, datasheet), shown in the refusals.
-    """
-
-    robot: str
-    lower: np.ndarray
-    upper: np.ndarray
-    velocity: np.ndarray
-    acceleration: np.ndarray
-    source: str = ""
-
-    @classmethod
-    def of(cls, info: dict[str, Any]) -> JointLimits:
-        """From an executor's ``joint_limits(arm)`` dict (the same keys)."""
-        return cls(
-            robot=str(info["robot"]),
-            lower=np.asarray(info["lower"], float),
-            upper=np.asarray(info["upper"], float),
-            velocity=np.asarray(info["velocity"], float),
-            acceleration=np.asarray(info["acceleration"], float),
-            source=str(info.get("source", "")),
-        )
-
-
-class JointLimitError(ParameterError):
-    """An exported program would leave the robot model's joint limits."""
 
 
 @dataclass
@@ -133,11 +95,6 @@ def approach(q0: np.ndarray, q1: np.ndarray, limits: JointLimits, scale: float, 
     return q0 + (q1 - q0) * (10 * s**3 - 15 * s**4 + 6 * s**5)
 
 
-def _accelerations(h: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """Finite-difference accelerations (m-1, n) at the points between segments of durations h (m,), speeds w (m, n)."""
-    return (w[1:] - w[:-1]) / ((h[1:] + h[:-1]) / 2.0)[:, None]
-
-
 def retime(
     t: np.ndarray,
     q: np.ndarray,
@@ -163,7 +120,7 @@ def retime(
     for _ in range(max_iter):
         s = np.r_[1.0, sigma, 1.0]
         h, w = hpad / s, dpad * s[:, None]
-        ratio = np.max(np.abs(_accelerations(h, w)) / a, axis=1)  # (m+1,) at the points 0..m
+        ratio = np.max(np.abs(accelerations(h, w)) / a, axis=1)  # (m+1,) at the points 0..m
         bad = ratio > 1.0
         if not bad.any():
             break
@@ -227,7 +184,7 @@ def _peak_acceleration(program: ArmProgram, limits: JointLimits, dt: float) -> f
     t, q, _ = resample(program, dt)
     t, q = np.r_[0.0, t], np.vstack([program.q[:1], q])
     h = np.diff(t)
-    return float(np.max(np.abs(_accelerations(h, np.diff(q, axis=0) / h[:, None])) / limits.acceleration))
+    return float(np.max(np.abs(accelerations(h, np.diff(q, axis=0) / h[:, None])) / limits.acceleration))
 
 
 def _build(
@@ -286,68 +243,6 @@ def _knots(t: np.ndarray, q: np.ndarray, grip: np.ndarray, knot_s: float) -> np.
         worst = [int(np.flatnonzero(bad & (gap == g))[np.argmax(dev[bad & (gap == g)])]) for g in np.unique(gap[bad])]
         keep = np.unique(np.r_[keep, worst])
     return keep
-
-
-def _deg(x: float) -> str:
-    return f"{np.degrees(x):.0f} deg"
-
-
-def check_limits(
-    what: str, arm: str, names: list[str], t: np.ndarray, q: np.ndarray, limits: JointLimits, fix: str = ""
-) -> dict[str, float]:
-    """Refuse the points ``q`` (k, n) at ``t`` (k,) of ``arm`` that leave ``limits``; return the peaks.
-
-    Positions are checked at every point, velocities between every two (finite differences),
-    accelerations at every interior point (finite differences of those). Raises
-    :class:`JointLimitError` naming the first joint and time that leave a limit.
-
-    Returns
-    -------
-    dict
-        ``velocity_ratio`` and ``acceleration_ratio``: the largest share of a limit used (1 = at it).
-    """
-    t, q = np.asarray(t, float), np.asarray(q, float)
-    tail = f" {fix}" if fix else ""
-    src = f" ({limits.source})" if limits.source else ""
-
-    def refuse(kind: str, k: Any, j: Any, value: float, limit: str, unit: str) -> JointLimitError:
-        k, j = int(k), int(j)
-        return JointLimitError(
-            f"{what} would move {names[j]} ({arm} arm) {kind} {value:.3f} {unit} at t = {t[k]:.3f} s, beyond the "
-            f"{limits.robot}'s {limit}{src}: expected every joint within the robot model's limits, received that "
-            f"point. Nothing was written.{tail}"
-        )
-
-    low, high = q < limits.lower - 1e-9, q > limits.upper + 1e-9
-    if low.any() or high.any():
-        k, j = np.argwhere(low | high)[0]
-        bound = limits.lower[j] if low[k, j] else limits.upper[j]
-        side = "lower" if low[k, j] else "upper"
-        raise refuse("to", k, j, q[k, j], f"{side} position limit of {bound:.3f} rad ({_deg(bound)})", "rad")
-    if np.any(np.diff(t) <= 0):
-        k = int(np.flatnonzero(np.diff(t) <= 0)[0])
-        raise ValueError(f"{what}: the times must increase strictly, received {t[k]} then {t[k + 1]}")  # lfd's bug
-    peaks = {"velocity_ratio": 0.0, "acceleration_ratio": 0.0}
-    if len(t) < 2:
-        return peaks
-    h = np.diff(t)
-    w = np.diff(q, axis=0) / h[:, None]
-    ratio = np.abs(w) / limits.velocity
-    peaks["velocity_ratio"] = float(ratio.max())
-    if ratio.max() > 1.0 + 1e-9:
-        k, j = np.unravel_index(np.argmax(ratio > 1.0 + 1e-9), ratio.shape)
-        vmax = limits.velocity[j]
-        raise refuse("at", k, j, abs(w[k, j]), f"velocity limit of {vmax:.3f} rad/s ({_deg(vmax)}/s)", "rad/s")
-    if len(t) < 3:
-        return peaks
-    acc = _accelerations(h, w)
-    ratio = np.abs(acc) / limits.acceleration
-    peaks["acceleration_ratio"] = float(ratio.max())
-    if ratio.max() > 1.0 + 1e-9:
-        k, j = np.unravel_index(np.argmax(ratio > 1.0 + 1e-9), ratio.shape)
-        amax = limits.acceleration[j]
-        raise refuse("with", k + 1, j, abs(acc[k, j]), f"acceleration limit of {amax:.3f} rad/s^2", "rad/s^2")
-    return peaks
 
 
 def resample(program: ArmProgram, dt: float, end: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

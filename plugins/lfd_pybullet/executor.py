@@ -56,6 +56,7 @@ from lfd.online.reproduction import reproduce
 from lfd.params import Interval, Options
 from lfd.stages import Executor
 from lfd.types import ExecutionReport, ObjectObservation, Reproduction, Task
+from lfd_pybullet.limits import position_margins
 from lfd_pybullet.obstacles import ContactWatch, link_shortfall, place_obstacles
 from lfd_pybullet.robots import ROBOTS
 
@@ -302,7 +303,7 @@ class PybulletExecutor(Executor):
         self.last_commands_ = {arm: rec.commands.get(arm, []) for arm in rep.arm_order}  # for joint_plan
         checks, details = self._checks(world, task, rep, assignment, start, held_at_release, lost)
         checks["no_collision"] = not rec.watch.collisions
-        checks["within_joint_limits"], details["joint_limits"] = _position_margins(world, self.last_commands_)
+        checks["within_joint_limits"], details["joint_limits"] = position_margins(world, self.last_commands_)
         details.update(
             collisions=rec.watch.collisions,
             obstacle_clearance_m={arm: float(d) for arm, d in rec.watch.closest.items()},
@@ -456,29 +457,6 @@ class PybulletExecutor(Executor):
         checks["nothing_dropped"] = not lost and not fallen
         details.update({"lost": sorted(set(lost)), "fallen": fallen, "tilt_deg": tilt})
         return checks, details
-
-
-def _position_margins(
-    world: Any, commands: dict[str, list[tuple[float, np.ndarray, bool]]]
-) -> tuple[bool, dict[str, Any]]:
-    """Whether every commanded joint target is inside its position range; per arm the closest one to a limit."""
-    ok, out = True, {}
-    lower, upper = world._limits[:, 0], world._limits[:, 1]
-    for arm, ticks in commands.items():
-        if not ticks:
-            continue
-        q = np.array([c[1] for c in ticks])
-        margin = np.minimum(q - lower, upper - q)
-        k, j = np.unravel_index(int(np.argmin(margin)), margin.shape)
-        inside = bool(margin[k, j] > 1e-6)
-        ok = ok and inside
-        out[arm] = {
-            "margin_rad": float(margin[k, j]),
-            "joint": world.joint_names(arm)[j],
-            "t": round(float(ticks[k][0]), 3),
-            "inside": inside,
-        }
-    return ok, out
 
 
 class _Recorder:

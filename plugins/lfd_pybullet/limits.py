@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["DATASHEETS", "joint_limits"]
+__all__ = ["DATASHEETS", "joint_limits", "position_margins"]
 
 _UR_SOURCE = (
     "URDF positions; Universal Robots {model} datasheet speeds; 5 rad/s^2 from ur_moveit_config's joint_limits.yaml"
@@ -64,3 +64,26 @@ def joint_limits(model: str, lower: np.ndarray, upper: np.ndarray, urdf_velocity
         "acceleration": np.asarray(sheet["acceleration"], float),
         "source": sheet["source"],
     }
+
+
+def position_margins(
+    world: Any, commands: dict[str, list[tuple[float, np.ndarray, bool]]]
+) -> tuple[bool, dict[str, Any]]:
+    """Whether every commanded joint target is inside its position range; per arm the closest one to a limit."""
+    ok, out = True, {}
+    lower, upper = world._limits[:, 0], world._limits[:, 1]
+    for arm, ticks in commands.items():
+        if not ticks:
+            continue
+        q = np.array([c[1] for c in ticks])
+        margin = np.minimum(q - lower, upper - q)
+        k, j = np.unravel_index(int(np.argmin(margin)), margin.shape)
+        inside = bool(margin[k, j] > 1e-6)
+        ok = ok and inside
+        out[arm] = {
+            "margin_rad": float(margin[k, j]),
+            "joint": world.joint_names(arm)[j],
+            "t": round(float(ticks[k][0]), 3),
+            "inside": inside,
+        }
+    return ok, out
