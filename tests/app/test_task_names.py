@@ -86,7 +86,7 @@ def test_an_existing_export_is_refused_then_replaced_with_overwrite(tmp_path, ho
     assert "Set export.overwrite=true to replace it" in proc.stderr and tree(out) == before
     args = ["stage=export", f"export.path={out}", "export.overwrite=true", f"hydra.run.dir={tmp_path / 'r3'}"]
     lfd_cli(args, tmp_path, home)
-    assert (out / "assembly_v1_left.csv").read_text().startswith("t,x,y,z")
+    assert (out / "assembly_v1_left.csv").read_text().startswith("t_s,x_m,y_m,z_m")  # the columns name their units
     assert sorted(summary_of(tmp_path / "r3")["export"]["files"]) == sorted(str(out / n) for n in before)
     assert sorted(p.name for p in out.iterdir()) == sorted(before)  # no staging folder or backup left
 
