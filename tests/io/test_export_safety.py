@@ -72,7 +72,7 @@ def test_overwrite_replaces_only_the_export_s_own_files(tmp_path, assembly):
     (out / "notes.txt").write_text("mine")
     files = csv_export(assembly, out, overwrite=True)
     after = tree(out)
-    assert after["notes.txt"] == b"mine" and after["assembly_v0_left.csv"].startswith(b"t,x,y,z")
+    assert after["notes.txt"] == b"mine" and after["assembly_v0_left.csv"].startswith(b"t_s,x_m,y_m,z_m")
     assert sorted(after) == sorted(["notes.txt", *(p.name for p in files)])  # no staging or backup left
 
 
