@@ -87,6 +87,7 @@ def test_wrong_stage_parameter_is_a_clean_error(tmp_path):
     assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.slow
 def test_learn_on_real_pouring_recordings(tmp_path):
     data = shared_data("robottasks9", "pouring.npy")
     run_dir = tmp_path / "run"
@@ -125,6 +126,7 @@ def test_acquire_needs_a_live_source(tmp_path):
     assert "stage=acquire records new demonstrations, which needs a live source" in proc.stderr
 
 
+@pytest.mark.slow
 def test_sweep_gives_each_job_its_directory(tmp_path):
     sweep = tmp_path / "sweep"
     lfd_cli(

@@ -107,6 +107,7 @@ def test_every_figure_is_written_in_the_chosen_format(tmp_path, learned, fmt, ma
         assert (tmp_path / name).read_bytes().startswith(magic), name
 
 
+@pytest.mark.slow
 def test_figures_format_and_the_old_switch_from_the_cli(tmp_path):
     common = ["stage=learn", "source=synthetic", "source.n_recordings=3", "source.n_samples=100", "n_points=80"]
     lfd_cli([*common, "figures.format=pdf", f"hydra.run.dir={tmp_path / 'pdf'}"], tmp_path, tmp_path / "home")

@@ -75,6 +75,7 @@ def learned(tmp_path_factory: pytest.TempPathFactory) -> Learned:
     return Learned(home, run_dir, status, summary_of(run_dir), out.getvalue())
 
 
+@pytest.mark.slow
 def test_stage_all_learns_stores_and_executes(learned: Learned):
     s = learned.summary
     assert learned.status == 0 and s["exit_status"] == 0 and "error" not in s, s.get("error")

@@ -106,6 +106,7 @@ def read_only_folder(world: Path, synth, wal_files: bool) -> tuple[Path, Path, b
     return home, runs, as_nobody
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("wal_files", [False, True], ids=["clean", "with -wal and -shm"])
 def test_a_read_only_library_folder(world, synth, wal_files):
     home, runs, as_nobody = read_only_folder(world, synth, wal_files)
@@ -146,6 +147,7 @@ def test_a_wal_file_that_cannot_be_read_read_only(world, synth):
     assert "its write-ahead log 'library.sqlite-wal' holds changes that SQLite can only read with write" in out.stderr
 
 
+@pytest.mark.slow
 def test_activate_through_the_cli(tmp_path, synth):
     home = tmp_path / "home"
     with TaskLibrary(home / "library.sqlite") as lib:

@@ -46,6 +46,7 @@ def test_a_changed_urdf_is_refused_by_its_digest(tmp_path):
         read_recording(path)
 
 
+@pytest.mark.slow
 def test_the_simulated_teachers_recordings_move_the_cells_robot_in_foxglove(tmp_path):
     """The URDF, and its joint transforms at most 30 Hz that put the tool link where the recorded tool was."""
     pytest.importorskip("pybullet", reason="the simulated teachers need pybullet")

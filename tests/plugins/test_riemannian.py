@@ -85,6 +85,7 @@ def test_samples_that_are_not_poses_say_what_to_fit():
         lfd.create("gmm", "riemannian", n_components=2).fit(X)
 
 
+@pytest.mark.slow
 def test_gmm_riemannian_from_the_cli_on_real_7d_recordings(tmp_path):
     data = shared_data("baxter_valve", "BaxterValveDemos2.mat")
     run_dir = tmp_path / "run"

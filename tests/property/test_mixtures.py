@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -89,6 +90,7 @@ def em_problems(draw) -> tuple[np.ndarray, dict]:
     return X, params
 
 
+@pytest.mark.slow
 @settings(PROPERTY, max_examples=150)
 @given(problem=em_problems())
 def test_em_never_lowers_the_likelihood(problem: tuple[np.ndarray, dict]):

@@ -20,6 +20,7 @@ def report(synth, assembly):
         ex.close()
 
 
+@pytest.mark.slow
 def test_the_cell_urdf_has_both_arms_under_world_with_prefixed_names(report):
     root = ET.fromstring(report.robot_description)
     links = [e.get("name") for e in root.findall("link")]

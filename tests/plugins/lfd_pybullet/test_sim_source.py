@@ -30,6 +30,7 @@ def edges(stream):
     return np.flatnonzero(d == 1) + 1, np.flatnonzero(d == -1) + 1
 
 
+@pytest.mark.slow
 def test_recordings_have_both_arms_joints_objects_and_meta(clean):
     check_recordings(clean)
     assert [r.name for r in clean] == ["sim-teacher-0", "sim-teacher-1"]
