@@ -111,7 +111,7 @@ def export_command(run: Any) -> int:
 
         files = write_export(folder, bag, [bag_name(task)], overwrite)
     else:
-        from lfd.io.export_urscript import CONTROLLER_HZ, servoj_stream, write_scripts
+        from lfd.io.export_urscript import CONTROLLER_HZ, check_robot, servoj_stream, write_scripts
         from lfd.io.export_urscript import file_names as script_names
         from lfd.io.joint_program import check_limits
 
@@ -121,6 +121,7 @@ def export_command(run: Any) -> int:
         def scripts(staging: Path) -> list[Path]:
             servoj = script["motion"] == "servoj"
             programs, limits = _programs(run, task, summary, (1.0 / CONTROLLER_HZ[controller],) if servoj else ())
+            check_robot(next(iter(limits.values())), str(run.cfg.executor.get("robot", "")))
             executor = _executor(run, "robot_frames")
             frames = {arm: executor.robot_frames(arm) for arm in task.arms}
             for arm, prog in programs.items():

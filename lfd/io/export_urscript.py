@@ -33,6 +33,7 @@ import numpy as np
 
 from lfd import quaternion as quat
 from lfd._version import __version__
+from lfd.errors import ParameterError
 from lfd.geometry import compose, relative
 from lfd.io.export_files import file_part, stem
 from lfd.io.joint_program import ArmProgram, JointLimits, resample
@@ -41,6 +42,7 @@ from lfd.types import Task
 __all__ = [
     "CONTROLLER_HZ",
     "CORNER_TOLERANCE_M",
+    "check_robot",
     "movel_waypoints",
     "START_TOLERANCE_RAD",
     "rotation_vector",
@@ -83,6 +85,17 @@ def _p(pose: np.ndarray) -> str:
 
 def _q(q: np.ndarray) -> str:
     return "[" + ", ".join(f"{v:.6f}" for v in q) + "]"
+
+
+def check_robot(limits: JointLimits, robot_option: str = "") -> None:
+    """Refuse a URScript program for an arm that is not a Universal Robots one (a UR controller runs URScript)."""
+    if not limits.robot.upper().startswith("UR"):
+        said = f" (executor.robot={robot_option})" if robot_option else ""
+        raise ParameterError(
+            f"export.format=urscript writes programs for a Universal Robots controller: expected the cell's robot "
+            f"model to be a UR arm (executor.robot=ur10 or ur5), received the {limits.robot}{said}. "
+            "Use export.format=ros2 for it, or executor.robot=ur10."
+        )
 
 
 def servoj_stream(program: ArmProgram, controller: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

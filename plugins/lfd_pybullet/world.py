@@ -176,7 +176,10 @@ class World:
             for j, a in zip(self._joints[arm], q):
                 p.resetJointState(body, j, a)
             q = np.array(self._ik(arm, self.layout.home[arm]))
-        return q
+        # a joint a whole turn outside its range (the iiwa's flange) is the same pose a turn back inside it
+        lower, upper = self._limits[:, 0], self._limits[:, 1]
+        q = np.where((q < lower) & (q + 2 * np.pi <= upper), q + 2 * np.pi, q)
+        return np.where((q > upper) & (q - 2 * np.pi >= lower), q - 2 * np.pi, q)
 
     def _place_boxes(self, objects: Sequence[ObjectObservation], rest_on_table: bool) -> None:
         place_boxes(self._client, self._boxes, self._sizes, objects, self.layout, rest_on_table)

@@ -215,6 +215,22 @@ def test_a_later_arm_waits_before_it_streams(assembly, programs):
     assert sum("sleep" in line for line in lines) == 1
 
 
+def test_urscript_is_refused_for_an_arm_that_is_not_a_ur():
+    from lfd.io.export_urscript import check_robot
+    from lfd.io.joint_program import JointLimits
+    from lfd_pybullet.limits import joint_limits
+
+    check_robot(UR10)
+    iiwa = JointLimits.of(joint_limits("kuka_iiwa", np.full(7, -2.9), np.full(7, 2.9), np.full(7, 10.0)))
+    np.testing.assert_allclose(np.degrees(iiwa.velocity), [85, 85, 100, 75, 130, 135, 135])  # the datasheet's
+    with pytest.raises(
+        ParameterError,
+        match=r"export\.format=urscript writes programs for a Universal Robots controller: expected .* received the "
+        r"KUKA LBR iiwa 14 R820 \(executor\.robot=kuka_iiwa\)\. Use export\.format=ros2",
+    ):
+        check_robot(iiwa, "kuka_iiwa")
+
+
 def test_export_start_is_checked(plans):
     from lfd.app.export_command import export_starts
 

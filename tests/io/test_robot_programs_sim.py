@@ -120,3 +120,14 @@ def test_movel_plays_the_previewed_plan_within_a_millimetre(assembly, cell):
         assert distance_to_path(previewed, path).max() < 1e-3
         first = [line for line in text.splitlines() if line.startswith("  movej(")]
         assert len(first) == 1 and "a=2.5000, v=1.0472" in first[0]  # half the UR10's slowest joint's limits
+
+
+def test_the_iiwa_s_home_lies_inside_its_joint_range():
+    """Its right arm's flange solved a whole turn outside (-3.235 rad beyond -3.054): the same pose a turn back."""
+    from lfd_pybullet.world import World
+
+    with World(robot="kuka_iiwa") as world:
+        for arm in ("left", "right"):
+            q = world._home_q[arm]
+            assert np.all(q >= world._limits[:, 0]) and np.all(q <= world._limits[:, 1]), (arm, q)
+            np.testing.assert_allclose(world.ee_pose(arm)[:3], world.home_pose(arm)[:3], atol=2e-3)
