@@ -5,3 +5,5 @@ name: lerobot
 path: ???
 objects: null       # a sidecar file of the objects (JSON/YAML); null: <dataset>.objects.yaml beside it, or objects.yaml inside
 state_names: null   # {name in the dataset: lfd name}, e.g. {ee_x: left.x, ...}, or a list of lfd names, one per dimension
+gripper_threshold: 0.5  # gripping while the gripper value is above it (lfd's exports: 1.0 and 0.0) ...
+gripper_closed: above   # ... or below it (below: a dataset whose gripper reads 1 when open)

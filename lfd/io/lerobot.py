@@ -207,7 +207,9 @@ def write_dataset(
     return root
 
 
-def read_dataset(root: Path, state_names: StateNames = None) -> list[Recording]:
+def read_dataset(
+    root: Path, state_names: StateNames = None, gripper_threshold: float = 0.5, gripper_closed: str = "above"
+) -> list[Recording]:
     """The episodes of a LeRobot v3.0 dataset at ``root`` as recordings (see :mod:`lfd.io.lerobot_read`).
 
     Parameters
@@ -217,6 +219,8 @@ def read_dataset(root: Path, state_names: StateNames = None) -> list[Recording]:
     state_names : dict or list of str, optional
         ``{dataset name: lfd name}`` for the state's names that are not lfd's (``left.x``, ...,
         ``left.gripper``), or one lfd name per state dimension, in order.
+    gripper_threshold, gripper_closed : float, {"above", "below"}
+        Gripping while the gripper value is above (or below) the threshold.
 
     Raises
     ------
@@ -241,7 +245,7 @@ def read_dataset(root: Path, state_names: StateNames = None) -> list[Recording]:
             "Export the dataset again, or restore meta/info.json."
         )
     try:
-        return read_episodes(root, info, state_names)
+        return read_episodes(root, info, state_names, (float(gripper_threshold), gripper_closed))
     except LfdError:  # said already, with its own message
         raise
     except Exception as exc:

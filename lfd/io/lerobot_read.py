@@ -10,7 +10,8 @@
   <arm>.qz, <arm>.qw, <arm>.gripper`` (any order). ``state_names`` maps other names to those:
   ``{"ee_x": "left.x", ...}``, or a list of one lfd name per dimension, in order (for a
   dataset without names); a dimension not mapped is not read. The gripper is gripping while
-  its value is above 0.5 (lfd writes 1.0 and 0.0).
+  its value is above 0.5 (lfd writes 1.0 and 0.0), or as ``source.gripper_threshold`` and
+  ``source.gripper_closed`` (``above`` | ``below``) say (a dataset whose gripper is 1 when open).
 - Names, teachers and objects come from ``meta/lfd.json`` where lfd wrote one; a dataset
   LeRobot wrote takes its objects from a sidecar (``source.objects``, :mod:`lfd.io.sidecar`).
 """
@@ -151,8 +152,13 @@ def _episodes(root: Path, pq: Any) -> list[dict[str, Any]]:
     return sorted(rows, key=lambda r: int(r["episode_index"]))
 
 
-def read_episodes(root: Path, info: dict[str, Any], state_names: Any = None) -> list[Recording]:
-    """The episodes of the dataset at ``root`` whose ``meta/info.json`` is ``info`` (see the module docstring)."""
+def read_episodes(
+    root: Path, info: dict[str, Any], state_names: Any = None, gripper: tuple[float, str] = (0.5, "above")
+) -> list[Recording]:
+    """The episodes of the dataset at ``root`` whose ``meta/info.json`` is ``info`` (see the module docstring).
+
+    ``gripper``: ``(threshold, "above" | "below")``: gripping while the gripper value is above (or below) it.
+    """
     from lfd.io.bounded import read_json
     from lfd.io.lerobot import CODEBASE_VERSION, DATA_PATH, _pyarrow
 
@@ -203,7 +209,9 @@ def read_episodes(root: Path, info: dict[str, Any], state_names: Any = None) -> 
             joints = np.asarray([table[joints_key][k] for k in rows], float) if joints_key in table else None
             pose = state[:, cols[:7]]
             pose[:, 3:] = quat.normalize(pose[:, 3:])
-            streams[a] = ArmStream(t=t - t[0], pose=pose, gripper=state[:, cols[7]] > 0.5, joints=joints)
+            value = state[:, cols[7]]
+            closed = value > gripper[0] if gripper[1] == "above" else value < gripper[0]
+            streams[a] = ArmStream(t=t - t[0], pose=pose, gripper=closed, joints=joints)
         meta = episodes_meta[e] if e < len(episodes_meta) else {}
         objects = tuple(ObjectObservation(o["name"], o["pose"], o["size"]) for o in meta.get("objects", []))
         out.append(

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 from lfd.errors import DataError
+from lfd.params import Interval, Options
 from lfd.stages import Source
 from lfd.types import Recording
 
@@ -36,6 +37,10 @@ class LerobotSource(Source):
     state_names : dict or list of str, optional
         ``{name in the dataset: lfd name}`` (lfd names: ``left.x`` ... ``left.qw``, ``left.gripper``, and
         ``right.*``), or one lfd name per ``observation.state`` dimension, in order. None: the names must be lfd's.
+    gripper_threshold : float, default 0.5
+        The gripper is gripping while its value is beyond it (lfd's exports write 1.0 and 0.0).
+    gripper_closed : {"above", "below"}, default "above"
+        Which side of the threshold is gripping ("below" for a dataset whose gripper reads 1 when open).
     """
 
     live: ClassVar[bool] = False
@@ -43,12 +48,23 @@ class LerobotSource(Source):
         "path": [str, os.PathLike],
         "objects": [str, os.PathLike, None],
         "state_names": [dict, list, None],
+        "gripper_threshold": [Interval(float, -1e9, 1e9)],  # finite (NaN and inf compare false)
+        "gripper_closed": [Options(("above", "below"))],
     }
 
-    def __init__(self, path: str = "???", objects: str | None = None, state_names: Any = None) -> None:
+    def __init__(
+        self,
+        path: str = "???",
+        objects: str | None = None,
+        state_names: Any = None,
+        gripper_threshold: float = 0.5,
+        gripper_closed: str = "above",
+    ) -> None:
         self.path = path
         self.objects = objects
         self.state_names = state_names
+        self.gripper_threshold = gripper_threshold
+        self.gripper_closed = gripper_closed
 
     def load(self, *, seed: int = 0, start: int = 0) -> list[Recording]:
         """Read every episode (``seed`` and ``start`` are unused)."""
@@ -63,7 +79,7 @@ class LerobotSource(Source):
                 f"source=lerobot needs a dataset folder: expected a folder with meta/info.json, received "
                 f"{str(root)!r}, which is not a folder. Set source.path=<dataset root>."
             )
-        recordings = read_dataset(root, self.state_names)
+        recordings = read_dataset(root, self.state_names, float(self.gripper_threshold), self.gripper_closed)
         sidecar = Path(self.objects) if self.objects else sidecar_for(root)
         if sidecar is not None and any(not r.objects for r in recordings):
             seen = read_objects(sidecar)

@@ -244,3 +244,23 @@ def test_a_data_path_out_of_the_dataset_or_a_state_names_of_another_kind_is_refu
     (dataset / "meta" / "info.json").write_text(json.dumps(info))
     with pytest.raises(DataError, match=r"data_path leads to '../../elsewhere/chunk-000/file-000.parquet', outside"):
         read_dataset(dataset)
+
+
+def test_a_gripper_that_reads_1_when_open_is_read_with_gripper_closed_below(tmp_path, recs):
+    from lfd.errors import ParameterError
+
+    root = lerobot_way(tmp_path / "ds", recs)
+    table = pq.read_table(root / "data/chunk-000/file-000.parquet").to_pydict()
+    table["observation.state"] = [[*row[:7], 1.0 - row[7]] for row in table["observation.state"]]  # 1 = open
+    pq.write_table(
+        pa.table({**table, "observation.state": pa.array(table["observation.state"], pa.list_(pa.float32()))}),
+        root / "data/chunk-000/file-000.parquet",
+    )
+    src = lfd.create("source", "lerobot", path=str(root), state_names=MAPPING, gripper_closed="below")
+    flipped, usual = src.load()[0], lfd.create("source", "lerobot", path=str(root), state_names=MAPPING).load()[0]
+    assert flipped.arms["left"].gripper.tolist() == (~usual.arms["left"].gripper).tolist()
+    assert flipped.arms["left"].gripper.tolist() == (np.asarray(table["observation.state"])[:, 7] < 0.5).tolist()
+    with pytest.raises(ParameterError, match=r"'gripper_closed' parameter of LerobotSource must be"):
+        lfd.create("source", "lerobot", path=str(root), gripper_closed="sideways").load()
+    with pytest.raises(ParameterError, match=r"'gripper_threshold' parameter of LerobotSource must be"):
+        lfd.create("source", "lerobot", path=str(root), gripper_threshold=float("nan")).load()
