@@ -142,6 +142,15 @@ def export_command(run: Any) -> int:
     run.summary.export = summary
     print(f"exported task {task.name!r} v{task.version} as {fmt} into {folder}:")
     print("\n".join(f"  {p}" for p in files))
+    program = summary.get("program")
+    if program:
+        print(f"the programs start at export.start and stay within the {program['robot']}'s joint limits:")
+        for arm, a in program["arms"].items():
+            print(
+                f"  {arm}: waits until {a['turn_s']:.2f} s, on the plan at {a['on_plan_s']:.2f} s, ends at "
+                f"{a['end_s']:.2f} s (previewed {a['preview_s']:.2f} s); at most {100 * a['velocity_ratio']:.0f} % "
+                f"of a velocity and {100 * a['acceleration_ratio']:.0f} % of an acceleration limit"
+            )
     if summary.get("predicted_success") is False:
         print("warning: the exported trajectory's preview did not succeed on the demonstrated layout")
     return 0
