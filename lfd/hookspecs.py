@@ -100,8 +100,10 @@ STEPS: dict[str, StepSpec] = {
     "figures": StepSpec(("run_dir",), ("files",), "The paper's figures written into the run directory."),
     "perceive": StepSpec(
         ("seed",),
-        ("scene", "obstacles"),
-        "The objects perceived on the table for the online phase, and the obstacles (``scene.obstacles``).",
+        ("scene", "obstacles", "perception"),
+        "The objects perceived on the table for the online phase, and the obstacles (``scene.obstacles``); "
+        "``perception``: what a camera saw (a downsampled ``cloud``, the ``detections``, their ``errors`` "
+        "against the simulator's truth), or None.",
     ),
     "match": StepSpec(
         ("scene",),

@@ -718,6 +718,9 @@ class Figures(NamedTuple):
 class Perceived(NamedTuple):
     scene: tuple[ObjectObservation, ...]
     obstacles: tuple[ObjectObservation, ...] = ()
+    #: what the perception saw beyond the objects, where it says (a camera's): ``cloud`` (N, 3) downsampled,
+    #: ``detections`` (``online.perceived``), ``errors`` against the simulator's truth (``online.perception``)
+    perception: dict[str, Any] | None = None
 
 
 class Matched(NamedTuple):

@@ -37,8 +37,12 @@ RELEARN_HINT = (
 
 
 def perceive_scene(seed: int, perception: ScenePerception) -> Perceived:
-    """The perceived objects, and the obstacles (``scene.obstacles``, as boxes)."""
-    return Perceived(perceive(seed, perception).scene, tuple(perception.perceive_obstacles(seed=seed)))
+    """The perceived objects, the obstacles (``scene.obstacles``, as boxes), and what the camera saw."""
+    from lfd.app.perceived import perception_record
+
+    scene = perceive(seed, perception).scene
+    record = perception_record(perception, scene, seed)
+    return Perceived(scene, tuple(perception.perceive_obstacles(seed=seed)), record)
 
 
 def _accepts_obstacles(method: Any) -> bool:
@@ -72,6 +76,9 @@ def online(run: Any) -> int:
     }
     if obstacles:
         summary["obstacles"] = [o.name for o in obstacles]
+    from lfd.app.perceived import summary_keys
+
+    summary.update(summary_keys(seen.perception))  # online.perceived, online.perception.<object>.*
     run.summary.online = summary
     console = _open_console(run, choice, matched, scene, obstacles)
     try:

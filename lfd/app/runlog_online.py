@@ -26,6 +26,13 @@ def log_perceive(log: RunLog, arm: str, out: dict[str, Any]) -> None:
     if obstacles:
         log.json("/scene/obstacles_list", [vars(o) for o in obstacles])
         log.cubes("/scene/obstacles", obstacles)
+    seen = out.get("perception") or {}
+    if seen.get("cloud") is not None:  # the camera's view (downsampled), and the boxes fitted in it
+        log.writer.write(
+            "/scene/cloud", "foxglove.PointCloud", log.now(), foxglove.point_cloud(log.now(), seen["cloud"])
+        )
+    if seen.get("detections") is not None:
+        log.json("/scene/perceived", {"detections": seen["detections"], "errors": seen.get("errors")})
 
 
 @handles("match")

@@ -3,7 +3,7 @@
 lfd writes MCAP files with ``json`` message encoding and ``jsonschema`` schema
 encoding, under Foxglove's schemas (:data:`FOXGLOVE_SCHEMAS`: ``foxglove.PoseInFrame``,
 ``foxglove.PosesInFrame``, ``foxglove.SceneUpdate``, ``foxglove.FrameTransform``,
-``foxglove.FrameTransforms``, ``foxglove.Log``). Their JSON Schemas are Foxglove's own,
+``foxglove.FrameTransforms``, ``foxglove.Log``, ``foxglove.PointCloud``). Their JSON Schemas are Foxglove's own,
 as published (``@foxglove/schemas`` 2.1.0, MIT), shipped unchanged in
 ``lfd/io/foxglove_schemas/`` and embedded as they are in every file lfd writes; every
 message the builders below make validates against them (every field Foxglove requires
@@ -37,7 +37,7 @@ __all__ = [
         "pose_in_frame",
     ),
     *("poses_in_frame", "frame_transform", "frame_transforms", "color", "shape", "line_strip", "text", "entity"),
-    *("scene_update", "log_msg", "jsonable", "poses_in_frame_json"),
+    *("scene_update", "log_msg", "jsonable", "poses_in_frame_json", "point_cloud"),
 ]
 
 _Vector: TypeAlias = Sequence[float] | np.ndarray  # a pose (7,) or a size (3,): list, tuple or array
@@ -51,6 +51,7 @@ FOXGLOVE_SCHEMAS = (
     "foxglove.FrameTransform",
     "foxglove.FrameTransforms",
     "foxglove.Log",
+    "foxglove.PointCloud",
 )
 
 
@@ -211,6 +212,23 @@ def entity(
 
 def scene_update(entities: Sequence[dict[str, Any]]) -> dict[str, Any]:
     return {"deletions": [], "entities": list(entities)}
+
+
+def point_cloud(t: float, points: np.ndarray, frame: str = FRAME) -> dict[str, Any]:
+    """A ``foxglove.PointCloud`` of ``points`` (N, 3): x, y, z as little-endian float32, base64 in JSON."""
+    import base64
+
+    xyz = np.asarray(points, dtype="<f4").reshape(-1, 3)
+    xyz = xyz[np.isfinite(xyz).all(axis=1)]
+    fields = [{"name": name, "offset": 4 * k, "type": 7} for k, name in enumerate("xyz")]  # 7: FLOAT32
+    return {
+        "timestamp": stamp(t),
+        "frame_id": frame,
+        "pose": pose_msg([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]),
+        "point_stride": 12,
+        "fields": fields,
+        "data": base64.b64encode(np.ascontiguousarray(xyz).tobytes()).decode("ascii"),
+    }
 
 
 def log_msg(t: float, level: str, message: str, name: str = "lfd") -> dict[str, Any]:

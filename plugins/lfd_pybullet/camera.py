@@ -5,7 +5,7 @@ boxes (the arms stand aside at the start of a recording and in the online scene)
 
 Intrinsics (pinhole, optical frame z forward, x right, y down; ``u`` the column, ``v`` the row):
 ``f = (H / 2) / tan(fov / 2)`` for both axes (pybullet's ``fov`` is the vertical angle, pixels are
-square: 43 degrees vertical is 55.0 horizontal at 4:3), principal point ``(cx, cy) = (W / 2, H / 2 - 1)``:
+square: 43 degrees vertical is 55.4 horizontal at 4:3), principal point ``(cx, cy) = (W / 2, H / 2 - 1)``:
 TinyRenderer samples each pixel at its integer corner and flips the rows, so the usual
 ``((W - 1) / 2, (H - 1) / 2)`` moves every point by about half a pixel (1 mm at 1 m). Tested against
 the rendered truth in ``tests/plugins/lfd_pybullet/test_camera.py``.

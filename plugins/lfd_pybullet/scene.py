@@ -192,4 +192,4 @@ def perceive_layout(
     seen = stage.perceive(cloud, truth=objects)
     flat = cloud.reshape(-1, 3)
     flat = flat[np.isfinite(flat).all(axis=1)]
-    return seen, {"detections": stage.detections_, "cloud": flat[:: max(1, len(flat) // 20000)]}
+    return seen, {"detections": stage.detections_, "cloud": flat[:: -(-len(flat) // 20000) or 1]}

@@ -36,7 +36,7 @@ class Box:
     centre : ndarray, shape (3,)
         Centre of the box (half its height above the plane).
     yaw_deg : float or None
-        Angle of the box's x axis from the plane's first axis, in [0, 90) (a box is symmetric);
+        Angle of the box's x axis from the plane's first axis, in [0, 90) as fitted (a box is symmetric);
         None for an object that is not a box.
     size : ndarray, shape (3,)
         Extents along the box's x, y and the plane's normal (m).

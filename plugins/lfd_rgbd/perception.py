@@ -10,6 +10,7 @@ bigger one's footprint, a lid or a handle, joins it), a yaw-only oriented box pe
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any, ClassVar
 
 import numpy as np
@@ -178,6 +179,7 @@ class RgbdPerception(Perception):
             raise self._no_object(pts, h, len(above))
         _check_count(len(boxes), self.max_objects)
         names = self._names(boxes)
+        boxes = [self._near_reference(name, box) for name, box in zip(names, boxes)]
         out = []
         for name, box in zip(names, boxes):
             quat = Rotation.from_matrix(box.rotation).as_quat()  # x, y, z, w: lfd's order
@@ -259,6 +261,22 @@ class RgbdPerception(Perception):
         axes = plane_axes(plane, reference_x)
         groups = _merge_parts(groups, axes, 2 * self.cluster_tolerance_m)
         return [fit_box(g, plane, axes) for g in groups]
+
+    def _near_reference(self, name: str, box: Box) -> Box:
+        """The box's yaw among its equivalents (quarter turns, the footprint's sides swapped for an odd one)
+        nearest its known object's ``yaw_deg`` (0 for others): a box seen turned by 90 degrees is the same box,
+        and the task's grasps are learned in the known orientation."""
+        if box.yaw_deg is None:
+            return box
+        spec = (self.objects or {}).get(name) or {}
+        reference = float(spec.get("yaw_deg", 0.0)) if isinstance(spec, dict) else 0.0
+        k = int(np.round((reference - box.yaw_deg) / 90.0))
+        if k == 0:
+            return box
+        c, s = np.cos(np.radians(90.0 * k)), np.sin(np.radians(90.0 * k))
+        turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        size = box.size[[1, 0, 2]] if k % 2 else box.size
+        return replace(box, yaw_deg=box.yaw_deg + 90.0 * k, size=size, rotation=box.rotation @ turn)
 
     def _names(self, boxes: list[Box]) -> list[str]:
         from lfd_rgbd.naming import assign_names

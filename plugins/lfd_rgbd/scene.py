@@ -127,7 +127,7 @@ class CloudScene(ScenePerception):
         objects = stage.perceive(pts)
         flat = pts.reshape(-1, 3)
         flat = flat[np.isfinite(flat).all(axis=1)]
-        self._details = {"detections": stage.detections_, "cloud": flat[:: max(1, len(flat) // 20000)]}
+        self._details = {"detections": stage.detections_, "cloud": flat[:: -(-len(flat) // 20000) or 1]}
         return objects
 
     def perception_details(self) -> dict[str, Any] | None:

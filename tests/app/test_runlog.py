@@ -114,7 +114,15 @@ def _outputs(seed: int = 0) -> dict[str, dict]:
         "segment": {"segmentation": segmentation},
         "store": {"task": task, "version": 3, "path": "/tmp/library.sqlite"},
         "figures": {"files": ["/tmp/run/fig3_left_demonstrations.png"]},
-        "perceive": {"scene": objects, "obstacles": (ObjectObservation("post", objects[0].pose, np.full(3, 0.05)),)},
+        "perceive": {
+            "scene": objects,
+            "obstacles": (ObjectObservation("post", objects[0].pose, np.full(3, 0.05)),),
+            "perception": {  # what a camera saw (perception=rgbd): the cloud, the boxes, their errors
+                "cloud": np.random.default_rng(0).uniform(0.5, 1.0, size=(50, 3)),
+                "detections": [{"name": "A", "position": [0.6, 0.3, 0.78], "yaw_deg": 4.0, "size": [0.06] * 3}],
+                "errors": {"A": {"position_error_m": 0.001, "yaw_error_deg": 0.5, "size_error_m": 0.001}},
+            },
+        },
         "match": {
             "task": task,
             "version": 3,
@@ -230,6 +238,8 @@ def test_channels_and_schema_names(written):
         "/library": "lfd.Json",
         "/scene": "lfd.Json",
         "/scene/objects": "foxglove.SceneUpdate",
+        "/scene/cloud": "foxglove.PointCloud",
+        "/scene/perceived": "lfd.Json",
         "/match": "lfd.Json",
         "/preview/scene": "foxglove.SceneUpdate",
         "/preview/report": "lfd.Json",
@@ -358,6 +368,7 @@ def test_every_foxglove_message_validates_against_foxgloves_published_schemas(wr
         "foxglove.SceneUpdate",
         "foxglove.FrameTransform",
         "foxglove.Log",
+        "foxglove.PointCloud",  # the camera's view (perception=rgbd)
     }
     entity = msgs["/preview/scene"][0][3]["entities"][0]  # SceneUpdate's entities: every list Foxglove requires
     assert {"cylinders", "triangles", "models", "arrows", "cubes", "spheres", "lines", "texts"} <= set(entity)
