@@ -50,6 +50,24 @@ def lfd_home(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     return home
 
 
+def home_with_tasks(folder: Path, *tasks) -> Path:
+    """``folder/home`` holding a task library with ``tasks``, stored in that order: an ``LFD_HOME`` for CLI runs."""
+    from lfd.io.library import TaskLibrary
+
+    home = folder / "home"
+    home.mkdir()
+    with TaskLibrary(home / "library.sqlite") as lib:
+        for task in tasks:
+            lib.add(task)
+    return home
+
+
+@pytest.fixture
+def assembly_home(tmp_path: Path, assembly) -> Path:
+    """An lfd home whose library holds the synthetic assembly task as version 1."""
+    return home_with_tasks(tmp_path, assembly)
+
+
 @pytest.fixture(scope="session")
 def synth() -> types.ModuleType:
     """The module that builds synthetic recordings, arm results, tasks and scenes (tests/online/synthetic_task.py)."""

@@ -15,13 +15,8 @@ pytestmark = pytest.mark.slow
 
 
 @pytest.fixture
-def home(tmp_path, assembly) -> Path:
-    """An lfd home whose library holds the synthetic assembly task as version 1."""
-    home = tmp_path / "home"
-    home.mkdir()
-    with TaskLibrary(home / "library.sqlite") as lib:
-        lib.add(assembly)
-    return home
+def home(assembly_home: Path) -> Path:
+    return assembly_home
 
 
 def _versions(home: Path) -> list[int]:

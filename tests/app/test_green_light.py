@@ -7,11 +7,12 @@ that the dry-run executor is told not to avoid (``executor.avoid=false``), so th
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from lfd.app.confirm import check_confirm_can_ask, refusal
 from lfd.errors import StageUnavailableError
-from lfd.io.library import TaskLibrary
 from lfd.types import ExecutionReport
 from tests.app.test_cli import lfd_cli, summary_of
 
@@ -27,12 +28,8 @@ PASSED = ExecutionReport(success=True, checks={"A_on_C": True})
 
 
 @pytest.fixture
-def home(tmp_path, assembly):
-    home = tmp_path / "home"
-    home.mkdir()
-    with TaskLibrary(home / "library.sqlite") as lib:
-        lib.add(assembly)
-    return home
+def home(assembly_home: Path) -> Path:
+    return assembly_home
 
 
 @pytest.mark.parametrize(

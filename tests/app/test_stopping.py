@@ -16,8 +16,6 @@ from pathlib import Path
 
 import pytest
 
-from lfd.io.library import TaskLibrary
-
 pytestmark = [
     pytest.mark.slow,
     pytest.mark.skipif(importlib.util.find_spec("viser") is None, reason="the console extra (viser) is not installed"),
@@ -25,13 +23,8 @@ pytestmark = [
 
 
 @pytest.fixture
-def home(tmp_path: Path, assembly) -> Path:
-    """An lfd home whose library holds the synthetic assembly task as version 1."""
-    home = tmp_path / "home"
-    home.mkdir()
-    with TaskLibrary(home / "library.sqlite") as lib:
-        lib.add(assembly)
-    return home
+def home(assembly_home: Path) -> Path:
+    return assembly_home
 
 
 def _stop_while_the_console_waits(home: Path, run_dir: Path, sig: signal.Signals) -> tuple[int, str, str]:
