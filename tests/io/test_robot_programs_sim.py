@@ -131,3 +131,21 @@ def test_the_iiwa_s_home_lies_inside_its_joint_range():
             q = world._home_q[arm]
             assert np.all(q >= world._limits[:, 0]) and np.all(q <= world._limits[:, 1]), (arm, q)
             np.testing.assert_allclose(world.ee_pose(arm)[:3], world.home_pose(arm)[:3], atol=2e-3)
+
+
+def test_an_obstacle_in_the_way_of_the_approach_is_found_when_the_arm_gets_there(cell):
+    from lfd.types import ObjectObservation
+
+    ex, scene, plans, limits, starts, _ = cell
+    away = dict(starts, left=starts["left"] + np.array([0.8, -0.3, 0.4, 0.0, 0.0, 0.0]))
+    programs = build_program(plans, away, limits)
+    left = programs["left"]
+    mid = int(np.searchsorted(left.t, left.reached / 2))
+    tip = ex.tip_poses("left", left.q[mid])[0]
+    post = ObjectObservation("post", np.r_[tip[:3], 0.0, 0.0, 0.0, 1.0], np.array([0.04, 0.04, 0.04]))
+    shown = {arm: {"t": p.t, "q": p.q, "turn": p.turn, "reached": p.reached} for arm, p in programs.items()}
+    boxes = {arm: plans[arm]["boxes_at_turn"] for arm in plans}
+    hits = ex.program_collisions(scene, shown, boxes, obstacles=[post])
+    assert hits and hits[0]["arm"] == "left" and hits[0]["with"] == "obstacle post"
+    assert 0.1 < hits[0]["t"] < left.t[mid] + 1e-9  # on the way, not at the start
+    assert ex.program_collisions(scene, shown, boxes) == []  # without it: clear
