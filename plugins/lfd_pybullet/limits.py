@@ -69,7 +69,8 @@ def joint_limits(model: str, lower: np.ndarray, upper: np.ndarray, urdf_velocity
 def position_margins(
     world: Any, commands: dict[str, list[tuple[float, np.ndarray, bool]]]
 ) -> tuple[bool, dict[str, Any]]:
-    """Whether every commanded joint target is inside its position range; per arm the closest one to a limit."""
+    """Whether every commanded joint target is inside its position range (its ends included); per arm the closest
+    one to a limit."""
     ok, out = True, {}
     lower, upper = world._limits[:, 0], world._limits[:, 1]
     for arm, ticks in commands.items():
@@ -78,7 +79,8 @@ def position_margins(
         q = np.array([c[1] for c in ticks])
         margin = np.minimum(q - lower, upper - q)
         k, j = np.unravel_index(int(np.argmin(margin)), margin.shape)
-        inside = bool(margin[k, j] > 1e-6)
+        # on the limit is inside: pybullet's IK clamps its answer to the range, as a controller accepts it
+        inside = bool(margin[k, j] >= -1e-9)
         ok = ok and inside
         out[arm] = {
             "margin_rad": float(margin[k, j]),
