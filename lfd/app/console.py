@@ -32,13 +32,12 @@ import numpy as np
 
 from lfd.app.console_checks import checks_table, executor_words, failure_words
 from lfd.app.console_gate import TokenGate, gated_viser_server, new_token
-from lfd.app.console_scene import link_visuals, wxyz
+from lfd.app.console_scene import draw_paths, frame_index, link_visuals, wxyz
 from lfd.types import ExecutionReport, ObjectObservation, Task
 
 __all__ = ["OperatorConsole", "console_url", "open_console"]
 
 BOX_COLOURS = ((230, 126, 34), (52, 152, 219), (155, 89, 182), (46, 204, 113), (241, 196, 15))
-ARM_COLOURS = {"left": (41, 128, 185), "right": (192, 57, 43)}
 ROBOT_COLOUR = (190, 195, 205)
 OBSTACLE_COLOUR = (110, 110, 110)
 
@@ -167,7 +166,7 @@ class OperatorConsole:
         """
         self._report = report
         self._draw_robot(report)
-        self._draw_paths(task, report)
+        draw_paths(self.server.scene, task, report, self._assignment)
         times = report.frame_times if report.frame_times is not None else np.zeros(1)
         self.timeline.max = float(times[-1]) if len(times) else 1.0
         self.timeline.step = float(np.median(np.diff(times))) if len(times) > 1 else 0.1
@@ -196,27 +195,8 @@ class OperatorConsole:
                     f"/robot/{visual.link}/visual_{k}", visual.vertices, visual.faces, color=ROBOT_COLOUR
                 )
 
-    def _draw_paths(self, task: Task, report: ExecutionReport) -> None:
-        scene = self.server.scene
-        for arm, model in task.arms.items():
-            colour = ARM_COLOURS.get(arm, (40, 40, 40))
-            learned = np.asarray(model.trajectory.pose[:, :3], float)
-            scene.add_spline_catmull_rom(
-                f"/paths/{arm}/learned", learned, thickness=0.004, color=tuple(c // 2 + 110 for c in colour)
-            )
-            adapted = np.asarray(report.planned_paths.get(arm, learned)[:, :3], float)
-            scene.add_spline_catmull_rom(f"/paths/{arm}/adapted", adapted, thickness=0.008, color=colour)
-            for k, action in enumerate(a for a in task.actions if a.arm == arm and a.kind in ("grasp", "release")):
-                at = adapted[min(action.start, len(adapted) - 1)]
-                seen = self._assignment.get(action.object_id, action.object_id)
-                text = f"{arm} {action.kind} {seen}"
-                scene.add_label(f"/paths/{arm}/actions/{k}", text, position=tuple(float(v) for v in at))
-
     def _frame_at(self, t: float) -> int:
-        times = self._report.frame_times if self._report is not None else None
-        if times is None or not len(times):
-            return 0
-        return int(np.clip(np.searchsorted(times, t - 1e-9), 0, len(times) - 1))
+        return frame_index(self._report.frame_times if self._report is not None else None, t)
 
     def _show_frame(self, i: int) -> None:
         report = self._report

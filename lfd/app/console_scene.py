@@ -19,7 +19,9 @@ import numpy as np
 
 from lfd.io.urdf_joints import rpy_quaternion, urdf_numbers
 
-__all__ = ["Visual", "link_visuals", "wxyz"]
+__all__ = ["ARM_COLOURS", "Visual", "link_visuals", "wxyz", "draw_paths", "frame_index"]
+
+ARM_COLOURS = {"left": (41, 128, 185), "right": (192, 57, 43)}
 
 
 @dataclass(frozen=True)
@@ -91,3 +93,27 @@ def link_visuals(urdf: str) -> list[Visual]:
             faces = np.asarray(mesh.faces, np.uint32)
             visuals.append(Visual(str(link.get("name")), np.asarray(mesh.vertices, np.float32), faces))
     return visuals
+
+
+def draw_paths(scene: Any, task: Any, report: Any, assignment: dict[str, str]) -> None:
+    """Each arm's learned path (pale) and adapted path in viser's ``scene``, its grasp and release labelled."""
+    for arm, model in task.arms.items():
+        colour = ARM_COLOURS.get(arm, (40, 40, 40))
+        learned = np.asarray(model.trajectory.pose[:, :3], float)
+        scene.add_spline_catmull_rom(
+            f"/paths/{arm}/learned", learned, thickness=0.004, color=tuple(c // 2 + 110 for c in colour)
+        )
+        adapted = np.asarray(report.planned_paths.get(arm, learned)[:, :3], float)
+        scene.add_spline_catmull_rom(f"/paths/{arm}/adapted", adapted, thickness=0.008, color=colour)
+        for k, action in enumerate(a for a in task.actions if a.arm == arm and a.kind in ("grasp", "release")):
+            at = adapted[min(action.start, len(adapted) - 1)]
+            seen = assignment.get(action.object_id, action.object_id)
+            text = f"{arm} {action.kind} {seen}"
+            scene.add_label(f"/paths/{arm}/actions/{k}", text, position=tuple(float(v) for v in at))
+
+
+def frame_index(times: np.ndarray | None, t: float) -> int:
+    """The preview frame shown at time ``t`` of the timeline: the first at or after it (0 without frames)."""
+    if times is None or not len(times):
+        return 0
+    return int(np.clip(np.searchsorted(times, t - 1e-9), 0, len(times) - 1))

@@ -158,7 +158,7 @@ def _preview_and_decide(
 
         summary["animation"] = str(save_animation(run.run_dir / VIDEO_FILE, preview.frames, preview.frame_times))
     if console is not None:
-        console.show_preview(task, preview)
+        console.show_preview(task, preview, executor=run.cfg.executor.name)
     try:
         status = _ask_and_execute(run, choice, started, task, scene, extra, executor, preview, summary, console)
     except BaseException:  # an error or Ctrl-C: the video is not worth the wait
