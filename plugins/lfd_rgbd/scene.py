@@ -1,6 +1,8 @@
 """``scene=cloud``: the online phase's objects from a point-cloud file, seen through the configured perception.
 
-``scene.path`` is a ``.pcd`` (ascii, binary, binary_compressed; organized or not) or ``.ply`` file.
+``scene.path`` is a ``.pcd`` (ascii, binary, binary_compressed; organized or not) or ``.ply`` file, or a
+ROS 2 bag (a rosbag2 folder, ``.db3`` or ``.mcap``) whose first ``sensor_msgs/PointCloud2`` (or depth
+``Image`` with its ``CameraInfo``) message on ``scene.topic`` is the view (:mod:`lfd_rgbd.bags`).
 Its points are in the camera's optical frame (z forward, x right, y down; ``scene.frame=camera``,
 the default), placed in the robot's frame by the camera's pose ``camera.position`` looking at
 ``camera.target``; or already in the robot's frame (``scene.frame=robot``). ``scene.scale``
@@ -60,7 +62,9 @@ class CloudScene(ScenePerception):
     Parameters
     ----------
     path : str
-        The ``.pcd`` or ``.ply`` file.
+        The ``.pcd`` or ``.ply`` file, or a ROS 2 bag.
+    topic : str, optional
+        The bag's cloud or depth image topic (None: its first PointCloud2 topic, else its first Image topic).
     frame : {"camera", "robot"}
         The frame the file's points are in.
     scale : float
@@ -74,6 +78,7 @@ class CloudScene(ScenePerception):
 
     _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
         "path": [str],
+        "topic": [str, None],
         "frame": [Options(("camera", "robot"))],
         "scale": [Interval(float, 0, None, closed="neither")],
         "camera": [dict, None],
@@ -84,6 +89,7 @@ class CloudScene(ScenePerception):
     def __init__(
         self,
         path: str = "",
+        topic: str | None = None,
         frame: str = "camera",
         scale: float = 1.0,
         camera: dict | None = None,
@@ -91,6 +97,7 @@ class CloudScene(ScenePerception):
         obstacles: list | None = None,
     ) -> None:
         self.path = path
+        self.topic = topic
         self.frame = frame
         self.scale = scale
         self.camera = camera
@@ -104,7 +111,10 @@ class CloudScene(ScenePerception):
         self.validate_params()
         if not self.path:
             raise ParameterError("scene=cloud needs scene.path: the .pcd or .ply file of the camera's view.")
-        pts = read_cloud(Path(self.path)) * self.scale
+        from lfd_rgbd.bags import is_bag, read_bag_cloud
+
+        path = Path(self.path)
+        pts = (read_bag_cloud(path, self.topic)[0] if is_bag(path) else read_cloud(path)) * self.scale
         if self.frame == "robot":
             return pts
         cam = self.camera or {}

@@ -1,0 +1,114 @@
+"""The camera's view from a ROS 2 bag: ``sensor_msgs/msg/PointCloud2``, or a depth ``Image`` with its ``CameraInfo``.
+
+Read with ``rosbags`` (pure Python; rosbag2 folders in sqlite3 or MCAP storage, and single files), the
+``ros`` extra. :func:`read_bag_cloud` returns the points of the first message of ``topic`` (default:
+the first PointCloud2 topic, else the first depth image topic), ``(H, W, 3)`` for an organized cloud or
+an image, in the message's own frame (a camera's optical frame). A depth image is back-projected with
+its CameraInfo's ``k`` (``16UC1``: millimetres, ``32FC1``: metres; 0 and NaN: no depth).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lfd.errors import DataError, StageUnavailableError
+
+__all__ = ["read_bag_cloud", "is_bag"]
+
+_CLOUD = "sensor_msgs/msg/PointCloud2"
+_IMAGE = "sensor_msgs/msg/Image"
+_INFO = "sensor_msgs/msg/CameraInfo"
+_POINT_FIELD = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 8: "f8"}
+
+
+def is_bag(path: Path) -> bool:
+    """A rosbag2 folder (its ``metadata.yaml``), or a ``.db3`` / ``.mcap`` file."""
+    return (path.is_dir() and (path / "metadata.yaml").is_file()) or path.suffix.lower() in (".db3", ".mcap")
+
+
+def read_bag_cloud(path: Path, topic: str | None = None) -> tuple[np.ndarray, str]:
+    """The points of the bag's first cloud (or depth image) message on ``topic``, and their ``frame_id``."""
+    try:
+        from rosbags.highlevel import AnyReader
+    except ImportError as exc:
+        raise StageUnavailableError(
+            f"scene=cloud reads the ROS 2 bag {path} with rosbags: expected it importable, received ImportError "
+            f"({exc}). Install the ROS extra: pip install 'lfd[ros]'."
+        ) from None
+    try:
+        with AnyReader([Path(path)]) as reader:
+            kinds = {c.topic: c.msgtype for c in reader.connections}
+            chosen = topic or next((t for t, k in kinds.items() if k == _CLOUD), None)
+            chosen = chosen or next((t for t, k in kinds.items() if k == _IMAGE), None)
+            if chosen not in kinds or kinds[chosen] not in (_CLOUD, _IMAGE):
+                raise DataError(
+                    f"The bag {path} has no {'topic ' + repr(topic) if topic else 'cloud'} to perceive: expected a "
+                    f"{_CLOUD} or a depth {_IMAGE} topic, received {kinds or 'no topics'}. Set scene.topic to one."
+                )
+            info = None
+            if kinds[chosen] == _IMAGE:
+                infos = [c for c in reader.connections if c.msgtype == _INFO]
+                for conn, _, raw in reader.messages(connections=infos):
+                    info = reader.deserialize(raw, conn.msgtype)
+                    break
+                if info is None:
+                    raise DataError(
+                        f"The depth image {chosen!r} of {path} has no {_INFO} in the bag: expected one for its "
+                        "intrinsics. Record the camera's camera_info topic too."
+                    )
+            conns = [c for c in reader.connections if c.topic == chosen]
+            for conn, _, raw in reader.messages(connections=conns):
+                msg: Any = reader.deserialize(raw, conn.msgtype)
+                frame = str(msg.header.frame_id)
+                return (_cloud(msg, path) if conn.msgtype == _CLOUD else _depth(msg, info, path)), frame
+    except (DataError, StageUnavailableError):
+        raise
+    except Exception as exc:  # rosbags' own errors: a damaged or unknown bag
+        raise DataError(f"The ROS 2 bag {path} cannot be read: {type(exc).__name__}: {exc}.") from None
+    raise DataError(f"The topic {chosen!r} of {path} has no message: expected at least one.")
+
+
+def _cloud(msg: Any, path: Path) -> np.ndarray:
+    names = [f.name for f in msg.fields]
+    if not {"x", "y", "z"} <= set(names):
+        raise DataError(f"The PointCloud2 of {path} has the fields {names}: expected x, y and z.")
+    order = ">" if msg.is_bigendian else "<"
+    fields = {f.name: f for f in msg.fields if f.name in "xyz"}
+    dtype = np.dtype(
+        {
+            "names": list("xyz"),
+            "formats": [order + _POINT_FIELD[int(fields[k].datatype)] for k in "xyz"],
+            "offsets": [int(fields[k].offset) for k in "xyz"],
+            "itemsize": int(msg.point_step),
+        }
+    )
+    n = int(msg.width) * int(msg.height)
+    data = np.asarray(msg.data, dtype=np.uint8).tobytes()
+    rows = [data[r * msg.row_step : r * msg.row_step + msg.width * msg.point_step] for r in range(msg.height)]
+    body = b"".join(rows)
+    if len(body) < n * msg.point_step:
+        raise DataError(f"The PointCloud2 of {path} is cut short: expected {n * msg.point_step} bytes of points.")
+    rec = np.frombuffer(body, dtype=dtype, count=n)
+    xyz = np.stack([rec[k].astype(np.float64) for k in "xyz"], axis=1)
+    return xyz.reshape(int(msg.height), int(msg.width), 3) if msg.height > 1 else xyz
+
+
+def _depth(msg: Any, info: Any, path: Path) -> np.ndarray:
+    enc = str(msg.encoding).upper()
+    kinds = {"16UC1": ("u2", 0.001), "MONO16": ("u2", 0.001), "32FC1": ("f4", 1.0)}
+    if enc not in kinds:
+        raise DataError(f"The depth image of {path} is {msg.encoding!r}: expected 16UC1 (mm) or 32FC1 (m).")
+    kind, scale = kinds[enc]
+    order = ">" if msg.is_bigendian else "<"
+    h, w = int(msg.height), int(msg.width)
+    data = np.asarray(msg.data, dtype=np.uint8).tobytes()
+    size = np.dtype(kind).itemsize
+    rows = [data[r * msg.step : r * msg.step + w * size] for r in range(h)]
+    depth = np.frombuffer(b"".join(rows), dtype=order + kind).reshape(h, w).astype(np.float64) * scale
+    depth[~np.isfinite(depth) | (depth <= 0)] = np.nan
+    k = np.asarray(info.k, dtype=np.float64).reshape(3, 3)
+    v, u = np.mgrid[0:h, 0:w].astype(np.float64)
+    return np.stack([(u - k[0, 2]) * depth / k[0, 0], (v - k[1, 2]) * depth / k[1, 1], depth], axis=-1)
