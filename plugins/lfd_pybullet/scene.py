@@ -136,6 +136,14 @@ class SimScene(ScenePerception):
         self.perception = perception
         self.camera = camera
 
+    def validate_params(self) -> None:
+        """The declared constraints, and the camera's settings (``camera.*``) when built, not at the first frame."""
+        super().validate_params()
+        if self.camera is not None:
+            from lfd_pybullet.camera import camera_from_params
+
+            camera_from_params(self.camera, type(self).__name__)
+
     def layout(self, *, seed: int | None = None) -> WorldLayout:
         """The true (noise-free) arrangement that :meth:`perceive` sees with the same seed."""
         self.validate_params()

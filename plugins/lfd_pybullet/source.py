@@ -113,6 +113,14 @@ class SimSource(Source):
         self.perception = perception
         self.camera = camera
 
+    def validate_params(self) -> None:
+        """The declared constraints, and the camera's settings (``camera.*``) when built, not at the first frame."""
+        super().validate_params()
+        if self.camera is not None:
+            from lfd_pybullet.camera import camera_from_params
+
+            camera_from_params(self.camera, type(self).__name__)
+
     def load(
         self, *, seed: int | None = None, start: int = 0, progress: Callable[[int, int], None] | None = None
     ) -> list[Recording]:

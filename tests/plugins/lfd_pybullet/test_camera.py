@@ -124,3 +124,10 @@ def test_simulated_teachers_record_the_objects_the_camera_sees():
         spec = DEFAULT_OBJECTS[obj.name]
         assert np.linalg.norm(obj.pose[:2] - spec["position"]) < 0.004
         assert obj.size[2] == pytest.approx(spec["size"][2], abs=0.003)
+
+
+def test_camera_settings_are_checked_when_the_scene_and_the_source_are_built():
+    with pytest.raises(ParameterError, match=r"camera\.noise must be one of 'kinect', 'none'"):
+        lfd.create("scene", "sim", camera={"noise": "gauss"})
+    with pytest.raises(ParameterError, match=r"Unknown camera key\(s\) \['zoom'\]"):
+        lfd.create("source", "sim", camera={"zoom": 2})
