@@ -5,6 +5,8 @@ Read with ``rosbags`` (pure Python; rosbag2 folders in sqlite3 or MCAP storage, 
 the first PointCloud2 topic, else the first depth image topic), ``(H, W, 3)`` for an organized cloud or
 an image, in the message's own frame (a camera's optical frame). A depth image is back-projected with
 its CameraInfo's ``k`` (``16UC1``: millimetres, ``32FC1``: metres; 0 and NaN: no depth).
+:func:`bag_transform` gives the camera's pose in the robot's frame from the bag's ``/tf_static`` and
+``/tf`` (the first transform of each child frame, chained up to the base frame).
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import numpy as np
 
 from lfd.errors import DataError, StageUnavailableError
 
-__all__ = ["read_bag_cloud", "is_bag"]
+__all__ = ["read_bag_cloud", "is_bag", "bag_transform"]
 
 _CLOUD = "sensor_msgs/msg/PointCloud2"
 _IMAGE = "sensor_msgs/msg/Image"
@@ -112,3 +114,38 @@ def _depth(msg: Any, info: Any, path: Path) -> np.ndarray:
     k = np.asarray(info.k, dtype=np.float64).reshape(3, 3)
     v, u = np.mgrid[0:h, 0:w].astype(np.float64)
     return np.stack([(u - k[0, 2]) * depth / k[0, 0], (v - k[1, 2]) * depth / k[1, 1], depth], axis=-1)
+
+
+def bag_transform(path: Path, frame: str, base: str) -> np.ndarray:
+    """The pose (4, 4) of ``frame`` in ``base`` from the bag's tf messages (``tf2_msgs/msg/TFMessage``)."""
+    from rosbags.highlevel import AnyReader
+    from scipy.spatial.transform import Rotation
+
+    parents: dict[str, tuple[str, np.ndarray]] = {}
+    with AnyReader([Path(path)]) as reader:
+        conns = [c for c in reader.connections if c.msgtype == "tf2_msgs/msg/TFMessage"]
+        for conn, _, raw in reader.messages(connections=conns):
+            msg: Any = reader.deserialize(raw, conn.msgtype)
+            for tf in msg.transforms:
+                child = str(tf.child_frame_id).lstrip("/")
+                if child in parents:
+                    continue
+                t, q = tf.transform.translation, tf.transform.rotation
+                m = np.eye(4)
+                m[:3, :3] = Rotation.from_quat([q.x, q.y, q.z, q.w]).as_matrix()
+                m[:3, 3] = [t.x, t.y, t.z]
+                parents[child] = (str(tf.header.frame_id).lstrip("/"), m)
+    pose, at, seen = np.eye(4), frame.lstrip("/"), []
+    while at != base.lstrip("/"):
+        if at not in parents or at in seen:
+            raise DataError(
+                f"The bag {path} has no tf chain from {base!r} to the camera's frame {frame!r}: expected /tf_static or "
+                f"/tf transforms linking them, received child frames {sorted(parents) or 'none'}. Set scene.base_frame "
+                "to the root of its tree, or place the camera with camera.position and camera.target "
+                "(scene.frame=camera)."
+            )
+        seen.append(at)
+        parent, m = parents[at]
+        pose = m @ pose
+        at = parent
+    return pose

@@ -5,7 +5,8 @@ ROS 2 bag (a rosbag2 folder, ``.db3`` or ``.mcap``) whose first ``sensor_msgs/Po
 ``Image`` with its ``CameraInfo``) message on ``scene.topic`` is the view (:mod:`lfd_rgbd.bags`).
 Its points are in the camera's optical frame (z forward, x right, y down; ``scene.frame=camera``,
 the default), placed in the robot's frame by the camera's pose ``camera.position`` looking at
-``camera.target``; or already in the robot's frame (``scene.frame=robot``). ``scene.scale``
+``camera.target``; or already in the robot's frame (``scene.frame=robot``); or, for a bag, placed by
+the bag's own tf from ``scene.base_frame`` to the message's frame (``scene.frame=tf``). ``scene.scale``
 converts the file's unit to metres (0.001 for millimetres).
 """
 
@@ -65,8 +66,10 @@ class CloudScene(ScenePerception):
         The ``.pcd`` or ``.ply`` file, or a ROS 2 bag.
     topic : str, optional
         The bag's cloud or depth image topic (None: its first PointCloud2 topic, else its first Image topic).
-    frame : {"camera", "robot"}
-        The frame the file's points are in.
+    frame : {"camera", "robot", "tf"}
+        The frame the file's points are in (``tf``: a bag's, placed by its tf messages).
+    base_frame : str
+        The robot's frame in the bag's tf tree (``scene.frame=tf``).
     scale : float
         Multiplies the file's coordinates to give metres.
     camera : dict, optional
@@ -79,7 +82,8 @@ class CloudScene(ScenePerception):
     _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
         "path": [str],
         "topic": [str, None],
-        "frame": [Options(("camera", "robot"))],
+        "frame": [Options(("camera", "robot", "tf"))],
+        "base_frame": [str],
         "scale": [Interval(float, 0, None, closed="neither")],
         "camera": [dict, None],
         "perception": [dict, None],
@@ -91,6 +95,7 @@ class CloudScene(ScenePerception):
         path: str = "",
         topic: str | None = None,
         frame: str = "camera",
+        base_frame: str = "base_link",
         scale: float = 1.0,
         camera: dict | None = None,
         perception: dict | None = None,
@@ -99,6 +104,7 @@ class CloudScene(ScenePerception):
         self.path = path
         self.topic = topic
         self.frame = frame
+        self.base_frame = base_frame
         self.scale = scale
         self.camera = camera
         self.perception = perception
@@ -111,12 +117,22 @@ class CloudScene(ScenePerception):
         self.validate_params()
         if not self.path:
             raise ParameterError("scene=cloud needs scene.path: the .pcd or .ply file of the camera's view.")
-        from lfd_rgbd.bags import is_bag, read_bag_cloud
+        from lfd_rgbd.bags import bag_transform, is_bag, read_bag_cloud
 
         path = Path(self.path)
-        pts = (read_bag_cloud(path, self.topic)[0] if is_bag(path) else read_cloud(path)) * self.scale
+        frame_id = ""
+        if is_bag(path):
+            pts, frame_id = read_bag_cloud(path, self.topic)
+        else:
+            pts = read_cloud(path)
+        pts = pts * self.scale
         if self.frame == "robot":
             return pts
+        if self.frame == "tf":
+            if not is_bag(path):
+                raise ParameterError(f"scene.frame=tf places a ROS 2 bag's cloud by its tf: {path} is not a bag.")
+            pose = bag_transform(path, frame_id, self.base_frame)
+            return pts @ pose[:3, :3].T + pose[:3, 3]
         cam = self.camera or {}
         if "position" not in cam or "target" not in cam:
             raise ParameterError(

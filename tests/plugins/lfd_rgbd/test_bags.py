@@ -131,3 +131,46 @@ def test_a_bag_without_a_cloud_is_refused(tmp_path):
         read_bag_cloud(bag)
     with pytest.raises(DataError, match="has no topic '/camera/points' to perceive"):
         read_bag_cloud(bag, "/camera/points")
+
+
+def _tf(store, parent: str, child: str, matrix: np.ndarray):
+    from scipy.spatial.transform import Rotation
+
+    t = store.types
+    x, y, z, w = Rotation.from_matrix(matrix[:3, :3]).as_quat()
+    return t["geometry_msgs/msg/TransformStamped"](
+        header=_header(store, parent),
+        child_frame_id=child,
+        transform=t["geometry_msgs/msg/Transform"](
+            translation=t["geometry_msgs/msg/Vector3"](x=matrix[0, 3], y=matrix[1, 3], z=matrix[2, 3]),
+            rotation=t["geometry_msgs/msg/Quaternion"](x=x, y=y, z=z, w=w),
+        ),
+    )
+
+
+def test_the_camera_pose_from_the_bags_tf_chain(tmp_path):
+    store = _store()
+    pose = look_at(CAMERA["position"], CAMERA["target"])
+    mount = np.eye(4)
+    mount[:3, 3] = [0.0, 0.0, 1.0]  # base_link -> camera_mount: 1 m up; camera_mount -> optical: the rest
+    optical = np.linalg.inv(mount) @ pose
+    tf = store.types["tf2_msgs/msg/TFMessage"](
+        transforms=[_tf(store, "base_link", "camera_mount", mount), _tf(store, "camera_mount", "camera_depth", optical)]
+    )
+    cloud = _pointcloud2(store, _camera_points())
+    cloud.header.frame_id = "camera_depth"
+    messages = [("/tf_static", "tf2_msgs/msg/TFMessage", tf), ("/points", "sensor_msgs/msg/PointCloud2", cloud)]
+    bag = _write(tmp_path / "bag", messages, store)
+    seen = lfd.create("scene", "cloud", path=str(bag), frame="tf", perception=PERCEPTION).perceive()
+    np.testing.assert_allclose(sorted(o.pose[0] for o in seen), [0.65, 0.65, 0.75], atol=0.003)
+    with pytest.raises(DataError, match="has no tf chain from 'world' to the camera's frame 'camera_depth'"):
+        lfd.create("scene", "cloud", path=str(bag), frame="tf", base_frame="world", perception=PERCEPTION).perceive()
+
+
+def test_tf_placement_needs_a_bag(tmp_path):
+    from lfd.errors import ParameterError
+    from tests.plugins.lfd_rgbd.clouds import write_pcd
+
+    path = write_pcd(tmp_path / "view.pcd", tabletop(), "binary")
+    with pytest.raises(ParameterError, match="is not a bag"):
+        lfd.create("scene", "cloud", path=str(path), frame="tf", perception=PERCEPTION).perceive()
