@@ -106,6 +106,11 @@ def fit_box(points: np.ndarray, plane: Plane, axes: np.ndarray) -> Box:
     h = local[:, 2]
     top = float(np.quantile(h, 0.95))
     layer = h > top - max(0.01, 0.15 * top)
+    if layer.sum() >= 30:  # narrowed to the top face's own noise: the side faces seen below it stay out
+        level = float(np.median(h[layer]))
+        spread = 1.4826 * float(np.median(np.abs(h[layer] - level)))
+        flat = np.abs(h - level) < max(0.003, 3.0 * spread)
+        layer = flat if flat.sum() >= 30 else layer
     # a box's footprint is its top face; elsewhere (or too few points) the whole cluster's shadow
     uv_all = local[:, :2]
     uv = local[layer, :2] if layer.sum() >= 30 else uv_all
