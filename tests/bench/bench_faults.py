@@ -57,7 +57,7 @@ def _store_intact(home: Path) -> list[str]:
     from lfd.io.recordings import read_recording
 
     problems = []
-    for path in sorted((home / "recordings").glob("*.mcap")):
+    for path in sorted((home / "recordings").glob("[!.]*.mcap")):  # .tmp-*: a write the kill cut, cleaned later
         try:
             read_recording(path)
         except Exception as exc:
@@ -113,7 +113,8 @@ def one_run(template: Path, folder: Path, name: str, delay_s: float) -> tuple[st
             problems.append("a traceback on stderr")
         status = proc.returncode if proc.returncode >= 0 else 128 - proc.returncode
         if not ended_before and status not in (expected, 0):
-            problems.append(f"exit status {status}, expected {expected}")
+            last = (err.strip().splitlines() or [""])[-1]
+            problems.append(f"exit status {status}, expected {expected} ({last[:300]})")
         summary = run_dir / "summary.json"
         if run_dir.exists() and not summary.exists():
             problems.append("no summary.json")
