@@ -19,6 +19,7 @@ import numpy as np
 from lfd._version import __version__
 from lfd.hookspecs import hookimpl
 from lfd.learning.ends import final_point_error
+from lfd.learning.poses import max_steps
 from lfd.types import ArmResult, Recording, Task
 
 __all__ = ["RunSummary", "StepTimer", "arm_summary", "recordings_summary", "task_summary", "jsonable"]
@@ -152,6 +153,7 @@ class RunSummary:
 def arm_summary(result: ArmResult) -> dict[str, Any]:
     """The ``summary.json`` entry of one arm (its ``seconds`` are added by :class:`StepTimer`)."""
     sel = result.selection
+    step_m, turn_deg = max_steps(result.trajectory.pose)  # the learned trajectory's largest step between samples
     return {
         "similarity": sel.similarity.tolist(),
         "reference": int(result.recording_of(sel.reference)),
@@ -162,6 +164,8 @@ def arm_summary(result: ArmResult) -> dict[str, Any]:
         "rmse_position_m": float(result.rmse_position_m),
         "rmse_orientation_deg": float(result.rmse_orientation_deg),
         "final_point_error_m": final_point_error(result.trajectory, sel),
+        "max_step_m": step_m,
+        "max_angular_step_deg": turn_deg,
         "n_components_scores": {str(k): float(v) for k, v in result.n_components_scores.items()},
         "n_recordings": len(result.recording_ids),
     }

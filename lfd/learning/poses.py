@@ -10,7 +10,7 @@ from lfd import quaternion as quat
 from lfd.checks import repaired
 from lfd.types import Selection
 
-__all__ = ["RENORMALISE_TOLERANCE", "chordal_mean", "prepare_poses", "reproduction_error"]
+__all__ = ["RENORMALISE_TOLERANCE", "chordal_mean", "max_steps", "prepare_poses", "reproduction_error"]
 
 #: a quaternion whose norm is off 1 by more than this counts as renormalised (float noise does not)
 RENORMALISE_TOLERANCE = 1e-6
@@ -88,3 +88,18 @@ def reproduction_error(selection: Selection, trajectory_at: Callable[[np.ndarray
     pos = np.sqrt(np.mean(np.sum((demos[:, :, :3] - learned[None, :, :3]) ** 2, axis=2)))
     ang = quat.angle_deg(demos[:, :, 3:], np.broadcast_to(learned[None, :, 3:], demos[:, :, 3:].shape))
     return float(pos), float(np.sqrt(np.mean(ang**2)))
+
+
+def max_steps(pose: np.ndarray) -> tuple[float, float]:
+    """The largest step between consecutive poses (n, 7): ``(max_step_m, max_angular_step_deg)``.
+
+    ``summary.json`` reports them per arm for the learned trajectory (``arms.<arm>.max_step_m``,
+    ``max_angular_step_deg``): a robot told to turn tens of degrees between two samples faults or whips.
+    Zero for fewer than two poses.
+    """
+    pose = np.asarray(pose, dtype=np.float64)
+    if len(pose) < 2:
+        return 0.0, 0.0
+    step = np.linalg.norm(np.diff(pose[:, :3], axis=0), axis=1)
+    turn = quat.angle_deg(pose[1:, 3:], pose[:-1, 3:])
+    return float(step.max()), float(turn.max())

@@ -19,6 +19,7 @@ component would weigh as much as a large one.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
@@ -28,6 +29,45 @@ from lfd.maths.gaussian import log_gaussian, logsumexp
 from lfd.types import POSE_DIMS, LearnedTrajectory, MixtureModel
 
 QUATERNION_NORM_FLOOR = 1e-6
+#: each component's time standard deviation is at least this share of the spacing of the components in time:
+#: that of a uniform slice of it (1 / sqrt(12)), the width EM's time-sliced start gives every component
+TIME_SD_FLOOR = 12**-0.5
+
+
+def time_floored(model: MixtureModel, share: float = TIME_SD_FLOOR) -> MixtureModel:
+    """``model`` with each component's time variance raised to ``(share * spacing)^2`` where it is below.
+
+    ``spacing`` is the span of the components' mean times over ``K - 1``. GMR hands the output from
+    one component to the next as fast as their time Gaussians allow, and follows each one's slope: a
+    component far narrower in time than that spacing takes the output over within one or two
+    samples and back. EM fits such components where the aligned demonstrations' common clock
+    barely moves (a stretch that one of many demonstrations makes while the others wait: the mean
+    clock advances by ``dt / k``) and where demonstrations recorded in different sessions form
+    clusters of their own: with ``selector.k=all`` on real 7-D recordings the orientation then
+    turned 18-50 degrees between two output samples. Raising ``Sigma_tt`` (a Gaussian convolved
+    with time noise) keeps every component positive definite and lowers its slope
+    ``Sigma_st / Sigma_tt``. The default share, a uniform slice's width, leaves the components of a
+    smooth motion as EM fitted them (a turn through 200 degrees by 8 components keeps its 2-degree
+    accuracy, ``tests/plugins/test_riemannian.py``) and raises the ones far narrower. A
+    ``gmm=riemannian`` mixture is floored in its tangent covariances too.
+    """
+    means = np.asarray(model.means)
+    k = len(means)
+    if k < 2 or share <= 0:
+        return model
+    floor = (share * float(np.ptp(means[:, 0])) / (k - 1)) ** 2
+    add = np.maximum(floor - model.covariances[:, 0, 0], 0.0)
+    if not add.any():
+        return model
+    from lfd.maths.manifold import ManifoldMixture
+
+    cov = np.array(model.covariances, dtype=np.float64)
+    cov[:, 0, 0] += add
+    if isinstance(model, ManifoldMixture):
+        tangent = np.array(model.tangent_covariances, dtype=np.float64)
+        tangent[:, 0, 0] += add
+        return dataclasses.replace(model, covariances=cov, tangent_covariances=tangent)
+    return dataclasses.replace(model, covariances=cov)
 
 
 def _dims(name: str, dims: Sequence[int], n_dims: int) -> list[int]:
@@ -106,7 +146,9 @@ def learned_trajectory(model: MixtureModel, t: np.ndarray) -> LearnedTrajectory:
     and ``u = q / |q|``, the quaternion block becomes ``J C_qq J^T`` and the
     position-quaternion block ``C_pq J^T``. The quaternion block thus lies in the
     tangent space of the unit sphere at ``u`` (rank 3, zero variance along ``u``),
-    as a distribution of unit quaternions must.
+    as a distribution of unit quaternions must. The components' time variances are
+    floored first (:func:`time_floored`), so that no component takes the output over
+    between two samples.
 
     Parameters
     ----------
@@ -134,6 +176,7 @@ def learned_trajectory(model: MixtureModel, t: np.ndarray) -> LearnedTrajectory:
         )
     from lfd.maths.manifold import ManifoldMixture, on_manifold
 
+    model = time_floored(model)
     if isinstance(model, ManifoldMixture):  # gmm=riemannian: GMR on R^3 x S^3
         return on_manifold(model, t)
     mean, cov = gmr(model, t)

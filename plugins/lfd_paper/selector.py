@@ -6,10 +6,11 @@ the reference is ``argmin similarity``; its partner is
 multi-dimensional DTW path and put on a common time base.
 
 Beyond the paper, ``k`` keeps the ``k`` most similar demonstrations (``k=2``, the
-default, is the paper's pair; ``k="all"`` every one): the partners are the ``k - 1``
-nearest to the reference by ``DTW7D``, each DTW-aligned to the reference, and all are
-put on the reference-partner path's time base (each further partner at the mean of
-its samples matched to the reference sample of each path step).
+default, is the paper's pair; ``k="all"`` every one; ``k="auto"`` those whose distance to
+the reference is no outlier among the others', :func:`agreeing`): the partners are the
+nearest to the reference by ``DTW7D``, each DTW-aligned to the reference, and all are put on
+one common path (:func:`star_path`) that keeps every sample of each of them, so that no
+aligned demonstration moves faster than it did.
 """
 
 from __future__ import annotations
@@ -25,6 +26,11 @@ from lfd.stages import DTW, Selector
 from lfd.types import Selection
 
 DIMENSIONS = {"all": (0, 1, 2, 3, 4, 5, 6), "position": (0, 1, 2)}
+#: ``k=auto`` keeps a partner within ``median + AUTO_SPREAD * spread`` of the distances to the reference
+AUTO_SPREAD = 3.0
+#: the spread is at least this share of the median distance
+AUTO_FLOOR = 0.25
+MAD_TO_SD = 1.4826
 
 
 def similarity_vector(distances: np.ndarray, dims: Sequence[int]) -> np.ndarray:
@@ -76,6 +82,52 @@ def mean_clock(clocks: Sequence[np.ndarray]) -> np.ndarray:
     return np.maximum.accumulate(t) + step * np.arange(len(t))
 
 
+def agreeing(to_reference: np.ndarray, spread: float = AUTO_SPREAD, floor: float = AUTO_FLOOR) -> list[int]:
+    """``selector.k=auto``: the partners whose distance to the reference is not an outlier among theirs.
+
+    ``to_reference`` (N,) holds ``DTW7D(r, j)``, ``inf`` at the reference. A partner is kept when
+    its distance is at most ``median + spread * s``, with ``s`` the distances' robust spread
+    (1.4826 MAD, the standard deviation of normal data), but at least ``floor`` times the median,
+    so that demonstrations that agree closely (a tiny MAD) are not cut apart. The nearest partner
+    is always kept (at least 2 demonstrations). Nearest first.
+    """
+    order = [int(j) for j in np.argsort(to_reference, kind="stable") if np.isfinite(to_reference[j])]
+    d = to_reference[order]
+    median = float(np.median(d))
+    scale = max(MAD_TO_SD * float(np.median(np.abs(d - median))), floor * median)
+    limit = median + spread * scale
+    return [j for i, j in enumerate(order) if i == 0 or to_reference[j] <= limit]
+
+
+def star_path(paths: Sequence[np.ndarray]) -> np.ndarray:
+    """One warping path through the reference and every partner, from their DTW paths to the reference.
+
+    ``paths[d]`` (P_d, 2) pairs the reference's samples with partner ``d``'s. At each reference
+    sample ``i``, partner ``d``'s path takes ``c_d(i)`` steps (its samples matched to ``i``); the
+    common path takes ``max_d c_d(i)`` steps there, and each partner's run of samples is spread over
+    them (a sample repeats where that partner has fewer). Every partner thus keeps every one of its
+    samples, in order, and advances by at most one sample per step: the aligned series move no
+    faster than the demonstrations did, and their mean clock has no gap. With one partner it is
+    that partner's path itself (the paper's pair).
+
+    Returns
+    -------
+    ndarray of int, shape (P, 1 + len(paths))
+        The reference's index, then each partner's, at every step.
+    """
+    n = int(paths[0][-1, 0]) + 1
+    counts = np.stack([np.bincount(p[:, 0], minlength=n) for p in paths])  # (k - 1, n) steps at each sample
+    steps = counts.max(axis=0)  # (n,)
+    ref = np.repeat(np.arange(n), steps)
+    # position of each common step within its reference sample's run: 0 .. steps[i] - 1
+    within = np.arange(len(ref)) - np.repeat(np.cumsum(steps) - steps, steps)
+    columns = [ref]
+    for p, c in zip(paths, counts):
+        first = np.cumsum(c) - c  # where each reference sample's run starts in p
+        columns.append(p[first[ref] + within * c[ref] // steps[ref], 1])
+    return np.stack(columns, axis=1).astype(np.int64)
+
+
 class PaperSelector(Selector):
     """Select the reference demonstration and its most similar partner.
 
@@ -85,13 +137,14 @@ class PaperSelector(Selector):
         ``"all"`` sums the seven pose dimensions (the paper's extension);
         ``"position"`` sums only x, y, z (the original method it extends), so
         the two can be compared.
-    k : int >= 2 or "all"
-        How many demonstrations to keep: the reference and its ``k - 1`` nearest (the paper: 2).
+    k : int >= 2, "all" or "auto"
+        How many demonstrations to keep: the reference and its ``k - 1`` nearest (the paper: 2),
+        every one, or (``"auto"``) those that agree with the reference (:func:`agreeing`).
     """
 
     _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
         "dims": [Options(tuple(DIMENSIONS))],
-        "k": [Interval(int, 2, None), "all"],
+        "k": [Interval(int, 2, None), "all", "auto"],
     }
 
     def __init__(self, dims: str = "all", k: int | str = 2) -> None:
@@ -123,49 +176,30 @@ class PaperSelector(Selector):
         reference = int(np.argmin(similarity))
         to_reference = distances[reference][:, list(dims)].sum(axis=1)
         to_reference[reference] = np.inf
-        k = n if self.k == "all" else min(int(self.k), n)
-        partners = [int(j) for j in np.argsort(to_reference, kind="stable")[: k - 1]]
-        partner = partners[0]
-        a, b = series[reference], series[partner]
-        path = _checked_path(dtw.path(a[:, list(dims)], b[:, list(dims)]), len(a), len(b), dtw)
-        aligned, t = align_on_path(a, b, path, times[reference], times[partner])
-        if len(partners) > 1:
-            more = [self._on_path(a, series[j], times[j], path, dims, dtw) for j in partners[1:]]
-            aligned = np.concatenate([aligned, np.stack([poses for poses, _ in more])])
-            own = [times[reference][path[:, 0]] - times[reference][0], times[partner][path[:, 1]] - times[partner][0]]
-            t = mean_clock(own + [clock for _, clock in more])
+        if self.k == "auto":
+            partners = agreeing(to_reference)
+        else:
+            k = n if self.k == "all" else min(int(self.k), n)
+            partners = [int(j) for j in np.argsort(to_reference, kind="stable")[: k - 1]]
+        a = series[reference]
+        paths = [
+            _checked_path(dtw.path(a[:, list(dims)], series[j][:, list(dims)]), len(a), len(series[j]), dtw)
+            for j in partners
+        ]
+        common = star_path(paths)  # (P, k): the reference's index, then each partner's
+        order = [reference, *partners]
+        aligned = np.stack([series[d][common[:, c]] for c, d in enumerate(order)])
+        t = mean_clock([times[d][common[:, c]] - times[d][0] for c, d in enumerate(order)])
         return Selection(
             distances=distances,
             similarity=similarity,
             reference=reference,
             partners=tuple(partners),
-            path=path,
+            path=common[:, :2],
             aligned=aligned,
             t=t,
             dims=dims,
         )
-
-    @staticmethod
-    def _on_path(
-        reference: np.ndarray,
-        other: np.ndarray,
-        t_other: np.ndarray,
-        path: np.ndarray,
-        dims: Sequence[int],
-        dtw: DTW,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """``other`` (m, 7) aligned to the reference by its own DTW path, at the reference indices of ``path``.
-
-        Returns its poses (P, 7) and its own clock (P,), from 0: at each reference sample, the mean of the
-        samples (and of their times) that its path matches to it.
-        """
-        own = _checked_path(dtw.path(reference[:, list(dims)], other[:, list(dims)]), len(reference), len(other), dtw)
-        sums = np.zeros((len(reference), other.shape[1] + 1))
-        np.add.at(sums, own[:, 0], np.column_stack([other[own[:, 1]], t_other[own[:, 1]] - t_other[0]]))
-        counts = np.bincount(own[:, 0], minlength=len(reference))[:, None]
-        matched = sums / np.maximum(counts, 1)
-        matched[:, 3:7] /= np.linalg.norm(matched[:, 3:7], axis=1, keepdims=True)
-        return matched[path[:, 0], :7], matched[path[:, 0], 7]
 
 
 def _checked_path(path: np.ndarray, n: int, m: int, dtw: DTW) -> np.ndarray:

@@ -29,8 +29,13 @@ def test_k_keeps_the_nearest_demonstrations_to_the_reference(prepared):
     to_reference[pair.reference] = np.inf
     assert three.partners == tuple(int(j) for j in np.argsort(to_reference)[:2])
     assert three.partners[0] == pair.partners[0] and len(every.partners) == 4
-    np.testing.assert_array_equal(three.aligned[:2], pair.aligned)  # the pair is aligned as the paper does
-    assert three.aligned.shape == (3, len(pair.path), 7) and every.aligned.shape[0] == 5
+    # the pair is aligned as the paper does: on the common path its steps are the paper's, some repeated
+    # where the third demonstration takes more steps at one reference sample
+    kept = np.concatenate([[True], np.any(np.diff(three.path, axis=0) != 0, axis=1)])
+    np.testing.assert_array_equal(three.path[kept], pair.path)
+    np.testing.assert_array_equal(three.aligned[:2, kept], pair.aligned)
+    assert three.aligned.shape == (3, len(three.path), 7) and len(three.path) >= len(pair.path)
+    assert every.aligned.shape[0] == 5
     np.testing.assert_allclose(np.linalg.norm(three.aligned[2, :, 3:], axis=1), 1.0)
     # the third follows the reference: closer to it, sample by sample, than an unaligned resampling would be
     ref = three.aligned[0, :, :3]
