@@ -28,7 +28,13 @@ right:
   joint_prefix: right_
 joint_states_topic: null      # sensor_msgs/JointState, split per arm by joint_prefix
 objects_topic: null           # vision_msgs/Detection3DArray | std_msgs/String (JSON [{name, pose, size}])
-objects: null                 # a sidecar file of objects (JSON/YAML); null: <bag>.objects.yaml beside the bag, if any
+objects: null                 # a sidecar file of objects (JSON/YAML); wins over cloud_topic; null: cloud_topic, else
+                              # <bag>.objects.yaml beside the bag, if any
+# sensor_msgs/PointCloud2 (or depth Image, with the bag's CameraInfo) topic: each bag's objects are those the
+# configured perception (perception=rgbd) finds in its first message, placed in base_frame by the bag's /tf_static
+# and /tf (null: not read; not together with objects_topic)
+cloud_topic: null
+perception: ${perception}
 # lfd 0.1's names: "" = not set (source.left / source.right decide); set, they win
 left_pose_topic: ""
 right_pose_topic: ""

@@ -243,7 +243,7 @@ def read_bag(bag: Any, source: Any, contents: Any = None) -> Recording:
             with msgs.fields(where, source.joint_states_topic, "joint_states_topic", msgs.JOINTS):
                 joints = msgs.arm_joints(where, messages[source.joint_states_topic], t, cfg["joint_prefix"], arm, clock)
         streams[arm] = ArmStream(t=t - t0, pose=pose, gripper=gripper, joints=joints)
-    objects = _objects(where, source, messages, topics, tree, base, bag)
+    objects = _objects(where, source, messages, topics, tree, base, bag, clock)
     meta = {
         "source": "ros2",
         "path": where,
@@ -272,8 +272,9 @@ def _recorded_at_ns(clock: msgs.Clock, t0: float) -> int | None:
     return None
 
 
-def _objects(where: str, source: Any, messages: dict, topics: dict, tree: TfTree, base: str, bag: Any):
-    """The objects: from the objects topic, else from a sidecar file (``source.objects`` or one beside the bag)."""
+def _objects(where: str, source: Any, messages: dict, topics: dict, tree: TfTree, base: str, bag: Any, clock: Any):
+    """The objects: from the objects topic; else the sidecar ``source.objects``; else perceived in the first
+    cloud of ``source.cloud_topic`` (:mod:`lfd_mcap.cloud`); else the sidecar beside the bag, if any."""
     from lfd.io.sidecar import read_objects, sidecar_for
 
     if source.objects_topic is not None:
@@ -284,5 +285,9 @@ def _objects(where: str, source: Any, messages: dict, topics: dict, tree: TfTree
             T = tree.lookup(base, frame, np.zeros(1), f"ROS 2 bag {where!r}, objects: ")[0]
             found = tuple(ObjectObservation(o.name, compose(T, o.pose), o.size) for o in found)
         return found
+    if not source.objects and getattr(source, "cloud_topic", None) is not None:
+        from lfd_mcap.cloud import cloud_objects
+
+        return cloud_objects(bag, source, topics, tree, base, clock)
     path = Path(source.objects) if source.objects else sidecar_for(bag.folder or bag.files[0])
     return read_objects(path) if path is not None else ()

@@ -20,9 +20,13 @@ says (:mod:`lfd_mcap.ros2`):
 Time is ``header.stamp`` (``time=header``, the default) or the MCAP log time (``time=log``);
 both arms end up in one frame (``base_frame``, default the left arm's), through ``/tf``.
 Objects come from ``objects_topic`` (``vision_msgs/msg/Detection3DArray`` or lfd's JSON
-``std_msgs/msg/String``) or a sidecar file (``objects``, or ``<bag>.objects.yaml|json``
-next to the bag; :mod:`lfd.io.sidecar`). lfd 0.1's flat names (``left_pose_topic``, ...)
-still work: set, they win over ``source.<arm>``.
+``std_msgs/msg/String``), or a sidecar file given as ``objects``, or the configured perception
+(``perception``, e.g. ``perception=rgbd``) applied to the bag's first ``sensor_msgs/msg/PointCloud2``
+(or depth ``Image`` with its ``CameraInfo``) on ``cloud_topic``, placed by the bag's tf
+(:mod:`lfd_mcap.cloud`), or a sidecar beside the bag (``<bag>.objects.yaml|json``;
+:mod:`lfd.io.sidecar`), in that order: an explicit sidecar wins over the cloud, the cloud over
+a sidecar found beside the bag; ``objects_topic`` and ``cloud_topic`` together are refused.
+lfd 0.1's flat names (``left_pose_topic``, ...) still work: set, they win over ``source.<arm>``.
 """
 
 from __future__ import annotations
@@ -30,7 +34,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, ClassVar
 
-from lfd.errors import DataError
+from lfd.errors import DataError, ParameterError
 from lfd.params import Options
 from lfd.stages import Source
 from lfd.types import Recording
@@ -72,7 +76,12 @@ class McapSource(Source):
     objects_topic : str or None
         ``vision_msgs/msg/Detection3DArray`` or ``std_msgs/msg/String`` (lfd's JSON list).
     objects : str or None
-        A sidecar file of objects (JSON or YAML) for bags without an objects topic.
+        A sidecar file of objects (JSON or YAML) for bags without an objects topic (wins over ``cloud_topic``).
+    cloud_topic : str or None
+        ``sensor_msgs/msg/PointCloud2`` or depth ``sensor_msgs/msg/Image`` topic: each bag's objects are
+        perceived in its first message (:mod:`lfd_mcap.cloud`).
+    perception : dict or None
+        The perception's config (``${perception}``) that ``cloud_topic`` uses; None: ``rgbd``'s defaults.
     left_pose_topic, right_pose_topic, left_gripper_topic, right_gripper_topic, left_joint_prefix, \
 right_joint_prefix : str or None
         lfd 0.1's names; ``''`` (the default) leaves the choice to ``left`` / ``right``.
@@ -89,6 +98,8 @@ right_joint_prefix : str or None
         "joint_states_topic": _TOPIC,
         "objects_topic": _TOPIC,
         "objects": _TOPIC,
+        "cloud_topic": _TOPIC,
+        "perception": [dict, None],
         "left_pose_topic": _TOPIC,
         "right_pose_topic": _TOPIC,
         "left_gripper_topic": _TOPIC,
@@ -108,6 +119,8 @@ right_joint_prefix : str or None
         joint_states_topic: str | None = None,
         objects_topic: str | None = None,
         objects: str | None = None,
+        cloud_topic: str | None = None,
+        perception: dict | None = None,
         left_pose_topic: str | None = UNSET,
         right_pose_topic: str | None = UNSET,
         left_gripper_topic: str | None = UNSET,
@@ -124,6 +137,8 @@ right_joint_prefix : str or None
         self.joint_states_topic = joint_states_topic
         self.objects_topic = objects_topic
         self.objects = objects
+        self.cloud_topic = cloud_topic
+        self.perception = perception
         self.left_pose_topic = left_pose_topic
         self.right_pose_topic = right_pose_topic
         self.left_gripper_topic = left_gripper_topic
@@ -157,6 +172,11 @@ right_joint_prefix : str or None
         """The bags (:class:`lfd_mcap.bags.Bag`) this source reads, in order."""
         from lfd_mcap.bags import find_bags
 
+        if self.objects_topic is not None and self.cloud_topic is not None:
+            raise ParameterError(
+                f"McapSource has both objects_topic={self.objects_topic!r} and cloud_topic={self.cloud_topic!r}: "
+                "expected one place for the recordings' objects, received two. Set one of them to null."
+            )
         if not self.path:
             raise DataError(
                 "McapSource has no path: expected an .mcap file or a folder of them, received path=''. "

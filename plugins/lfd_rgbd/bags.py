@@ -3,8 +3,8 @@
 Read with ``rosbags`` (pure Python; rosbag2 folders in sqlite3 or MCAP storage, and single files), the
 ``ros`` extra. :func:`read_bag_cloud` returns the points of the first message of ``topic`` (default:
 the first PointCloud2 topic, else the first depth image topic), ``(H, W, 3)`` for an organized cloud or
-an image, in the message's own frame (a camera's optical frame). A depth image is back-projected with
-its CameraInfo's ``k`` (``16UC1``: millimetres, ``32FC1``: metres; 0 and NaN: no depth).
+an image, in the message's own frame (a camera's optical frame), decoded by :mod:`lfd.io.ros_cloud` (shared
+with the ``mcap`` source's ``source.cloud_topic``).
 :func:`bag_transform` gives the camera's pose in the robot's frame from the bag's ``/tf_static`` and
 ``/tf`` (the first transform of each child frame, chained up to the base frame).
 """
@@ -17,13 +17,12 @@ from typing import Any
 import numpy as np
 
 from lfd.errors import DataError, StageUnavailableError
+from lfd.io.ros_cloud import CLOUD as _CLOUD
+from lfd.io.ros_cloud import IMAGE as _IMAGE
+from lfd.io.ros_cloud import INFO as _INFO
+from lfd.io.ros_cloud import cloud_points, depth_points
 
 __all__ = ["read_bag_cloud", "is_bag", "bag_transform"]
-
-_CLOUD = "sensor_msgs/msg/PointCloud2"
-_IMAGE = "sensor_msgs/msg/Image"
-_INFO = "sensor_msgs/msg/CameraInfo"
-_POINT_FIELD = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 8: "f8"}
 
 
 def is_bag(path: Path) -> bool:
@@ -65,55 +64,14 @@ def read_bag_cloud(path: Path, topic: str | None = None) -> tuple[np.ndarray, st
             for conn, _, raw in reader.messages(connections=conns):
                 msg: Any = reader.deserialize(raw, conn.msgtype)
                 frame = str(msg.header.frame_id)
-                return (_cloud(msg, path) if conn.msgtype == _CLOUD else _depth(msg, info, path)), frame
+                return (
+                    cloud_points(msg, str(path)) if conn.msgtype == _CLOUD else depth_points(msg, info, str(path))
+                ), frame
     except (DataError, StageUnavailableError):
         raise
     except Exception as exc:  # rosbags' own errors: a damaged or unknown bag
         raise DataError(f"The ROS 2 bag {path} cannot be read: {type(exc).__name__}: {exc}.") from None
     raise DataError(f"The topic {chosen!r} of {path} has no message: expected at least one.")
-
-
-def _cloud(msg: Any, path: Path) -> np.ndarray:
-    names = [f.name for f in msg.fields]
-    if not {"x", "y", "z"} <= set(names):
-        raise DataError(f"The PointCloud2 of {path} has the fields {names}: expected x, y and z.")
-    order = ">" if msg.is_bigendian else "<"
-    fields = {f.name: f for f in msg.fields if f.name in "xyz"}
-    dtype = np.dtype(
-        {
-            "names": list("xyz"),
-            "formats": [order + _POINT_FIELD[int(fields[k].datatype)] for k in "xyz"],
-            "offsets": [int(fields[k].offset) for k in "xyz"],
-            "itemsize": int(msg.point_step),
-        }
-    )
-    n = int(msg.width) * int(msg.height)
-    data = np.asarray(msg.data, dtype=np.uint8).tobytes()
-    rows = [data[r * msg.row_step : r * msg.row_step + msg.width * msg.point_step] for r in range(msg.height)]
-    body = b"".join(rows)
-    if len(body) < n * msg.point_step:
-        raise DataError(f"The PointCloud2 of {path} is cut short: expected {n * msg.point_step} bytes of points.")
-    rec = np.frombuffer(body, dtype=dtype, count=n)
-    xyz = np.stack([rec[k].astype(np.float64) for k in "xyz"], axis=1)
-    return xyz.reshape(int(msg.height), int(msg.width), 3) if msg.height > 1 else xyz
-
-
-def _depth(msg: Any, info: Any, path: Path) -> np.ndarray:
-    enc = str(msg.encoding).upper()
-    kinds = {"16UC1": ("u2", 0.001), "MONO16": ("u2", 0.001), "32FC1": ("f4", 1.0)}
-    if enc not in kinds:
-        raise DataError(f"The depth image of {path} is {msg.encoding!r}: expected 16UC1 (mm) or 32FC1 (m).")
-    kind, scale = kinds[enc]
-    order = ">" if msg.is_bigendian else "<"
-    h, w = int(msg.height), int(msg.width)
-    data = np.asarray(msg.data, dtype=np.uint8).tobytes()
-    size = np.dtype(kind).itemsize
-    rows = [data[r * msg.step : r * msg.step + w * size] for r in range(h)]
-    depth = np.frombuffer(b"".join(rows), dtype=order + kind).reshape(h, w).astype(np.float64) * scale
-    depth[~np.isfinite(depth) | (depth <= 0)] = np.nan
-    k = np.asarray(info.k, dtype=np.float64).reshape(3, 3)
-    v, u = np.mgrid[0:h, 0:w].astype(np.float64)
-    return np.stack([(u - k[0, 2]) * depth / k[0, 0], (v - k[1, 2]) * depth / k[1, 1], depth], axis=-1)
 
 
 def bag_transform(path: Path, frame: str, base: str) -> np.ndarray:

@@ -147,14 +147,15 @@ def test_mcap_is_a_registered_source_with_a_matching_config():
 
     defaults = McapSource.default_params()
     assert conf.pop("name") == "mcap" and conf.pop("path") == "${paths.recordings}"
+    assert conf.pop("perception") == "${perception}"  # source.cloud_topic's perception: the configured one
     # the None default of left / right means exactly the YAML's keys (ARM_KEYS with the arm's name)
     source = McapSource()
     for arm in ("left", "right"):
         resolved = source.arm(arm)
         resolved.pop("role")
         assert conf.pop(arm) == resolved
-    assert conf == {k: v for k, v in defaults.items() if k not in ("path", "left", "right")}
-    assert set(McapSource.param_names()) == set(conf) | {"path", "left", "right"}
+    assert conf == {k: v for k, v in defaults.items() if k not in ("path", "left", "right", "perception")}
+    assert set(McapSource.param_names()) == set(conf) | {"path", "left", "right", "perception"}
 
 
 def test_reads_lfd_recordings_exactly(tmp_path):
