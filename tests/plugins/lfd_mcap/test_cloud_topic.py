@@ -275,3 +275,14 @@ def test_the_cli_learns_a_task_whose_objects_came_from_the_bags_clouds(tmp_path,
                 np.linalg.norm(o.pose[:3] - x.pose[:3]) for r in recs for x in r.objects if x.name == truth[o.name]
             ]
             assert min(errors) < 0.004, (o.name, errors)
+
+
+def test_a_cloud_already_in_the_base_frame_is_taken_as_it_is(tmp_path, m, synth):
+    rec = synth.recording(seed=3)
+    messages = [x for x in demonstration(rec, m) if x[0] != "/objects"]
+    cloud = pointcloud2(m, T0_NS, "world", tabletop(boxes_of(rec.objects), seed=2))
+    bag = write_bag(tmp_path / "world", [*messages, ("/points", "sensor_msgs/msg/PointCloud2", T0_NS, cloud)], m)
+    (got,) = source(bag, cloud_topic="/points").load()
+    truth = {o.name: o for o in rec.objects}
+    for o in got.objects:
+        np.testing.assert_allclose(o.pose[:3], truth[o.name].pose[:3], atol=0.004)
