@@ -117,6 +117,8 @@ def step(hook: Any, name: str, fn: Callable[..., Out], /, **arguments: Any) -> O
         _announce(hook, "error", name, inputs=inputs, error=error)
         if error is exc:
             raise
+        if isinstance(error, KeyboardInterrupt):  # the interrupt itself, not the error that carried it
+            raise error from None
         raise error from exc
     outputs = out._asdict()  # type: ignore[attr-defined]
     _announce(hook, "end", name, inputs=inputs, outputs=outputs)
@@ -137,7 +139,15 @@ _PRIMARY = {"distances": "compute", "select": "selector"}  # the learning stage 
 
 
 def _named(exc: BaseException, step_name: str, arguments: dict[str, Any]) -> BaseException:
-    """``exc`` as a :class:`StageError` naming the stage that raised it, or ``exc`` itself."""
+    """``exc`` as a :class:`StageError` naming the stage that raised it, or ``exc`` itself.
+
+    A Ctrl-C (or SIGTERM) that arrived inside compiled code comes back as the cause of another
+    error (numba's dispatcher: "SystemError: ... returned a result with an exception set"): it is
+    the interrupt that is raised then, so the run stops as interrupted, not as a stage's failure.
+    """
+    interrupt = _interrupt_in(exc)
+    if interrupt is not None:
+        return interrupt
     if not isinstance(exc, Exception) or isinstance(exc, (LfdError, _WrongOutputs)):
         return exc
     stages: list[Stage] = []
@@ -153,6 +163,18 @@ def _named(exc: BaseException, step_name: str, arguments: dict[str, Any]) -> Bas
         return exc
     method = getattr(arguments.get("action"), "__name__", None) or step_name
     return stage_error(exc, stages, method, step_name)
+
+
+def _interrupt_in(exc: BaseException) -> KeyboardInterrupt | None:
+    """The KeyboardInterrupt that ``exc`` is, or that caused it (its chain of causes and contexts)."""
+    seen: set[int] = set()
+    current: BaseException | None = exc
+    while current is not None and id(current) not in seen:
+        if isinstance(current, KeyboardInterrupt):
+            return current
+        seen.add(id(current))
+        current = current.__cause__ or current.__context__
+    return None
 
 
 # --------------------------------------------------------------------------- the steps
