@@ -138,7 +138,7 @@ def gmr(
     return mean, cov
 
 
-def learned_trajectory(model: MixtureModel, t: np.ndarray) -> LearnedTrajectory:
+def learned_trajectory(model: MixtureModel, t: np.ndarray, time_floor: float = TIME_SD_FLOOR) -> LearnedTrajectory:
     """The learned pose trajectory: GMR of ``[x, y, z, qx, qy, qz, qw]`` on time.
 
     The regressed quaternion ``q`` is normalised to unit length. Its covariance is
@@ -147,8 +147,8 @@ def learned_trajectory(model: MixtureModel, t: np.ndarray) -> LearnedTrajectory:
     position-quaternion block ``C_pq J^T``. The quaternion block thus lies in the
     tangent space of the unit sphere at ``u`` (rank 3, zero variance along ``u``),
     as a distribution of unit quaternions must. The components' time variances are
-    floored first (:func:`time_floored`), so that no component takes the output over
-    between two samples.
+    floored first (:func:`time_floored` with ``share=time_floor``; 0 leaves them as fitted),
+    so that no component takes the output over between two samples.
 
     Parameters
     ----------
@@ -156,6 +156,9 @@ def learned_trajectory(model: MixtureModel, t: np.ndarray) -> LearnedTrajectory:
         Over ``[t, x, y, z, qx, qy, qz, qw]`` (D = 8).
     t : ndarray, shape (m,)
         Query times, seconds.
+    time_floor : float
+        The share of the components' spacing in time below which no component's time standard
+        deviation goes (:data:`TIME_SD_FLOOR`); 0: the mixture as EM fitted it (paper eq. 4).
 
     Returns
     -------
@@ -176,7 +179,7 @@ def learned_trajectory(model: MixtureModel, t: np.ndarray) -> LearnedTrajectory:
         )
     from lfd.maths.manifold import ManifoldMixture, on_manifold
 
-    model = time_floored(model)
+    model = time_floored(model, time_floor)
     if isinstance(model, ManifoldMixture):  # gmm=riemannian: GMR on R^3 x S^3
         return on_manifold(model, t)
     mean, cov = gmr(model, t)

@@ -85,3 +85,20 @@ def test_max_steps():
     step_m, turn_deg = max_steps(pose)
     assert step_m == pytest.approx(0.02) and turn_deg == pytest.approx(30.0)
     assert max_steps(pose[:1]) == (0.0, 0.0)
+
+
+def test_the_papers_pair_is_regressed_as_fitted():
+    """k=2 is the paper's method: GMR of the mixture as EM fitted it (the time floor is for more demonstrations;
+    on the simulated teachers' pair it raised the right arm's position RMSE from 5.8 to 8.8 mm)."""
+    from lfd.learning.ends import pin_ends
+    from lfd.maths.gmr import learned_trajectory
+
+    recs = sessions(n_demos=4)
+    result = learn_arm("left", recs, stages(k=2), 120)
+    sel = result.selection
+    assert len(sel.aligned) == 2
+    t = np.linspace(sel.t[0], sel.t[-1], 120)
+    as_fitted = pin_ends(learned_trajectory(result.model, t, time_floor=0.0), sel)
+    floored = pin_ends(learned_trajectory(result.model, t), sel)
+    np.testing.assert_allclose(result.trajectory.pose, as_fitted.pose, atol=1e-12)
+    assert not np.allclose(result.trajectory.pose, floored.pose, atol=1e-6)  # the floor would have changed it
