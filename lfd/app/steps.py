@@ -221,10 +221,8 @@ def fit_mixture(arm: str, X: np.ndarray, gmm: GMM, progress: Progress = None) ->
 def regress(arm: str, model: Any, selection: Selection, n_points: int) -> Reproduced:
     """Paper eq. 4 on ``n_points`` times, with the ends pinned to the demonstrations' (:mod:`lfd.learning.ends`)."""
 
-    # The paper's pair (selector.k=2) is regressed as the paper does (eq. 4, the mixture as fitted): the time
-    # floor against jumps is for more demonstrations, where EM fits components far narrower than their spacing
-    # (sessions recorded apart, one demonstration moving while the others wait); on the paper's pair it only
-    # blurs the fit (simulated teachers: position RMSE 5.8 -> 8.8 mm on the right arm, no jump to remove).
+    # the paper's pair (k=2) as fitted (eq. 4); the floor against jumps is for more demonstrations, where EM fits
+    # components far narrower than their spacing (on the pair it only blurs: right arm RMSE 5.8 -> 8.8 mm)
     floor = TIME_SD_FLOOR if len(selection.aligned) > 2 else 0.0
 
     def at(t: np.ndarray) -> Any:
