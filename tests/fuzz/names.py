@@ -193,6 +193,7 @@ def _name_case(rng: np.random.Generator, folder: Path) -> Input:
     made.target["name"] = name
     made.target["name_key"] = "library.task" if any(e.startswith("library.task=") for e in extra) else "task"
     made.target["stage"] = extra[0].split("=", 1)[1]
+    made.target["stored"] = name in stored_names(sentry)  # a name an older lfd stored: it still reads
     return made
 
 
@@ -307,7 +308,15 @@ def valid(result: dict[str, Any]) -> bool | tuple[str, str]:
     assert not run_dir.is_dir() or (run_dir / "summary.json").is_file(), "the run directory has no summary.json"
     assert "Traceback" not in stderr, f"a traceback on stderr: {stderr[-300:]}"
     name = result.get("name")
-    if name is not None and path_like(name) and not (result["stage"] == "library" and result["name_key"] == "task"):
+    # a path-like name is refused where it enters, except where it names a task an older lfd stored under it:
+    # the stages that read a stored task (correct, export, library) still find it (and never write by it)
+    stored = result.get("stored") and result["stage"] in ("correct", "export", "library")
+    if (
+        name is not None
+        and path_like(name)
+        and not stored
+        and not (result["stage"] == "library" and result["name_key"] == "task")
+    ):
         key = result["name_key"]  # every place a name enters (stage=library's task= is not read by list)
         assert status == 2, f"{key}={name!r:.60} (stage={result['stage']}) was accepted: exit status {status}"
         assert "not a valid task name" in stderr, f"{key}={name!r:.60} refused for another reason: {stderr[-300:]}"

@@ -42,7 +42,8 @@ SPEC: dict[str, tuple[Any, ...]] = {
     "library.action": ("enum", ("list", "show", "delete", "activate"), False, None),
     "correct.version": ("int", 1, INF, False, False, True, None),
     "correct.blend_s": ("float", 0, 60, False, False, False, None),
-    "correct.arm": ("enum", ("left", "right"), True, None),
+    # correct.arm is not here: arms are named by the data (a task learned from files may have others than left
+    # and right), so an arm the task does not have is refused with the task's arms once it is read (exit 2)
     "export.format": ("enum", ("csv", "ros2", "urscript", "lerobot"), False, None),
     "export.overwrite": ("bool", None),
     "export.rate_hz": ("float", 0, 10_000, True, False, False, None),
