@@ -96,12 +96,14 @@ def check_options(cfg: Any, tty: bool | None = None) -> None:
     figure_settings(cfg.figures)
     check_task_option(cfg)  # task=../x: refused before any data is loaded
     stage = str(getattr(cfg.stage, "value", cfg.stage))
+    choice = confirm_choice(cfg)
+    if choice == "console":  # its values whatever the stage; its extra and the terminal only where it asks
+        from lfd.app.console_settings import check_console_options, console_settings
+
+        check_console_options(cfg.confirm)
     if stage in ("online", "all"):
-        choice = confirm_choice(cfg)
         check_confirm_can_ask(choice, tty)
         if choice == "console":
-            from lfd.app.console_settings import console_settings
-
             console_settings(cfg.confirm)
     check_stage_options(cfg)
 

@@ -12,7 +12,7 @@ from typing import Any
 
 from lfd.errors import StageUnavailableError
 
-__all__ = ["console_settings"]
+__all__ = ["console_settings", "check_console_options"]
 
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
 
@@ -25,6 +25,14 @@ def console_settings(confirm_cfg: Any) -> tuple[str, int, bool | None]:
             f"confirm=console needs {' and '.join(missing)}, which are not installed: expected the console extra. "
             "Install it with pip install 'lfd[console]', or decide on the terminal with confirm=ask."
         )
+    host, port, choice = check_console_options(confirm_cfg)
+    if host not in LOOPBACK:
+        logging.getLogger("lfd.console").warning("the console listens on %s: reachable beyond this machine", host)
+    return host, port, None if choice in (None, "auto") else bool(choice)
+
+
+def check_console_options(confirm_cfg: Any) -> tuple[str, int, Any]:
+    """``confirm.host``, ``confirm.port`` and ``confirm.open_browser`` checked (whatever the stage); as given."""
     get = confirm_cfg.get if hasattr(confirm_cfg, "get") else lambda key, default=None: default
     host, port, choice = get("host", "127.0.0.1"), get("port", 0), get("open_browser", "auto")
     if not isinstance(port, int) or isinstance(port, bool) or not 0 <= port <= 65535:
@@ -42,6 +50,4 @@ def console_settings(confirm_cfg: Any) -> tuple[str, int, bool | None]:
             f"confirm.open_browser={choice!r} is not a choice: expected auto, true or false. "
             "Set confirm.open_browser=false to only print the URL."
         )
-    if host.strip() not in LOOPBACK:
-        logging.getLogger("lfd.console").warning("the console listens on %s: reachable beyond this machine", host)
-    return host.strip(), port, None if choice in (None, "auto") else bool(choice)
+    return host.strip(), port, choice

@@ -38,6 +38,11 @@ from tests.app.test_run_robust import compose_cfg, summary_of
         (["stage=online", "confirm.timeout_s=nan"], r"'confirm.timeout_s' parameter .* Got nan instead"),
         (["stage=learn", "source.n_teachers=0"], r"^The 'n_teachers' parameter of SimSource must be an int in \[1, "),
         (["stage=online", "executor.clearance_m=-1"], r"'clearance_m' parameter of \w+ must be"),
+        (
+            ["stage=library", "confirm=console", "confirm.open_browser=[inf]"],
+            r"^confirm.open_browser=\[inf\] is not a choice: expected auto",
+        ),
+        (["stage=correct", "confirm=console", "confirm.port=70000"], r"^confirm.port=70000 is not a TCP port"),
     ],
 )
 def test_a_bad_option_is_refused_before_any_data_is_loaded(tmp_path, overrides, match):
