@@ -41,6 +41,8 @@ from lfd.app.cli import run
 from lfd.app.console_gate import REFUSED
 from tests.app.test_stages_in_process import compose_cfg
 
+pytestmark = pytest.mark.slow  # a browser drawing the 3D page on the CPU: 20-60 s a test on 2 cores
+
 CHROMIUM = Path(os.environ.get("LFD_CHROMIUM", "/usr/bin/chromium"))
 # Headless, and none of chromium's own connections: this machine's network is closed.
 CHROMIUM_ARGS = [
