@@ -1,16 +1,11 @@
-"""``python -m lfd``: Hydra composes the stages into a run.
+"""``python -m lfd``: Hydra composes the stages into a run (``stage=...``: :mod:`lfd.app.flow`).
 
-``stage=acquire | learn | online | all | library | correct`` chooses the part of the flow
-(:mod:`lfd.app.flow`);
-``all`` (the default) records simulated teachers, learns, stores the task,
-perceives a fresh scene, matches, previews, asks for the green light and
-executes. Every run writes ``summary.json`` and ``run.mcap`` into its run
-directory, whatever happens (an error, a failing observer, a run log that cannot
-be finished). Errors meant for users are printed without a traceback and end the
-run with exit status 2 (3: no task matches the scene); anything else is printed
-as an internal error (exit status 1) whose traceback goes to ``lfd.log``.
-``-q`` is ``quiet=true``; logging is described in :mod:`lfd.app.logs`, sweeps'
-job tables in :mod:`lfd.app.sweep`.
+Every run writes ``summary.json`` and ``run.mcap`` into its run directory, whatever happens (an
+error, a failing observer, a run log that cannot be finished, Ctrl-C, SIGTERM). Errors meant for
+users are printed without a traceback: exit status 2 (3: no task matches the scene; 4: the task was
+not done); anything else is an internal error (1), its traceback in ``lfd.log``. 130 and 143: a
+Ctrl-C and a SIGTERM (:mod:`lfd.app.stopping`). ``-q`` is ``quiet=true``; logging is described in
+:mod:`lfd.app.logs`, sweeps' job tables in :mod:`lfd.app.sweep`.
 """
 
 from __future__ import annotations
@@ -23,7 +18,7 @@ import threading
 from pathlib import Path
 from typing import Any
 
-from lfd.app.stopping import EXIT_INTERRUPTED, EXIT_TERMINATED, Terminated, sigterm_as_interrupt
+from lfd.app.stopping import EXIT_INTERRUPTED, EXIT_TERMINATED, sigterm_as_interrupt, stop_reason  # noqa: F401 (their old place)
 from lfd.errors import LfdError, NoMatchError
 
 EXIT_INTERNAL = 1
@@ -53,11 +48,15 @@ def run(cfg: Any, run_dir: Path) -> int:
         with sigterm_as_interrupt():
             status = _perform(cfg, run_dir, summary)
     except KeyboardInterrupt as exc:  # summary.json is written and the run log closed (in _perform)
-        what = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted (Ctrl-C)"
+        what, code = stop_reason(exc)
+        if not (run_dir / "summary.json").is_file():  # stopped before _perform's own finally (its imports)
+            summary.error, summary.exit_status = what, code
+            _write_summary(summary, run_dir / "summary.json")
         print(
             f"lfd: {what}: the run stopped; summary.json and run.mcap are in {Path(run_dir).absolute()}",
             file=sys.stderr,
         )
+        _said.add("stop")
         raise
     try:
         print(summary.report())
@@ -105,10 +104,7 @@ def _perform(cfg: Any, run_dir: Path, summary: Any) -> int:
             except Exception as exc:  # lfd's own bug (a plugin's is a StageError): said, its traceback in lfd.log
                 status = _failed(summary, exc, EXIT_INTERNAL)
             except KeyboardInterrupt as exc:
-                if isinstance(exc, Terminated):
-                    summary.error, status = "terminated (SIGTERM)", EXIT_TERMINATED
-                else:
-                    summary.error, status = "interrupted (Ctrl-C)", EXIT_INTERRUPTED
+                summary.error, status = stop_reason(exc)
                 raise
             finally:
                 summary.repairs = dict(repairs)
@@ -211,7 +207,8 @@ def main() -> None:
     full_error = os.environ.get("HYDRA_FULL_ERROR")
     os.environ["HYDRA_FULL_ERROR"] = "1"  # Hydra re-raises instead of printing a traceback: lfd says it (below)
     try:
-        hydra.main(version_base="1.3", config_path="pkg://lfd.conf", config_name="config")(_hydra_task)()
+        with sigterm_as_interrupt():  # SIGTERM while the config is composed stops as Ctrl-C does, too
+            hydra.main(version_base="1.3", config_path="pkg://lfd.conf", config_name="config")(_hydra_task)()
     except Exception as exc:
         if full_error == "1":  # the user asked for Hydra's complete traces
             raise
@@ -224,6 +221,7 @@ def main() -> None:
 
 
 _task_started = False  # set by the task function: an exception before it is the command line's, after it lfd's
+_said: set[str] = set()  # "stop": run() has said that a Ctrl-C or SIGTERM stopped the run
 
 
 def _report_hydra_error(exc: Exception, args: list[str]) -> None:
@@ -279,7 +277,9 @@ def cli() -> None:
         main()
         code = 0
     except KeyboardInterrupt as exc:  # said in one line by run(); no traceback for a stop the user asked for
-        code = EXIT_TERMINATED if isinstance(exc, Terminated) else EXIT_INTERRUPTED
+        what, code = stop_reason(exc)
+        if "stop" not in _said:  # stopped while the config was composed: no run had started
+            print(f"lfd: {what} before the run started: nothing was done", file=sys.stderr)
     except SystemExit as exc:
         if exc.code is None or isinstance(exc.code, int):
             code = exc.code or 0

@@ -14,7 +14,7 @@ import threading
 from collections.abc import Iterator
 from typing import Any
 
-__all__ = ["EXIT_INTERRUPTED", "EXIT_TERMINATED", "Terminated", "sigterm_as_interrupt"]
+__all__ = ["EXIT_INTERRUPTED", "EXIT_TERMINATED", "Terminated", "sigterm_as_interrupt", "stop_reason"]
 
 EXIT_INTERRUPTED = 130  # Ctrl-C (SIGINT)
 EXIT_TERMINATED = 143  # SIGTERM: 128 + 15, as a shell reports a process that SIGTERM ended
@@ -22,6 +22,16 @@ EXIT_TERMINATED = 143  # SIGTERM: 128 + 15, as a shell reports a process that SI
 
 class Terminated(KeyboardInterrupt):
     """SIGTERM, raised in the main thread as Ctrl-C is: the run stops the same way (summary, run log closed)."""
+
+
+def stop_reason(exc: KeyboardInterrupt) -> tuple[str, int]:
+    """How a stop is said, and its exit status.
+
+    ``("terminated (SIGTERM)", 143)`` for :class:`Terminated`, else ``("interrupted (Ctrl-C)", 130)``.
+    """
+    if isinstance(exc, Terminated):
+        return "terminated (SIGTERM)", EXIT_TERMINATED
+    return "interrupted (Ctrl-C)", EXIT_INTERRUPTED
 
 
 @contextlib.contextmanager

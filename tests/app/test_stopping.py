@@ -96,3 +96,25 @@ def test_sigterm_outside_a_run_keeps_its_default(tmp_path):
     with sigterm_as_interrupt():
         assert signal.getsignal(signal.SIGTERM) is not before
     assert signal.getsignal(signal.SIGTERM) is before
+
+
+@pytest.mark.parametrize("stop", ["interrupt", "terminate"])
+def test_a_stop_before_the_run_log_opens_still_writes_the_summary(tmp_path, monkeypatch, stop, capsys):
+    """Stopped in _perform's imports (bench_faults: SIGINT 1.9 s in): summary.json all the same, and one line."""
+    from lfd.app import cli
+    from lfd.app.stopping import Terminated
+    from tests.app.test_run_robust import compose_cfg
+
+    def stopped(cfg, run_dir, summary):
+        raise Terminated() if stop == "terminate" else KeyboardInterrupt()
+
+    monkeypatch.setattr(cli, "_perform", stopped)
+    run_dir = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        cli.run(compose_cfg(tmp_path / "home", "stage=library"), run_dir)
+    summary = json.loads((run_dir / "summary.json").read_text())
+    said, status = ("terminated (SIGTERM)", 143) if stop == "terminate" else ("interrupted (Ctrl-C)", 130)
+    assert summary["exit_status"] == status and summary["error"] == said
+    assert (
+        capsys.readouterr().err.strip() == f"lfd: {said}: the run stopped; summary.json and run.mcap are in {run_dir}"
+    )
