@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lfd import quaternion as quat
+from lfd.errors import ParameterError
 from lfd.types import ObjectObservation, StoredObject
 
 __all__ = [
@@ -33,6 +34,7 @@ __all__ = [
     "smoothstep",
     "min_jerk",
     "distinct_objects",
+    "look_at",
 ]
 
 #: A box counts as square in xy (quarter-turn symmetric) below this side difference (m).
@@ -191,3 +193,22 @@ def distinct_objects(
         StoredObject(tuple(o.name for o in members), gkey, members[0].pose[:3].copy(), members[0].size.copy())
         for gkey, members in groups
     )
+
+
+def look_at(position: Sequence[float] | np.ndarray, target: Sequence[float] | np.ndarray) -> np.ndarray:
+    """The camera-to-robot transform (4, 4) of an optical frame (z forward, x right, y down) at
+    ``position`` looking at ``target``, its image's up as close to the robot's +z as can be
+    (its +x when the camera looks straight down)."""
+    eye, at = np.asarray(position, float), np.asarray(target, float)
+    z = at - eye
+    if np.linalg.norm(z) < 1e-9:
+        raise ParameterError(f"camera.position and camera.target are the same point {eye.tolist()}: move one.")
+    z /= np.linalg.norm(z)
+    world_up = np.array([0.0, 0.0, 1.0]) if abs(z[2]) < 0.99 else np.array([1.0, 0.0, 0.0])
+    x = np.cross(z, world_up)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    out = np.eye(4)
+    out[:3, :3] = np.column_stack([x, y, z])
+    out[:3, 3] = eye
+    return out

@@ -27,11 +27,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from lfd.errors import ParameterError
+from lfd.geometry import look_at
 from lfd.types import ObjectObservation
 from lfd_pybullet.layout import WorldLayout
 
@@ -42,24 +42,6 @@ _EDGE_JUMP_M = 0.02
 _EDGE_DROP = 0.5
 _LATERAL_PX = 0.8
 _KEYS = ("position", "target", "width", "height", "fov_deg", "noise", "near", "far")
-
-
-def look_at(position: Any, target: Any) -> np.ndarray:
-    """Camera-to-world (4, 4) of the optical frame at ``position`` looking at ``target`` (image up towards +z,
-    or +x when looking straight down)."""
-    eye, at = np.asarray(position, float), np.asarray(target, float)
-    z = at - eye
-    if np.linalg.norm(z) < 1e-9:
-        raise ParameterError(f"camera.position and camera.target are the same point {eye.tolist()}: move one.")
-    z /= np.linalg.norm(z)
-    world_up = np.array([0.0, 0.0, 1.0]) if abs(z[2]) < 0.99 else np.array([1.0, 0.0, 0.0])
-    x = np.cross(z, world_up)
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    out = np.eye(4)
-    out[:3, :3] = np.column_stack([x, y, z])
-    out[:3, 3] = eye
-    return out
 
 
 @dataclass(frozen=True)

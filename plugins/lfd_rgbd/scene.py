@@ -18,6 +18,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from lfd.errors import DataError, ParameterError
+from lfd.geometry import look_at
 from lfd.params import Interval, Options
 from lfd.stages import ScenePerception
 from lfd.types import ObjectObservation
@@ -25,25 +26,6 @@ from lfd.types import ObjectObservation
 __all__ = ["CloudScene", "look_at", "build_perception"]
 
 _DEFAULT_PERCEPTION = {"name": "rgbd"}
-
-
-def look_at(position: Any, target: Any) -> np.ndarray:
-    """The camera-to-robot transform (4, 4) of an optical frame (z forward, x right, y down) at
-    ``position`` looking at ``target``, its image's up as close to the robot's +z as can be
-    (its +x when the camera looks straight down)."""
-    eye, at = np.asarray(position, float), np.asarray(target, float)
-    z = at - eye
-    if np.linalg.norm(z) < 1e-9:
-        raise ParameterError(f"camera.position and camera.target are the same point {eye.tolist()}: move one.")
-    z /= np.linalg.norm(z)
-    world_up = np.array([0.0, 0.0, 1.0]) if abs(z[2]) < 0.99 else np.array([1.0, 0.0, 0.0])
-    x = np.cross(z, world_up)
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    out = np.eye(4)
-    out[:3, :3] = np.column_stack([x, y, z])
-    out[:3, 3] = eye
-    return out
 
 
 def build_perception(node: dict | None, owner: str) -> Any:
