@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -35,7 +36,7 @@ from lfd.geometry import look_at
 from lfd.types import ObjectObservation
 from lfd_pybullet.layout import WorldLayout
 
-__all__ = ["DepthCamera", "camera_from_params", "look_at", "kinect_noise"]
+__all__ = ["DepthCamera", "camera_from_params", "check_camera", "look_at", "kinect_noise"]
 
 _FB_PX_M = 580.0 * 0.075  # Kinect v1: focal length (px) times projector-camera baseline (m)
 _EDGE_JUMP_M = 0.02
@@ -163,3 +164,9 @@ def camera_from_params(camera: dict | None, owner: str) -> DepthCamera:
         raise ParameterError(f"camera.near must be above 0 and below camera.far. Got {cam.near}, {cam.far}.")
     look_at(cam.position, cam.target)
     return cam
+
+
+def check_camera(stage: Any) -> None:
+    """A stage's ``camera`` settings checked when it is built (``None``: no camera), named after the stage."""
+    if stage.camera is not None:
+        camera_from_params(stage.camera, type(stage).__name__)

@@ -18,6 +18,7 @@ from lfd.errors import DataError
 from lfd.params import Interval
 from lfd.stages import ScenePerception
 from lfd.types import ObjectObservation
+from lfd_pybullet.camera import check_camera
 from lfd_pybullet.layout import DEFAULT_TABLE_HEIGHT, BoxSpec, WorldLayout, layout_from_params, perceive
 
 _GAP_M = 0.005  # smallest free space kept between two boxes
@@ -139,10 +140,7 @@ class SimScene(ScenePerception):
     def validate_params(self) -> None:
         """The declared constraints, and the camera's settings (``camera.*``) when built, not at the first frame."""
         super().validate_params()
-        if self.camera is not None:
-            from lfd_pybullet.camera import camera_from_params
-
-            camera_from_params(self.camera, type(self).__name__)
+        check_camera(self)
 
     def layout(self, *, seed: int | None = None) -> WorldLayout:
         """The true (noise-free) arrangement that :meth:`perceive` sees with the same seed."""

@@ -24,6 +24,7 @@ from lfd.params import Interval, Options
 from lfd.quaternion import make_continuous, to_hemisphere
 from lfd.stages import Source
 from lfd.types import ARMS, ArmStream, Recording
+from lfd_pybullet.camera import check_camera
 from lfd_pybullet.layout import DEFAULT_TABLE_HEIGHT, goal_poses, layout_from_params, perceive
 from lfd_pybullet.robots import ROBOTS
 
@@ -116,10 +117,7 @@ class SimSource(Source):
     def validate_params(self) -> None:
         """The declared constraints, and the camera's settings (``camera.*``) when built, not at the first frame."""
         super().validate_params()
-        if self.camera is not None:
-            from lfd_pybullet.camera import camera_from_params
-
-            camera_from_params(self.camera, type(self).__name__)
+        check_camera(self)
 
     def load(
         self, *, seed: int | None = None, start: int = 0, progress: Callable[[int, int], None] | None = None

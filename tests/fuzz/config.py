@@ -247,21 +247,26 @@ def _paths_case(rng: np.random.Generator, folder: Path) -> Input:
     return made
 
 
+def compose_as_the_cli(overrides: list[str]) -> Any:
+    """The config Hydra's compose API makes of ``overrides``; a composition error judged as the CLI says it."""
+    from hydra import compose
+
+    _context()
+    try:
+        return compose(config_name="config", overrides=overrides)
+    except Exception as exc:
+        _as_the_cli_says(exc, overrides)
+        raise
+
+
 def compose_and_run(target: dict[str, Any]) -> dict[str, Any]:
     """Compose, run ``stage=library`` in-process, build every slot; what happened, for :func:`valid`."""
     from types import SimpleNamespace
 
-    from hydra import compose
-
     from lfd.app import cli
     from lfd.app.flow import Run
 
-    _context()
-    try:
-        cfg = compose(config_name="config", overrides=target["overrides"])
-    except Exception as exc:
-        _as_the_cli_says(exc, target["overrides"])
-        raise
+    cfg = compose_as_the_cli(target["overrides"])
     run_dir: Path = target["run_dir"]
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()) as err:
         status = cli.run(cfg, run_dir)

@@ -282,17 +282,11 @@ def _path_case(rng: np.random.Generator, folder: Path) -> Input:
 
 def compose_and_run(target: dict[str, Any]) -> dict[str, Any]:
     """Compose the overrides (Hydra's compose API), run them with :func:`lfd.app.cli.run`; what happened."""
-    from hydra import compose
 
     from lfd.app import cli
-    from tests.fuzz.config import _as_the_cli_says, _context
+    from tests.fuzz.config import compose_as_the_cli
 
-    _context()
-    try:
-        cfg = compose(config_name="config", overrides=target["overrides"])
-    except Exception as exc:
-        _as_the_cli_says(exc, target["overrides"])
-        raise
+    cfg = compose_as_the_cli(target["overrides"])
     run_dir: Path = target["run_dir"]
     with contextlib.redirect_stdout(io.StringIO()) as out, contextlib.redirect_stderr(io.StringIO()) as err:
         status = cli.run(cfg, run_dir)

@@ -190,17 +190,11 @@ def _options_case(rng: np.random.Generator, folder: Path) -> Input:
 
 def compose_and_start(target: dict[str, Any]) -> dict[str, Any]:
     """Compose; run with the flow replaced by a stub (only the start-up is performed); what happened."""
-    from hydra import compose
 
     from lfd.app import cli
-    from tests.fuzz.config import _as_the_cli_says, _context
+    from tests.fuzz.config import compose_as_the_cli
 
-    _context()
-    try:
-        cfg = compose(config_name="config", overrides=target["overrides"])
-    except Exception as exc:
-        _as_the_cli_says(exc, target["overrides"])
-        raise
+    cfg = compose_as_the_cli(target["overrides"])
     reached: list[bool] = []
 
     def stub(run: Any) -> int:
