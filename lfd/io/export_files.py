@@ -14,12 +14,12 @@ task's provenance. Everything is data: JSON, CSV and a plain ``.npy`` (no pickle
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from lfd.io.jsonable import dumps
 from lfd.io.task_names import safe_task_name
 from lfd.online.reproduction import gripper_command
 from lfd.types import POSE_DIMS, Task
@@ -102,5 +102,5 @@ def write_files(task: Task, folder: Path) -> list[Path]:
         np.save(npy, table, allow_pickle=False)
         out += [csv, npy]
     meta = folder / next(names)
-    meta.write_text(json.dumps(task_json(task), indent=2, default=lambda v: np.asarray(v).tolist()))
+    meta.write_text(dumps(task_json(task), indent=2))
     return [*out, meta]

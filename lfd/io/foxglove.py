@@ -16,12 +16,13 @@ times are clipped to 0, since MCAP times are unsigned).
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Sequence
 from importlib.resources import files
 from typing import Any, TypeAlias
 
 import numpy as np
+
+from lfd.io.jsonable import jsonable as jsonable  # re-exported until lfd.app imports it from lfd.io.jsonable
 
 __all__ = [
     *(
@@ -233,24 +234,3 @@ def point_cloud(t: float, points: np.ndarray, frame: str = FRAME) -> dict[str, A
 
 def log_msg(t: float, level: str, message: str, name: str = "lfd") -> dict[str, Any]:
     return {"timestamp": stamp(t), "level": LOG_LEVELS[level], "message": message, "name": name, "file": "", "line": 0}
-
-
-def jsonable(value: Any) -> Any:
-    """Plain JSON data for a message: arrays to lists, NaN/inf to None (JSON has neither)."""
-    if isinstance(value, dict):
-        return {str(k): jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        if value.dtype.kind in "biu" or (value.dtype.kind == "f" and np.isfinite(value).all()):
-            return value.tolist()  # already plain JSON numbers, no need to walk them
-        return jsonable(value.tolist())
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    if value is None or isinstance(value, str):
-        return value
-    return repr(value)

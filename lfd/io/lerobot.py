@@ -33,6 +33,7 @@ import numpy as np
 
 from lfd import quaternion as quat
 from lfd.errors import DataError, LfdError, StageUnavailableError
+from lfd.io.jsonable import dumps
 from lfd.io.lerobot_stats import dataset_stats, flat_episode_stats
 from lfd.types import ArmStream, Recording
 
@@ -201,9 +202,9 @@ def write_dataset(
         "video_path": None,
         "features": features,
     }
-    (root / "meta" / "info.json").write_text(json.dumps(info, indent=2))
-    (root / "meta" / "stats.json").write_text(json.dumps(stats))
-    (root / "meta" / "lfd.json").write_text(json.dumps({"episodes": lfd_meta}, default=str))
+    (root / "meta" / "info.json").write_text(dumps(info, indent=2))
+    (root / "meta" / "stats.json").write_text(dumps(stats))
+    (root / "meta" / "lfd.json").write_text(dumps({"episodes": lfd_meta}))
     return root
 
 

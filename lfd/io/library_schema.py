@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from lfd.errors import LibraryError
+from lfd.io.jsonable import dumps
 from lfd.io.npy import npy_bytes, read_npy
 from lfd.types import ActionPoint
 
@@ -235,22 +236,12 @@ def array(blob: bytes, what: str = "an array of the task library") -> np.ndarray
 
 
 def to_json(value: Any) -> str:
-    """JSON text of plain data; numpy scalars and arrays become numbers and lists, paths strings."""
-    return json.dumps(value, default=_json_default)
-
-
-def _json_default(value: Any) -> Any:
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, Path):
-        return str(value)
-    raise TypeError(type(value).__name__)
+    """Strict JSON text of plain data (:mod:`lfd.io.jsonable`: NaN as null); another type is a ``TypeError``."""
+    return dumps(value, strict=True)
 
 
 def action_points_json(points: dict[str, tuple[ActionPoint, ...]]) -> str:
-    return json.dumps({arm: [p.to_json() for p in records] for arm, records in points.items()})
+    return dumps({arm: [p.to_json() for p in records] for arm, records in points.items()}, strict=True)
 
 
 def action_points_from_json(text: str) -> dict[str, tuple[ActionPoint, ...]]:

@@ -54,6 +54,7 @@ import numpy as np
 from lfd import _version
 from lfd.errors import DataError
 from lfd.io import foxglove, mcap
+from lfd.io.jsonable import jsonable
 from lfd.io.manifest import DIGEST_METADATA, MANIFEST, SCHEMA_VERSION, URDF, digest
 from lfd.io.recording_decode import decode_recording
 from lfd.io.urdf_joints import robot_transforms
@@ -133,9 +134,9 @@ def write_recording(rec: Recording, stream: IO[bytes]) -> None:
     shift = -min(0.0, min((float(s.t.min()) for s in rec.arms.values() if len(s)), default=0.0))
     t0 = shift + min((float(s.t[0]) for s in rec.arms.values() if len(s)), default=0.0)
     dated = {RECORDED_AT: origin_ns, "dated_by": dated_by}
-    w.write("/lfd/recording", "lfd.Recording", t0, foxglove.jsonable({**header, **dated, "meta": rec.meta}))
+    w.write("/lfd/recording", "lfd.Recording", t0, jsonable({**header, **dated, "meta": rec.meta}))
     objects = [{"name": o.name, "pose": o.pose, "size": o.size} for o in rec.objects]
-    w.write("/objects", "lfd.Objects", t0, foxglove.jsonable(objects))
+    w.write("/objects", "lfd.Objects", t0, jsonable(objects))
     if rec.robot_description:  # Foxglove's 3D panel: a URDF layer on this topic shows the robot
         w.write("/robot_description", "std_msgs/String", t0, {"data": rec.robot_description})
         given = rec.meta.get("joint_names")
