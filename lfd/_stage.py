@@ -93,7 +93,8 @@ class Stage(ABC):  # noqa: B024 (no abstract method of its own: the slot bases b
         return self
 
     def validate_params(self) -> None:
-        validate_params(self)
+        """Check the declared constraints of this stage's parameters (its constructor's keywords)."""
+        validate_params(self, self.param_names())
 
     def __repr__(self) -> str:
         args = ", ".join(f"{k}={v!r}" for k, v in self.get_params(deep=False).items())

@@ -9,6 +9,7 @@ A stage declares ``_parameter_constraints = {"n_components": [Interval(int, 1, N
 from __future__ import annotations
 
 import numbers
+from collections.abc import Collection
 from dataclasses import dataclass
 from typing import Any
 
@@ -97,7 +98,12 @@ def check_param(owner: str, name: str, value: Any, constraints: list[Any]) -> No
     raise ParameterError(f"The {name!r} parameter of {owner} must be {text}. Got {value!r} instead.")
 
 
-def validate_params(obj: Any) -> None:
-    """Check every declared parameter of a stage object (see module docstring)."""
+def validate_params(obj: Any, names: Collection[str] | None = None) -> None:
+    """Check every declared parameter of a stage object (see module docstring).
+
+    ``names``, when given, are the parameters ``obj`` takes: a constraint that a slot's contract
+    declares for all its implementations (``DTW``'s ``cost``) is skipped by one without that option.
+    """
     for name, constraints in getattr(obj, "_parameter_constraints", {}).items():
-        check_param(type(obj).__name__, name, getattr(obj, name), constraints)
+        if names is None or name in names:
+            check_param(type(obj).__name__, name, getattr(obj, name), constraints)

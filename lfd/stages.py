@@ -31,7 +31,9 @@ from typing import Any, ClassVar
 import numpy as np
 
 from lfd._stage import Stage, check_is_fitted
+from lfd.maths.dtw import COSTS
 from lfd.online.obstacles import parse_obstacles
+from lfd.params import Options
 from lfd.types import ArmResult, ExecutionReport, ObjectObservation, Recording, Segmentation, Selection, Task
 
 __all__ = [
@@ -83,9 +85,15 @@ class DTW(Stage):
     - per-dimension distance ``D_d(a, b) = min_W sum_{(i, j) in W} c(a[i, d] - b[j, d])``,
       square-rooted for ``"squared"`` (the dtaidistance and tslearn convention);
     - the multi-dimensional path minimises ``sum_{(i, j) in W} sum_d c(a[i, d] - b[j, d])``.
+
+    The ``cost`` option and its check are declared here, once, for every backend: a backend
+    stores ``self.cost`` and inherits :attr:`_parameter_constraints` (one with more options
+    extends it: ``{**DTW._parameter_constraints, "parallel": [bool]}``).
     """
 
     slot = "dtw"
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {"cost": [Options(COSTS)]}
+    cost: str
 
     def pairwise(self, series: Sequence[np.ndarray]) -> np.ndarray:
         """Per-dimension distances between all pairs.

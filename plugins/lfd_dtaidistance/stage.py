@@ -33,7 +33,6 @@ import numpy as np
 
 from lfd.checks import check_block, check_pair
 from lfd.errors import StageUnavailableError
-from lfd.params import Options
 from lfd.stages import DTW
 
 INNER_DIST = {"squared": "squared euclidean", "absolute": "euclidean"}
@@ -71,7 +70,7 @@ class DtaidistanceDTW(DTW):
     """
 
     _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
-        "cost": [Options(("squared", "absolute"))],
+        **DTW._parameter_constraints,  # cost, declared once for every backend
         "parallel": [bool],
         "use_pruning": [bool],
     }

@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any, ClassVar
 
 import numpy as np
 
 from lfd.checks import check_block, check_pair
-from lfd.params import Options
 from lfd.stages import DTW
 
 LANES = 8
@@ -55,8 +53,6 @@ class NumbaDTW(DTW):
     processes load it. The benchmark
     ``python -m tests.bench.bench_dtw`` prints the speed on this machine.
     """
-
-    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {"cost": [Options(("squared", "absolute"))]}
 
     def __init__(self, cost: str = "squared") -> None:
         self.cost = cost

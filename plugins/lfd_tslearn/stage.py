@@ -16,13 +16,12 @@ Conventions checked against :mod:`lfd.maths.dtw` (tests/dtw):
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 
 from lfd.checks import check_block, check_pair
 from lfd.errors import StageUnavailableError
-from lfd.params import Options
 from lfd.stages import DTW
 
 METRIC = {"squared": "sqeuclidean", "absolute": "cityblock"}
@@ -48,8 +47,6 @@ class TslearnDTW(DTW):
     cost : {"squared", "absolute"}
         Local cost, see :class:`lfd.stages.DTW`.
     """
-
-    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {"cost": [Options(("squared", "absolute"))]}
 
     def __init__(self, cost: str = "squared") -> None:
         self.cost = cost

@@ -173,3 +173,23 @@ def test_dtaidistance_pruning_keeps_the_distances_exact(cost):
         )
     with pytest.raises(ParameterError, match=r"The 'use_pruning' parameter of DtaidistanceDTW must be a bool"):
         lfd.create("dtw", "dtaidistance", use_pruning=1.5)
+
+
+@pytest.mark.parametrize("name", BACKENDS)
+def test_the_cost_constraint_is_the_contracts(name):
+    cls = type(lfd.create("dtw", name))
+    # one declaration (lfd.stages.DTW, over lfd.maths.dtw.COSTS) that every backend inherits
+    assert cls._parameter_constraints["cost"] is DTW._parameter_constraints["cost"]
+    assert DTW._parameter_constraints["cost"][0].values == ref.COSTS
+
+
+def test_a_dtw_without_a_cost_option_is_not_checked_for_one():
+    class Plain(DTW):  # a third-party backend with another local cost and no cost option
+        def pairwise_block(self, rows, cols):
+            return np.zeros((len(rows), len(cols), 1))
+
+        def path(self, a, b):
+            return np.zeros((1, 2), dtype=int)
+
+    Plain().validate_params()
+    assert Plain().get_params() == {}

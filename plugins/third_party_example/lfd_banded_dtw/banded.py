@@ -11,7 +11,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from lfd.params import Interval, Options
+from lfd.params import Interval
 from lfd.stages import DTW
 
 
@@ -46,7 +46,7 @@ class BandedDTW(DTW):
     """
 
     _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
-        "cost": [Options(("squared", "absolute"))],
+        **DTW._parameter_constraints,  # cost, declared once for every backend
         "window": [Interval(int, 1, None), None],
     }
 
