@@ -68,9 +68,9 @@ def run(cfg: Any, run_dir: Path) -> int:
 def _perform(cfg: Any, run_dir: Path, summary: Any) -> int:
     """The run between its observers; ``summary.json`` is written in every case (the ``finally``)."""
     from lfd.app.flow import Run, perform
-    from lfd.app.live import start_live
     from lfd.app.logs import StepLog, run_logging
-    from lfd.app.runlog import RunLog
+    from lfd.app.runlog.live import start_live
+    from lfd.app.runlog.log import RunLog
     from lfd.app.summary import StepTimer
     from lfd.checks import counting_repairs
     from lfd.io.foxglove_layout import write_layout

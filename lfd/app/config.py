@@ -17,7 +17,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from lfd.app.confirm import ConfirmConfig, ConfirmMode  # noqa: F401 (ConfirmMode: its old place)
+from lfd.app.console.confirm import ConfirmConfig, ConfirmMode  # noqa: F401 (ConfirmMode: its old place)
 from lfd.errors import PluginError
 from lfd.params import Interval
 from lfd.stages import SLOTS, Stage
@@ -63,7 +63,7 @@ class LibraryConfig:
 
 @dataclass
 class CorrectConfig:
-    """``stage=correct``: the action to show again (:mod:`lfd.app.correct_command`)."""
+    """``stage=correct``: the action to show again (:mod:`lfd.app.commands.correct`)."""
 
     arm: str | None = None
     action: str | None = None  # a kind (approach, grasp, carry, release, retreat) or an index of the task's actions
@@ -73,7 +73,7 @@ class CorrectConfig:
 
 
 class ExportFormat(str, Enum):
-    """``stage=export export.format=...`` (:mod:`lfd.app.export_command`)."""
+    """``stage=export export.format=...`` (:mod:`lfd.app.commands.export`)."""
 
     csv = "csv"
     ros2 = "ros2"
@@ -118,7 +118,7 @@ class LfdConfig:
     stage: StageName = StageName.all
     seed: int = 0
     task: str | None = None  # None: derived from the source (sim -> assembly, files -> the file's stem, ...)
-    figures: Any = True  # true | false | {enabled, format: png|svg|pdf} (lfd.app.figures.figure_settings)
+    figures: Any = True  # true | false | {enabled, format: png|svg|pdf} (lfd.app.figures.learning.figure_settings)
     n_points: int = 400  # checked against N_POINTS at start-up (check_config)
     quiet: bool = False  # the console shows only warnings, errors and the final report (also: -q)
     paths: PathsConfig = field(default_factory=PathsConfig)
@@ -126,7 +126,7 @@ class LfdConfig:
     confirm: ConfirmConfig = field(default_factory=ConfirmConfig)
     correct: CorrectConfig = field(default_factory=CorrectConfig)
     export: ExportConfig = field(default_factory=ExportConfig)
-    live: Any = None  # live=none | foxglove: {name, host, port} (lfd.app.live)
+    live: Any = None  # live=none | foxglove: {name, host, port} (lfd.app.runlog.live)
     cell: Any = None  # the simulated cell (table, boxes, robot), interpolated into source, scene and executor
     source: Any = None
     dtw: Any = None

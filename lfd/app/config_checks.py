@@ -74,9 +74,9 @@ def check_options(cfg: Any, tty: bool | None = None) -> None:
     (``confirm=ask`` needs a terminal where the stage asks), and every slot's stage object built from
     its options, so that ``dtw.window=-1`` is refused at once, also under ``stage=library``.
     """
-    from lfd.app.confirm import check_confirm_can_ask, confirm_choice
-    from lfd.app.figures import figure_settings
-    from lfd.app.library_command import check_task_option
+    from lfd.app.commands.library import check_task_option
+    from lfd.app.console.confirm import check_confirm_can_ask, confirm_choice
+    from lfd.app.figures.learning import figure_settings
 
     for key, (constraints, fix) in OPTION_RANGES.items():
         value = _option(cfg, key)
@@ -88,7 +88,7 @@ def check_options(cfg: Any, tty: bool | None = None) -> None:
             raise ParameterError(f"{exc} {fix}") from None
     start = _option(cfg, "export.start")  # per arm a joint configuration: its form now, its size at export
     if start is not _MISSING:
-        from lfd.app.export_command import check_start_option
+        from lfd.app.commands.export import check_start_option
 
         check_start_option(start)
     if "figures" not in cfg:  # a partial config (a test's): only its own keys are checked
@@ -98,7 +98,7 @@ def check_options(cfg: Any, tty: bool | None = None) -> None:
     stage = str(getattr(cfg.stage, "value", cfg.stage))
     choice = confirm_choice(cfg)
     if choice == "console":  # its values whatever the stage; its extra and the terminal only where it asks
-        from lfd.app.console_settings import check_console_options, console_settings
+        from lfd.app.console.settings import check_console_options, console_settings
 
         check_console_options(cfg.confirm)
     if stage in ("online", "all"):

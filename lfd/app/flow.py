@@ -4,7 +4,7 @@
             ─► segment ─► store ─► online: perceive ─► match ─► preview ─► confirm ─► execute
 
 ``stage=acquire | learn | online | all`` runs a part of it, ``stage=library``
-manages the task library (:mod:`lfd.app.library_command`). Each step is a
+manages the task library (:mod:`lfd.app.commands.library`). Each step is a
 function of its inputs returning a typed record (:mod:`lfd.app.steps`), run
 through :func:`~lfd.app.steps.step`, so that the observers (timing, the MCAP run
 log, progress, third-party plugins) see every input and output.
@@ -21,8 +21,8 @@ import numpy as np
 
 from lfd import checks
 from lfd.app.config import N_POINTS, stage_params
-from lfd.app.figures import figure_settings
-from lfd.app.online_phase import online
+from lfd.app.figures.learning import figure_settings
+from lfd.app.online import online
 from lfd.app.steps import (
     LearningStages,
     figures,
@@ -71,15 +71,15 @@ def perform(run: Run) -> int:
     """Run the part of the flow that ``stage`` names; return the exit status."""
     stage = run.summary.stage
     if stage == "library":
-        from lfd.app.library_command import library_command
+        from lfd.app.commands.library import library_command
 
         return library_command(run)
     if stage == "correct":
-        from lfd.app.correct_command import correct_command
+        from lfd.app.commands.correct import correct_command
 
         return correct_command(run)
     if stage == "export":
-        from lfd.app.export_command import export_command
+        from lfd.app.commands.export import export_command
 
         return export_command(run)
     if stage in ("acquire", "all"):
@@ -162,7 +162,7 @@ def learn(run: Run, recordings: list[Recording]) -> Task | None:
         segmentation = step(
             run.hook, "segment", segment, recordings=recordings, results=results, segmenter=run.build("segmenter")
         ).segmentation
-        from lfd.app.library_command import default_task_name, sweep_job
+        from lfd.app.commands.library import default_task_name, sweep_job
         from lfd.io.task_names import check_task_name
 
         activate = not sweep_job()  # a -m sweep's jobs never replace the task that stage=online uses

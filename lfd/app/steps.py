@@ -244,7 +244,7 @@ def figures(
     quality: dict[str, Any] | None = None,
     file_format: str = "png",
 ) -> Figures:
-    from lfd.app.figures import save_learning_figures
+    from lfd.app.figures.learning import save_learning_figures
 
     return Figures(save_learning_figures(run_dir, recordings, results, task, quality, file_format))
 

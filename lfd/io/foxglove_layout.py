@@ -23,7 +23,7 @@ _AXES = ("x", "y", "z")
 
 def _plot(title: str, series: list[tuple[str, str]]) -> dict[str, Any]:
     """A plot of whole paths against their sample index: a series is logged whole, at one moment
-    (:mod:`lfd.app.runlog`, "Clock"), so its samples are plotted by index, not by log time."""
+    (:mod:`lfd.app.runlog.log`, "Clock"), so its samples are plotted by index, not by log time."""
     return {
         "title": title,
         "paths": [

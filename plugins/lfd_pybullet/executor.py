@@ -481,7 +481,7 @@ class _Recorder:
         self.boxes: dict[str, list[np.ndarray]] = {}
         self.links: dict[str, list[np.ndarray]] = {}
         self.task = task
-        # (k, n): render only frames k, k + n, ... (lfd.app.preview_video renders the frames in n processes)
+        # (k, n): render only frames k, k + n, ... (lfd.app.figures.preview_video renders the frames in n processes)
         self.frame_slice: tuple[int, int] = getattr(ex, "frame_slice_", (0, 1))
         self.at: dict[str, int | str] = {}  # per arm: its trajectory sample now, or "waiting" / "done"
         self.phases: list[dict[str, str]] = []  # per recorded frame: each arm's phase

@@ -132,7 +132,7 @@ def test_every_option_composes_and_builds(group: str, option: str, small_paths: 
     assert OmegaConf.missing_keys(cfg) == set()
     if group == "confirm":
         assert cfg.confirm.mode == ConfirmMode(option)
-    elif group == "live":  # an observer of the run, not a stage (lfd.app.live)
+    elif group == "live":  # an observer of the run, not a stage (lfd.app.runlog.live)
         assert cfg.live.name == option
     else:
         impl = get_registry().get(group, cfg[group].name)
@@ -143,7 +143,7 @@ def test_every_option_composes_and_builds(group: str, option: str, small_paths: 
 
 @pytest.mark.parametrize("option", GROUPS.get("confirm", []))
 def test_confirm_options_decide_the_green_light(option: str, small_paths: dict[str, Path]):
-    from lfd.app.confirm import confirm_choice
+    from lfd.app.console.confirm import confirm_choice
 
     with hydra_context():
         cfg = compose_filled([f"confirm={option}"], small_paths)

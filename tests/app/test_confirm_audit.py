@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from lfd.app.confirm import confirm_decision, decide
+from lfd.app.console.confirm import confirm_decision, decide
 from lfd.types import ExecutionReport
 
 REPORT = ExecutionReport(success=True, checks={"A_on_C": True})

@@ -16,12 +16,12 @@ from lfd.types import ExecutionReport
 
 pytest.importorskip("viser", reason="confirm=console needs the console extra (pip install 'lfd[console]')")
 
-from lfd.app import console as console_module
-from lfd.app.confirm import confirm, confirm_decision, decide
-from lfd.app.console import OperatorConsole, console_url, open_console
-from lfd.app.console_checks import check_value, checks_table, executor_words, failure_words
-from lfd.app.console_gate import COOKIE, REFUSED, TokenGate, gated_viser_server
-from lfd.app.console_scene import link_visuals, wxyz
+from lfd.app.console import page as console_module
+from lfd.app.console.checks import check_value, checks_table, executor_words, failure_words
+from lfd.app.console.confirm import confirm, confirm_decision, decide
+from lfd.app.console.gate import COOKIE, REFUSED, TokenGate, gated_viser_server
+from lfd.app.console.page import OperatorConsole, console_url, open_console
+from lfd.app.console.scene import link_visuals, wxyz
 
 REPORT = ExecutionReport(success=True, checks={"A_on_C": True})
 

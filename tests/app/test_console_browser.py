@@ -38,7 +38,7 @@ pytest.importorskip("pybullet", reason="the simulated cell's preview needs pybul
 pytest.importorskip("viser", reason="confirm=console needs the console extra (pip install 'lfd[console]')")
 
 from lfd.app.cli import run
-from lfd.app.console_gate import REFUSED
+from lfd.app.console.gate import REFUSED
 from tests.app.test_stages_in_process import compose_cfg
 
 pytestmark = pytest.mark.slow  # a browser drawing the 3D page on the CPU: 20-60 s a test on 2 cores
@@ -120,7 +120,7 @@ def post(home: Path) -> str:
     """``scene.obstacles=...``: a tall post on the left arm's carry, in the scene the online run perceives (seed 0)."""
     import lfd
     from lfd.app.config import stage_params
-    from lfd.app.online_phase import perceive_scene
+    from lfd.app.online import perceive_scene
     from lfd.app.steps import match_scene
     from lfd_pybullet.faults import obstacle_on_path
 
@@ -329,7 +329,7 @@ def test_reject_in_the_console_executes_nothing_and_shows_how_to_relearn(context
 
 
 def test_the_page_without_its_token_is_refused(context, tmp_path):
-    from lfd.app.console import OperatorConsole
+    from lfd.app.console.page import OperatorConsole
 
     console = OperatorConsole(open_browser=False)
     try:
@@ -351,7 +351,7 @@ def test_another_page_on_this_machine_cannot_use_the_consoles_cookie(context, tm
     """A page of another local server is same-site: the browser sends it the cookie; the Origin check refuses it."""
     import http.server
 
-    from lfd.app.console import OperatorConsole
+    from lfd.app.console.page import OperatorConsole
 
     (tmp_path / "index.html").write_text("<html><body>another local page</body></html>")
     handler = partial(http.server.SimpleHTTPRequestHandler, directory=str(tmp_path))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lfd.app.figures_tasks import figure_gripper_mapping
+from lfd.app.figures.tasks import figure_gripper_mapping
 
 
 def test_figure_marks_the_action_points(tmp_path, assembly):

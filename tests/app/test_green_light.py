@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from lfd.app.confirm import check_confirm_can_ask, refusal
+from lfd.app.console.confirm import check_confirm_can_ask, refusal
 from lfd.errors import StageUnavailableError
 from lfd.types import ExecutionReport
 from tests.app.test_cli import lfd_cli, summary_of

@@ -1,8 +1,8 @@
-"""``stage=library``'s text (lfd/app/library_command.py): the listing and one task."""
+"""``stage=library``'s text (lfd/app/commands/library.py): the listing and one task."""
 
 from __future__ import annotations
 
-from lfd.app.library_command import format_listing, format_task
+from lfd.app.commands.library import format_listing, format_task
 from lfd.io.library import TaskLibrary
 
 

@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-from lfd.app.live import LiveLog, start_live
+from lfd.app.runlog.live import LiveLog, start_live
 from lfd.errors import StageUnavailableError
 from tests.app.test_cli import lfd_cli
 

@@ -10,7 +10,7 @@ import pytest
 from omegaconf import OmegaConf
 
 from lfd.app.logs import ConsoleFilter, ConsoleFormatter, StepLog, configure_console, run_logging
-from lfd.app.runlog import RunLog
+from lfd.app.runlog.log import RunLog
 from lfd.app.sweep import LfdCallback, format_table, sweep_rows, sweep_status
 from lfd.io.mcap import iter_json
 

@@ -116,7 +116,7 @@ def test_time_stamps_near_1e300_are_refused_and_the_summary_is_written(tmp_path)
 
 
 def test_the_summary_is_written_when_the_run_log_cannot_be_finished(tmp_path, monkeypatch):
-    from lfd.app.runlog import RunLog
+    from lfd.app.runlog.log import RunLog
 
     def broken_close(self):
         raise struct.error("argument out of range")  # what a time stamp of 1e300 s did to the MCAP writer

@@ -1,4 +1,4 @@
-"""The run log (lfd/app/runlog.py): written through a real pluggy manager from synthetic step outputs, read back
+"""The run log (lfd/app/runlog/log.py): written through a real pluggy manager from synthetic step outputs, read back
 with mcap."""
 
 from __future__ import annotations
@@ -8,8 +8,8 @@ import pluggy
 import pytest
 
 from lfd import hookspecs
-from lfd.app import runlog
-from lfd.app.runlog import N_STD, RunLog
+from lfd.app.runlog import log as runlog
+from lfd.app.runlog.log import N_STD, RunLog
 from lfd.app.steps import step
 from lfd.errors import DataError, LfdError
 from lfd.io.mcap import iter_json, scan

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lfd.app.runlog import RunLog
+from lfd.app.runlog.log import RunLog
 from lfd.io.recordings import read_recording, save_recording
 from lfd.io.store import RecordingStore
 from tests.bench.measure import best_of

@@ -232,7 +232,7 @@ def test_urscript_is_refused_for_an_arm_that_is_not_a_ur():
 
 
 def test_export_start_is_checked(plans):
-    from lfd.app.export_command import export_starts
+    from lfd.app.commands.export import export_starts
 
     class Executor:
         def home_joints(self, arm):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import lfd
-from lfd.app.export_command import demonstrated_scene
+from lfd.app.commands.export import demonstrated_scene
 from lfd.io.export_ros2 import write_bag
 from lfd.io.export_urscript import program, read_movel
 from lfd.io.joint_program import JointLimits, build_program

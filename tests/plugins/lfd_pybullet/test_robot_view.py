@@ -61,8 +61,8 @@ def test_the_links_follow_the_tool_and_the_joint_transforms_chain_up_to_it(repor
 def test_the_run_log_carries_the_urdf_and_a_transform_tree_per_frame(tmp_path, report):
     from mcap.reader import make_reader
 
-    from lfd.app.runlog import RunLog
-    from lfd.app.runlog_online import log_preview
+    from lfd.app.runlog.log import RunLog
+    from lfd.app.runlog.online import log_preview
     from tests.io.helpers import conforms, read_messages, schema_of
 
     path = tmp_path / "run.mcap"

@@ -2,14 +2,14 @@
 
 A page served from this process with viser (a 3D scene, URDF meshes and GUI controls from
 Python, its web client bundled in the wheel, so it works offline), on ``127.0.0.1`` behind a
-one-time token (:mod:`lfd.app.console_gate`). The online phase drives it in three steps:
+one-time token (:mod:`lfd.app.console.gate`). The online phase drives it in three steps:
 
 1. :meth:`OperatorConsole.show_match`, right after matching: the task, its version, the score,
    which stored object went to which perceived object, and the perceived boxes;
 2. :meth:`OperatorConsole.show_preview`, once the preview is done: the robot moving through the
    preview on a timeline (play, pause, scrub), each arm's learned and adapted path with its
    action points labelled, each arm's phase, every predicted check with its value (a failed one a
-   red row that says what went wrong, :mod:`lfd.app.console_checks`), and what Execute drives (a
+   red row that says what went wrong, :mod:`lfd.app.console.checks`), and what Execute drives (a
    simulation or a robot); only now are **Execute** and **Reject** enabled: the page asks for
    nothing that is not decided yet;
 3. :meth:`OperatorConsole.wait`: the person's click (``None`` when ``confirm.timeout_s`` passes).
@@ -30,9 +30,9 @@ from typing import Any
 
 import numpy as np
 
-from lfd.app.console_checks import checks_table, executor_words, failure_words
-from lfd.app.console_gate import TokenGate, gated_viser_server, new_token
-from lfd.app.console_scene import draw_paths, frame_index, link_visuals, wxyz
+from lfd.app.console.checks import checks_table, executor_words, failure_words
+from lfd.app.console.gate import TokenGate, gated_viser_server, new_token
+from lfd.app.console.scene import draw_paths, frame_index, link_visuals, wxyz
 from lfd.types import ExecutionReport, ObjectObservation, Task
 
 __all__ = ["OperatorConsole", "console_url", "open_console"]
@@ -292,7 +292,7 @@ class OperatorConsole:
 
 def open_console(confirm_cfg: Any) -> OperatorConsole:
     """The console of ``confirm=console`` (``confirm.host``, ``confirm.port``, ``confirm.open_browser``), announced."""
-    from lfd.app.console_settings import console_settings
+    from lfd.app.console.settings import console_settings
 
     host, port, open_browser = console_settings(confirm_cfg)
     console = OperatorConsole(host, port, open_browser)

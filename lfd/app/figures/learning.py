@@ -6,7 +6,7 @@
   with its band, one figure per dimension;
 - Fig. 9: the gripper status mapped onto the learned Z trajectory (when a task was segmented);
 - the orientation: the angle to the reference over time, and the demonstration quality report
-  (:mod:`lfd.app.figures_quality`).
+  (:mod:`lfd.app.figures.quality`).
 
 Every band and ellipse is +-2 sigma (:data:`SIGMAS`), about 95 % of a Gaussian, and says so in its legend.
 """
@@ -178,8 +178,8 @@ def save_learning_figures(
     file_format: str = "png",
 ) -> list[str]:
     """Render every figure into ``run_dir`` as ``file_format`` files; return the file names."""
-    from lfd.app.figures_quality import figure_orientation, figure_quality
-    from lfd.app.figures_tasks import figure_gripper_mapping
+    from lfd.app.figures.quality import figure_orientation, figure_quality
+    from lfd.app.figures.tasks import figure_gripper_mapping
 
     plt = _pyplot()
     out: list[str] = []

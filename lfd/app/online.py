@@ -20,8 +20,8 @@ from typing import Any
 
 from lfd.app.cli import EXIT_NOT_DONE
 from lfd.app.config import stage_params
-from lfd.app.console_checks import failure_words
-from lfd.app.preview_video import VIDEO_FILE, BackgroundVideo, renders_frames
+from lfd.app.console.checks import failure_words
+from lfd.app.figures.preview_video import VIDEO_FILE, BackgroundVideo, renders_frames
 from lfd.app.steps import match_scene, perceive, play, progress_of, step
 from lfd.errors import DataError, StageUnavailableError
 from lfd.stages import Executor, ScenePerception
@@ -54,7 +54,7 @@ def _accepts_obstacles(method: Any) -> bool:
 
 def online(run: Any) -> int:
     """Perceive, match, preview, ask for the green light, execute; return the exit status."""
-    from lfd.app.confirm import confirm_choice
+    from lfd.app.console.confirm import confirm_choice
 
     choice = confirm_choice(run.cfg)
     started = time.perf_counter()
@@ -96,7 +96,7 @@ def _open_console(run: Any, choice: str, matched: Any, scene: Any, obstacles: An
     """``confirm=console``: the console's page, showing the match and the perceived boxes while the preview runs."""
     if choice != "console":
         return None
-    from lfd.app.console import open_console
+    from lfd.app.console.page import open_console
 
     console = open_console(run.cfg.confirm)
     console.show_match(matched.task, matched.score, matched.assignment, list(scene))
@@ -154,7 +154,7 @@ def _preview_and_decide(
         summary["animation"] = str(video.path)
         print(f"preview video: rendering in the background into {video.path}")
     elif preview.frames is not None and len(preview.frames):
-        from lfd.app.animation import save_animation
+        from lfd.app.figures.animation import save_animation
 
         summary["animation"] = str(save_animation(run.run_dir / VIDEO_FILE, preview.frames, preview.frame_times))
     if console is not None:
@@ -193,8 +193,8 @@ def _ask_and_execute(
     console: Any = None,
 ) -> int:
     """The green light, then the execution; the exit status."""
-    from lfd.app.confirm import decide
-    from lfd.app.correct_command import correction_hint
+    from lfd.app.commands.correct import correction_hint
+    from lfd.app.console.confirm import decide
 
     print(
         f"preview: task {task.name!r} v{task.version} (match score {summary['score']:.3f}) is predicted to "

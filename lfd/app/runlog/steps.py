@@ -1,8 +1,8 @@
 """What the run log writes for each step: one handler per step of :data:`lfd.hookspecs.STEPS`.
 
 A handler is a function ``(log, arm, outputs)`` registered with :func:`handles`;
-:class:`lfd.app.runlog.RunLog` calls it when the step has ended. The topics are
-listed in :mod:`lfd.app.runlog`.
+:class:`lfd.app.runlog.log.RunLog` calls it when the step has ended. The topics are
+listed in :mod:`lfd.app.runlog.log`.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from lfd.io import foxglove
 from lfd.types import POSE_DIMS
 
 if TYPE_CHECKING:
-    from lfd.app.runlog import RunLog
+    from lfd.app.runlog.log import RunLog
 
 __all__ = ["HANDLERS", "handles", "N_STD", "DEFAULT_SIZE", "OBJECT_COLOR", "WHITE", "color_of"]
 
@@ -206,4 +206,4 @@ def log_store(log: RunLog, arm: str, out: dict[str, Any]) -> None:
 
 
 # the online phase's handlers (perceive ... execute, and stage=correct) register themselves there
-from lfd.app import runlog_online  # noqa: E402, F401
+from lfd.app.runlog import online  # noqa: E402, F401

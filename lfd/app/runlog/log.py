@@ -50,7 +50,7 @@ from typing import Any
 
 import numpy as np
 
-from lfd.app.runlog_steps import HANDLERS, N_STD, OBJECT_COLOR, WHITE
+from lfd.app.runlog.steps import HANDLERS, N_STD, OBJECT_COLOR, WHITE
 from lfd.errors import LfdError
 from lfd.hookspecs import hookimpl
 from lfd.io import foxglove
@@ -86,12 +86,12 @@ def _scalars(values: dict[str, Any]) -> dict[str, Any]:
 class RunLog:
     """Writes the steps of one run to the MCAP file ``path`` (created or replaced).
 
-    The hooks hand each step's outputs to its handler in :data:`lfd.app.runlog_steps.HANDLERS`;
+    The hooks hand each step's outputs to its handler in :data:`lfd.app.runlog.steps.HANDLERS`;
     the methods below are the handlers' toolkit (a cursor on the timeline, series, cubes).
     """
 
     def __init__(self, path: str | os.PathLike[str], writer: Any = None) -> None:
-        """Open ``path`` as an MCAP file, or, with ``writer``, hand every message to it (lfd.app.live)."""
+        """Open ``path`` as an MCAP file, or, with ``writer``, hand every message to it (lfd.app.runlog.live)."""
         self.path = os.fspath(path)
         self._file: Any = None
         if writer is None:

@@ -5,7 +5,7 @@ Every decision says how it was made (``decided_by``: ``console``, ``terminal``, 
 to execute a preview that is predicted to fail: ``confirm=auto`` without a terminal rejects it, and
 ``confirm=yes`` does too unless ``confirm.allow_predicted_failure=true`` (``Decided.refused`` says
 why; the run then exits with status 4). ``console`` waits for a click
-on the operator console's Execute or Reject (:mod:`lfd.app.console`). A terminal prompt names
+on the operator console's Execute or Reject (:mod:`lfd.app.console.page`). A terminal prompt names
 the preview's files; with ``confirm.timeout_s``, no answer in time is a rejection (nothing runs).
 """
 
@@ -104,7 +104,7 @@ def refusal(
     """
     if report.success:
         return ""
-    from lfd.app.console_checks import failure_words
+    from lfd.app.console.checks import failure_words
 
     why = failure_words(report)
     if choice == "yes" and not allow_predicted_failure:
@@ -225,7 +225,7 @@ def confirm(
     if choice == "console":
         raise StageUnavailableError(
             "confirm=console decides on the operator console, not here: expected confirm_decision(..., console=...). "
-            "Use lfd.app.confirm.decide with the online phase's console, or confirm=ask for the terminal."
+            "Use lfd.app.console.confirm.decide with the online phase's console, or confirm=ask for the terminal."
         )
     interactive = sys.stdin.isatty() if tty is None else tty
     if not interactive:

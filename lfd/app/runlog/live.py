@@ -1,6 +1,6 @@
 """``live=foxglove``: the running flow streamed to Foxglove over foxglove-sdk's WebSocket server.
 
-:class:`LiveLog` is the run log (:class:`lfd.app.runlog.RunLog`: the same step handlers, topics
+:class:`LiveLog` is the run log (:class:`lfd.app.runlog.log.RunLog`: the same step handlers, topics
 and Foxglove schemas) with :class:`LiveWriter` in place of the MCAP file: every message goes out
 on a foxglove-sdk channel as it is made, acquisition, learning, preview and execution alike.
 Open Foxglove, "Open connection", "Foxglove WebSocket", and the printed ``ws://`` address.
@@ -14,7 +14,7 @@ import json
 import time
 from typing import Any
 
-from lfd.app.runlog import RunLog
+from lfd.app.runlog.log import RunLog
 from lfd.errors import StageUnavailableError
 from lfd.io import foxglove
 from lfd.io.mcap import shift_stamps

@@ -102,7 +102,7 @@ class BackgroundVideo:
 
     def wait(self, timeout_s: float | None = None) -> Path | None:
         """Wait for the rendering; the animation's path, or None if it could not be made (or is still running)."""
-        from lfd.app.animation import save_animation
+        from lfd.app.figures.animation import save_animation
 
         end = None if timeout_s is None else time.perf_counter() + timeout_s
         for process in self._processes:

@@ -1,6 +1,6 @@
 """What the run log writes for the steps of the online phase and of ``stage=correct``.
 
-The handlers register in :data:`lfd.app.runlog_steps.HANDLERS` (imported from there).
+The handlers register in :data:`lfd.app.runlog.steps.HANDLERS` (imported from there).
 """
 
 from __future__ import annotations
@@ -10,11 +10,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from lfd import geometry as geo
-from lfd.app.runlog_steps import DEFAULT_SIZE, OBJECT_COLOR, color_of, handles
+from lfd.app.runlog.steps import DEFAULT_SIZE, OBJECT_COLOR, color_of, handles
 from lfd.io import foxglove
 
 if TYPE_CHECKING:
-    from lfd.app.runlog import RunLog
+    from lfd.app.runlog.log import RunLog
 
 
 @handles("perceive")
@@ -65,7 +65,7 @@ def log_confirm(log: RunLog, arm: str, out: dict[str, Any]) -> None:
 def log_preview(log: RunLog, arm: str, out: dict[str, Any], stage: str = "preview") -> None:
     """The report, then every frame, all at the moment the preview (or execution) ended: a frame's own
     time on the plan (``t = 0 .. T``) is in ``frame_times_s`` and its entities' ``plan_t_s`` (see
-    :mod:`lfd.app.runlog`, "Clock")."""
+    :mod:`lfd.app.runlog.log`, "Clock")."""
     rep, at = out["report"], log.now()
     tracks = {**rep.object_tracks, **rep.arm_tracks}
     n = min((len(v) for v in tracks.values()), default=0)

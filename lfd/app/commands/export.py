@@ -52,7 +52,7 @@ def demonstrated_scene(task: Task) -> tuple[ObjectObservation, ...]:
 
 
 def _task(run: Any) -> Task:
-    from lfd.app.library_command import default_task_name
+    from lfd.app.commands.library import default_task_name
     from lfd.io.library import TaskLibrary
 
     cfg = run.cfg
@@ -274,8 +274,8 @@ def _programs(run: Any, task: Task, summary: dict[str, Any], check_dt: tuple[flo
 
 def _lerobot(run: Any, folder: Path, overwrite: bool, summary: dict[str, Any]) -> int:
     """The recordings as a LeRobot dataset whose root is ``folder`` (replaced whole with ``overwrite``)."""
+    from lfd.app.commands.library import default_task_name
     from lfd.app.flow import load
-    from lfd.app.library_command import default_task_name
     from lfd.io.lerobot import write_dataset
 
     task = check_task_name(default_task_name(run.cfg), "task")

@@ -33,7 +33,7 @@ __all__ = ["correct_command", "correction_hint", "suggest_corrections"]
 
 def correct_command(run: Any) -> int:
     """Correct one action of one arm of a stored task and store the new version; return the exit status."""
-    from lfd.app.library_command import default_task_name, sweep_job
+    from lfd.app.commands.library import default_task_name, sweep_job
     from lfd.io.library import TaskLibrary
 
     cfg, options = run.cfg, run.cfg.correct
