@@ -14,7 +14,8 @@ source     ``load(seed, start) -> list[Recording]``
 dtw        ``pairwise(series) -> (N, N, D)``, ``path(a, b) -> (P, 2)``
 compute    ``pairwise(dtw, series) -> (N, N, D)`` (blocks, local or cluster)
 selector   ``select(series, times, distances, dtw) -> Selection``
-gmm        ``fit(X) -> self``; ``model_``, ``log_likelihood_``
+gmm        ``fit(X) -> self``; ``model_``, ``log_likelihood_``; a :class:`FramedGMM` also
+           ``fit_frames(X, lengths, frames, names) -> self`` (``gmm=tpgmm``)
 segmenter  ``segment(recordings, arms) -> Segmentation``
 perception ``perceive(points, truth=None) -> tuple[ObjectObservation, ...]``
 scene      ``perceive(seed) -> tuple[ObjectObservation, ...]``
@@ -46,6 +47,7 @@ __all__ = [
     "Compute",
     "Selector",
     "GMM",
+    "FramedGMM",
     "Segmenter",
     "Perception",
     "ScenePerception",
@@ -152,6 +154,24 @@ class GMM(Stage):
     @abstractmethod
     def fit(self, X: np.ndarray) -> GMM:
         """Fit on ``X`` of shape (n_samples, D); return ``self``."""
+
+
+class FramedGMM(GMM):
+    """A GMM that also sees each demonstration from its task frames (task-parameterised, ``gmm=tpgmm``).
+
+    The learn step checks ``isinstance(gmm, FramedGMM)`` and then calls :meth:`fit_frames` with each
+    aligned demonstration's frames (:func:`lfd.learning.frames.demonstration_frames`) instead of ``fit``;
+    ``model_`` is then the mixture in the first demonstration's frames (D = 8), whose GMR is its
+    learned trajectory.
+    """
+
+    @abstractmethod
+    def fit_frames(self, X: np.ndarray, lengths: Sequence[int], frames: np.ndarray, names: Sequence[str]) -> FramedGMM:
+        """Fit on ``X`` (n_samples, 8) ``[t, pose]``, the demonstrations' rows one after the other.
+
+        ``lengths`` (N,) are the demonstrations' row counts (summing to n_samples), ``frames`` (N, F, 7)
+        each demonstration's frame poses, ``names`` (F,) the frames' names (``start``, ``left_pick_1``, ...).
+        """
 
 
 class Segmenter(Stage):

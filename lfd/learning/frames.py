@@ -1,0 +1,106 @@
+"""Task frames of a demonstration (the arm's start, the objects each grasp uses) and their affine maps.
+
+A task-parameterised GMM (``gmm=tpgmm``) sees each demonstration from several frames: the arm's
+start pose and, per grasp k, the picked object (``<arm>_pick_<k>``) and the object it is placed on or
+next to (``<arm>_place_<k>``), as :mod:`lfd_gripper` labels them: at a close the object nearest to
+the gripper, at the following open the nearest other one. Objects are in their table frames
+(:func:`lfd.geometry.flat_pose`: the rotation about the vertical only).
+
+A frame ``(p, q)`` maps a sample ``x = [t, position, quaternion]`` (8,) seen from it to the world by
+``x = A x_local + b`` with ``A = diag(1, R(q), L(q))`` and ``b = (0, p, 0)``, ``L(q)`` the matrix of
+``r -> q * r``: exact for positions, and for quaternions as 4-vectors (``A`` is orthogonal; a
+Gaussian over quaternions as 4-vectors is the stated approximation, renormalised after GMR).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from lfd import quaternion as quat
+from lfd.errors import DataError
+from lfd.geometry import flat_pose, point_box_distance
+from lfd.learning.conditioning import from_tangent, to_tangent
+from lfd.types import Recording
+
+__all__ = ["PIN_FADE", "frame_names", "demonstration_frames", "affine", "to_frame", "pinned"]
+
+#: a pinned pose's correction fades over this share of the motion on either side (squared-exponential)
+PIN_FADE = 0.08
+
+
+def frame_names(arm: str, n_grasps: int) -> tuple[str, ...]:
+    """``("start", "<arm>_pick_1", "<arm>_place_1", ...)``: the frames of an arm with ``n_grasps`` grasps."""
+    return ("start", *(f"{arm}_{kind}_{k}" for k in range(1, n_grasps + 1) for kind in ("pick", "place")))
+
+
+def demonstration_frames(rec: Recording, arm: str) -> np.ndarray:
+    """The frames (F, 7) of one recording's arm: its start pose, then per grasp the pick and place objects.
+
+    Only the start where the recording has no perceived object or no gripper event (F = 1).
+    """
+    stream = rec.arms[arm]
+    frames = [np.asarray(stream.pose[0], dtype=np.float64)]
+    grip = np.asarray(stream.gripper, dtype=int)
+    ons, offs = np.flatnonzero(np.diff(grip) == 1) + 1, np.flatnonzero(np.diff(grip) == -1) + 1
+    if not rec.objects or len(ons) == 0 or len(ons) != len(offs) or len(rec.objects) < 2:
+        return np.asarray(frames)
+    for on, off in zip(ons, offs):
+        pick = min(rec.objects, key=lambda o: float(point_box_distance(stream.pose[on, :3], o)))
+        place = min(
+            (o for o in rec.objects if o.name != pick.name),
+            key=lambda o: float(point_box_distance(stream.pose[off, :3], o)),
+        )
+        frames += [flat_pose(pick.pose), flat_pose(place.pose)]
+    return np.asarray(frames)
+
+
+def _left_matrix(q: np.ndarray) -> np.ndarray:
+    """(4, 4) matrix of ``r -> q * r`` (scalar-last quaternions)."""
+    return np.stack([quat.multiply(q, e) for e in np.eye(4)], axis=1)
+
+
+def affine(frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The maps of frames (..., 7) on ``[t, pose]`` samples: ``A`` (..., 8, 8) orthogonal and ``b`` (..., 8)."""
+    frames = np.asarray(frames, dtype=np.float64)
+    lead = frames.shape[:-1]
+    flat = frames.reshape(-1, 7)
+    A = np.zeros((len(flat), 8, 8))
+    A[:, 0, 0] = 1.0
+    q = quat.normalize(flat[:, 3:])
+    A[:, 1:4, 1:4] = np.stack([quat.rotate(qi, np.eye(3)).T for qi in q])  # columns: R e_i
+    A[:, 4:, 4:] = np.stack([_left_matrix(qi) for qi in q])
+    b = np.zeros((len(flat), 8))
+    b[:, 1:4] = flat[:, :3]
+    return A.reshape(*lead, 8, 8), b.reshape(*lead, 8)
+
+
+def to_frame(X: np.ndarray, frame: np.ndarray) -> np.ndarray:
+    """Samples ``X`` (n, 8) ``[t, pose]`` seen from ``frame`` (7,): ``A^T (x - b)``, (n, 8)."""
+    A, b = affine(frame)
+    return (np.asarray(X, dtype=np.float64) - b) @ A
+
+
+def pinned(pose: np.ndarray, pins: Mapping[int, np.ndarray] | Sequence[tuple[int, np.ndarray]]) -> np.ndarray:
+    """``pose`` (n, 7) bent smoothly so that it passes exactly through each pin ``index -> pose (7,)``.
+
+    The pins' deviations (tangent: position, rotation vector) are interpolated by a squared-exponential
+    kernel in phase (width :data:`PIN_FADE`), exact at every pin and fading away from them.
+    """
+    pose = np.asarray(pose, dtype=np.float64)
+    items = sorted(dict(pins).items())
+    if not items:
+        return pose.copy()
+    idx = np.array([i for i, _ in items], dtype=int)
+    if idx.min() < 0 or idx.max() >= len(pose):
+        raise DataError(
+            f"pinned: pin indices must index the trajectory's {len(pose)} samples, received {idx.tolist()}. "
+            "Pass the action points' sample indices (ActionPoint.grasp, .release)."
+        )
+    targets = np.array([np.asarray(p, dtype=np.float64) for _, p in items])
+    dev = to_tangent(pose[idx], targets[None])[0]  # (P, 6)
+    u = np.linspace(0.0, 1.0, len(pose))
+    kern = np.exp(-0.5 * ((u[:, None] - u[idx][None, :]) / PIN_FADE) ** 2)  # (n, P)
+    weights = np.linalg.solve(kern[idx] + 1e-9 * np.eye(len(idx)), dev)  # (P, 6)
+    return from_tangent(pose, kern @ weights)
