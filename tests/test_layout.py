@@ -170,7 +170,7 @@ def test_top_level_modules_declare_all(name: str):
 
 
 def test_every_step_has_a_run_log_handler_and_every_handler_a_step():
-    from lfd.app.runlog.log import HANDLERS
+    from lfd.app.runlog.log import HANDLERS  # the handlers of every module registered
     from lfd.hookspecs import STEPS
 
     assert set(STEPS) - set(HANDLERS) == set(), "steps without a run-log handler"

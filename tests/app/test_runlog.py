@@ -8,11 +8,12 @@ import pluggy
 import pytest
 
 from lfd import hookspecs
-from lfd.app.runlog import log as runlog
-from lfd.app.runlog.log import N_STD, RunLog
-from lfd.app.steps import step
+from lfd.app.runlog import toolkit as runlog
+from lfd.app.runlog.log import RunLog
+from lfd.app.runlog.toolkit import N_STD
 from lfd.errors import DataError, LfdError
 from lfd.io.mcap import iter_json, scan
+from lfd.steps import STEPS, step
 from lfd.types import (
     Action,
     ActionPoint,
@@ -143,7 +144,7 @@ def _outputs(seed: int = 0) -> dict[str, dict]:
     }
 
 
-#: each step's outputs record (lfd.app.steps), and the inputs it declares in lfd.hookspecs.STEPS
+#: each step's outputs record, and the labels and inputs it declares in lfd.steps.STEPS
 RECORDS = {
     "load": Loaded,
     "distances": Distances,
@@ -208,9 +209,11 @@ def written(tmp_path):
     with RunLog(path) as log:
         pm.register(log)
         for name, out in outputs.items():
-            step(pm.hook, name, returning(RECORDS[name](**out)), **_inputs(name, outputs))
+            inputs = _inputs(name, outputs)
+            labels = {key: inputs.pop(key) for key in STEPS[name].labels}  # the arm, the source: apart from the data
+            step(pm.hook, name, returning(RECORDS[name](**out)), labels=labels, **inputs)
         with pytest.raises(DataError):
-            step(pm.hook, "select", failing, arm="right", series=[], times=[])
+            step(pm.hook, "select", failing, labels={"arm": "right"}, series=[], times=[])
         pm.unregister(log)
     return path, outputs, read_messages(path)
 

@@ -45,49 +45,27 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Sequence
 from typing import Any
 
-import numpy as np
-
-from lfd.app.runlog.steps import HANDLERS, N_STD, OBJECT_COLOR, WHITE
+from lfd.app.runlog import online, steps  # noqa: F401 (their handlers register in HANDLERS)
+from lfd.app.runlog.toolkit import HANDLERS, Toolkit
 from lfd.errors import LfdError
 from lfd.hookspecs import hookimpl
 from lfd.io import foxglove
 from lfd.io.mcap import JsonMcapWriter
-from lfd.types import ObjectObservation, Recording
 
-__all__ = ["RunLog", "N_STD", "VIEW_RATE_HZ"]
-
-VIEW_RATE_HZ = 30.0  # time series in the log are thinned to this rate (the exact data is elsewhere)
-
-
-def _thin(rel_t: np.ndarray) -> np.ndarray:
-    """Indices of samples at most VIEW_RATE_HZ apart, plus the last one."""
-    if len(rel_t) == 0:
-        return np.zeros(0, dtype=np.int64)
-    slot = np.floor(rel_t * VIEW_RATE_HZ).astype(np.int64)
-    first = np.flatnonzero(np.r_[True, slot[1:] != slot[:-1]])
-    return np.unique(np.r_[first, len(rel_t) - 1].astype(np.int64))
-
-
-def _steps(values: np.ndarray) -> np.ndarray:
-    """Indices that draw a step signal exactly: the first and last samples, and both sides of each change."""
-    if len(values) == 0:
-        return np.zeros(0, dtype=np.int64)
-    change = np.flatnonzero(values[1:] != values[:-1])
-    return np.unique(np.r_[0, change, change + 1, len(values) - 1].astype(np.int64))
+__all__ = ["RunLog"]
 
 
 def _scalars(values: dict[str, Any]) -> dict[str, Any]:
     return {k: foxglove.jsonable(v) for k, v in values.items() if v is None or isinstance(v, (str, bool, int, float))}
 
 
-class RunLog:
+class RunLog(Toolkit):
     """Writes the steps of one run to the MCAP file ``path`` (created or replaced).
 
-    The hooks hand each step's outputs to its handler in :data:`lfd.app.runlog.steps.HANDLERS`;
-    the methods below are the handlers' toolkit (a cursor on the timeline, series, cubes).
+    The hooks hand each step's outputs to its handler in :data:`lfd.app.runlog.toolkit.HANDLERS`,
+    which draws with the toolkit's methods (a cursor on the timeline, series, cubes).
     """
 
     def __init__(self, path: str | os.PathLike[str], writer: Any = None) -> None:
@@ -98,17 +76,13 @@ class RunLog:
             self._file = open(self.path, "wb")  # noqa: SIM115 (open for the run, closed by close())
             # the log's times start at the run's wall-clock time (exact, in integer ns)
             writer = JsonMcapWriter(self._file, origin_ns=time.time_ns())
-        self.writer = writer
+        super().__init__(writer)
         started = self.writer.origin_ns
-        # the clock: monotonic (log times follow the order of events), counted from the writer's wall-clock origin
-        self._clock0_ns = time.monotonic_ns() - (time.time_ns() - started)
         self.writer.metadata(
             "lfd.run",
             {"started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "timeline": "wall-clock", "origin_ns": str(started)},
         )
         self._started: dict[str, float] = {}
-        self.sizes: dict[str, np.ndarray] = {}  # object name -> box size, for the preview tracks
-        self.robot_described = False  # /robot_description is written once, with the first preview
         self.closed = False
 
     # ------------------------------------------------------------ plumbing
@@ -125,13 +99,6 @@ class RunLog:
 
     def __exit__(self, *exc: Any) -> None:
         self.close()
-
-    def now(self) -> float:
-        """The log time of this moment: seconds since the origin (exact to the nanosecond for days)."""
-        return (time.monotonic_ns() - self._clock0_ns) / 1e9
-
-    def json(self, topic: str, value: Any) -> None:
-        self.writer.write(topic, "lfd.Json", self.now(), foxglove.jsonable(value))
 
     def _log(self, stage: str, level: str, message: str) -> None:
         if self.closed:
@@ -183,53 +150,3 @@ class RunLog:
     def lfd_step_error(self, step: str, inputs: dict[str, Any], error: BaseException) -> None:
         self._started.pop(step, None)
         self._log(step, "error", f"{self._label(step, inputs)} failed: {type(error).__name__}: {error}")
-
-    # ------------------------------------------------------ time series
-    def series(self, topic: str, t: np.ndarray, pose: np.ndarray, at: float | None = None) -> None:
-        """A path (PosesInFrame) and PoseInFrame messages at up to VIEW_RATE_HZ of its time ``t``, all logged
-        at ``at`` (default: now), the moment the series is known (module docstring, "Clock").
-
-        The log is for viewing: the exact samples are in the recording files and
-        the arrays; thinning a 125 Hz stream keeps the log small and fast to write.
-        """
-        at = self.now() if at is None else at
-        rel = np.asarray(t, float) - float(t[0]) if len(t) else np.zeros(0)
-        self.writer.write(f"{topic}/path", "foxglove.PosesInFrame", at, foxglove.poses_in_frame(at, pose))
-        keep = _thin(rel)
-        poses = foxglove.poses_in_frame_json([at] * len(keep), np.asarray(pose)[keep], origin_ns=self.writer.origin_ns)
-        for data in poses:
-            self.writer.write_encoded(f"{topic}/ee_pose", "foxglove.PoseInFrame", at, data)
-
-    def cubes(self, topic: str, objects: Sequence[ObjectObservation]) -> None:
-        at = self.now()
-        ents = [
-            foxglove.entity(
-                at,
-                f"object/{o.name}",
-                cubes=[foxglove.shape(o.pose, o.size, OBJECT_COLOR)],
-                texts=[foxglove.text(o.pose, o.name, WHITE)],
-            )
-            for o in objects
-        ]
-        self.writer.write(topic, "foxglove.SceneUpdate", at, foxglove.scene_update(ents))
-        self.sizes.update({o.name: o.size for o in objects})
-
-    def recordings(self, prefix: str, recordings: Sequence[Recording]) -> None:
-        """Each recording whole, as it is loaded: its objects, what it is, its paths and gripper signals."""
-        for i, rec in enumerate(recordings):
-            self.cubes(f"{prefix}/{i}/objects", rec.objects)
-            self.json(
-                f"{prefix}/{i}/info",
-                {
-                    "name": rec.name,
-                    "teacher": rec.teacher,
-                    "meta": rec.meta,
-                    "arms": {a: len(s) for a, s in rec.arms.items()},
-                },
-            )
-            for arm, s in rec.arms.items():
-                at = self.now()
-                self.series(f"{prefix}/{i}/{arm}", s.t, s.pose, at)
-                keep = _steps(s.gripper)  # a step signal: its changes say everything
-                for g in s.gripper[keep].tolist():
-                    self.writer.write(f"{prefix}/{i}/{arm}/gripper", "lfd.Bool", at, {"data": bool(g)})

@@ -1,24 +1,21 @@
 """What the run log writes for the steps of the online phase and of ``stage=correct``.
 
-The handlers register in :data:`lfd.app.runlog.steps.HANDLERS` (imported from there).
+The handlers register in :data:`lfd.app.runlog.toolkit.HANDLERS`; :mod:`lfd.app.runlog.log` imports this module.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from lfd import geometry as geo
-from lfd.app.runlog.steps import DEFAULT_SIZE, OBJECT_COLOR, color_of, handles
+from lfd.app.runlog.toolkit import DEFAULT_SIZE, OBJECT_COLOR, Toolkit, color_of, handles
 from lfd.io import foxglove
-
-if TYPE_CHECKING:
-    from lfd.app.runlog.log import RunLog
 
 
 @handles("perceive")
-def log_perceive(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+def log_perceive(log: Toolkit, arm: str, out: dict[str, Any]) -> None:
     scene = tuple(out["scene"])
     log.json("/scene", [vars(o) for o in scene])
     log.cubes("/scene/objects", scene)
@@ -36,7 +33,7 @@ def log_perceive(log: RunLog, arm: str, out: dict[str, Any]) -> None:
 
 
 @handles("match")
-def log_match(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+def log_match(log: Toolkit, arm: str, out: dict[str, Any]) -> None:
     log.json(
         "/match",
         {
@@ -49,7 +46,7 @@ def log_match(log: RunLog, arm: str, out: dict[str, Any]) -> None:
 
 
 @handles("confirm")
-def log_confirm(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+def log_confirm(log: Toolkit, arm: str, out: dict[str, Any]) -> None:
     log.json(
         "/confirm",
         {
@@ -62,7 +59,7 @@ def log_confirm(log: RunLog, arm: str, out: dict[str, Any]) -> None:
 
 
 @handles("preview")
-def log_preview(log: RunLog, arm: str, out: dict[str, Any], stage: str = "preview") -> None:
+def log_preview(log: Toolkit, arm: str, out: dict[str, Any], stage: str = "preview") -> None:
     """The report, then every frame, all at the moment the preview (or execution) ended: a frame's own
     time on the plan (``t = 0 .. T``) is in ``frame_times_s`` and its entities' ``plan_t_s`` (see
     :mod:`lfd.app.runlog.log`, "Clock")."""
@@ -123,7 +120,7 @@ def log_preview(log: RunLog, arm: str, out: dict[str, Any], stage: str = "previe
     log_robot(log, rep, stage, n, at)
 
 
-def log_robot(log: RunLog, rep: Any, stage: str, n: int, at: float) -> None:
+def log_robot(log: Toolkit, rep: Any, stage: str, n: int, at: float) -> None:
     """The robot model once (``/robot_description`` and the attachment ``robot_description.urdf``), then
     each of the ``n`` frames' joint transforms, parent link -> child link, on ``/<stage>/robot``
     (``FrameTransforms``), logged at ``at``."""
@@ -143,12 +140,12 @@ def log_robot(log: RunLog, rep: Any, stage: str, n: int, at: float) -> None:
 
 
 @handles("execute")
-def log_execute(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+def log_execute(log: Toolkit, arm: str, out: dict[str, Any]) -> None:
     log_preview(log, arm, out, stage="execute")
 
 
 @handles("correct")
-def log_correct(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+def log_correct(log: Toolkit, arm: str, out: dict[str, Any]) -> None:
     # what changed, and the corrected arm's new path (the stored one is in the library's earlier version)
     record = out["record"]
     log.json("/correct", record)

@@ -1,60 +1,25 @@
 """What the run log writes for each step: one handler per step of :data:`lfd.hookspecs.STEPS`.
 
-A handler is a function ``(log, arm, outputs)`` registered with :func:`handles`;
-:class:`lfd.app.runlog.log.RunLog` calls it when the step has ended. The topics are
-listed in :mod:`lfd.app.runlog.log`.
+The learning's steps here, the online phase's in :mod:`lfd.app.runlog.online`. A handler is a function
+``(log, arm, outputs)`` registered with :func:`lfd.app.runlog.toolkit.handles`;
+:class:`lfd.app.runlog.log.RunLog` calls it when the step has ended. The topics are listed in
+:mod:`lfd.app.runlog.log`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import Any
 
 import numpy as np
 
 from lfd import quaternion
-from lfd.hookspecs import STEPS
+from lfd.app.runlog.toolkit import N_STD, Toolkit, color_of, handles
 from lfd.io import foxglove
 from lfd.types import POSE_DIMS
 
-if TYPE_CHECKING:
-    from lfd.app.runlog.log import RunLog
-
-__all__ = ["HANDLERS", "handles", "N_STD", "DEFAULT_SIZE", "OBJECT_COLOR", "WHITE", "color_of"]
-
-N_STD = 2.0  # ellipsoids and tubes show +-2 standard deviations
-DEFAULT_SIZE = (0.05, 0.05, 0.05)
-OBJECT_COLOR = foxglove.color(0.9, 0.6, 0.1, 0.8)
-WHITE = foxglove.color(1, 1, 1)
-_ARM_COLOR = {"left": foxglove.color(0.2, 0.5, 1.0), "right": foxglove.color(1.0, 0.3, 0.3)}
-
-
-def color_of(arm: str, alpha: float = 1.0) -> dict[str, float]:
-    return {**_ARM_COLOR.get(arm, foxglove.color(0.6, 0.6, 0.6)), "a": alpha}
-
-
-Handler = Callable[["RunLog", str, dict[str, Any]], None]
-#: step name -> the function that logs its outputs (every step of lfd.hookspecs.STEPS has one)
-HANDLERS: dict[str, Handler] = {}
-_H = TypeVar("_H", bound=Handler)
-
-
-def handles(*steps: str) -> Callable[[_H], _H]:
-    """Register the decorated function as the run log's handler of ``steps``."""
-    unknown = [s for s in steps if s not in STEPS]
-    if unknown:
-        raise KeyError(f"run-log handler for unknown step(s) {unknown}: expected names of lfd.hookspecs.STEPS")
-
-    def register(handler: _H) -> _H:
-        for name in steps:
-            HANDLERS[name] = handler
-        return handler
-
-    return register
-
 
 @handles("acquire")
-def log_acquire(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+def log_acquire(log: Toolkit, arm: str, out: dict[str, Any]) -> None:
     # each new recording is an MCAP file of its own in the store: log where, and what, not every sample again
     log.json(
         "/acquire",
@@ -69,12 +34,12 @@ def log_acquire(log: RunLog, arm: str, out: dict[str, Any]) -> None:
 
 
 @handles("load")
-def log_load(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+def log_load(log: Toolkit, arm: str, out: dict[str, Any]) -> None:
     log.recordings("/recordings", out["recordings"])
 
 
 @handles("learn")
-def log_learn(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+def log_learn(log: Toolkit, arm: str, out: dict[str, Any]) -> None:
     # each arm's distances, selection, GMM and GMR are logged by their own steps; here the outcome per arm
     log.json(
         "/learn",
@@ -91,18 +56,18 @@ def log_learn(log: RunLog, arm: str, out: dict[str, Any]) -> None:
 
 
 @handles("figures")
-def log_figures(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+def log_figures(log: Toolkit, arm: str, out: dict[str, Any]) -> None:
     log.json("/figures", {"files": out["files"]})
 
 
 @handles("distances")
-def log_distances(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+def log_distances(log: Toolkit, arm: str, out: dict[str, Any]) -> None:
     d = np.asarray(out["distances"])
     log.json(f"/{arm}/distances", {"dims": POSE_DIMS[: d.shape[2]], "distances": d, "summed": d.sum(axis=2)})
 
 
 @handles("select")
-def log_select(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+def log_select(log: Toolkit, arm: str, out: dict[str, Any]) -> None:
     sel, ids = out["selection"], tuple(out.get("recording_ids", ()))
     rec = (lambda i: ids[i]) if ids else (lambda i: i)
     log.json(
@@ -125,7 +90,7 @@ def log_select(log: RunLog, arm: str, out: dict[str, Any]) -> None:
 
 
 @handles("gmm")
-def log_gmm(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+def log_gmm(log: Toolkit, arm: str, out: dict[str, Any]) -> None:
     model = out["model"]
     log.json(
         f"/{arm}/gmm",
@@ -151,7 +116,7 @@ def log_gmm(log: RunLog, arm: str, out: dict[str, Any]) -> None:
 
 
 @handles("gmr")
-def log_gmr(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+def log_gmr(log: Toolkit, arm: str, out: dict[str, Any]) -> None:
     traj = out["trajectory"]
     log.json(f"/{arm}/gmr", {"t": traj.t, "pose": traj.pose, "covariance": traj.covariance})
     picks = np.unique(np.linspace(0, len(traj.t) - 1, min(40, len(traj.t))).astype(int))
@@ -168,12 +133,12 @@ def log_gmr(log: RunLog, arm: str, out: dict[str, Any]) -> None:
 
 
 @handles("quality")
-def log_quality(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+def log_quality(log: Toolkit, arm: str, out: dict[str, Any]) -> None:
     log.json("/quality", out["report"])
 
 
 @handles("segment")
-def log_segment(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+def log_segment(log: Toolkit, arm: str, out: dict[str, Any]) -> None:
     seg = out["segmentation"]
     log.json(
         "/segmentation",
@@ -189,7 +154,7 @@ def log_segment(log: RunLog, arm: str, out: dict[str, Any]) -> None:
 
 
 @handles("store")
-def log_store(log: RunLog, arm: str, out: dict[str, Any]) -> None:
+def log_store(log: Toolkit, arm: str, out: dict[str, Any]) -> None:
     task = out["task"]
     log.json(
         "/library",
@@ -203,7 +168,3 @@ def log_store(log: RunLog, arm: str, out: dict[str, Any]) -> None:
             "provenance": task.provenance,
         },
     )
-
-
-# the online phase's handlers (perceive ... execute, and stage=correct) register themselves there
-from lfd.app.runlog import online  # noqa: E402, F401
