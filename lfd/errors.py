@@ -49,7 +49,14 @@ class LibraryError(LfdError, RuntimeError):
 
 
 class NoMatchError(LfdError, LookupError):
-    """No task in the library matches the perceived scene."""
+    """No task in the library matches the perceived scene.
+
+    ``why`` says what was compared and, for a refusal, why (``online.match_why``); the message by default.
+    """
+
+    def __init__(self, message: str, why: str | None = None) -> None:
+        super().__init__(message)
+        self.why = message if why is None else why
 
 
 class StageError(LfdError, RuntimeError):

@@ -577,6 +577,7 @@ class CandidateScore:
     cost: float
     assignment: dict[str, str]
     differences: tuple[str, ...] = ()
+    refused: tuple[str, ...] = ()  # why the scene is beyond the task's reach, where sizes and relations match
 
 
 @dataclass(frozen=True)
@@ -593,6 +594,8 @@ class MatchResult:
         Task label -> scene object name.
     candidates : tuple of CandidateScore
         Every candidate scored, best first.
+    why : str
+        What was compared (sizes, relations, the rigid move, the pose distance, the reach).
     loaded : Task or None
         The stored task, filled by :func:`lfd.online.matching.match`.
     """
@@ -602,6 +605,7 @@ class MatchResult:
     score: float
     assignment: dict[str, str]
     candidates: tuple[CandidateScore, ...]
+    why: str = ""
     loaded: Task | None = field(default=None, compare=False)
 
 

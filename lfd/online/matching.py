@@ -1,41 +1,51 @@
-"""Which stored task does the perceived scene show? (paper section 4)
+"""Which stored task does the perceived scene show? (paper section 4, and beyond it)
 
-A task remembers its objects as perceived during the demonstrations. Several
-labels may name one perceived object (C is ``left_place_1`` and
-``right_place_1``); matching works on the *distinct* objects
-(:func:`lfd.geometry.distinct_objects`).
+A task is recognised by its objects' sizes and how they stand to each other,
+wherever the boxes are. Several labels may name one perceived object (C is
+``left_place_1`` and ``right_place_1``); matching works on the *distinct*
+objects (:func:`lfd.geometry.distinct_objects`).
 
 For one candidate task, every distinct object is paired with one scene object
 by an optimal assignment (``scipy.optimize.linear_sum_assignment``) on the cost
 
     cost(o, s) = 0.5 * size_diff(o, s) / size_tolerance_m
-               + 0.5 * position_diff(o, s) / position_tolerance_m
+               + 0.5 * min(position_diff(o, s) / position_scale_m, 1)
 
 where ``size_diff`` is the largest difference of the box dimensions (the two
 horizontal sides are compared sorted, since a box turned a quarter turn is the
 same box; boxes are upright) and ``position_diff`` the distance between the
-box centres in metres. Orientation does not count: the executors follow
-rotated objects. A pair *fits* when ``size_diff <= size_tolerance_m`` and
-``position_diff <= position_tolerance_m``; a candidate matches when every one
-of its objects has a fitting partner.
+box centres in metres. A candidate matches when
+
+1. every one of its objects has a partner within ``size_tolerance_m``;
+2. the partners stand in the demonstrated relations (which box stands on or
+   beside which: :mod:`lfd.online.relations`), a graph that a rigid move of the
+   whole scene leaves as it is;
+3. (only where asked) every partner is within ``position_tolerance_m``: by
+   default the position is a score, not a gate;
+
+and it is refused, with the reason, where the scene is beyond its reach: the
+robot's workspace, or farther from the demonstrated places than a stated
+margin (:mod:`lfd.online.reach`).
 
 Score (in [0, 1]): ``(1 - mean cost of the pairs) * k / n``, with ``k`` the
 task's distinct objects and ``n`` the scene's objects. 1 is a scene exactly as
-demonstrated; a pair at both tolerances costs 1; extra scene objects that the
-task does not explain lower the score (so the task that explains the whole
-scene wins over one that explains part of it).
+demonstrated; moved boxes lower it (a box ``position_scale_m`` away costs as
+much as a size at its tolerance); extra scene objects that the task does not
+explain lower it too (so the task that explains the whole scene wins).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from lfd.errors import NoMatchError
 from lfd.geometry import distinct_objects
-from lfd.types import Candidate, CandidateScore, MatchResult, ObjectObservation, StoredObject, Task
+from lfd.online import reach, relations
+from lfd.online.match_text import describe, differences, match_why, scene_text
+from lfd.types import Candidate, CandidateScore, MatchResult, ObjectObservation, Task
 
 if TYPE_CHECKING:
     from lfd.io.library import TaskLibrary
@@ -43,6 +53,7 @@ if TYPE_CHECKING:
 __all__ = [
     "SIZE_TOLERANCE_M",
     "POSITION_TOLERANCE_M",
+    "POSITION_SCALE_M",
     "size_difference",
     "score_candidates",
     "best_match",
@@ -51,7 +62,10 @@ __all__ = [
 ]
 
 SIZE_TOLERANCE_M = 0.01
+#: the position scale of :func:`assign` (which box of equal size is which), and an optional gate of matching
 POSITION_TOLERANCE_M = 0.10
+#: the pose distance (m) at which a box's position costs as much as a size at its tolerance
+POSITION_SCALE_M = 0.5
 _INFEASIBLE = 1e3  # added to a pair's cost so that the assignment prefers fitting pairs
 
 
@@ -63,25 +77,24 @@ def size_difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.abs(sa - sb).max(axis=-1)
 
 
-def _describe(obj: StoredObject) -> str:
-    size = "x".join(f"{v:.3f}" for v in obj.size)
-    return f"{'/'.join(obj.labels)} ({obj.perceived}, size {size} m)"
-
-
 def score_candidates(
     candidates: Sequence[Candidate],
     scene: Sequence[ObjectObservation],
     size_tolerance_m: float = SIZE_TOLERANCE_M,
-    position_tolerance_m: float = POSITION_TOLERANCE_M,
-    position_scale_m: float | None = None,
+    position_tolerance_m: float | None = None,
+    position_scale_m: float = POSITION_SCALE_M,
     explain: bool = True,
+    compare_relations: bool = True,
+    workspace: Mapping[str, Mapping[str, Any]] | None = None,
+    margin_m: float | None = reach.EXTRAPOLATION_MARGIN_M,
 ) -> list[CandidateScore]:
     """Score every candidate against the scene (see module docstring); best first.
 
-    ``position_scale_m`` replaces ``position_tolerance_m`` in the cost (not in
-    the fit test); :func:`assign` uses it to keep position as a tie-breaker
-    when the position tolerance is infinite. ``explain=False`` skips the
-    text of the differences (the library explains only the nearest candidates).
+    ``position_tolerance_m`` None: no gate on position. ``compare_relations``
+    False skips the relation graph (:func:`assign`). ``workspace`` and
+    ``margin_m`` are the refusals' limits (:func:`lfd.online.reach.refusals`;
+    None skips each). ``explain=False`` skips the text of the size and position
+    differences (the library explains only the nearest candidates).
     """
     from scipy.optimize import linear_sum_assignment
 
@@ -90,6 +103,7 @@ def score_candidates(
     candidates = [c for c in candidates if c.objects]
     if n == 0 or not candidates:
         return []
+    gate = np.inf if position_tolerance_m is None else position_tolerance_m
     s_pos = np.array([o.pose[:3] for o in scene])
     s_size = np.array([o.size for o in scene])
     # One vectorised cost block for all stored objects of all candidates, then one assignment per candidate.
@@ -98,10 +112,10 @@ def score_candidates(
     o_size = np.array([o.size for o in stored]).reshape(-1, 3)
     dsize = size_difference(o_size[:, None, :], s_size[None, :, :])
     dpos = np.linalg.norm(o_pos[:, None, :] - s_pos[None, :, :], axis=-1)
-    fits = (dsize <= size_tolerance_m) & (dpos <= position_tolerance_m)
-    scale = position_tolerance_m if position_scale_m is None else position_scale_m
-    cost = 0.5 * dsize / size_tolerance_m + 0.5 * dpos / scale
-    penalised = cost + _INFEASIBLE * ~fits
+    fits = (dsize <= size_tolerance_m) & (dpos <= gate)
+    # The assignment sees the whole distance (ties of equal sizes broken by it); the score caps it at 1.
+    penalised = 0.5 * dsize / size_tolerance_m + 0.5 * dpos / position_scale_m + _INFEASIBLE * ~fits
+    cost = 0.5 * dsize / size_tolerance_m + 0.5 * np.minimum(dpos / position_scale_m, 1.0)
     counts = np.array([len(c.objects) for c in candidates])
     first = np.concatenate([[0], np.cumsum(counts)[:-1]])
     pairs = [linear_sum_assignment(penalised[f : f + k]) for f, k in zip(first, counts)]
@@ -112,137 +126,141 @@ def score_candidates(
     misfits = np.bincount(owner, weights=~fits[rows, cols], minlength=len(candidates))
     assigned = np.bincount(owner, minlength=len(candidates))
     mean_cost = (np.bincount(owner, weights=cost[rows, cols], minlength=len(candidates)) + counts - assigned) / counts
-    matched = (misfits == 0) & (assigned == counts)
-    scores = np.where(matched, np.clip(1.0 - mean_cost, 0.0, None) * counts / np.maximum(n, counts), 0.0)
+    fitted = (misfits == 0) & (assigned == counts)
+    scores = np.where(fitted, np.clip(1.0 - mean_cost, 0.0, None) * counts / np.maximum(n, counts), 0.0)
     out = []
     for i, cand in enumerate(candidates):
         r, c = pairs[i]
         assignment = {label: scene[j].name for a, j in zip(r, c) for label in cand.objects[a].labels}
-        diffs = []
-        if explain and not matched[i]:
+        diffs: list[str] = []
+        refused: list[str] = []
+        if fitted[i]:
+            objs, seen = [cand.objects[a] for a in r], [scene[j] for j in c]
+            if compare_relations:
+                diffs = relations.relation_differences(
+                    np.array([o.position for o in objs]),
+                    np.array([o.size for o in objs]),
+                    s_pos[c],
+                    s_size[c],
+                    [describe(o) for o in objs],
+                    [o.name for o in seen],
+                )
+            if not diffs:
+                refused = reach.refusals(objs, seen, workspace, margin_m)
+        elif explain:
             block = slice(first[i], first[i] + counts[i])
-            diffs = _differences(
-                cand, scene, r, c, dsize[block], dpos[block], fits[block], size_tolerance_m, position_tolerance_m
-            )
+            diffs = differences(cand, scene, r, c, dsize[block], dpos[block], fits[block], size_tolerance_m, gate)
+        matched = bool(fitted[i]) and not diffs and not refused
         out.append(
             CandidateScore(
                 cand.name,
                 cand.version,
-                bool(matched[i]),
-                float(scores[i]),
+                matched,
+                float(scores[i]) if matched else 0.0,
                 float(mean_cost[i]),
                 assignment,
                 tuple(diffs),
+                tuple(refused),
             )
         )
     out.sort(key=lambda s: (not s.matched, -s.score, s.cost, s.name, -s.version))
     return out
 
 
-def _differences(
-    cand: Candidate,
-    scene: list[ObjectObservation],
-    rows: np.ndarray,
-    cols: np.ndarray,
-    dsize: np.ndarray,
-    dpos: np.ndarray,
-    fits: np.ndarray,
-    size_tol: float,
-    pos_tol: float,
-) -> list[str]:
-    """What keeps each of the candidate's objects from fitting its assigned scene object."""
-    diffs = []
-    partner = dict(zip(rows.tolist(), cols.tolist()))
-    if len(cand.objects) > len(scene):
-        diffs.append(f"the task needs {len(cand.objects)} objects, the scene has {len(scene)}")
-    for i, obj in enumerate(cand.objects):
-        j = partner.get(i)
-        if j is None:
-            near = int(np.argmin(dsize[i]))
-            diffs.append(
-                f"{_describe(obj)} is missing from the scene (closest in size: {scene[near].name!r}, "
-                f"{dsize[i, near]:.3f} m off)"
-            )
-        elif not fits[i, j]:
-            what = []
-            if dsize[i, j] > size_tol:
-                what.append(f"size by {dsize[i, j]:.3f} m (size_tolerance_m={size_tol:g})")
-            if dpos[i, j] > pos_tol:
-                what.append(f"position by {dpos[i, j]:.3f} m (position_tolerance_m={pos_tol:g})")
-            diffs.append(f"{_describe(obj)} vs scene object {scene[j].name!r} differs in " + " and ".join(what))
-    return diffs
-
-
-def _scene_text(scene: Sequence[ObjectObservation]) -> str:
-    return (
-        ", ".join(
-            f"{o.name} (size {'x'.join(f'{v:.3f}' for v in o.size)} m at {np.round(o.pose[:3], 3).tolist()})"
-            for o in scene
-        )
-        or "none"
-    )
-
-
 def best_match(
     candidates: Sequence[Candidate],
     scene: Sequence[ObjectObservation],
     size_tolerance_m: float = SIZE_TOLERANCE_M,
-    position_tolerance_m: float = POSITION_TOLERANCE_M,
+    position_tolerance_m: float | None = None,
     n_nearest: int = 3,
-    position_scale_m: float | None = None,
+    position_scale_m: float = POSITION_SCALE_M,
+    compare_relations: bool = True,
+    workspace: Mapping[str, Mapping[str, Any]] | None = None,
+    margin_m: float | None = reach.EXTRAPOLATION_MARGIN_M,
 ) -> MatchResult:
-    """The best matching candidate; :class:`NoMatchError` naming the nearest ones when none matches."""
+    """The best matching candidate; :class:`NoMatchError` naming the nearest ones, or the refusal, when none matches.
+
+    Parameters as :func:`score_candidates`. The result's ``why`` (and the
+    error's) says what was compared and, for a refusal, why.
+    """
     scene = list(scene)
     fix = (
-        "Place the objects as in the demonstrations, widen the tolerances (library.match tolerances), "
-        "or teach this task (python -m lfd stage=learn)."
+        "Place the objects as in the demonstrations (the same boxes, standing on or beside each other as "
+        "then; anywhere the robot reaches), or teach this task (python -m lfd stage=learn)."
     )
     if not candidates:
         raise NoMatchError(
             f"No task matches the scene: expected at least one task in the library, received an "
-            f"empty library (scene: {_scene_text(scene)}). Teach a task first (python -m lfd)."
+            f"empty library (scene: {scene_text(scene)}). Teach a task first (python -m lfd)."
         )
     if not scene:
         raise NoMatchError(
             f"No task matches the scene: expected perceived objects, received none. Check the "
             f"scene perception (scene.*) and that the objects are on the table. {fix}"
         )
-    scores = score_candidates(
-        candidates, scene, size_tolerance_m, position_tolerance_m, position_scale_m, explain=False
-    )
-    if not scores or not scores[0].matched:
-        nearest = {(s.name, s.version) for s in sorted(scores, key=lambda s: s.cost)[:n_nearest]}
-        near = score_candidates(
-            [c for c in candidates if (c.name, c.version) in nearest],
-            scene,
-            size_tolerance_m,
-            position_tolerance_m,
-            position_scale_m,
+    limits = dict(compare_relations=compare_relations, workspace=workspace, margin_m=margin_m)
+    args = (size_tolerance_m, position_tolerance_m, position_scale_m)
+    scores = score_candidates(candidates, scene, *args, explain=False, **limits)  # type: ignore[arg-type]
+    if scores and scores[0].matched:
+        best = scores[0]
+        why = match_why(best, candidates, scene, size_tolerance_m, position_tolerance_m, workspace, margin_m)
+        return MatchResult(best.name, best.version, best.score, best.assignment, tuple(scores), why)
+    refused = [s for s in scores if s.refused]
+    if refused:
+        lines = "; ".join(f"{s.name!r} v{s.version}: " + "; ".join(s.refused) for s in refused[:n_nearest])
+        why = (
+            f"refused: the scene's boxes match {len(refused)} task(s) by size and by how they stand to each other, "
+            f"but are beyond what the task can reach ({lines})"
         )
-        near.sort(key=lambda s: s.cost)
-        lines = "; ".join(f"{s.name!r} v{s.version}: " + ", ".join(s.differences) for s in near)
         raise NoMatchError(
-            f"No task in the library matches the scene: expected every object of a task within "
-            f"size_tolerance_m={size_tolerance_m:g} in size and position_tolerance_m={position_tolerance_m:g} "
-            f"in position of a scene object, received scene {_scene_text(scene)}. Nearest candidates: {lines}. {fix}"
+            f"No task is done on this scene: {why}. Expected the boxes within the robot's workspace and within "
+            f"{reach.EXTRAPOLATION_MARGIN_M:.2f} m of where the demonstrations had them, received scene "
+            f"{scene_text(scene)}. Move the boxes closer to the robot and to their demonstrated places, or "
+            "teach the task with the boxes there (python -m lfd stage=learn).",
+            why,
         )
-    best = scores[0]
-    return MatchResult(best.name, best.version, best.score, best.assignment, tuple(scores))
+    nearest = {(s.name, s.version) for s in sorted(scores, key=lambda s: s.cost)[:n_nearest]}
+    near = score_candidates(
+        [c for c in candidates if (c.name, c.version) in nearest],
+        scene,
+        *args,
+        **limits,  # type: ignore[arg-type]
+    )
+    near.sort(key=lambda s: s.cost)
+    lines = "; ".join(f"{s.name!r} v{s.version}: " + ", ".join(s.differences) for s in near)
+    gate = "" if position_tolerance_m is None else f" and position_tolerance_m={position_tolerance_m:g} in position"
+    why = (
+        f"no match: compared the objects' sizes (size_tolerance_m={size_tolerance_m:g}){gate}"
+        + (" and their relations (which stands on or beside which)" if compare_relations else "")
+        + f"; nearest candidates: {lines}"
+    )
+    raise NoMatchError(
+        f"No task in the library matches the scene: expected every object of a task within "
+        f"size_tolerance_m={size_tolerance_m:g} in size{gate} of a scene object"
+        + (", standing on or beside each other as in the demonstrations" if compare_relations else "")
+        + f", received scene {scene_text(scene)}. Nearest candidates: {lines}. {fix}",
+        why,
+    )
 
 
 def match(
     library: TaskLibrary,
     scene: Sequence[ObjectObservation],
     size_tolerance_m: float = SIZE_TOLERANCE_M,
-    position_tolerance_m: float = POSITION_TOLERANCE_M,
+    position_tolerance_m: float | None = None,
+    workspace: Mapping[str, Mapping[str, Any]] | None = None,
+    margin_m: float | None = reach.EXTRAPOLATION_MARGIN_M,
 ) -> MatchResult:
     """The stored task of ``library`` whose objects match ``scene``, with its Task loaded (``loaded``).
 
-    Raises :class:`lfd.errors.NoMatchError` naming the nearest candidates when none matches.
+    Raises :class:`lfd.errors.NoMatchError` naming the nearest candidates when none matches, or why
+    the scene is refused (``workspace``: the executor's, :meth:`lfd.stages.Executor.workspace`).
     """
     from dataclasses import replace
 
-    result = best_match(library.candidates(), scene, size_tolerance_m, position_tolerance_m)
+    result = best_match(
+        library.candidates(), scene, size_tolerance_m, position_tolerance_m, workspace=workspace, margin_m=margin_m
+    )
     loaded = library.get(result.task, result.version)
     stored = {o.name for o in loaded.objects}
     if set(result.assignment) != stored:  # the shapes table disagrees with the task's objects (edited by hand)
@@ -259,16 +277,20 @@ def assign(
     task: Task,
     scene: Sequence[ObjectObservation],
     size_tolerance_m: float = SIZE_TOLERANCE_M,
-    position_tolerance_m: float = np.inf,
+    position_tolerance_m: float | None = None,
 ) -> dict[str, ObjectObservation]:
     """The perceived object behind every label of ``task`` (for the executors).
 
-    Same assignment as matching, but by default without a position limit:
-    an executor follows objects wherever they stand. Raises
+    Same assignment as matching (position only breaks ties between boxes of one
+    size, on the scale :data:`POSITION_TOLERANCE_M`), without the relations and
+    the refusals: an executor follows objects wherever they stand. Raises
     :class:`NoMatchError` when an object has no partner of its size.
     """
     cand = Candidate(task.name, task.version, distinct_objects(task.objects, task.labels))
-    scale = position_tolerance_m if np.isfinite(position_tolerance_m) else POSITION_TOLERANCE_M
-    result = best_match([cand], scene, size_tolerance_m, position_tolerance_m, position_scale_m=scale)
+    gate = None if position_tolerance_m is None or not np.isfinite(position_tolerance_m) else position_tolerance_m
+    result = best_match(
+        [cand], scene, size_tolerance_m, gate, position_scale_m=gate or POSITION_TOLERANCE_M,
+        compare_relations=False, margin_m=None,
+    )  # fmt: skip
     by_name = {o.name: o for o in scene}
     return {label: by_name[name] for label, name in result.assignment.items()}

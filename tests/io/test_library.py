@@ -167,8 +167,10 @@ def test_match_returns_the_stored_task(tmp_path, synth, assembly):
         assert 0.0 < result.score < 1.0
         assert_same_task(result.loaded, assembly)
         assert result.assignment == {"left_pick_1": "A", "left_place_1": "C", "right_pick_1": "B", "right_place_1": "C"}
+        # Boxes 30 cm off match since issue 25 (position is a score); an explicit position gate still refuses.
+        assert match(lib, synth.scene(0.3, seed=3)).score < result.score
         with pytest.raises(NoMatchError, match=r"Nearest candidates: 'assembly' v1"):
-            match(lib, synth.scene(0.3, seed=3))
+            match(lib, synth.scene(0.3, seed=3), position_tolerance_m=0.1)
 
 
 def test_matching_sees_tasks_added_by_another_connection(tmp_path, synth, assembly):

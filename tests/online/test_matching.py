@@ -73,16 +73,19 @@ def test_a_size_mismatch_is_named(synth, assembly):
         best_match(_candidates(assembly), scene)
 
 
-def test_a_position_beyond_tolerance_is_named(synth, assembly):
+def test_a_position_beyond_an_explicit_tolerance_is_named(synth, assembly):
+    # Issue 25: the position is a score by default, not a gate; a position_tolerance_m given still gates.
     scene = [synth.box("A", (0.65, 0.55)), synth.box("B"), synth.box("C")]  # A 25 cm off
     with pytest.raises(
         NoMatchError,
         match=r"left_pick_1 \(A, .*\) vs scene object 'A' differs in position by "
         r"0\.25\d m \(position_tolerance_m=0\.1\)",
     ):
-        best_match(_candidates(assembly), scene)
-    # Within a wider tolerance it matches.
+        best_match(_candidates(assembly), scene, position_tolerance_m=0.1)
+    # Within a wider tolerance it matches, and without one too, with a lower score.
     assert best_match(_candidates(assembly), scene, position_tolerance_m=0.3).task == "assembly"
+    moved = best_match(_candidates(assembly), scene).score
+    assert 0.0 < moved < best_match(_candidates(assembly), synth.scene(0.0)).score
 
 
 def test_a_missing_object_is_named(synth, assembly):
