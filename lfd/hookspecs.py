@@ -23,6 +23,8 @@ from typing import Any
 
 import pluggy
 
+from lfd._version import REMOVED_IN
+
 __all__ = [
     "hookspec",
     "hookimpl",
@@ -162,17 +164,25 @@ def lfd_progress(task: str, done: int, total: int) -> None:
     """
 
 
-# The names of lfd 0.1 for the step hooks: still called with every step, for observers written against them.
-@hookspec
+# The names of lfd 0.1 for the step hooks: still called with every step, for observers written against them;
+# implementing one warns (pluggy's warn_on_impl, when the plugin is registered).
+def _renamed(old: str, new: str) -> DeprecationWarning:
+    return DeprecationWarning(
+        f"The hook {old} is deprecated since lfd 0.2.0 and will be removed in lfd {REMOVED_IN}: "
+        f"implement {new} instead (the same arguments, with 'step' for 'stage')."
+    )
+
+
+@hookspec(warn_on_impl=_renamed("lfd_stage_start", "lfd_step_start"))
 def lfd_stage_start(stage: str, inputs: dict[str, Any]) -> None:
-    """Deprecated name of :func:`lfd_step_start` (``stage`` is the step's name)."""
+    """Deprecated name of :func:`lfd_step_start` (``stage`` is the step's name); removed in lfd 0.3.0."""
 
 
-@hookspec
+@hookspec(warn_on_impl=_renamed("lfd_stage_end", "lfd_step_end"))
 def lfd_stage_end(stage: str, inputs: dict[str, Any], outputs: dict[str, Any]) -> None:
-    """Deprecated name of :func:`lfd_step_end`."""
+    """Deprecated name of :func:`lfd_step_end`; removed in lfd 0.3.0."""
 
 
-@hookspec
+@hookspec(warn_on_impl=_renamed("lfd_stage_error", "lfd_step_error"))
 def lfd_stage_error(stage: str, inputs: dict[str, Any], error: BaseException) -> None:
-    """Deprecated name of :func:`lfd_step_error`."""
+    """Deprecated name of :func:`lfd_step_error`; removed in lfd 0.3.0."""

@@ -35,7 +35,8 @@ objects: null                 # a sidecar file of objects (JSON/YAML); wins over
 # and /tf (null: not read; not together with objects_topic)
 cloud_topic: null
 perception: ${perception}
-# lfd 0.1's names: "" = not set (source.left / source.right decide); set, they win
+# lfd 0.1's names, deprecated (removed in lfd 0.3.0: use source.left.pose_topic, ...):
+# "" = not set (source.left / source.right decide); set, they win and warn
 left_pose_topic: ""
 right_pose_topic: ""
 left_gripper_topic: ""

@@ -18,7 +18,7 @@ import threading
 from pathlib import Path
 from typing import Any
 
-from lfd.app.stopping import EXIT_INTERRUPTED, EXIT_TERMINATED, sigterm_as_interrupt, stop_reason  # noqa: F401 (their old place)
+from lfd.app.stopping import sigterm_as_interrupt, stop_reason
 from lfd.errors import LfdError, NoMatchError
 
 EXIT_INTERNAL = 1

@@ -3,26 +3,25 @@
 Public keys (scripts and checks rely on them; keep them stable):
 ``arms.<arm>.{similarity, reference, partner, n_components, log_likelihood,
 rmse_position_m, rmse_orientation_deg, final_point_error_m, n_components_scores}`` and ``online.{task, score, decision,
-success, ...}``. Parts of the flow that did not run leave their key out.
+success, ...}``. Parts of the flow that did not run leave their key out. The file is strict JSON: a NaN or an
+infinity is written as ``null`` (:mod:`lfd.io.jsonable`).
 """
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from lfd._version import __version__
 from lfd.hookspecs import hookimpl
+from lfd.io.jsonable import dumps, jsonable
 from lfd.learning.ends import final_point_error
 from lfd.learning.poses import max_steps
 from lfd.types import ArmResult, Recording, Task
 
-__all__ = ["RunSummary", "StepTimer", "arm_summary", "recordings_summary", "task_summary", "jsonable"]
+__all__ = ["RunSummary", "StepTimer", "arm_summary", "recordings_summary", "task_summary"]
 
 
 @dataclass
@@ -98,8 +97,9 @@ class RunSummary:
         return out
 
     def write(self, path: Path) -> None:
-        """Write ``summary.json``; a value that is not JSON data is written as its ``repr``."""
-        path.write_text(json.dumps(self.to_json(), indent=2, default=repr))
+        """Write ``summary.json``: strict JSON (:mod:`lfd.io.jsonable`: NaN and infinities as null, other values
+        that are not JSON data as their ``repr``)."""
+        path.write_text(dumps(self.to_json(), indent=2))
 
     def report(self) -> str:
         """The short report printed at the end of a run."""
@@ -212,18 +212,3 @@ class StepTimer:
             self._summary.seconds[step] = seconds
         else:
             self._summary.arm_seconds.setdefault(arm, {})[step] = seconds
-
-
-def jsonable(value: Any) -> Any:
-    """Plain JSON data: arrays to lists, numpy scalars to numbers, paths to str."""
-    if isinstance(value, dict):
-        return {str(k): jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, Path):
-        return str(value)
-    return value

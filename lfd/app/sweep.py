@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import json
+import math
 import re
 import sys
 from pathlib import Path
@@ -33,11 +34,13 @@ class LfdCallback(Callback):
         _make_folder(config.hydra.sweep.dir, "hydra.sweep.dir")
 
     def on_multirun_end(self, config: Any, **kwargs: Any) -> None:
+        from lfd.io.jsonable import dumps
+
         sweep_dir = Path(str(config.hydra.sweep.dir))
         rows = sweep_rows(sweep_dir)
         print(format_table(rows, sweep_dir))
         try:
-            (sweep_dir / "sweep.json").write_text(json.dumps(rows, indent=2))
+            (sweep_dir / "sweep.json").write_text(dumps(rows, indent=2))  # strict JSON, as summary.json
         except OSError as exc:
             print(f"lfd: warning: could not write {sweep_dir / 'sweep.json'}: {exc}", file=sys.stderr)
         status = sweep_status(rows)
@@ -97,6 +100,10 @@ def _mm(metres: Any) -> float | None:
     return None if metres is None else round(float(metres) * 1000, 2)
 
 
+def _figure(value: float | None, spec: str) -> str:
+    return "-" if value is None or not math.isfinite(value) else format(value, spec)  # not measured (null, NaN)
+
+
 def sweep_status(rows: list[dict[str, Any]]) -> int:
     """0 when every job succeeded, else the largest job exit status (1 for a job that left no summary)."""
     statuses = [1 if r.get("exit_status") is None else int(r["exit_status"]) for r in rows]
@@ -118,7 +125,9 @@ def format_table(rows: list[dict[str, Any]], sweep_dir: Path) -> str:
         cells = [r["job"], status]
         for arm in arms:
             e = r.get("rmse", {}).get(arm)
-            cells.append("-" if not e else f"{e['position_mm']:.1f} mm {e['orientation_deg']:.2f} deg")
+            cells.append(
+                "-" if not e else f"{_figure(e['position_mm'], '.1f')} mm {_figure(e['orientation_deg'], '.2f')} deg"
+            )
         cells.append("-" if r.get("task_version") is None else f"v{r['task_version']}")
         cells.append(" ".join(o for o in r["overrides"] if o not in common))
         table.append(cells)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from lfd._version import __version__
+from lfd._version import __version__, deprecated
 from lfd.types import ArmModel, ArmResult, Recording, Segmentation, Task
 
 __all__ = ["why_no_task", "assemble_task"]
@@ -52,5 +52,8 @@ def assemble_task(
     )
 
 
-#: The name of earlier releases (``lfd.library.task_from_segmentation``).
-task_from_segmentation = assemble_task
+def __getattr__(name: str) -> Any:
+    if name == "task_from_segmentation":  # lfd 0.1's name (lfd.library.task_from_segmentation)
+        deprecated("lfd.learning.task.task_from_segmentation", "lfd.learning.task.assemble_task")
+        return assemble_task
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

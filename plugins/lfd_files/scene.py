@@ -1,4 +1,4 @@
-"""``scene=file``: the perceived scene of the online phase, read from a file.
+"""``scene=files``: the perceived scene of the online phase, read from a file (``scene=file``: lfd 0.1's name).
 
 Two layouts:
 
@@ -15,6 +15,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from lfd._version import deprecated
 from lfd.errors import DataError
 from lfd.stages import ScenePerception
 from lfd.types import ObjectObservation
@@ -109,3 +110,11 @@ class FileScene(ScenePerception):
                 )
             return tuple(objects)
         return read_scene_json(path)
+
+
+class OldNameFileScene(FileScene):
+    """``scene=file``, lfd 0.1's name of ``scene=files``: the same scene, with a :class:`DeprecationWarning`."""
+
+    def perceive(self, *, seed: int = 0) -> tuple[ObjectObservation, ...]:
+        deprecated("scene=file", "scene=files (the same options)")
+        return super().perceive(seed=seed)

@@ -26,7 +26,8 @@ Objects come from ``objects_topic`` (``vision_msgs/msg/Detection3DArray`` or lfd
 (:mod:`lfd_mcap.cloud`), or a sidecar beside the bag (``<bag>.objects.yaml|json``;
 :mod:`lfd.io.sidecar`), in that order: an explicit sidecar wins over the cloud, the cloud over
 a sidecar found beside the bag; ``objects_topic`` and ``cloud_topic`` together are refused.
-lfd 0.1's flat names (``left_pose_topic``, ...) still work: set, they win over ``source.<arm>``.
+lfd 0.1's flat names (``left_pose_topic``, ...) still work (set, they win over ``source.<arm>``) and warn:
+they are removed in lfd 0.3.0.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, ClassVar
 
+from lfd._version import deprecated
 from lfd.errors import DataError, ParameterError
 from lfd.params import Options
 from lfd.stages import Source
@@ -84,7 +86,8 @@ class McapSource(Source):
         The perception's config (``${perception}``) that ``cloud_topic`` uses; None: ``rgbd``'s defaults.
     left_pose_topic, right_pose_topic, left_gripper_topic, right_gripper_topic, left_joint_prefix, \
 right_joint_prefix : str or None
-        lfd 0.1's names; ``''`` (the default) leaves the choice to ``left`` / ``right``.
+        lfd 0.1's names, deprecated (removed in lfd 0.3.0); ``''`` (the default) leaves the choice to
+        ``left`` / ``right``.
     """
 
     live: ClassVar[bool] = False
@@ -164,6 +167,7 @@ right_joint_prefix : str or None
         for key in OLD_NAMES:
             old = getattr(self, f"{arm}_{key}")
             if old != UNSET:
+                deprecated(f"source.{arm}_{key}", f"source.{arm}.{key}")
                 out[key], role[key] = old, f"{arm}_{key}"
         out["role"] = role
         return out

@@ -26,7 +26,8 @@ from hydra.errors import ConfigCompositionException, MissingConfigException
 from omegaconf import DictConfig, OmegaConf
 
 import lfd
-from lfd.app.config import ConfirmMode, options_schema, register_configs, shipped_options, stage_params
+from lfd.app.config import options_schema, register_configs, shipped_options, stage_params
+from lfd.app.console.confirm import ConfirmMode
 from lfd.plugins import get_registry
 from lfd.stages import CONTRACTS, SLOTS
 
@@ -149,6 +150,19 @@ def test_confirm_options_decide_the_green_light(option: str, small_paths: dict[s
         cfg = compose_filled([f"confirm={option}"], small_paths)
     assert confirm_choice(cfg) == option
     assert cfg.executor.get("confirm") is None
+
+
+def test_lfd_0_1_s_executor_confirm_still_decides_and_warns(small_paths: dict[str, Path]):
+    from lfd.app.console.confirm import confirm_choice
+
+    with hydra_context():
+        cfg = compose_filled(["executor.confirm=no"], small_paths)
+    with pytest.warns(
+        DeprecationWarning,
+        match=r"executor\.confirm=no is deprecated since lfd 0\.2\.0 and will be removed in lfd 0\.3\.0: "
+        r"use the top-level confirm=no",
+    ):
+        assert confirm_choice(cfg) == "no"
 
 
 def test_wrong_confirm_value_is_refused_listing_the_choices(small_paths: dict[str, Path]):

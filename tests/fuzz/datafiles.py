@@ -1,4 +1,4 @@
-"""Hostile YAML and JSON data files: bag folders' ``metadata.yaml``, objects sidecars, ``scene=file`` JSON.
+"""Hostile YAML and JSON data files: bag folders' ``metadata.yaml``, objects sidecars, ``scene=files`` JSON.
 
 Three kinds, each read through lfd's public path (``lfd.io.bounded`` underneath):
 
@@ -6,7 +6,7 @@ Three kinds, each read through lfd's public path (``lfd.io.bounded`` underneath)
   is hostile, read by :func:`lfd.load_recordings` or the ``mcap`` source;
 - ``sidecar``: an objects sidecar (``objects.yaml`` / ``.json``) read by
   :func:`lfd.io.sidecar.read_objects`, or beside a CSV recording by ``source=files``;
-- ``scene``: a ``scene=file`` JSON scene, read by the ``file`` scene's ``perceive()``.
+- ``scene``: a ``scene=files`` JSON scene, read by the ``files`` scene's ``perceive()``.
 
 Hostile: alias bombs (billion laughs, merge keys, recursive aliases), files over the size
 limits (20 MB), text that is not UTF-8, 5,000-digit integers in every notation, nesting
@@ -498,7 +498,7 @@ def _scene_linked(rng: np.random.Generator, folder: Path) -> Input:
 
 
 def read_scene(path: Path) -> Any:
-    return lfd.create("scene", "file", path=str(path)).perceive()
+    return lfd.create("scene", "files", path=str(path)).perceive()
 
 
 def valid_objects(result: Any) -> bool:

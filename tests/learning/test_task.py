@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import dataclasses
 
+import pytest
+
 import lfd
 from lfd import __version__
 from lfd.learning import task as task_module
@@ -24,8 +26,9 @@ def test_the_task_carries_the_segmentation_and_the_models(synth):
         "arm_order": list(seg.arm_order),
     }
     assert task.arms == {arm: ArmModel(r.model, r.trajectory) for arm, r in arms.items()}
-    # models are taken as they are; the earlier name of the function still works
-    again = task_module.task_from_segmentation("assembly", seg, task.arms, task.provenance)
+    # models are taken as they are; lfd 0.1's name of the function still works, and warns
+    with pytest.warns(DeprecationWarning, match=r"task_from_segmentation is deprecated .* removed in lfd 0\.3\.0: use"):
+        again = task_module.task_from_segmentation("assembly", seg, task.arms, task.provenance)
     assert again.arms == task.arms and again.provenance == task.provenance
 
 

@@ -13,13 +13,13 @@ from __future__ import annotations
 
 import sys
 import time
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from enum import Enum
 from typing import Any
 
+from lfd._version import deprecated
 from lfd.errors import StageUnavailableError
 from lfd.types import Decided, ExecutionReport
 
@@ -66,18 +66,14 @@ def confirm_choice(cfg: Any) -> str:
     """The configured choice: ``confirm.mode``, or lfd 0.1's ``executor.confirm`` when that is set (deprecated)."""
     old = cfg.executor.get("confirm") if hasattr(cfg.executor, "get") else None
     if old is not None:
-        warnings.warn(
-            f"executor.confirm={old} is the old name of the top-level confirm option: use confirm={old}.",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        choice = str(old)
+        deprecated(f"executor.confirm={old}", f"the top-level confirm={old}")
+        choice, key = str(old), "executor.confirm"
     else:
         mode = cfg.confirm.mode
-        choice = str(mode.value if hasattr(mode, "value") else mode)
+        choice, key = str(mode.value if hasattr(mode, "value") else mode), "confirm"
     if choice not in CONFIRM_CHOICES:
         raise StageUnavailableError(
-            f"Unknown executor.confirm={choice!r}: expected one of {list(CONFIRM_CHOICES)}. "
+            f"Unknown {key}={choice!r}: expected one of {list(CONFIRM_CHOICES)}. "
             "Use confirm=ask to be asked, confirm=yes or confirm=no to decide in advance."
         )
     return choice

@@ -1,4 +1,4 @@
-"""scene=file: perceived objects from JSON or an lfd recording."""
+"""scene=files (and lfd 0.1's name, scene=file): perceived objects from JSON or an lfd recording."""
 
 import json
 
@@ -19,23 +19,23 @@ def _write(tmp_path, data):
 def test_json_scene(tmp_path):
     path = _write(tmp_path, {"objects": [{"name": "A", "pose": [0.6, 0.3, 0.78, 0, 0, 0, 2.0], "size": [0.06] * 3}]})
     with pytest.raises(DataError, match="object 'A' has a broken pose"):
-        lfd.create("scene", "file", path=str(path)).perceive()
+        lfd.create("scene", "files", path=str(path)).perceive()
     path = _write(tmp_path, [{"name": "A", "pose": [0.6, 0.3, 0.78, 0, 0, 0, 1.0], "size": [0.06] * 3}])
-    (obj,) = lfd.create("scene", "file", path=str(path)).perceive()
+    (obj,) = lfd.create("scene", "files", path=str(path)).perceive()
     assert obj.name == "A" and np.allclose(obj.size, 0.06)
 
 
 def test_json_scene_errors(tmp_path):
     with pytest.raises(DataError, match="does not exist: expected a JSON or MCAP file"):
-        lfd.create("scene", "file", path=str(tmp_path / "missing.json")).perceive()
+        lfd.create("scene", "files", path=str(tmp_path / "missing.json")).perceive()
     with pytest.raises(DataError, match="lists no objects"):
-        lfd.create("scene", "file", path=str(_write(tmp_path, {"objects": []}))).perceive()
+        lfd.create("scene", "files", path=str(_write(tmp_path, {"objects": []}))).perceive()
     with pytest.raises(DataError, match="object 0 is not understood"):
-        lfd.create("scene", "file", path=str(_write(tmp_path, [{"name": "A"}]))).perceive()
+        lfd.create("scene", "files", path=str(_write(tmp_path, [{"name": "A"}]))).perceive()
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
     with pytest.raises(DataError, match=r"Scene file '.*bad\.json' is not valid JSON: .*line 1, column 2"):
-        lfd.create("scene", "file", path=str(bad)).perceive()
+        lfd.create("scene", "files", path=str(bad)).perceive()
 
 
 @pytest.mark.parametrize(
@@ -51,7 +51,7 @@ def test_a_hostile_json_scene_is_refused_naming_the_file(tmp_path, text, pattern
     path = tmp_path / "scene.json"
     path.write_text(text)
     with pytest.raises(DataError, match=r"Scene file '.*scene\.json' " + pattern + r".*Expected a file like"):
-        lfd.create("scene", "file", path=str(path)).perceive()
+        lfd.create("scene", "files", path=str(path)).perceive()
 
 
 def test_mcap_scene_from_a_recording(tmp_path):
@@ -61,7 +61,7 @@ def test_mcap_scene_from_a_recording(tmp_path):
     obj = ObjectObservation("C", [0.75, 0, 0.78, 0, 0, 0, 1], [0.12, 0.12, 0.06])
     rec = Recording(arms={"left": ArmStream(np.arange(5.0), pose)}, objects=(obj,), name="r")
     path = save_recording(rec, tmp_path / "r.mcap")
-    (got,) = lfd.create("scene", "file", path=str(path)).perceive()
+    (got,) = lfd.create("scene", "files", path=str(path)).perceive()
     assert got.name == "C" and np.array_equal(got.pose, obj.pose)
 
 
@@ -82,4 +82,12 @@ GOOD_POSE = [0.65, 0.3, 0.78, 0, 0, 0, 1]
 )
 def test_a_scene_object_with_a_bad_size_pose_or_name_is_refused(tmp_path, obj, pattern):
     with pytest.raises(DataError, match=r"Scene file scene\.json: " + pattern):
-        lfd.create("scene", "file", path=str(_write(tmp_path, {"objects": [obj]}))).perceive()
+        lfd.create("scene", "files", path=str(_write(tmp_path, {"objects": [obj]}))).perceive()
+
+
+def test_lfd_0_1_s_name_reads_the_same_scene_and_warns(tmp_path):
+    path = _write(tmp_path, [{"name": "A", "pose": [0.6, 0.3, 0.78, 0, 0, 0, 1.0], "size": [0.06] * 3}])
+    with pytest.warns(DeprecationWarning, match=r"scene=file is deprecated .* removed in lfd 0\.3\.0: use scene=files"):
+        (old,) = lfd.create("scene", "file", path=str(path)).perceive()
+    (new,) = lfd.create("scene", "files", path=str(path)).perceive()
+    assert old.name == new.name and np.array_equal(old.pose, new.pose) and np.array_equal(old.size, new.size)

@@ -194,7 +194,7 @@ def test_load_recordings_reads_bags_with_the_default_topics(tmp_path):
 
 def test_a_single_arm_bag_with_the_other_arm_switched_off(tmp_path):
     write_bag(tmp_path / "bag.mcap", skip=("/right/ee_pose", "/right/gripper"))
-    (rec,) = bag_source(tmp_path / "bag.mcap", right_pose_topic=None, right_gripper_topic=None).load()
+    (rec,) = bag_source(tmp_path / "bag.mcap", right={"pose_topic": None, "gripper_topic": None}).load()
     assert list(rec.arms) == ["left"]
 
 
@@ -212,16 +212,28 @@ def test_a_topic_of_the_wrong_type(tmp_path):
     write_bag(tmp_path / "bag.mcap")
     with pytest.raises(
         DataError,
-        match=r"topic '/left/gripper' \(source\.left_pose_topic\) has the type "
+        match=r"topic '/left/gripper' \(source\.left\.pose_topic\) has the type "
         r"std_msgs/msg/Bool: expected geometry_msgs/msg/PoseStamped",
     ):
-        bag_source(tmp_path / "bag.mcap", left_pose_topic="/left/gripper").load()
+        bag_source(tmp_path / "bag.mcap", left={"pose_topic": "/left/gripper"}).load()
 
 
 def test_no_pose_topic_at_all(tmp_path):
     write_bag(tmp_path / "bag.mcap")
     with pytest.raises(DataError, match=r"no pose topic is configured.*received both null"):
-        bag_source(tmp_path / "bag.mcap", left_pose_topic=None, right_pose_topic=None).load()
+        bag_source(tmp_path / "bag.mcap", left={"pose_topic": None}, right={"pose_topic": None}).load()
+
+
+def test_lfd_0_1_s_flat_names_still_win_and_warn(tmp_path):
+    write_bag(tmp_path / "bag.mcap")
+    with pytest.warns(
+        DeprecationWarning,
+        match=r"source\.left_pose_topic is deprecated since lfd 0\.2\.0 and will be removed in lfd 0\.3\.0: "
+        r"use source\.left\.pose_topic",
+    ):
+        source = bag_source(tmp_path / "bag.mcap", left_pose_topic="/left/gripper")
+        with pytest.raises(DataError, match=r"topic '/left/gripper' \(source\.left_pose_topic\) has the type"):
+            source.load()
 
 
 def test_a_pose_topic_without_messages(tmp_path):
@@ -233,7 +245,7 @@ def test_a_pose_topic_without_messages(tmp_path):
 def test_joint_prefix_that_matches_nothing(tmp_path):
     write_bag(tmp_path / "bag.mcap")
     with pytest.raises(DataError, match=r"no joint of the left arm.*starting with 'l_'.*'left_joint_0'"):
-        bag_source(tmp_path / "bag.mcap", left_joint_prefix="l_").load()
+        bag_source(tmp_path / "bag.mcap", left={"joint_prefix": "l_"}).load()
 
 
 def test_objects_that_are_not_lfd_json(tmp_path):
@@ -277,9 +289,8 @@ def test_registration_does_not_import_mcap():
 # ---------------------------------------------------------------------------------------- damaged and odd bags
 def left_only(path: Path) -> object:
     """A source reading only the left arm's poses."""
-    return lfd.create(
-        "source", "mcap", path=str(path), right_pose_topic=None, left_gripper_topic=None, right_gripper_topic=None
-    )
+    right = {"pose_topic": None, "gripper_topic": None}
+    return lfd.create("source", "mcap", path=str(path), left={"gripper_topic": None}, right=right)
 
 
 def test_log_times_beyond_2_63_ns_are_read(tmp_path):
