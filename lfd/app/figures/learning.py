@@ -20,13 +20,12 @@ from typing import Any
 
 import numpy as np
 
+from lfd.app.figures.style import SIGMAS
 from lfd.errors import ParameterError
 from lfd.types import ArmResult, Recording, Task
 
 POSITION_NAMES = ("x", "y", "z")
 POSE_LABELS = ("x [m]", "y [m]", "z [m]", "qx [-]", "qy [-]", "qz [-]", "qw [-]")
-#: the width of every band and ellipse, in standard deviations
-SIGMAS = 2
 FORMATS = ("png", "svg", "pdf")
 
 

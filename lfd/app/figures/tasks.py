@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from lfd.app.figures.learning import SIGMAS
+from lfd.app.figures.style import SIGMAS
 from lfd.online.reproduction import gripper_command
 from lfd.types import Task
 
