@@ -22,26 +22,38 @@ from lfd import quaternion as quat
 from lfd.errors import DataError
 from lfd.geometry import flat_pose, point_box_distance
 from lfd.learning.conditioning import from_tangent, to_tangent
-from lfd.types import Recording
+from lfd.types import Recording, Selection
 
-__all__ = ["PIN_FADE", "frame_names", "demonstration_frames", "affine", "to_frame", "pinned"]
+__all__ = [
+    "WORLD",
+    "PIN_FADE",
+    "frame_names",
+    "demonstration_frames",
+    "selection_frames",
+    "affine",
+    "to_frame",
+    "pinned",
+]
 
+#: the robot's base frame: what stays put in it across demonstrations (a common goal) stays put in a new scene
+WORLD = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
 #: a pinned pose's correction fades over this share of the motion on either side (squared-exponential)
 PIN_FADE = 0.08
 
 
 def frame_names(arm: str, n_grasps: int) -> tuple[str, ...]:
     """``("start", "<arm>_pick_1", "<arm>_place_1", ...)``: the frames of an arm with ``n_grasps`` grasps."""
-    return ("start", *(f"{arm}_{kind}_{k}" for k in range(1, n_grasps + 1) for kind in ("pick", "place")))
+    return ("start", "world", *(f"{arm}_{kind}_{k}" for k in range(1, n_grasps + 1) for kind in ("pick", "place")))
 
 
 def demonstration_frames(rec: Recording, arm: str) -> np.ndarray:
     """The frames (F, 7) of one recording's arm: its start pose, then per grasp the pick and place objects.
 
-    Only the start where the recording has no perceived object or no gripper event (F = 1).
+    The second frame is the world (the robot's base, :data:`WORLD`); only these two where the recording has
+    no perceived object or no gripper event (F = 2).
     """
     stream = rec.arms[arm]
-    frames = [np.asarray(stream.pose[0], dtype=np.float64)]
+    frames = [np.asarray(stream.pose[0], dtype=np.float64), WORLD]
     grip = np.asarray(stream.gripper, dtype=int)
     ons, offs = np.flatnonzero(np.diff(grip) == 1) + 1, np.flatnonzero(np.diff(grip) == -1) + 1
     if not rec.objects or len(ons) == 0 or len(ons) != len(offs) or len(rec.objects) < 2:
@@ -54,6 +66,27 @@ def demonstration_frames(rec: Recording, arm: str) -> np.ndarray:
         )
         frames += [flat_pose(pick.pose), flat_pose(place.pose)]
     return np.asarray(frames)
+
+
+def selection_frames(
+    recordings: Sequence[Recording], arm: str, recording_ids: Sequence[int], selection: Selection
+) -> tuple[list[int], np.ndarray, tuple[str, ...]]:
+    """What :meth:`lfd.stages.FramedGMM.fit_frames` needs beside ``X``: per selected demonstration its rows,
+    its frames (N, F, 7) and the frames' names; ``selection`` indexes ``recording_ids`` (indices in ``recordings``).
+
+    Every selected demonstration must have the same frames (the same number of grasps, or none).
+    """
+    recs = [recordings[recording_ids[i]] for i in selection.selected]
+    frames = [demonstration_frames(rec, arm) for rec in recs]
+    counts = {len(f) for f in frames}
+    if len(counts) > 1:
+        listing = ", ".join(f"{rec.name!r}: {(len(f) - 2) // 2}" for rec, f in zip(recs, frames))
+        raise DataError(
+            f"gmm=tpgmm sees each demonstration of arm {arm!r} from its start and its grasps' objects: expected "
+            f"the same number of grasps (with perceived objects) in every selected demonstration, received {listing}. "
+            "Leave out the demonstrations that differ, or use another gmm."
+        )
+    return [len(selection.t)] * len(recs), np.asarray(frames), frame_names(arm, (len(frames[0]) - 2) // 2)
 
 
 def _left_matrix(q: np.ndarray) -> np.ndarray:

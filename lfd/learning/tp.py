@@ -19,7 +19,7 @@ import numpy as np
 
 from lfd.errors import DataError
 from lfd.geometry import compose, flat_pose
-from lfd.learning.frames import affine, pinned
+from lfd.learning.frames import WORLD, affine, pinned
 from lfd.maths.gmr import learned_trajectory
 from lfd.types import ActionPoint, LearnedTrajectory, MixtureModel, ObjectObservation
 
@@ -76,13 +76,15 @@ def scene_frames(
     for j, name in enumerate(model.frame_names):
         if name == "start":
             out.append(model.reference_frames[j] if start is None else np.asarray(start, dtype=np.float64))
+        elif name == "world":
+            out.append(WORLD)
         elif name in objects:
             out.append(flat_pose(objects[name].pose))
         else:
             raise DataError(
                 f"reproduce_in_scene: the task's frame {name!r} has no object in the scene: expected the labels "
-                f"{[n for n in model.frame_names if n != 'start']}, received {sorted(objects)}. Pass the perceived "
-                "objects under the task's labels (the match's mapping label -> object)."
+                f"{[n for n in model.frame_names if n not in ('start', 'world')]}, received {sorted(objects)}. "
+                "Pass the perceived objects under the task's labels (the match's mapping label -> object)."
             )
     return np.asarray(out)
 

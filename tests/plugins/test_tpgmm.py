@@ -11,7 +11,7 @@ import lfd
 from lfd import quaternion as quat
 from lfd.errors import DataError
 from lfd.geometry import compose, flat_pose, min_jerk
-from lfd.learning.frames import affine, demonstration_frames, frame_names, pinned, to_frame
+from lfd.learning.frames import WORLD, affine, demonstration_frames, frame_names, pinned, to_frame
 from lfd.learning.tp import FramedMixture, reproduce_in_scene
 from lfd.stages import FramedGMM
 from lfd.types import ActionPoint, ArmStream, ObjectObservation, Recording
@@ -82,17 +82,17 @@ def _rmse(a: np.ndarray, b: np.ndarray) -> float:
 def test_frames_of_a_demonstration_and_their_maps():
     start, pick, place = _scene(np.random.default_rng(0), 0.05)
     frames = demonstration_frames(_recording(start, pick, place, "d"), "left")
-    np.testing.assert_allclose(frames, [start, flat_pose(pick), flat_pose(place)], atol=1e-12)
-    assert frame_names("left", 1) == ("start", "left_pick_1", "left_place_1")
-    A, _ = affine(frames[1])
+    np.testing.assert_allclose(frames, [start, WORLD, flat_pose(pick), flat_pose(place)], atol=1e-12)
+    assert frame_names("left", 1) == ("start", "world", "left_pick_1", "left_place_1")
+    A, _ = affine(frames[2])
     np.testing.assert_allclose(A @ A.T, np.eye(8), atol=1e-12)  # orthogonal: a Gaussian maps exactly
     x = np.concatenate([[1.5], compose(pick, GRASP_OFFSET)])
-    np.testing.assert_allclose(to_frame(x[None], frames[1])[0, 1:], GRASP_OFFSET, atol=1e-12)
+    np.testing.assert_allclose(to_frame(x[None], frames[2])[0, 1:], GRASP_OFFSET, atol=1e-12)
 
 
 def test_tpgmm_reproduces_a_new_scene_better_than_a_plain_gmm_with_the_action_points_exact(fitted):
     _, gmm, plain = fitted
-    assert isinstance(gmm.model_, FramedMixture) and gmm.model_.frame_means.shape == (20, 3, 8)
+    assert isinstance(gmm.model_, FramedMixture) and gmm.model_.frame_means.shape == (20, 4, 8)
     rng = np.random.default_rng(11)
     points = (ActionPoint(GRASP_AT, RELEASE_AT, "left_pick_1", "left_place_1", GRASP_OFFSET, RELEASE_OFFSET),)
     tp_err, plain_err = [], []
