@@ -22,8 +22,6 @@ from typing import Any, TypeAlias
 
 import numpy as np
 
-from lfd.io.jsonable import jsonable as jsonable  # re-exported until lfd.app imports it from lfd.io.jsonable
-
 __all__ = [
     *(
         "SCHEMAS",
@@ -38,7 +36,7 @@ __all__ = [
         "pose_in_frame",
     ),
     *("poses_in_frame", "frame_transform", "frame_transforms", "color", "shape", "line_strip", "text", "entity"),
-    *("scene_update", "log_msg", "jsonable", "poses_in_frame_json", "point_cloud"),
+    *("scene_update", "log_msg", "poses_in_frame_json", "point_cloud"),
 ]
 
 _Vector: TypeAlias = Sequence[float] | np.ndarray  # a pose (7,) or a size (3,): list, tuple or array

@@ -52,13 +52,14 @@ from lfd.app.runlog.toolkit import HANDLERS, Toolkit
 from lfd.errors import LfdError
 from lfd.hookspecs import hookimpl
 from lfd.io import foxglove
+from lfd.io.jsonable import jsonable
 from lfd.io.mcap import JsonMcapWriter
 
 __all__ = ["RunLog"]
 
 
 def _scalars(values: dict[str, Any]) -> dict[str, Any]:
-    return {k: foxglove.jsonable(v) for k, v in values.items() if v is None or isinstance(v, (str, bool, int, float))}
+    return {k: jsonable(v) for k, v in values.items() if v is None or isinstance(v, (str, bool, int, float))}
 
 
 class RunLog(Toolkit):

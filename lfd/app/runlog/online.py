@@ -12,6 +12,7 @@ import numpy as np
 from lfd import geometry as geo
 from lfd.app.runlog.toolkit import DEFAULT_SIZE, OBJECT_COLOR, Toolkit, color_of, handles
 from lfd.io import foxglove
+from lfd.io.jsonable import jsonable
 
 
 @handles("perceive")
@@ -69,7 +70,7 @@ def log_preview(log: Toolkit, arm: str, out: dict[str, Any], stage: str = "previ
     ft = np.arange(n) / 30.0 if rep.frame_times is None else np.asarray(rep.frame_times, float)[:n]
     rel = ft - ft[0] if n else ft
     report = {"success": rep.success, "checks": rep.checks, "failed": rep.failed, "details": rep.details}
-    log.writer.write(f"/{stage}/report", "lfd.Json", at, foxglove.jsonable({**report, "frame_times_s": rel}))
+    log.writer.write(f"/{stage}/report", "lfd.Json", at, jsonable({**report, "frame_times_s": rel}))
     for name, a in (rep.details.get("avoidance") or {}).items():  # the learned path next to the one played
         for kind, topic in (("learned_path", "learned_path"), ("path", "bent_path")):
             if a.get(kind):

@@ -17,6 +17,7 @@ import numpy as np
 
 from lfd.hookspecs import STEPS
 from lfd.io import foxglove
+from lfd.io.jsonable import jsonable
 from lfd.types import ObjectObservation, Recording
 
 __all__ = [
@@ -100,7 +101,7 @@ class Toolkit:
         return (time.monotonic_ns() - self._clock0_ns) / 1e9
 
     def json(self, topic: str, value: Any) -> None:
-        self.writer.write(topic, "lfd.Json", self.now(), foxglove.jsonable(value))
+        self.writer.write(topic, "lfd.Json", self.now(), jsonable(value))
 
     def series(self, topic: str, t: np.ndarray, pose: np.ndarray, at: float | None = None) -> None:
         """A path (PosesInFrame) and PoseInFrame messages at up to VIEW_RATE_HZ of its time ``t``, all logged
