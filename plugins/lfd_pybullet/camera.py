@@ -36,7 +36,7 @@ from lfd.geometry import look_at
 from lfd.types import ObjectObservation
 from lfd_pybullet.layout import WorldLayout
 
-__all__ = ["DepthCamera", "camera_from_params", "check_camera", "look_at", "kinect_noise"]
+__all__ = ["DepthCamera", "camera_from_params", "check_camera", "kinect_noise"]
 
 _FB_PX_M = 580.0 * 0.075  # Kinect v1: focal length (px) times projector-camera baseline (m)
 _EDGE_JUMP_M = 0.02

@@ -23,7 +23,7 @@ from lfd.params import Interval, Options
 from lfd.stages import ScenePerception
 from lfd.types import ObjectObservation
 
-__all__ = ["CloudScene", "look_at", "build_perception"]
+__all__ = ["CloudScene", "build_perception"]
 
 _DEFAULT_PERCEPTION = {"name": "rgbd"}
 

@@ -9,8 +9,8 @@ import pytest
 
 import lfd
 from lfd.errors import DataError
+from lfd.geometry import look_at
 from lfd_rgbd.bags import read_bag_cloud
-from lfd_rgbd.scene import look_at
 from tests.plugins.lfd_rgbd.clouds import tabletop
 
 pytest.importorskip("rosbags", reason="the ROS extra (rosbags) is not installed")

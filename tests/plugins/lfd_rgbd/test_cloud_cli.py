@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lfd_rgbd.scene import look_at
+from lfd.geometry import look_at
 from tests.app.test_cli import lfd_cli, summary_of
 from tests.io.helpers import foxglove_problems
 from tests.plugins.lfd_rgbd.clouds import BOXES, write_pcd, write_ply

@@ -9,8 +9,8 @@ import pytest
 
 import lfd
 from lfd.errors import DataError, ParameterError
+from lfd.geometry import look_at
 from lfd_rgbd.readers import lzf_decompress, read_cloud
-from lfd_rgbd.scene import look_at
 from tests.plugins.lfd_rgbd.clouds import tabletop, write_pcd, write_ply
 
 RNG = np.random.default_rng(0)
