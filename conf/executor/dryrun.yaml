@@ -1,7 +1,8 @@
 # Everything but moving: builds the (adapted) reproduction and predicts the
 # outcome kinematically (grasp offsets, placements, retreat, workspace, speed).
 name: dryrun
-# lfd 0.1's place of the green light; use the top-level confirm=auto|ask|console|yes|no (null: that one decides)
+# lfd 0.1's place of the green light, deprecated (warns; removed in lfd 0.3.0): use the top-level
+# confirm=auto|ask|console|yes|no (null: that one decides)
 confirm: null
 adapt: true               # follow the perceived objects (false: plain replay)
 pin_action_points: true   # with adapt: put the grasp/release points at the demonstrated gripper offsets

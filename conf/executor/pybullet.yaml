@@ -1,7 +1,8 @@
 # The learned task played on the simulated dual-arm cell (pybullet): preview in its
 # own DIRECT client (frames for the animation), execution in a second client.
 name: pybullet
-# lfd 0.1's place of the green light; use the top-level confirm=auto|ask|console|yes|no (null: that one decides)
+# lfd 0.1's place of the green light, deprecated (warns; removed in lfd 0.3.0): use the top-level
+# confirm=auto|ask|console|yes|no (null: that one decides)
 confirm: null
 adapt: true               # follow the perceived objects (false: plain replay, the paper)
 pin_action_points: true   # with adapt: put grasp/release points at the demonstrated gripper offsets
