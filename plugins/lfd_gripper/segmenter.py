@@ -23,7 +23,7 @@ Three steps, per arm, on the recordings the selector chose for that arm:
    release points are the rounded mean over the selected recordings. Beyond
    the paper, the gripper's pose relative to the objects at each event is
    recorded too (``grasp_offset``, ``release_offset``, ``placed_offset``,
-   ``relation``; see :meth:`GripperSegmenter._offsets`): the executors pin the
+   ``relation``; see :func:`lfd_gripper.mapping.offsets`): the executors pin the
    action points to the perceived objects with them.
 3. **Splitting into actions.** Per arm and grasp k, in trajectory order:
    ``approach`` (from the previous action's end to the grasp point, object
@@ -38,27 +38,16 @@ Three steps, per arm, on the recordings the selector chose for that arm:
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 
-from lfd import quaternion as quat
 from lfd.errors import DataError
-from lfd.geometry import compose, flat_pose, point_box_distance, relation, relative
 from lfd.params import Interval
 from lfd.stages import Segmenter
-from lfd.types import Action, ActionPoint, ArmResult, ArmStream, ObjectObservation, Recording, Segmentation
-
-
-@dataclass(frozen=True)
-class _Grasp:
-    """One grasp-release pair in one recording (sample indices and labelled object names)."""
-
-    on: int
-    off: int
-    pick: str
-    place: str
+from lfd.types import Action, ActionPoint, ArmResult, ObjectObservation, Recording, Segmentation
+from lfd_gripper.events import find_grasps
+from lfd_gripper.mapping import map_events, offsets
 
 
 class GripperSegmenter(Segmenter):
@@ -123,7 +112,7 @@ class GripperSegmenter(Segmenter):
     # ------------------------------------------------------------------ per arm
     def _arm(self, recordings: Sequence[Recording], arm: str, result: ArmResult) -> dict:
         recs = [recordings[result.recording_of(i)] for i in result.selection.selected]
-        grasps = [self._grasps(rec, arm) for rec in recs]
+        grasps = [find_grasps(rec, arm, self.grasp_tolerance_m, self.place_tolerance_m) for rec in recs]
         counts = [len(g) for g in grasps]
         if len(set(counts)) > 1:
             listing = ", ".join(f"{rec.name!r}: {n}" for rec, n in zip(recs, counts))
@@ -143,7 +132,8 @@ class GripperSegmenter(Segmenter):
                         "remove the odd recording."
                     )
         traj = result.trajectory
-        per_rec = [self._map(rec.arms[arm], found, traj.pose) for rec, found in zip(recs, grasps)]
+        weight = self.orientation_weight_m
+        per_rec = [map_events(rec.arms[arm], found, traj.pose, weight) for rec, found in zip(recs, grasps)]
         m = len(traj.t)
         perceived = {o.name: o for o in recs[0].objects}
         objects: list[ObjectObservation] = []
@@ -175,7 +165,7 @@ class GripperSegmenter(Segmenter):
                     place,
                     grasp_per_recording=tuple(int(p[k - 1][0]) for p in per_rec),
                     release_per_recording=tuple(int(p[k - 1][1]) for p in per_rec),
-                    **self._offsets(recs, arm, [found[k - 1] for found in grasps]),
+                    **offsets(recs, arm, [found[k - 1] for found in grasps]),
                 )
             )
             start = off + 1
@@ -190,152 +180,3 @@ class GripperSegmenter(Segmenter):
             "first_grasp_s": float(np.mean(first)),
             "names": [rec.name for rec in recs],
         }
-
-    @staticmethod
-    def _offsets(recs: list[Recording], arm: str, grasps: list[_Grasp]) -> dict:
-        """How the gripper sat on the objects at one grasp and its release, averaged over the recordings.
-
-        Poses are in the objects' table frames (:func:`lfd.geometry.flat_pose`):
-        ``grasp_offset`` (gripper at the close, from the picked object),
-        ``release_offset`` (gripper at the open, from the place object),
-        ``placed_offset`` (the released object, carried rigidly, from the place
-        object) and the reference recording's ``relation`` ("on", "next_to").
-        """
-        rows, rel = [], None
-        for rec, g in zip(recs, grasps):
-            stream, objs = rec.arms[arm], {o.name: o for o in rec.objects}
-            pick, place = objs[g.pick], objs[g.place]
-            base, held = flat_pose(place.pose), relative(stream.pose[g.on], flat_pose(pick.pose))
-            placed = compose(stream.pose[g.off], held)
-            rows.append(
-                [
-                    relative(flat_pose(pick.pose), stream.pose[g.on]),
-                    relative(base, stream.pose[g.off]),
-                    relative(base, placed),
-                ]
-            )
-            rel = rel or relation(ObjectObservation(pick.name, placed, pick.size), place)
-        mean = []
-        for poses in zip(*rows):
-            poses = np.array(poses)
-            q = poses[:, 3:] * np.sign(poses[:, 3:] @ poses[0, 3:])[:, None]  # one hemisphere
-            mean.append([float(v) for v in (*poses[:, :3].mean(axis=0), *quat.normalize(q.mean(axis=0)))])
-        return {"grasp_offset": mean[0], "release_offset": mean[1], "placed_offset": mean[2], "relation": rel}
-
-    def _grasps(self, rec: Recording, arm: str) -> list[_Grasp]:
-        """The grasp-release pairs of one recording with their picked and place objects."""
-        stream = rec.arms[arm]
-        where = f"Recording {rec.name!r}, arm {arm!r},"
-        if not stream.has_gripper_events:
-            state = "closed" if stream.gripper[0] else "open"
-            raise DataError(
-                f"{where} has no gripper event: expected the gripper to close (grasp) and open (release) at "
-                f"least once, received a gripper that stays {state} for all {len(stream)} samples. Record the "
-                "gripper status with the demonstration, or leave this recording out."
-            )
-        grip = stream.gripper.astype(int)
-        ons = np.flatnonzero(np.diff(grip) == 1) + 1
-        offs = np.flatnonzero(np.diff(grip) == -1) + 1
-        if stream.gripper[0] or stream.gripper[-1] or len(ons) != len(offs):
-            raise DataError(
-                f"{where} has unpaired gripper events: expected the gripper open at the start and the end and "
-                f"every close followed by an open, received closes at samples {ons.tolist()} and opens at "
-                f"samples {offs.tolist()} (gripper {'closed' if stream.gripper[0] else 'open'} at the start, "
-                f"{'closed' if stream.gripper[-1] else 'open'} at the end). Trim or fix the recording."
-            )
-        if not rec.objects:
-            raise DataError(
-                f"{where} has no perceived objects: expected the objects on the table at the start of the "
-                "recording (Recording.objects), received none. Record the scene with the demonstration "
-                "(a source that perceives objects), or add them to the recording."
-            )
-        found = []
-        picks = [
-            self._nearest(
-                rec,
-                where,
-                stream.pose[on, :3],
-                exclude=None,
-                kind="grasp",
-                sample=int(on),
-                tolerance=self.grasp_tolerance_m,
-                key="grasp_tolerance_m",
-            )
-            for on in ons
-        ]
-        by_name = {o.name: o for o in rec.objects}
-        k = 0
-        while k < len(ons):
-            # A release over the picked box's own place, followed by a new grasp of it, is a lost
-            # (dropped) and regrasped box: one grasp (from the last close), not a placement.
-            while (
-                k + 1 < len(ons)
-                and picks[k + 1] == picks[k]
-                and self._above(stream.pose[offs[k], :3], by_name[picks[k]])
-            ):
-                k += 1
-            place = self._nearest(
-                rec,
-                where,
-                stream.pose[offs[k], :3],
-                exclude=picks[k],
-                kind="release",
-                sample=int(offs[k]),
-                tolerance=self.place_tolerance_m,
-                key="place_tolerance_m",
-            )
-            found.append(_Grasp(int(ons[k]), int(offs[k]), picks[k], place))
-            k += 1
-        return found
-
-    def _above(self, point: np.ndarray, box: ObjectObservation) -> bool:
-        """True when ``point`` is over ``box``'s footprint (within ``grasp_tolerance_m``), at any height."""
-        level = np.array([point[0], point[1], box.pose[2]])
-        return float(point_box_distance(level, box)) <= self.grasp_tolerance_m
-
-    def _nearest(
-        self,
-        rec: Recording,
-        where: str,
-        point: np.ndarray,
-        exclude: str | None,
-        kind: str,
-        sample: int,
-        tolerance: float,
-        key: str,
-    ) -> str:
-        """Name of the object nearest to ``point``, within ``tolerance``."""
-        candidates = [o for o in rec.objects if o.name != exclude]
-        if not candidates:
-            raise DataError(
-                f"{where} {kind} at sample {sample}: expected another object besides {exclude!r} to place it "
-                f"with, received only {[o.name for o in rec.objects]}. Perceive every object on the table."
-            )
-        dist = np.array([float(point_box_distance(point, o)) for o in candidates])
-        best = int(np.argmin(dist))
-        if dist[best] > tolerance:
-            raise DataError(
-                f"{where} {kind} at sample {sample} has no object within {key}={tolerance:g} m: expected one "
-                f"there, received the nearest, {candidates[best].name!r}, {dist[best]:.3f} m away from the "
-                f"gripper at {np.round(point, 3).tolist()}. Check the object poses and the gripper channel, or "
-                f"raise segmenter.{key}."
-            )
-        return candidates[best].name
-
-    def _map(self, stream: ArmStream, grasps: list[_Grasp], traj_pose: np.ndarray) -> list[tuple[int, int]]:
-        """Closest learned-trajectory index of every grasp and release of one recording, in order."""
-        out, start = [], 0
-        for g in grasps:
-            pair = []
-            for sample in (g.on, g.off):
-                i = self._closest(stream.pose[sample], traj_pose, start)
-                pair.append(i)
-                start = min(i + 1, len(traj_pose) - 1)
-            out.append((pair[0], pair[1]))
-        return out
-
-    def _closest(self, pose: np.ndarray, traj_pose: np.ndarray, start: int) -> int:
-        cand = traj_pose[start:]
-        cost = np.linalg.norm(cand[:, :3] - pose[:3], axis=1)
-        cost += self.orientation_weight_m * np.radians(quat.angle_deg(cand[:, 3:], pose[3:]))
-        return start + int(np.argmin(cost))
