@@ -42,6 +42,7 @@ import numpy as np
 
 from lfd import quaternion as quat
 from lfd.geometry import PlanarMotion, box_yaw_delta, compose, smoothstep, yaw
+from lfd.online.start import start_from
 from lfd.types import Action, ActionPoint, ObjectObservation, Reproduction, Task
 
 __all__ = [
@@ -55,6 +56,7 @@ __all__ = [
     "adapt_trajectory",
     "gripper_command",
     "active_window",
+    "arm_poses",
     "reproduce",
 ]
 
@@ -241,17 +243,51 @@ def active_window(pose: np.ndarray, still_m: float = 0.005, margin: int = 2) -> 
     return start, max(stop, start + 1)
 
 
+def arm_poses(
+    task: Task,
+    arm: str,
+    assignment: Mapping[str, ObjectObservation] | None,
+    hold_fraction: float = 0.3,
+    pin: bool = True,
+    start: np.ndarray | None = None,
+) -> np.ndarray:
+    """One arm's reproduction (m, 7) on the perceived objects, from ``start`` (None: the learned start).
+
+    A task-parameterised model (``gmm=tpgmm``) is reproduced in the scene's frames
+    (:func:`lfd.learning.tp.reproduce_in_scene`); any other is the learned trajectory moved
+    with the objects (:func:`adapt_trajectory`), then bent to begin at ``start``.
+    """
+    from lfd.learning.tp import FramedMixture, reproduce_in_scene
+
+    model, learned = task.arms[arm].model, task.arms[arm].trajectory
+    if assignment is not None and isinstance(model, FramedMixture) and model.frame_names:
+        points = task.action_points.get(arm, ()) if pin else ()
+        return np.asarray(reproduce_in_scene(model, learned.t, start, dict(assignment), points).pose, float)
+    pose = adapt_trajectory(task, arm, assignment, hold_fraction, pin=pin)
+    if start is None:
+        return pose
+    keys = keyframes(task, arm, None, pin=False)  # bent from the start up to the first action point
+    return start_from(pose, start, keys[0].index, keys[1].index if len(keys) > 2 else keys[-1].index)
+
+
 def reproduce(
     task: Task,
     assignment: Mapping[str, ObjectObservation],
     adapt: bool = True,
     hold_fraction: float = 0.3,
     pin: bool = True,
+    start: Mapping[str, np.ndarray] | None = None,
 ) -> Reproduction:
-    """Build the reproduction of every arm of ``task`` on the perceived objects (``adapt=False``: plain replay)."""
+    """Build the reproduction of every arm of ``task`` on the perceived objects (``adapt=False``: plain replay).
+
+    ``start`` maps an arm to the robot's current pose (7,), where its reproduction begins.
+    """
     order = tuple(dict.fromkeys(a.arm for a in task.actions if a.arm in task.arms))
     order += tuple(arm for arm in task.arms if arm not in order)
-    poses = {arm: adapt_trajectory(task, arm, assignment if adapt else None, hold_fraction, pin=pin) for arm in order}
+    begin = dict(start or {})
+    poses = {
+        arm: arm_poses(task, arm, assignment if adapt else None, hold_fraction, pin, begin.get(arm)) for arm in order
+    }
     return Reproduction(
         t={arm: np.asarray(task.arms[arm].trajectory.t, float) for arm in order},
         pose=poses,

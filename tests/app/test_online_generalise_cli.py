@@ -1,0 +1,17 @@
+"""``stage=online`` on boxes moved 20 cm and turned 45 degrees (issue 25): found, followed, done."""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.app.test_cli import lfd_cli, summary_of
+
+
+@pytest.mark.slow  # a subprocess: 11 s on 2 loaded cores
+def test_boxes_moved_20_cm_and_turned_45_degrees_are_matched_and_the_task_is_done(tmp_path, assembly_home):
+    run = tmp_path / "run"
+    args = ["stage=online", "executor=dryrun", "seed=1", "scene.displacement_m=0.2", "scene.rotation_deg=45"]
+    proc = lfd_cli([*args, "figures.enabled=false", f"hydra.run.dir={run}"], tmp_path, assembly_home)
+    online = summary_of(run)["online"]
+    assert proc.returncode == 0 and online["success"] is True, proc.stdout + proc.stderr
+    assert online["task"] == "assembly" and 0.0 < online["score"] < 0.9  # the pose distance lowers the score
