@@ -1,6 +1,6 @@
 """lfd built-in plugin ``lfd_rgbd``: the paper's environmental perception module.
 
-- ``perception=truth``: :class:`~lfd_rgbd.perception.TruthPerception`, the simulator's objects as they are.
+- ``perception=truth``: :class:`~lfd_rgbd.truth.TruthPerception`, the simulator's objects as they are.
 - ``perception=rgbd``: :class:`~lfd_rgbd.perception.RgbdPerception`, objects from a depth camera's point
   cloud (supporting plane, clusters above it, yaw-only oriented boxes, stable names), in numpy, scipy
   and scikit-learn's dependencies only (no Open3D).
@@ -16,7 +16,8 @@ from lfd import hookimpl
 @hookimpl
 def lfd_register(registry):
     """Register ``perception=truth``, ``perception=rgbd`` and ``scene=cloud``."""
-    from lfd_rgbd.perception import RgbdPerception, TruthPerception
+    from lfd_rgbd.perception import RgbdPerception
+    from lfd_rgbd.truth import TruthPerception
     from lfd_rgbd.scene import CloudScene
 
     registry.add("perception", "truth", TruthPerception)

@@ -1,9 +1,9 @@
-"""``perception=rgbd`` and ``perception=truth``.
+"""``perception=rgbd`` (and ``perception=truth``, :mod:`lfd_rgbd.truth`, importable from here).
 
 rgbd, on one cloud in the robot's frame: finite points only, the ``workspace`` box, a sanity check of
-the unit, the supporting plane by up-constrained RANSAC (:mod:`lfd_rgbd.plane`), the points between
-``min_height_m`` and ``max_height_m`` above it, Euclidean clusters (a small one whose centre lies in a
-bigger one's footprint, a lid or a handle, joins it), a yaw-only oriented box per cluster
+the unit (:mod:`lfd_rgbd.points`), the supporting plane by up-constrained RANSAC (:mod:`lfd_rgbd.plane`),
+the points between ``min_height_m`` and ``max_height_m`` above it, Euclidean clusters (a small one whose
+centre lies in a bigger one's footprint, a lid or a handle, joins it), a yaw-only oriented box per cluster
 (:mod:`lfd_rgbd.boxes`), and names by where the boxes stand and their size (:mod:`lfd_rgbd.naming`).
 """
 
@@ -16,46 +16,16 @@ from typing import Any, ClassVar
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from lfd.errors import DataError, ParameterError
+from lfd.errors import ParameterError
 from lfd.params import Interval
 from lfd.stages import Perception
 from lfd.types import ObjectObservation
 from lfd_rgbd.boxes import Box, cluster, fit_box, plane_axes
 from lfd_rgbd.plane import Plane, fit_plane
+from lfd_rgbd.points import finite_points, no_object_error, numbers
+from lfd_rgbd.truth import TruthPerception, check_count, detection_dicts, yaw_deg
 
 __all__ = ["RgbdPerception", "TruthPerception", "detection_dicts"]
-
-_MAX_EXTENT_M = 50.0  # a cloud wider than this is not in metres
-
-
-class TruthPerception(Perception):
-    """The simulator's ground truth (kept for tests and as the reference): the objects as they are.
-
-    Parameters
-    ----------
-    max_objects : int, optional
-        More objects than this is an error (the task cannot match them).
-    """
-
-    needs_cloud: ClassVar[bool] = False
-    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {"max_objects": [Interval(int, 1, None), None]}
-
-    def __init__(self, max_objects: int | None = None) -> None:
-        self.max_objects = max_objects
-
-    def perceive(
-        self, points: np.ndarray | None = None, *, truth: Sequence[ObjectObservation] | None = None
-    ) -> tuple[ObjectObservation, ...]:
-        if truth is None:
-            raise DataError(
-                "perception=truth has no truth to give: expected the simulator's objects, received only a cloud "
-                "(a real camera or a file). Use perception=rgbd to find the objects in the cloud."
-            )
-        self.validate_params()
-        out = tuple(truth)
-        _check_count(len(out), self.max_objects)
-        self.detections_ = detection_dicts(out)
-        return out
 
 
 class RgbdPerception(Perception):
@@ -133,14 +103,14 @@ class RgbdPerception(Perception):
 
     def validate_params(self) -> None:
         super().validate_params()
-        up = np.asarray(self.up, dtype=float) if _numbers(self.up, 3) else None
+        up = np.asarray(self.up, dtype=float) if numbers(self.up, 3) else None
         if up is None or np.linalg.norm(up) < 1e-9:
             raise ParameterError(
                 f"The 'up' parameter of RgbdPerception must be 3 finite numbers, not all 0. Got {self.up!r} instead."
             )
         if self.workspace is not None and not (
             len(self.workspace) == 2
-            and all(_numbers(c, 3) for c in self.workspace)
+            and all(numbers(c, 3) for c in self.workspace)
             and np.all(np.asarray(self.workspace[0], float) < np.asarray(self.workspace[1], float))
         ):
             raise ParameterError(
@@ -158,7 +128,7 @@ class RgbdPerception(Perception):
     ) -> tuple[ObjectObservation, ...]:
         """The boxes on the table, named; ``plane_`` and ``detections_`` describe what was seen."""
         self.validate_params()
-        pts = self._finite(points)
+        pts = finite_points(points, self.workspace)
         up = np.asarray(self.up, dtype=float)
         up /= np.linalg.norm(up)
         rng = np.random.default_rng(self.seed)
@@ -176,8 +146,8 @@ class RgbdPerception(Perception):
         above = pts[(h > self.min_height_m) & (h < self.max_height_m)]
         boxes = self._boxes(above, plane, up)
         if not boxes:
-            raise self._no_object(pts, h, len(above))
-        _check_count(len(boxes), self.max_objects)
+            raise no_object_error(h, len(above), self.min_height_m, self.max_height_m, self.min_points)
+        check_count(len(boxes), self.max_objects)
         names = self._names(boxes)
         boxes = [self._near_reference(name, box) for name, box in zip(names, boxes)]
         out = []
@@ -191,65 +161,12 @@ class RgbdPerception(Perception):
             {
                 "name": o.name,
                 "position": o.pose[:3].tolist(),
-                "yaw_deg": None if b.yaw_deg is None else _yaw_deg(o),
+                "yaw_deg": None if b.yaw_deg is None else yaw_deg(o),
                 "size": o.size.tolist(),
             }
             for o, b in zip(result, self.boxes_)
         ]
         return result
-
-    def _finite(self, points: np.ndarray | None) -> np.ndarray:
-        if points is None:
-            raise DataError(
-                "perception=rgbd needs a point cloud: expected an (N, 3) or (H, W, 3) array, received none. "
-                "Give the scene a camera (scene=sim) or a file (scene=cloud scene.path=...)."
-            )
-        arr = np.asarray(points, dtype=np.float64)
-        if arr.ndim < 2 or arr.shape[-1] != 3:
-            raise DataError(f"A point cloud must be (N, 3) or (H, W, 3): received shape {arr.shape}.")
-        arr = arr.reshape(-1, 3)
-        finite = arr[np.isfinite(arr).sum(axis=1) == 3]
-        if len(finite) < 3:
-            raise DataError(
-                f"The point cloud has {len(finite)} finite point(s) of {len(arr)}: expected a depth image with "
-                "valid pixels, received (almost) only NaN or inf. Check the camera's exposure and range."
-            )
-        coarse = finite[:: max(1, len(finite) // 20000)]  # enough to tell metres from millimetres
-        extent = float(np.max(coarse.max(axis=0) - coarse.min(axis=0)))
-        if extent > _MAX_EXTENT_M:
-            raise DataError(
-                f"The point cloud spans {extent:.0f} units: expected metres (a camera's view spans a few), received "
-                "what looks like millimetres. Convert the cloud to metres (divide by 1000; for scene=cloud: "
-                "scene.scale=0.001)."
-            )
-        if self.workspace is not None:
-            lo, hi = np.asarray(self.workspace[0], float), np.asarray(self.workspace[1], float)
-            inside = (finite[:, 0] >= lo[0]) & (finite[:, 0] <= hi[0]) & (finite[:, 1] >= lo[1])
-            inside &= (finite[:, 1] <= hi[1]) & (finite[:, 2] >= lo[2]) & (finite[:, 2] <= hi[2])
-            finite = finite[inside]
-            if len(finite) < 3:
-                raise DataError(
-                    f"No point of the cloud lies in perception.workspace {self.workspace}: expected the table and its "
-                    "objects inside it. Check the camera's pose (camera.position, camera.target) and the workspace."
-                )
-        return finite
-
-    def _no_object(self, pts: np.ndarray, h: np.ndarray, n_above: int) -> DataError:
-        """Why no object stands on the plane: under it (a wrong extrinsic calibration) or nowhere."""
-        below = int(np.sum((h < -self.min_height_m) & (h > -self.max_height_m)))
-        if below >= max(self.min_points, 10 * n_above):
-            return DataError(
-                f"No object on the supporting plane, but {below} points between {self.min_height_m:g} and "
-                f"{self.max_height_m:g} m under it: expected the objects on the table, received them under it. The "
-                "camera's pose (its extrinsic calibration) is probably upside down or mirrored; check camera.position, "
-                "camera.target and perception.up."
-            )
-        return DataError(
-            f"No object found on the plane: expected clusters of at least {self.min_points} points between "
-            f"{self.min_height_m:g} and {self.max_height_m:g} m above it, received {n_above} point(s) there. "
-            "Check that the objects are in perception.workspace and in the camera's view; lower "
-            "perception.min_points for small or far objects."
-        )
 
     def _boxes(self, above: np.ndarray, plane: Plane, up: np.ndarray) -> list[Box]:
         if len(above) < self.min_points:
@@ -309,33 +226,3 @@ def _merge_parts(groups: list[np.ndarray], axes: np.ndarray, reach_m: float) -> 
         else:
             kept.append(g)
     return kept
-
-
-def _check_count(n: int, max_objects: int | None) -> None:
-    if max_objects is not None and n > max_objects:
-        raise DataError(
-            f"{n} objects found on the plane: expected at most perception.max_objects={max_objects}. Clear the "
-            "table of other things, or narrow perception.workspace."
-        )
-
-
-def _numbers(value: Any, n: int) -> bool:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        return False
-    return arr.shape == (n,) and bool(np.all(np.isfinite(arr)))
-
-
-def _yaw_deg(obs: ObjectObservation) -> float:
-    """The yaw (degrees) of an observation's pose about the world's z axis."""
-    x, y, z, w = obs.pose[3:]
-    return float(np.degrees(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))))
-
-
-def detection_dicts(objects: Sequence[ObjectObservation]) -> list[dict[str, Any]]:
-    """``{name, position, yaw_deg, size}`` of each object (the summary's ``online.perceived``)."""
-    return [
-        {"name": o.name, "position": o.pose[:3].tolist(), "yaw_deg": _yaw_deg(o), "size": o.size.tolist()}
-        for o in objects
-    ]
