@@ -75,7 +75,7 @@ class StageError(LfdError, RuntimeError):
     method : str
         ``__init__``, ``pairwise_block``, ``fit``, ...
     step : str or None
-        The step of the run it failed in (a key of :data:`lfd.hookspecs.STEPS`), if any.
+        The step of the run it failed in (a key of :data:`lfd.steps.STEPS`), if any.
     cause : BaseException
     """
 

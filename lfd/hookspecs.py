@@ -7,7 +7,8 @@ entry-point group; see :func:`lfd.plugins.get_plugin_manager`.
 Two kinds of hooks:
 
 - the provider hook :func:`lfd_register`, where a plugin adds stage implementations;
-- observer hooks around every *step* of a run (:data:`STEPS`): the MCAP run log,
+- observer hooks around every *step* of a run (:data:`lfd.steps.STEPS`, also ``lfd.hookspecs.STEPS``:
+  each step's labels, inputs and record): the MCAP run log,
   the timing of ``summary.json`` and the progress display are such observers.
   An observer sees what a step received and produced; it cannot change either.
 
@@ -18,7 +19,6 @@ flow chosen with ``stage=...``; a *step* is one call in the flow, such as
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import pluggy
@@ -28,8 +28,6 @@ from lfd._version import REMOVED_IN
 __all__ = [
     "hookspec",
     "hookimpl",
-    "StepSpec",
-    "STEPS",
     "lfd_register",
     "lfd_step_start",
     "lfd_step_end",
@@ -42,90 +40,6 @@ __all__ = [
 
 hookspec = pluggy.HookspecMarker("lfd")
 hookimpl = pluggy.HookimplMarker("lfd")
-
-
-@dataclass(frozen=True)
-class StepSpec:
-    """The keys one step hands its observers: ``inputs`` and ``outputs`` (in this order), and what it does."""
-
-    inputs: tuple[str, ...]
-    outputs: tuple[str, ...]
-    doc: str
-
-
-#: Every step of a run, in flow order. Steps of one arm carry ``arm`` among their inputs.
-STEPS: dict[str, StepSpec] = {
-    "acquire": StepSpec(
-        ("source",),
-        ("recordings", "paths"),
-        "A live source records new demonstrations; they are appended to the recordings store "
-        "(``paths``: the new files).",
-    ),
-    "load": StepSpec(("source",), ("recordings",), "The recordings to learn from, in load order."),
-    "learn": StepSpec(
-        ("recordings",),
-        ("results",),
-        "Low-level learning of every arm (the per-arm steps below run inside it): ``results`` maps arm -> ArmResult.",
-    ),
-    "distances": StepSpec(
-        ("arm", "series"),
-        ("distances",),
-        "Per-dimension DTW distances (N, N, 7) between the arm's prepared pose series.",
-    ),
-    "select": StepSpec(
-        ("arm", "series", "times"),
-        ("selection", "recording_ids"),
-        "Paper eq. 1-2: the reference and its most similar partner(s), aligned by DTW; "
-        "``recording_ids`` maps selection indices to load order.",
-    ),
-    "gmm": StepSpec(
-        ("arm", "X"),
-        ("model", "log_likelihood", "scores"),
-        "EM on X = [t, pose] of the aligned demonstrations; ``scores``: K -> BIC of every K tried.",
-    ),
-    "gmr": StepSpec(
-        ("arm", "model"),
-        ("trajectory", "rmse_position_m", "rmse_orientation_deg"),
-        "Paper eq. 4: the learned trajectory with its covariance, and its error against the demos.",
-    ),
-    "quality": StepSpec(
-        ("recordings",),
-        ("report",),
-        "The demonstration quality report: per recording and arm its rank, distance, selection, worst stretch.",
-    ),
-    "segment": StepSpec(
-        ("recordings",),
-        ("segmentation",),
-        "High-level learning: labelled objects, gripper mapping, the ordered actions.",
-    ),
-    "store": StepSpec(("task",), ("task", "version", "path"), "The task stored as a new version in the library."),
-    "figures": StepSpec(("run_dir",), ("files",), "The paper's figures written into the run directory."),
-    "perceive": StepSpec(
-        ("seed",),
-        ("scene", "obstacles", "perception"),
-        "The objects perceived on the table for the online phase, and the obstacles (``scene.obstacles``); "
-        "``perception``: what a camera saw (a downsampled ``cloud``, the ``detections``, their ``errors`` "
-        "against the simulator's truth), or None.",
-    ),
-    "match": StepSpec(
-        ("scene",),
-        ("task", "version", "score", "assignment", "candidates"),
-        "The stored task whose objects match the scene, and every candidate's score.",
-    ),
-    "preview": StepSpec(("task",), ("report",), "The task played in the virtual environment: predicted checks."),
-    "confirm": StepSpec(
-        ("choice",),
-        ("decision", "decided_by", "seconds", "decided_at", "refused"),
-        "The human's green light: accepted or rejected, how it was decided, the seconds spent asking, when, and "
-        "why lfd refused without a person (a predicted failure; empty otherwise).",
-    ),
-    "execute": StepSpec(("task",), ("report",), "The task performed, with its success checks."),
-    "correct": StepSpec(
-        ("task", "arm", "action", "correction"),
-        ("task", "record"),
-        "stage=correct: one action of one arm refitted from a corrective demonstration (``record``: what changed).",
-    ),
-}
 
 
 @hookspec
@@ -141,12 +55,12 @@ def lfd_register(registry: Any) -> None:
 
 @hookspec
 def lfd_step_start(step: str, inputs: dict[str, Any]) -> None:
-    """Called before step ``step`` (a key of :data:`STEPS`) runs, with what it receives."""
+    """Called before step ``step`` (a key of :data:`lfd.steps.STEPS`) runs, with its labels and inputs."""
 
 
 @hookspec
 def lfd_step_end(step: str, inputs: dict[str, Any], outputs: dict[str, Any]) -> None:
-    """Called after step ``step`` returned, with what it received and produced (the keys of :data:`STEPS`)."""
+    """Called after step ``step`` returned, with what it received and produced (its record's fields)."""
 
 
 @hookspec
@@ -186,3 +100,13 @@ def lfd_stage_end(stage: str, inputs: dict[str, Any], outputs: dict[str, Any]) -
 @hookspec(warn_on_impl=_renamed("lfd_stage_error", "lfd_step_error"))
 def lfd_stage_error(stage: str, inputs: dict[str, Any], error: BaseException) -> None:
     """Deprecated name of :func:`lfd_step_error`; removed in lfd 0.3.0."""
+
+
+def __getattr__(name: str) -> Any:
+    # the steps are declared in lfd.steps (with their records); found here too, where observers look, without
+    # loading lfd.steps (numpy, the stage contracts) on ``import lfd``
+    if name in ("STEPS", "StepSpec"):
+        import lfd.steps
+
+        return getattr(lfd.steps, name)
+    raise AttributeError(f"module 'lfd.hookspecs' has no attribute {name!r}")

@@ -665,8 +665,8 @@ class Placement:
 
 
 # --------------------------------------------------------------------------- step records
-# What each step of a run hands its observers (lfd.hookspecs.STEPS names the fields): the outputs of the
-# step functions of lfd.app.steps, one NamedTuple per step.
+# What each step of a run hands its observers: the record its function returns, whose fields are the step's
+# outputs (lfd.steps.STEPS names the record of each step; lfd.learning.arms and lfd.app.steps hold the functions).
 class Acquired(NamedTuple):
     recordings: list[Recording]
     paths: list[str]

@@ -12,9 +12,10 @@ import os
 from pathlib import Path
 from typing import Any
 
-from lfd.app.config import N_POINTS, stage_params
+from lfd.app.config import stage_params
 from lfd.errors import ParameterError
 from lfd.io.library_schema import MAX_VERSION
+from lfd.learning.arms import N_POINTS
 from lfd.params import Interval, Options, check_param
 from lfd.stages import SLOTS
 

@@ -9,8 +9,8 @@ import lfd
 from lfd import quaternion as quat
 from lfd.app.figures.learning import SIGMAS, FigureSettings, figure_gmm_gmr, figure_settings, save_learning_figures
 from lfd.app.figures.quality import figure_orientation, figure_quality, orientation_to_reference
-from lfd.app.flow import LearningStages, learn_arms
 from lfd.errors import ParameterError
+from lfd.learning.arms import LearningStages, learn_arms
 from lfd.learning.quality import assess
 from tests.app.test_cli import lfd_cli
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 import pytest
 
 import lfd
-from lfd.app.steps import step
 from lfd.errors import StageError
+from lfd.steps import step
 
 
 def _interrupted_in_compiled_code(dtw):

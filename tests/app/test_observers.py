@@ -1,6 +1,6 @@
 """Observers never break the run they observe; stages that raise are named; progress reaches the hook.
 
-Through a real pluggy manager and :func:`lfd.app.steps.step`, and through ``learn_arms`` with real stages.
+Through a real pluggy manager and :func:`lfd.steps.step`, and through ``learn_arms`` with real stages.
 """
 
 from __future__ import annotations
@@ -14,11 +14,10 @@ import pytest
 
 import lfd
 from lfd import hookimpl, hookspecs
-from lfd.app.flow import LearningStages, learn_arms
-from lfd.app.hooks import notify, progress_of, with_progress
-from lfd.app.steps import step
 from lfd.errors import DataError, PluginError, StageError
+from lfd.learning.arms import LearningStages, learn_arms
 from lfd.stages import DTW
+from lfd.steps import notify, progress_of, step, with_progress
 from lfd.types import ArmStream, Distances, Recording
 
 
@@ -108,7 +107,14 @@ def test_the_step_error_hooks_see_the_named_error(pm):
     recorder = Recorder()
     pm.register(recorder)
     with pytest.raises(DataError, match="too few"):
-        step(pm.hook, "select", lambda **kw: (_ for _ in ()).throw(DataError("too few")), arm="l", series=[], times=[])
+        step(
+            pm.hook,
+            "select",
+            lambda **kw: (_ for _ in ()).throw(DataError("too few")),
+            labels={"arm": "l"},
+            series=[],
+            times=[],
+        )
     assert recorder.seen == [("start", "select"), ("error", "select")]
 
 
@@ -216,5 +222,42 @@ def test_em_and_dtw_progress_reach_the_hook(pm):
 
 
 def test_distances_step_record_is_checked_even_without_observers():
-    out = step(None, "distances", lambda arm, series: Distances(np.zeros((1, 1, 7))), arm="left", series=[])
+    out = step(None, "distances", lambda series: Distances(np.zeros((1, 1, 7))), labels={"arm": "left"}, series=[])
     assert out.distances.shape == (1, 1, 7)
+
+
+class Inputs:
+    def __init__(self):
+        self.inputs: list[dict] = []
+
+    @hookimpl
+    def lfd_step_start(self, step, inputs):
+        self.inputs.append(dict(inputs))
+
+
+def test_labels_reach_the_observers_and_never_the_step_function(pm):
+    seen = Inputs()
+    pm.register(seen)
+    out = step(pm.hook, "distances", lambda series: Distances(np.zeros((1, 1, 7))), labels={"arm": "left"}, series=[])
+    assert out.distances.shape == (1, 1, 7)  # the function took no arm
+    assert seen.inputs == [{"arm": "left", "series": []}]
+
+
+def test_a_step_without_its_labels_or_with_another_record_is_lfds_bug():
+    with pytest.raises(
+        TypeError,
+        match=r"step 'distances' called with the labels \[\] .*expected the labels \['arm'\].*missing \['arm'\]",
+    ):
+        step(None, "distances", lambda series: Distances(np.zeros((1, 1, 7))), series=[])
+    with pytest.raises(TypeError, match=r"called with the labels \['arm', 'source'\].*expected the labels \['arm'\]"):
+        step(None, "distances", lambda series: None, labels={"arm": "l", "source": "x"}, series=[])
+    with pytest.raises(TypeError, match=r"step 'load' returned Distances\('distances',\): expected the record Loaded"):
+        step(None, "load", lambda: Distances(np.zeros((1, 1, 7))), labels={"source": "files"})
+
+
+def test_every_steps_outputs_are_its_records_fields():
+    from lfd.steps import STEPS
+
+    for name, spec in STEPS.items():
+        assert spec.outputs == spec.record._fields, name
+    assert STEPS["gmm"].outputs == ("model", "log_likelihood", "scores")

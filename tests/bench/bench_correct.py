@@ -30,7 +30,7 @@ import time
 import numpy as np
 
 import lfd
-from lfd.app.flow import LearningStages, learn_arms
+from lfd.learning.arms import LearningStages, learn_arms
 from lfd.learning.correction_fit import correct_task
 from lfd.learning.task import assemble_task
 from lfd_pybullet.faults import low_carry

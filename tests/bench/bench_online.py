@@ -7,7 +7,7 @@ Run from the repository root::
     python -m tests.bench.bench_online --executor dryrun --n-components 6
 
 1. A task is learned the way the flow learns it: simulated teachers
-   (``source=sim``, 5 teachers, seed 0), :func:`lfd.app.flow.learn_arms` with ``dtw=numba``, ``compute=local``,
+   (``source=sim``, 5 teachers, seed 0), :func:`lfd.learning.arms.learn_arms` with ``dtw=numba``, ``compute=local``,
    ``selector=paper``, ``gmm=numpy`` (``--n-components``, default
    ``n_components`` of ``conf/gmm/numpy.yaml``), GMR, then ``segmenter=gripper`` and
    :func:`lfd.learning.task.assemble_task`.
@@ -35,9 +35,9 @@ from pathlib import Path
 import numpy as np
 
 import lfd
-from lfd.app.flow import LearningStages, learn_arms
 from lfd.geometry import distinct_objects, footprint_gap
 from lfd.io.library import TaskLibrary
+from lfd.learning.arms import LearningStages, learn_arms
 from lfd.learning.task import assemble_task
 from lfd.online.matching import best_match, match
 from lfd.types import Candidate, ObjectObservation

@@ -22,9 +22,9 @@ import time
 from pathlib import Path
 
 import lfd
-from lfd.app.flow import LearningStages, learn_arms
 from lfd.errors import NoMatchError
 from lfd.io.library import TaskLibrary
+from lfd.learning.arms import LearningStages, learn_arms
 from lfd.learning.task import assemble_task
 from lfd.online.matching import match
 from lfd_pybullet.layout import DEFAULT_OBJECTS

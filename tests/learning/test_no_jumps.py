@@ -7,8 +7,8 @@ import pytest
 
 import lfd
 from lfd import quaternion as quat
-from lfd.app.flow import LearningStages, learn_arm
 from lfd.app.summary import arm_summary
+from lfd.learning.arms import LearningStages, learn_arm
 from lfd.learning.poses import max_steps
 from lfd.types import ArmStream, Recording
 from tests.conftest import shared_data

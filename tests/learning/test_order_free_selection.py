@@ -10,7 +10,7 @@ import pytest
 
 import lfd
 from lfd import quaternion as quat
-from lfd.app.flow import LearningStages
+from lfd.learning.arms import LearningStages
 from lfd.learning.poses import chordal_mean, prepare_poses
 from lfd.types import ArmStream, Recording
 from tests.conftest import shared_data

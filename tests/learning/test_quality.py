@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import lfd
-from lfd.app.flow import LearningStages, learn_arms
+from lfd.learning.arms import LearningStages, learn_arms
 from lfd.learning.quality import assess
 
 KEYS = {"rank", "distance", "selected", "why", "worst_window_s", "suggestion"}

@@ -216,7 +216,7 @@ def test_other_pose_types_are_read_alike(tmp_path, m, demo):
 
 
 def test_a_learned_task_from_bags_equals_the_one_from_split_bags(tmp_path, m, synth):
-    from lfd.app.flow import LearningStages, learn_arms
+    from lfd.learning.arms import LearningStages, learn_arms
 
     for seed in (1, 2, 3):
         messages = demonstration(synth.recording(seed=seed), m)

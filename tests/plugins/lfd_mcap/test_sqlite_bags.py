@@ -63,7 +63,7 @@ def test_a_humble_db3_without_message_definitions_and_a_split_db3_bag_are_read(t
 
 @pytest.mark.slow  # numba compiles DTW (about 13 s)
 def test_sqlite3_and_mcap_bags_of_the_same_demonstrations_learn_the_same_task(tmp_path, m, synth):
-    from lfd.app.flow import LearningStages, learn_arms
+    from lfd.learning.arms import LearningStages, learn_arms
 
     for seed in (1, 2, 3):
         messages = demonstration(synth.recording(seed=seed), m)

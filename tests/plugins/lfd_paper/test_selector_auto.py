@@ -94,7 +94,7 @@ def test_auto_is_accepted_and_other_words_are_refused():
 
 
 def test_auto_runs_in_learn_arm():
-    from lfd.app.flow import LearningStages, learn_arm
+    from lfd.learning.arms import LearningStages, learn_arm
 
     recs = [
         Recording(arms={"left": ArmStream(t=np.arange(len(p)) * 0.01, pose=p, gripper=np.zeros(len(p), bool))})
