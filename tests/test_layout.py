@@ -5,7 +5,7 @@ Every import counts: module-level, function-local and ``TYPE_CHECKING`` ones ali
 - the core (``lfd/**``) imports no plugin package (a top-level package named ``lfd_*``);
 - a plugin (``plugins/lfd_*/``, ``plugins/third_party_example``) imports no other plugin and nothing of ``lfd.app``;
 - ``lfd/maths`` imports nothing of lfd but ``lfd.types``, ``lfd.errors`` and itself;
-- modules stay small (300 lines; ``lfd/types.py`` is the exception);
+- modules stay small (300 lines), in the core and in the plugins alike (``lfd/types.py`` is the exception);
 - the plugin-author API (the top-level modules) declares ``__all__``;
 - ``lfd/app`` has no import circle, a private module (``_name``) of one of its sub-packages is imported only
   inside that sub-package, and ``lfd.app.run`` (the typed ``Run``) is a leaf: no signature takes ``run: Any``;
@@ -27,7 +27,12 @@ REPO = Path(__file__).resolve().parents[1]
 CORE = REPO / "lfd"
 PLUGINS = REPO / "plugins"
 MAX_LINES = 300
-LONG_ALLOWED = {"lfd/types.py"}
+LONG_ALLOWED = {
+    "lfd/types.py",
+    # temporary: the issue-23 planning work splits these two; the coordinator removes them from here then
+    "plugins/lfd_pybullet/executor.py",
+    "plugins/lfd_pybullet/world.py",
+}
 TOP_LEVEL = ("types", "stages", "errors", "params", "hookspecs", "plugins", "checks", "quaternion", "geometry")
 SKIPPED_DIRS = {"build", "dist", "__pycache__", ".eggs"}
 
@@ -94,6 +99,7 @@ def plugin_packages() -> list[tuple[str, Path, Path]]:
 
 CORE_FILES = python_files(CORE)
 PLUGIN_PACKAGES = plugin_packages()
+PLUGIN_FILES = [path for _, folder, _ in PLUGIN_PACKAGES for path in python_files(folder)]
 
 
 def test_the_layout_is_there():
@@ -168,13 +174,21 @@ def test_the_import_scanner_sees_local_relative_and_type_checking_imports(tmp_pa
     }
 
 
-@pytest.mark.parametrize("path", CORE_FILES, ids=[str(p.relative_to(REPO)) for p in CORE_FILES])
+@pytest.mark.parametrize(
+    "path", CORE_FILES + PLUGIN_FILES, ids=[str(p.relative_to(REPO)) for p in CORE_FILES + PLUGIN_FILES]
+)
 def test_modules_stay_small(path: Path):
     rel = str(path.relative_to(REPO))
     n = len(path.read_text(encoding="utf-8").splitlines())
     if rel in LONG_ALLOWED:
         return
     assert n <= MAX_LINES, f"{rel} has {n} lines: split it (modules stay under {MAX_LINES} lines, DESIGN.md)"
+
+
+def test_the_size_rule_sees_every_plugin_and_allows_only_existing_files():
+    plugins = {path.relative_to(PLUGINS).parts[0] for path in PLUGIN_FILES}
+    assert {"lfd_pybullet", "lfd_gripper", "lfd_rgbd", "third_party_example"} <= plugins
+    assert all((REPO / rel).is_file() for rel in LONG_ALLOWED), "LONG_ALLOWED names a file that is gone"
 
 
 @pytest.mark.parametrize("name", TOP_LEVEL)
