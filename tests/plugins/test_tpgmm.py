@@ -150,3 +150,16 @@ def test_pinned_passes_through_its_pins_and_leaves_far_samples():
     np.testing.assert_allclose(out[:20], pose[:20], atol=1e-6)
     step = np.abs(np.diff(out[:, :3] - pose[:, :3], axis=0)).max()  # the correction is smooth: < 1.5 mm per sample
     assert step < 0.0015, step
+
+
+def test_selection_frames_need_the_same_grasps_in_every_demonstration(fitted):
+    from lfd.learning.frames import selection_frames
+    from lfd.types import Selection
+
+    recs = list(fitted[0][:3])
+    sel = Selection(np.zeros((3, 3, 7)), np.zeros(3), 0, (1, 2), np.zeros((N, 2), int), np.zeros((3, N, 7)), T)
+    lengths, frames, names = selection_frames(recs, "left", (0, 1, 2), sel)
+    assert lengths == [N] * 3 and frames.shape == (3, 4, 7) and names == frame_names("left", 1)
+    bare = Recording(arms=recs[2].arms, objects=(), name="bare")
+    with pytest.raises(DataError, match=r"the same number of grasps.*received 'd0': 1, 'd1': 1, 'bare': 0"):
+        selection_frames([*recs[:2], bare], "left", (0, 1, 2), sel)
