@@ -8,7 +8,7 @@ Run from the repository root::
 
 For each seed, the ``sim`` source (its defaults from ``conf/source/sim.yaml``:
 5 teachers, ``mistake_probability`` 0.3, ur10) records one demonstration per
-teacher, and :func:`lfd.app.flow.learn_arms` learns both arms with ``dtw=numba``,
+teacher, and :func:`lfd.learning.arms.learn_arms` learns both arms with ``dtw=numba``,
 ``compute=local``, ``selector=paper`` and ``gmm=numpy``. The paper's selector
 (eq. 1-2) picks two recordings per arm: the reference and its most similar partner.
 
@@ -31,10 +31,11 @@ Definitions (per seed and arm):
   ``slipped``: the kinds found among the selected recordings of an arm whose
   selection failed (each selected mistaken recording counted once).
 
-Two rows, from the same recordings in the same run: ``dims=all`` (the paper's
-7-D sum, the default; this row runs the whole :func:`~lfd.app.flow.learn_arms`) and
-``dims=position`` (x, y, z only, the original method; the same distance
-matrices, only the selection step repeated). ``seconds`` is the run's wall time
+Rows, from the same recordings in the same run: ``dims=all`` (the paper's
+7-D sum with ``k=2``, the paper's pair; this row runs the whole :func:`~lfd.learning.arms.learn_arms`),
+``dims=position`` (x, y, z only, the original method), ``k=auto`` and ``k=all`` (7-D; the
+recordings kept by ``selector.k=auto`` and ``k=all``: success means none of them has a mistake on
+the arm); the same distance matrices, only the selection step repeated. ``seconds`` is the run's wall time
 (acquisition + learning); each seed builds a fresh pybullet world, because
 ``SimSource.load`` owns its world.
 """
@@ -46,19 +47,21 @@ import sys
 import time
 from collections import Counter
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from omegaconf import OmegaConf
 
 import lfd
-from lfd.app.flow import LearningStages, learn_arms
 from lfd.checks import streams_for_arm
+from lfd.learning.arms import LearningStages, learn_arms
 from lfd.learning.poses import prepare_poses
 from lfd.types import ARMS, Recording
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
 SIM_YAML = CONF / "source" / "sim.yaml"
 DIMS = ("all", "position")
+#: further rows: selector parameters beside dims=all (the same distance matrices)
+ROWS: dict[str, dict[str, Any]] = {"position": {"dims": "position"}, "k=auto": {"k": "auto"}, "k=all": {"k": "all"}}
 TARGET = 95  # of 100 seeds (the issue's figure)
 
 
@@ -66,12 +69,20 @@ def sim_params() -> dict[str, Any]:
     """The ``sim`` source's shipped defaults (``conf/source/sim.yaml``), without ``name`` and ``seed``.
 
     ``sim.yaml`` takes the robot, the table and the boxes from the top-level ``cell``
-    of ``conf/config.yaml`` (``${cell.robot}``, ...): they are resolved against it here.
+    of ``conf/config.yaml`` (``${cell.robot}``, ...), its ``camera``, and the default
+    ``perception`` (``conf/perception/truth.yaml``): they are resolved against them here.
     """
+    top = OmegaConf.load(CONF / "config.yaml")
     root = OmegaConf.create(
-        {"cell": OmegaConf.load(CONF / "config.yaml").cell, "seed": 0, "source": OmegaConf.load(SIM_YAML)}
+        {
+            "cell": top.cell,
+            "camera": top.camera,
+            "perception": OmegaConf.load(CONF / "perception" / "truth.yaml"),
+            "seed": 0,
+            "source": OmegaConf.load(SIM_YAML),
+        }
     )
-    params = OmegaConf.to_container(root.source, resolve=True)
+    params = cast(dict[str, Any], OmegaConf.to_container(root.source, resolve=True))
     return {k: v for k, v in params.items() if k not in ("name", "seed")}
 
 
@@ -157,7 +168,7 @@ def summarise(outcomes: list[dict[str, Any]], row: str) -> dict[str, Any]:
         strict_infeasible += sum(k is None for k in o["mistakes"]) < 2
         strict += all(o["mistakes"][i] is None for arm in ARMS for i in o["arms"][arm]["selected"][row])
     return {
-        "case": f"selector dims={row}",
+        "case": f"selector {row}" if row.startswith("k=") else f"selector dims={row}",
         "seeds": n,
         **{f"success_{arm}_pct": _rate(ok[arm], n) for arm in ARMS},
         "success_both_pct": _rate(both, n),
@@ -172,6 +183,7 @@ def summarise(outcomes: list[dict[str, Any]], row: str) -> dict[str, Any]:
         "mistakes": _counts(mistakes),
         "slipped": _counts(slipped),
         "failures": "; ".join(failures),
+        "kept_per_arm": round(sum(len(o["arms"][a]["selected"][row]) for o in outcomes for a in ARMS) / (2 * n), 2),
     }
 
 
@@ -183,7 +195,7 @@ def run(quick: bool, n_seeds: int | None = None, verbose: bool = False) -> list[
     """The benchmark rows (see the module docstring): one per selector ``dims``."""
     n_seeds = n_seeds or (10 if quick else 100)
     stages = _stages(DIMS[0])
-    alternatives = {dims: lfd.create("selector", "paper", dims=dims) for dims in DIMS[1:]}
+    alternatives = {row: lfd.create("selector", "paper", **params) for row, params in ROWS.items()}
     params = sim_params()
     start = time.perf_counter()
     outcomes = []
@@ -192,11 +204,12 @@ def run(quick: bool, n_seeds: int | None = None, verbose: bool = False) -> list[
         if verbose:
             print(f"seed {seed}: {time.perf_counter() - start:.0f} s", file=sys.stderr, flush=True)
     seconds = round(time.perf_counter() - start, 1)
-    rows = [summarise(outcomes, dims) for dims in DIMS]
+    rows = [summarise(outcomes, row) for row in (DIMS[0], *ROWS)]
     for row in rows:
         row["seconds"] = seconds
         row["seconds_per_seed"] = round(seconds / n_seeds, 2)
-    rows[1]["note"] = "same recordings and distance matrices as dims=all; seconds are the shared run"
+    for row in rows[1:]:
+        row["note"] = "same recordings and distance matrices as dims=all; seconds are the shared run"
     return rows
 
 
@@ -213,14 +226,14 @@ def main() -> None:
     print(f"mistakes made: {rows[0]['mistakes']}")
     print(
         f"{'selector':22} {'left%':>6} {'right%':>6} {'both%':>6} {'both/feas%':>10} {'strict%':>7} "
-        f"{'str/feas%':>9} {'infeas L/R/both/strict':>22}  slipped"
+        f"{'str/feas%':>9} {'infeas L/R/both/strict':>22} {'kept':>5}  slipped"
     )
     for r in rows:
         infeasible = f"{r['infeasible_left']}/{r['infeasible_right']}/{r['infeasible_both']}/{r['infeasible_strict']}"
         print(
             f"{r['case']:22} {r['success_left_pct']:6.1f} {r['success_right_pct']:6.1f} "
             f"{r['success_both_pct']:6.1f} {r['success_both_feasible_pct']:10.1f} {r['strict_pct']:7.1f} "
-            f"{r['strict_feasible_pct']:9.1f} {infeasible:>22}  {r['slipped']}"
+            f"{r['strict_feasible_pct']:9.1f} {infeasible:>22} {r['kept_per_arm']:5.2f}  {r['slipped']}"
         )
     for r in rows:
         print(
