@@ -37,8 +37,9 @@ __all__ = [
     "look_at",
 ]
 
-#: A box counts as square in xy (quarter-turn symmetric) below this side difference (m).
-SQUARE_TOLERANCE_M = 1e-3
+#: A box counts as square in xy (quarter-turn symmetric) below this side difference (m): matching's size
+#: tolerance, so that a camera's noise on the sides (2 mm each) does not make a square box a half-turn one.
+SQUARE_TOLERANCE_M = 0.01
 #: Labels without a perceived name count as one object when their sizes agree within this (m)...
 SAME_SIZE_M = 1e-3
 #: ...and their centres are closer than this share of the smallest side (two distinct boxes cannot be).

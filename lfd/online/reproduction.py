@@ -20,8 +20,9 @@ Between two consecutive action points the two motions are blended with a
 smoothstep weight; the ``hold_fraction`` of each segment nearest an action
 point stays rigidly attached to that point's object, so that the final
 centimetres of a descent onto an object are straight. An object's rotation
-turns the trajectory only near the object (``rotation_radius_m``): farther
-points are translated, so that a turned box does not swing the home pose.
+turns the path only near the object (``rotation_radius_m``; farther points
+are translated: a turned box must not swing the home pose); the tool turns
+smoothly over the whole segment between two action points.
 
 Where the segmenter recorded how the gripper sat on the objects at the
 gripper events (``grasp_offset``, ``release_offset``), the action points are
@@ -197,7 +198,9 @@ def adapt_trajectory(
         p = pose[sl, :3]
         g0, g1 = k0.motion.turn_share(p, rotation_radius_m), k1.motion.turn_share(p, rotation_radius_m)
         out[sl, :3] = (1.0 - w)[:, None] * k0.motion.apply(p, g0) + w[:, None] * k1.motion.apply(p, g1)
-        angle = (1.0 - w) * g0 * k0.motion.angle + w * g1 * k1.motion.angle
+        # The tool turns over the whole segment: squeezed near the objects, it outpaced the demonstrations.
+        s = smoothstep((np.arange(sl.start, sl.stop) - k0.index) / max(k1.index - k0.index, 1))
+        angle = (1.0 - s) * k0.motion.angle + s * k1.motion.angle
         out[sl, 3:] = quat.normalize(quat.multiply(quat.from_axis_angle(z, angle), pose[sl, 3:]))
     # Each pinned action point gets the correction that puts it exactly on its target. It fades out with
     # the horizontal distance from the point (within its two segments), so that it bends the final
@@ -284,10 +287,8 @@ def reproduce(
     """
     order = tuple(dict.fromkeys(a.arm for a in task.actions if a.arm in task.arms))
     order += tuple(arm for arm in task.arms if arm not in order)
-    begin = dict(start or {})
-    poses = {
-        arm: arm_poses(task, arm, assignment if adapt else None, hold_fraction, pin, begin.get(arm)) for arm in order
-    }
+    seen, begin = assignment if adapt else None, dict(start or {})
+    poses = {arm: arm_poses(task, arm, seen, hold_fraction, pin, begin.get(arm)) for arm in order}
     return Reproduction(
         t={arm: np.asarray(task.arms[arm].trajectory.t, float) for arm in order},
         pose=poses,
