@@ -1,12 +1,12 @@
 # lfd's primary config: one defaults line per slot, then the run's own keys.
 # Every slot is a folder of conf/, every implementation a file in it.
 defaults:
-  - lfd_schema          # typed top-level keys (lfd/config.py)
-  - source: sim         # where demonstrations come from: sim | files | mcap | synthetic
+  - lfd_schema          # typed top-level keys (lfd/app/config.py)
+  - source: sim         # where demonstrations come from: sim | files | mcap | lerobot | synthetic
   - dtw: numba          # DTW backend: numba | dtaidistance | tslearn
   - compute: local      # where the distance matrices are computed: local | dask
   - selector: paper     # demonstration selection (paper eq. 1-2)
-  - gmm: numpy          # EM backend: numpy (own EM, motion-sliced init) | sklearn
+  - gmm: numpy          # EM backend: numpy (own EM, motion-sliced init) | sklearn | riemannian | tpgmm
   - segmenter: gripper  # high-level learning (paper section 3.2)
   - perception: truth   # objects from the camera: truth (the simulator's) | rgbd (depth image or point cloud)
   - scene: sim          # perception of the scene in the online phase: sim | files | cloud

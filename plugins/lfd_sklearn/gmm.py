@@ -40,7 +40,8 @@ class SklearnGMM(MixtureEstimator):
         Initialisations tried; the best is kept. Ignored by ``init="time"``, which is deterministic.
     init : {"kmeans", "k-means++", "random", "random_from_data", "time"}
         scikit-learn's ``init_params``, or ``"time"``: pbdlib's time-sliced initialisation
-        (the one ``gmm=numpy`` uses), passed as ``means_init``, ``weights_init``, ``precisions_init``.
+        (``gmm=numpy``'s ``init=time``; its default is ``motion``), passed as ``means_init``,
+        ``weights_init``, ``precisions_init``.
     max_samples : int or None
         EM runs on every k-th sample when there are more (the smallest such k; at least 10 samples
         per component are kept); None: on every sample. See :func:`lfd.learning.mixture.thinned`.

@@ -12,7 +12,6 @@ Hydra's page without entering Hydra.
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import subprocess
 import sys
@@ -71,12 +70,14 @@ def test_import_lfd_alone_loads_no_plugin():
     assert loaded == []
 
 
-def test_cli_help_runs():
-    if importlib.util.find_spec("lfd.app") is None:
-        pytest.skip("lfd/app.py (the Hydra entry point, `python -m lfd`) does not exist yet")
-    proc = run_python("", "-m", "lfd", "--help")
+def test_cli_help_runs_from_the_repository_root():
+    """From the root the source tree's lfd/ is imported (its lfd/conf links to conf/): every group is listed."""
+    proc = run_python("", "-m", "lfd", "--help", cwd=REPO)
     assert proc.returncode == 0, proc.stderr
-    assert "lfd" in proc.stdout and "compute" in proc.stdout  # Hydra lists the config groups
+    groups = _help_sections(proc.stdout)["groups"]
+    listed = {line.split(": ", 1)[0].strip() for line in groups.splitlines() if ": " in line}
+    folders = {p.name for p in (REPO / "conf").iterdir() if p.is_dir() and any(p.glob("*.yaml"))}
+    assert {"source", "dtw", "compute", "gmm", "confirm"} <= folders <= listed
 
 
 # ----------------------------------------------------------------- installation, --version, --help

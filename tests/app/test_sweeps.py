@@ -16,19 +16,15 @@ import lfd
 pytestmark = pytest.mark.slow
 
 
-def require_app_and_backends(*dtw_names: str) -> None:
-    """Skip, saying what is missing, until the app and the swept backends exist."""
-    if importlib.util.find_spec("lfd.app") is None:
-        pytest.skip("lfd/app.py (the Hydra entry point, `python -m lfd`) does not exist yet")
+def require_joblib() -> None:
+    """Skip, saying what to install, where the joblib launcher (an extra) is missing."""
     if importlib.util.find_spec("hydra_plugins.hydra_joblib_launcher") is None:
         pytest.skip("hydra-joblib-launcher is not installed (pip install lfd[joblib])")
-    missing = sorted(set(dtw_names) - set(lfd.available("dtw")))
-    if missing:
-        pytest.skip(f"DTW backends {missing} are not registered yet; the sweep needs {list(dtw_names)}")
 
 
 def test_joblib_sweep_runs_each_job_in_parallel_with_its_own_summary(tmp_path: Path, lfd_home: Path):
-    require_app_and_backends("numba", "dtaidistance")
+    require_joblib()
+    assert {"numba", "dtaidistance"} <= set(lfd.available("dtw"))  # built-in plugins: always registered
     sweep_dir = tmp_path / "sweep"
     cmd = [
         sys.executable,
@@ -55,6 +51,9 @@ def test_joblib_sweep_runs_each_job_in_parallel_with_its_own_summary(tmp_path: P
         overrides = yaml.safe_load((job / ".hydra" / "overrides.yaml").read_text())
         swept |= {o for o in overrides if o.startswith("dtw=")}
     assert swept == {"dtw=numba", "dtw=dtaidistance"}
+    text = (sweep_dir / "sweep.json").read_text()
+    rows = json.loads(text, parse_constant=lambda c: pytest.fail(f"{c} in sweep.json"))
+    assert [(r["job"], r["exit_status"]) for r in rows] == [("0", 0), ("1", 0)]  # strict JSON, one row per job
     # the launcher really was joblib (Hydra records the composed hydra config of each job)
     hydra_cfg = yaml.safe_load((jobs[0] / ".hydra" / "hydra.yaml").read_text())
     assert "JoblibLauncher" in hydra_cfg["hydra"]["launcher"]["_target_"]

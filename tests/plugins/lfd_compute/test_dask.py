@@ -137,10 +137,7 @@ def test_a_registered_backend_runs_on_the_workers_as_installed(cluster, series_f
 
     One backend that needs no JIT compilation keeps this fast (numba would compile in every worker).
     """
-    names = [n for n in ("dtaidistance", "banded", *lfd.available("dtw")) if n in lfd.available("dtw")]
-    if not names:
-        pytest.skip("no DTW backend is registered yet (plugins lfd_numba, lfd_dtaidistance, lfd_tslearn)")
     series = series_factory(9, seed=5, lengths=(20, 40))
-    dtw = lfd.create("dtw", names[0])
+    dtw = lfd.create("dtw", "dtaidistance")  # a built-in plugin, registered through its entry point
     got = DaskCompute(address=cluster.scheduler_address, block_size=4).pairwise(dtw, series)
-    np.testing.assert_allclose(got, dtw.pairwise(series), rtol=1e-9, atol=1e-12, err_msg=f"dtw={names[0]}")
+    np.testing.assert_allclose(got, dtw.pairwise(series), rtol=1e-9, atol=1e-12, err_msg="dtw=dtaidistance")

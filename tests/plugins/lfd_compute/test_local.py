@@ -102,8 +102,7 @@ def test_registered_as_the_compute_slot():
 
 def test_real_backends_give_their_own_pairwise(series_factory):
     names = lfd.available("dtw")
-    if not names:
-        pytest.skip("no DTW backend is registered yet (plugins lfd_numba, lfd_dtaidistance, lfd_tslearn)")
+    assert {"numba", "dtaidistance", "tslearn"} <= set(names)  # the built-in backends, and any installed one
     series = series_factory(11, seed=11, lengths=(20, 40))
     for name in names:
         dtw = lfd.create("dtw", name)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 
 import numpy as np
@@ -32,7 +33,9 @@ def test_styles_are_seeded_and_personal():
     a, b, a2 = (sample_style(np.random.default_rng(s), 0.3) for s in (1, 2, 1))
     assert a == a2
     assert a != b
-    assert a.to_meta() == a2.to_meta() and isinstance(a.to_meta()["speed"], float)
+    meta = a.to_meta()  # Recording.meta["style"]: plain JSON data (a numpy value would not read back the same)
+    assert json.loads(json.dumps(meta, allow_nan=False)) == meta
+    assert type(meta["speed"]) is float and type(meta["retime_hz"]) is list and type(meta["grasp_offset"]) is dict
 
 
 def test_mistake_probability_decides_whether_a_teacher_errs():
