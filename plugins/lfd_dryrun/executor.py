@@ -16,6 +16,8 @@ outcome kinematically, assuming a rigid grasp:
 - ``<arm>_within_workspace``: the reproduction strays at most ``max_shift_m``
   from the learned trajectory (where the arm is known to reach);
 - ``<arm>_speed_ok``: no sample-to-sample speed above ``max_speed_m_s``;
+- ``within_step_limits``: no step of the reproduction between two of its samples beyond the
+  demonstrations' fastest over that interval, with a margin (:mod:`lfd.online.step_limits`);
 - ``no_collision``: the tool, its wrist and a carried box stay clear of every
   obstacle (``scene.obstacles``; geometry only, the dry run has no arm model).
   ``details["collisions"]``: per arm, the first contact with each obstacle it reaches,
@@ -42,6 +44,8 @@ from lfd.online.matching import assign
 from lfd.online.obstacles import check_obstacles
 from lfd.online.placements import placements
 from lfd.online.reproduction import reproduce
+from lfd.online.step_limits import CHECK as STEP_CHECK
+from lfd.online.step_limits import within_step_limits
 from lfd.params import Interval
 from lfd.stages import Executor
 from lfd.types import ExecutionReport, ObjectObservation, Reproduction, Task
@@ -172,6 +176,7 @@ class DryRunExecutor(Executor):
             lo, hi = rep.window[arm]
             gaps[arm] = float(path_clearance(task, rep, arm, obstacles)[lo:hi].min()) if obstacles else float("inf")
         checks["no_collision"] = all(g > 0.0 for g in gaps.values())
+        checks[STEP_CHECK], details["step_limits"] = within_step_limits(task, rep)
         if obstacles:
             details["obstacle_clearance_m"] = gaps
             details["collisions"] = _contacts(task, rep, obstacles, moves)

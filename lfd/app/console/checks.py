@@ -12,6 +12,8 @@ import html
 import re
 from typing import Any
 
+from lfd.online.step_limits import CHECK as STEP_CHECK
+from lfd.online.step_limits import step_words
 from lfd.types import ExecutionReport
 
 __all__ = ["SIMULATED_EXECUTORS", "check_value", "checks_table", "executor_words", "failure_words"]
@@ -79,6 +81,8 @@ def check_value(name: str, details: dict[str, Any]) -> str:
         return f"lost {', '.join(lost) or 'none'}, fallen {', '.join(fallen) or 'none'}"
     if name == "no_collision":
         return _collision_words(details)
+    if name == STEP_CHECK:
+        return step_words(details)
     return ""
 
 
