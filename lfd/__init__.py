@@ -1,8 +1,9 @@
 """lfd: robot learning of object-manipulation tasks from several human demonstrations.
 
 The public names are stable: ``create``, ``available``, ``load_recordings``,
-``TaskLibrary``, ``hookimpl``. ``import lfd`` is cheap: plugins and their heavy
-dependencies load only when a stage needs them.
+``TaskLibrary``, ``hookimpl``, and for notebooks ``learn`` and ``reproduce``
+(:mod:`lfd.api`). ``import lfd`` is cheap: plugins and their heavy dependencies
+load only when a stage needs them.
 
 Layout: the top-level modules are the plugin-author API (``types``, ``stages``,
 ``errors``, ``params``, ``hookspecs``, ``plugins``, ``checks``, ``quaternion``,
@@ -20,10 +21,23 @@ from lfd._version import __version__
 from lfd.hookspecs import hookimpl
 
 if TYPE_CHECKING:
-    from lfd.io.library import TaskLibrary
-    from lfd.types import Recording
+    from collections.abc import Sequence
 
-__all__ = ["create", "available", "load_recordings", "TaskLibrary", "hookimpl", "__version__"]
+    from lfd.api import LearnResult
+    from lfd.io.library import TaskLibrary
+    from lfd.types import ObjectObservation, Recording, Reproduction
+
+__all__ = [
+    "create",
+    "available",
+    "load_recordings",
+    "learn",
+    "reproduce",
+    "LearnResult",
+    "TaskLibrary",
+    "hookimpl",
+    "__version__",
+]
 
 
 def create(slot: str, name: str, **params: Any) -> Any:
@@ -48,14 +62,43 @@ def load_recordings(path: str | os.PathLike[str]) -> list[Recording]:
     (``rec-000001-...`` first, then by name). Anything else (npy, csv, mat files or
     folders) goes to the ``files`` source.
     """
+    path = _checked_path(Path(path))
+    return _source_for(path, "mcap" if _has_mcap(path) else "files").load()
+
+
+def learn(path: str | os.PathLike[str] | None = None, **options: Any) -> LearnResult:
+    """Learn the demonstrations in ``path`` with the CLI's stages and options: ``lfd.learn(path, dtw="numba")``.
+
+    See :func:`lfd.api.learn`; ``.reproduce(start=pose, arm=None)`` of the result gives an (n, 7) trajectory.
+    """
+    from lfd.api import learn as _learn
+
+    return _learn(path, **options)
+
+
+def reproduce(task: Any, scene: Sequence[ObjectObservation], adapt: bool = True) -> Reproduction:
+    """A stored task (or ``lfd.learn``'s result) reproduced on a scene's objects: see :func:`lfd.api.reproduce`."""
+    from lfd.api import reproduce as _reproduce
+
+    return _reproduce(task, scene, adapt)
+
+
+def _checked_path(path: Path) -> Path:
+    """``path`` if it exists, else a :class:`~lfd.errors.DataError` that says so."""
     from lfd.errors import DataError
 
-    path = Path(path)
     if not path.exists():
         raise DataError(
             f"Cannot load recordings from {str(path)!r}: expected an existing file or folder, received a path "
             "that does not exist. Check the path (source.path / paths.recordings)."
         )
+    return path
+
+
+def _has_mcap(path: Path) -> bool:
+    """Whether ``path`` is an MCAP file or a folder holding one (read by ``source=mcap``; else ``files``)."""
+    from lfd.errors import DataError
+
     if path.is_file():
         has_mcap = path.suffix == ".mcap"
     elif path.is_dir():
@@ -71,7 +114,7 @@ def load_recordings(path: str | os.PathLike[str]) -> list[Recording]:
             f"Cannot load recordings from {str(path)!r}: expected a file or a folder, received a special file "
             "(a pipe, socket or device). Point source.path at the recording files or their folder."
         )
-    return _source_for(path, "mcap" if has_mcap else "files").load()
+    return has_mcap
 
 
 def _source_for(path: Path, name: str) -> Any:
@@ -95,4 +138,8 @@ def __getattr__(name: str) -> Any:
         from lfd.io.library import TaskLibrary
 
         return TaskLibrary
+    if name == "LearnResult":
+        from lfd.api import LearnResult
+
+        return LearnResult
     raise AttributeError(f"module 'lfd' has no attribute {name!r}")
