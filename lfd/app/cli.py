@@ -18,14 +18,8 @@ import threading
 from pathlib import Path
 from typing import Any
 
-from lfd.app.stopping import sigterm_as_interrupt, stop_reason
+from lfd.app.stopping import EXIT_ERROR, EXIT_INTERNAL, EXIT_NO_MATCH, sigterm_as_interrupt, stop_reason
 from lfd.errors import LfdError, NoMatchError
-
-EXIT_INTERNAL = 1
-EXIT_ERROR = 2
-EXIT_NO_MATCH = 3
-EXIT_NOT_DONE = 4  # the task was not done: the execution failed, or a predicted failure was not executed
-
 
 _log = logging.getLogger("lfd.app")
 
@@ -67,8 +61,9 @@ def run(cfg: Any, run_dir: Path) -> int:
 
 def _perform(cfg: Any, run_dir: Path, summary: Any) -> int:
     """The run between its observers; ``summary.json`` is written in every case (the ``finally``)."""
-    from lfd.app.flow import Run, perform
     from lfd.app.logs import StepLog, run_logging
+    from lfd.app.perform import perform
+    from lfd.app.run import Run
     from lfd.app.runlog.live import start_live
     from lfd.app.runlog.log import RunLog
     from lfd.app.summary import StepTimer
@@ -81,12 +76,12 @@ def _perform(cfg: Any, run_dir: Path, summary: Any) -> int:
     try:
         with counting_repairs() as repairs, run_logging(None, summary.warnings) as forward:
             try:
-                from lfd.app.config import check_config, run_paths
+                from lfd.app.config_checks import check_options, resolved_paths
 
-                recordings, library = run_paths(cfg)
+                recordings, library = resolved_paths(cfg)
                 summary.paths.update(recordings=str(recordings), library=str(library))
 
-                check_config(cfg)
+                check_options(cfg)
                 pm = get_plugin_manager()
                 run_log = forward.run_log = RunLog(run_dir / "run.mcap")
                 write_layout(run_dir)  # foxglove_layout.json: the run log's panels for Foxglove

@@ -14,16 +14,11 @@ from dataclasses import dataclass, field, make_dataclass
 from enum import Enum
 from functools import partial
 from importlib import resources
-from pathlib import Path
 from typing import Any
 
 from lfd.app.console.confirm import ConfirmConfig, ConfirmMode  # noqa: F401 (ConfirmMode: its old place)
 from lfd.errors import PluginError
-from lfd.params import Interval
 from lfd.stages import SLOTS, Stage
-
-#: samples of the learned trajectory: at least 2; at most 100,000 (39 MB of covariances per arm)
-N_POINTS = [Interval(int, 2, 100_000)]
 
 
 class StageName(str, Enum):
@@ -119,7 +114,7 @@ class LfdConfig:
     seed: int = 0
     task: str | None = None  # None: derived from the source (sim -> assembly, files -> the file's stem, ...)
     figures: Any = True  # true | false | {enabled, format: png|svg|pdf} (lfd.app.figures.learning.figure_settings)
-    n_points: int = 400  # checked against N_POINTS at start-up (check_config)
+    n_points: int = 400  # checked against N_POINTS at start-up (config_checks)
     quiet: bool = False  # the console shows only warnings, errors and the final report (also: -q)
     paths: PathsConfig = field(default_factory=PathsConfig)
     library: LibraryConfig = field(default_factory=LibraryConfig)
@@ -220,13 +215,6 @@ def _config_type(hint: Any, default: Any) -> Any:
     return base | None if optional else base
 
 
-def check_config(cfg: Any, tty: bool | None = None) -> None:
-    """Every option checked at start-up, before any data is loaded (:func:`lfd.app.config_checks.check_options`)."""
-    from lfd.app.config_checks import check_options
-
-    check_options(cfg, tty)
-
-
 def stage_params(node: Any, slot: str = "stage") -> tuple[str, dict[str, Any]]:
     """Split a slot's config node into ``(name, constructor keyword arguments)``."""
     from omegaconf import OmegaConf
@@ -247,10 +235,3 @@ def stage_params(node: Any, slot: str = "stage") -> tuple[str, dict[str, Any]]:
     name = params.pop("name")
     params.pop("confirm", None)  # executor.confirm: lfd 0.1's place of the top-level confirm, not a parameter
     return name, params
-
-
-def run_paths(cfg: Any) -> tuple[Path, Path]:
-    """The recordings store and the library, after every interpolation of the config resolved."""
-    from lfd.app.config_checks import resolved_paths
-
-    return resolved_paths(cfg)

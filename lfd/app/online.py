@@ -18,13 +18,15 @@ import inspect
 import time
 from typing import Any
 
-from lfd.app.cli import EXIT_NOT_DONE
 from lfd.app.config import stage_params
 from lfd.app.console.checks import failure_words
 from lfd.app.figures.preview_video import VIDEO_FILE, BackgroundVideo, renders_frames
-from lfd.app.steps import match_scene, perceive, play, progress_of, step
+from lfd.app.run import Run
+from lfd.app.steps import match_scene, perceive, play
+from lfd.app.stopping import EXIT_NOT_DONE
 from lfd.errors import DataError, StageUnavailableError
 from lfd.stages import Executor, ScenePerception
+from lfd.steps import progress_of, step
 from lfd.types import Perceived
 
 __all__ = ["RELEARN_HINT", "online", "perceive_scene"]
@@ -52,7 +54,7 @@ def _accepts_obstacles(method: Any) -> bool:
         return False
 
 
-def online(run: Any) -> int:
+def online(run: Run) -> int:
     """Perceive, match, preview, ask for the green light, execute; return the exit status."""
     from lfd.app.console.confirm import confirm_choice
 
@@ -92,7 +94,7 @@ def online(run: Any) -> int:
             console.close()
 
 
-def _open_console(run: Any, choice: str, matched: Any, scene: Any, obstacles: Any) -> Any:
+def _open_console(run: Run, choice: str, matched: Any, scene: Any, obstacles: Any) -> Any:
     """``confirm=console``: the console's page, showing the match and the perceived boxes while the preview runs."""
     if choice != "console":
         return None
@@ -105,7 +107,7 @@ def _open_console(run: Any, choice: str, matched: Any, scene: Any, obstacles: An
 
 
 def _preview_and_decide(
-    run: Any, choice: str, started: float, matched: Any, scene: Any, obstacles: Any, summary: dict, console: Any
+    run: Run, choice: str, started: float, matched: Any, scene: Any, obstacles: Any, summary: dict, console: Any
 ) -> int:
     """Preview the matched task, ask for the green light, execute; the exit status."""
     task = matched.task
@@ -181,7 +183,7 @@ def _finish_video(video: BackgroundVideo, summary: dict[str, Any]) -> None:
 
 
 def _ask_and_execute(
-    run: Any,
+    run: Run,
     choice: Any,
     started: float,
     task: Any,

@@ -1,4 +1,4 @@
-"""How a run stops when it is asked to: Ctrl-C (SIGINT) and SIGTERM end it the same way.
+"""How a run ends: its exit statuses; and how it stops when asked to: Ctrl-C (SIGINT) and SIGTERM alike.
 
 SIGTERM is what ``timeout``, systemd and ``docker stop`` send. While a run lasts,
 :func:`sigterm_as_interrupt` turns it into :class:`Terminated`, a ``KeyboardInterrupt``, so that
@@ -14,7 +14,22 @@ import threading
 from collections.abc import Iterator
 from typing import Any
 
-__all__ = ["EXIT_INTERRUPTED", "EXIT_TERMINATED", "Terminated", "sigterm_as_interrupt", "stop_reason"]
+__all__ = [
+    "EXIT_INTERNAL",
+    "EXIT_ERROR",
+    "EXIT_NO_MATCH",
+    "EXIT_NOT_DONE",
+    "EXIT_INTERRUPTED",
+    "EXIT_TERMINATED",
+    "Terminated",
+    "sigterm_as_interrupt",
+    "stop_reason",
+]
+
+EXIT_INTERNAL = 1  # an internal error: its traceback is in lfd.log
+EXIT_ERROR = 2  # an error meant for users, printed without a traceback
+EXIT_NO_MATCH = 3  # no task of the library matches the scene
+EXIT_NOT_DONE = 4  # the task was not done: the execution failed, or a predicted failure was not executed
 
 EXIT_INTERRUPTED = 130  # Ctrl-C (SIGINT)
 EXIT_TERMINATED = 143  # SIGTERM: 128 + 15, as a shell reports a process that SIGTERM ended

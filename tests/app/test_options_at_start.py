@@ -54,7 +54,7 @@ def test_a_bad_option_is_refused_before_any_data_is_loaded(tmp_path, overrides, 
 
 
 def test_good_options_pass_the_start_up_check(tmp_path):
-    from lfd.app.config import check_config
+    from lfd.app.config_checks import check_options
 
     for stage in ("acquire", "learn", "online", "all", "library", "correct", "export"):
-        check_config(compose_cfg(tmp_path, f"stage={stage}", "confirm=yes"), tty=False)
+        check_options(compose_cfg(tmp_path, f"stage={stage}", "confirm=yes"), tty=False)

@@ -82,11 +82,12 @@ def test_config_errors_are_clear_and_still_write_the_summary(tmp_path, capsys, o
 def test_the_config_checks_raise_lfd_errors():
     from omegaconf import OmegaConf
 
-    from lfd.app.config import check_config, stage_params
+    from lfd.app.config import stage_params
+    from lfd.app.config_checks import check_options
     from lfd.errors import ParameterError, PluginError
 
     with pytest.raises(ParameterError, match=r"^The 'n_points' parameter of lfd's config must be an int in \[2, "):
-        check_config(OmegaConf.create({"n_points": 1}))
+        check_options(OmegaConf.create({"n_points": 1}))
     with pytest.raises(PluginError, match=r"^No dtw implementation is chosen: .* received a dtw without name\. "):
         stage_params(OmegaConf.create({"cost": "squared"}), "dtw")
 
@@ -153,9 +154,9 @@ def test_a_raising_third_party_observer_does_not_break_the_run(tmp_path):
 
 
 def test_an_internal_error_is_said_with_exit_status_1_and_the_summary_written(tmp_path, monkeypatch, capsys):
-    import lfd.app.flow
+    import lfd.app.perform
 
-    monkeypatch.setattr(lfd.app.flow, "perform", lambda run: {}["no such key"])
+    monkeypatch.setattr(lfd.app.perform, "perform", lambda run: {}["no such key"])
     assert run(compose_cfg(tmp_path / "home", *SMALL, K3), tmp_path / "run") == EXIT_INTERNAL
     assert summary_of(tmp_path / "run")["error"] == "internal error: KeyError: 'no such key'"
     err = capsys.readouterr().err

@@ -123,8 +123,8 @@ def test_a_path_lfd_cannot_use_is_exit_status_2(tmp_path, home, path, message):
 def test_the_default_name_derived_from_a_file_is_valid(tmp_path, source, name):
     from hydra import compose, initialize_config_module
 
-    from lfd.app.commands.library import default_task_name
     from lfd.app.config import register_configs
+    from lfd.app.run import default_task_name
 
     register_configs()
     with initialize_config_module(config_module="lfd.conf", version_base="1.3"):

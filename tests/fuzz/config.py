@@ -264,7 +264,7 @@ def compose_and_run(target: dict[str, Any]) -> dict[str, Any]:
     from types import SimpleNamespace
 
     from lfd.app import cli
-    from lfd.app.flow import Run
+    from lfd.app.run import Run
 
     cfg = compose_as_the_cli(target["overrides"])
     run_dir: Path = target["run_dir"]

@@ -5,8 +5,8 @@ Each case sets one to three of lfd's top-level options (``n_points``, ``seed``, 
 hostile value (``inf``, ``nan``, ``-1``, ``0``, ``1e309``, huge and 5,000-digit integers,
 strings, lists, mappings, ``null``), with a stage among all seven, composes it with Hydra's
 compose API and runs it through :func:`lfd.app.cli.run` with the flow itself replaced by a
-stub (``lfd.app.flow.perform``): what is judged is the start-up alone (``run_paths``,
-``check_config``), fast, with no data loaded and nothing taught or executed.
+stub (``lfd.app.perform.perform``): what is judged is the start-up alone (``resolved_paths``,
+``check_options``), fast, with no data loaded and nothing taught or executed.
 
 The verdict (:func:`valid`): never exit status 1 or an exception other than Hydra's compact
 composition errors; a value that this module's own oracle (:data:`SPEC`, written from the
@@ -202,7 +202,7 @@ def compose_and_start(target: dict[str, Any]) -> dict[str, Any]:
         return 0
 
     with (
-        mock.patch("lfd.app.flow.perform", stub),
+        mock.patch("lfd.app.perform.perform", stub),
         contextlib.redirect_stdout(io.StringIO()) as out,
         contextlib.redirect_stderr(io.StringIO()) as err,
     ):

@@ -8,7 +8,8 @@ import sqlite3
 import pytest
 from omegaconf import OmegaConf
 
-from lfd.app.commands.library import default_task_name, format_listing, format_task, sweep_job
+from lfd.app.commands.library import format_listing, format_task
+from lfd.app.run import default_task_name, sweep_job
 from lfd.errors import LibraryError
 from lfd.io.library import TaskLibrary
 from lfd.io.library_schema import SCHEMA_VERSION

@@ -268,17 +268,17 @@ def test_export_start_is_checked(plans):
 def test_the_new_export_options_have_ranges(key, value, message):
     from omegaconf import OmegaConf
 
-    from lfd.app.config import check_config
+    from lfd.app.config_checks import check_options
 
     with pytest.raises(ParameterError, match=message):
-        check_config(OmegaConf.create({"export": {key: value}}))
+        check_options(OmegaConf.create({"export": {key: value}}))
 
 
 @pytest.mark.parametrize(("key", "value"), [("lookahead_s", 0.01), ("gain", 50)])
 def test_the_servoj_options_have_ranges(key, value):
     from omegaconf import OmegaConf
 
-    from lfd.app.config import check_config
+    from lfd.app.config_checks import check_options
 
     with pytest.raises(ParameterError, match=rf"export\.urscript\.{key}"):
-        check_config(OmegaConf.create({"export": {"urscript": {key: value}}}))
+        check_options(OmegaConf.create({"export": {"urscript": {key: value}}}))

@@ -20,20 +20,21 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from lfd.app.steps import read_source, step, store
+from lfd.app.run import Run, default_task_name, sweep_job
+from lfd.app.steps import read_source, store
 from lfd.errors import DataError, LibraryError, StageUnavailableError
 from lfd.io.task_names import check_task_name
 from lfd.learning.correction import INSTANTS, action_list
 from lfd.learning.correction_fit import correct_task
 from lfd.plugins import create
+from lfd.steps import step
 from lfd.types import Corrected, Loaded, Recording, Task
 
 __all__ = ["correct_command", "correction_hint", "suggest_corrections"]
 
 
-def correct_command(run: Any) -> int:
+def correct_command(run: Run) -> int:
     """Correct one action of one arm of a stored task and store the new version; return the exit status."""
-    from lfd.app.commands.library import default_task_name, sweep_job
     from lfd.io.library import TaskLibrary
 
     cfg, options = run.cfg, run.cfg.correct
@@ -90,7 +91,7 @@ def _correct(task: Task, arm: str, action: str, correction: Recording, dtw: Any,
     return Corrected(new, record)
 
 
-def _correction(run: Any, task: Task, arm: str) -> Recording:
+def _correction(run: Run, task: Task, arm: str) -> Recording:
     """The corrective recording: read from ``correct.path``, or demonstrated once by the live source."""
     cfg = run.cfg
     path = cfg.correct.path
@@ -98,7 +99,9 @@ def _correction(run: Any, task: Task, arm: str) -> Recording:
         where = Path(str(path))
         slot_name = "mcap" if where.suffix.lower() == ".mcap" or (where.is_dir() and _bag(where)) else "files"
         reader = create("source", slot_name, path=str(path))
-        recordings = step(run.hook, "load", read_source, source=slot_name, reader=reader, seed=int(cfg.seed)).recordings
+        recordings = step(
+            run.hook, "load", read_source, labels={"source": slot_name}, reader=reader, seed=int(cfg.seed)
+        ).recordings
         if len(recordings) != 1:
             raise DataError(
                 f"correct.path={path} holds {len(recordings)} recordings: expected exactly one corrective "
@@ -118,7 +121,13 @@ def _correction(run: Any, task: Task, arm: str) -> Recording:
     teacher = source.set_params(n_teachers=1, mistake_probability=0.0) if hasattr(source, "n_teachers") else source
     start = len(RecordingStore(run.recordings_path)) if run.recordings_path.exists() else 0
     return step(
-        run.hook, "load", _demonstrate, source=cfg.source.name, reader=teacher, seed=int(cfg.seed), start=start
+        run.hook,
+        "load",
+        _demonstrate,
+        labels={"source": cfg.source.name},
+        reader=teacher,
+        seed=int(cfg.seed),
+        start=start,
     ).recordings[0]
 
 
@@ -127,7 +136,7 @@ def _bag(folder: Path) -> bool:
     return any(folder.glob("*.mcap"))
 
 
-def _demonstrate(source: str, reader: Any, seed: int, start: int) -> Loaded:
+def _demonstrate(reader: Any, seed: int, start: int) -> Loaded:
     return Loaded(reader.load(seed=seed, start=start))
 
 

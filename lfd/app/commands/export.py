@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from lfd.app.run import Run, default_task_name
 from lfd.errors import LibraryError, ParameterError, StageUnavailableError
 from lfd.io.export_target import write_export
 from lfd.io.task_names import check_task_name
@@ -51,8 +52,7 @@ def demonstrated_scene(task: Task) -> tuple[ObjectObservation, ...]:
     return tuple(seen.values())
 
 
-def _task(run: Any) -> Task:
-    from lfd.app.commands.library import default_task_name
+def _task(run: Run) -> Task:
     from lfd.io.library import TaskLibrary
 
     cfg = run.cfg
@@ -73,7 +73,7 @@ def _task(run: Any) -> Task:
         return lib.get(name, version)
 
 
-def _executor(run: Any, need: str) -> Any:
+def _executor(run: Run, need: str) -> Any:
     executor = run.build("executor")
     if not hasattr(executor, need):
         fmt = getattr(run.cfg.export.format, "value", run.cfg.export.format)
@@ -84,7 +84,7 @@ def _executor(run: Any, need: str) -> Any:
     return executor
 
 
-def export_command(run: Any) -> int:
+def export_command(run: Run) -> int:
     """Write the export that ``export.format`` names into ``export.path``; return the exit status."""
     options = run.cfg.export
     fmt = str(getattr(options.format, "value", options.format))
@@ -222,7 +222,7 @@ def export_starts(value: Any, plans: dict[str, dict[str, Any]], executor: Any, l
     return out
 
 
-def _programs(run: Any, task: Task, summary: dict[str, Any], check_dt: tuple[float, ...]) -> tuple[dict, dict]:
+def _programs(run: Run, task: Task, summary: dict[str, Any], check_dt: tuple[float, ...]) -> tuple[dict, dict]:
     """Each arm's program from the executor's previewed joint plan (see the module docstring), checked."""
     from lfd.io.joint_program import JointLimits, build_program, check_limits
 
@@ -272,9 +272,8 @@ def _programs(run: Any, task: Task, summary: dict[str, Any], check_dt: tuple[flo
     return programs, limits
 
 
-def _lerobot(run: Any, folder: Path, overwrite: bool, summary: dict[str, Any]) -> int:
+def _lerobot(run: Run, folder: Path, overwrite: bool, summary: dict[str, Any]) -> int:
     """The recordings as a LeRobot dataset whose root is ``folder`` (replaced whole with ``overwrite``)."""
-    from lfd.app.commands.library import default_task_name
     from lfd.app.flow import load
     from lfd.io.lerobot import write_dataset
 

@@ -1,27 +1,24 @@
 """``python -m lfd stage=library library.action=list|show|delete|activate``: manage the Task Robot Library.
 
-Also the two decisions of a learn stage about the library: the task's default name
-(:func:`default_task_name`) and whether the stored version becomes the active one
-(:func:`sweep_job`: the jobs of a ``-m`` sweep store without activating).
+Also the check of ``task=`` at start-up (:func:`check_task_option`). The task's default name and whether a
+stored version becomes the active one are the run's (:mod:`lfd.app.run`).
 """
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from lfd.app.run import Run
 from lfd.errors import LibraryError
 from lfd.io.library import TaskLibrary
-from lfd.io.task_names import check_task_name, safe_task_name
+from lfd.io.task_names import check_task_name
 from lfd.types import Task
 
 __all__ = [
     "library_command",
-    "default_task_name",
     "check_task_option",
-    "sweep_job",
     "format_listing",
     "format_task",
 ]
@@ -29,7 +26,7 @@ __all__ = [
 _NEEDS_TASK = ("show", "delete", "activate")
 
 
-def library_command(run: Any) -> int:
+def library_command(run: Run) -> int:
     """List, show, delete or activate tasks of the library at ``paths.library``.
 
     list and show open the library read-only where it cannot be written (a read-only
@@ -75,32 +72,6 @@ def library_command(run: Any) -> int:
     return 0
 
 
-def default_task_name(cfg: Any) -> str:
-    """The name a learned task is stored under: ``task`` when set, else derived from the source.
-
-    ``source=sim``, and ``source=mcap`` reading the recordings store (``paths.recordings``),
-    teach the assembly: ``"assembly"``. A source reading a path (``files``, ``mcap`` elsewhere)
-    gives the file's or folder's stem (``.../robottasks9/pouring.npy`` -> ``"pouring"``), made a
-    valid task name (``my data (1).npy`` -> ``"my_data_1"``, :func:`lfd.io.task_names.safe_task_name`).
-    Any other source gives its own name (``source=synthetic`` -> ``"synthetic"``). An explicit
-    ``task`` is returned as given: where it enters, :func:`lfd.io.task_names.check_task_name` checks it.
-    """
-    if cfg.get("task"):
-        return str(cfg.task)
-    source = cfg.source
-    name = str(source.get("name", "") or "")
-    path = source.get("path") if hasattr(source, "get") else None
-    if name == "sim" or not name:
-        return "assembly"
-    if path:
-        store = cfg.get("paths", {}).get("recordings") if hasattr(cfg, "get") else None
-        if name == "mcap" and store and Path(str(path)).absolute() == Path(str(store)).absolute():
-            return "assembly"
-        stem = Path(str(path).rstrip("/\\")).stem
-        return safe_task_name(stem or name, safe_task_name(name))
-    return safe_task_name(name)
-
-
 def check_task_option(cfg: Any) -> None:
     """At start-up: refuse a ``task=`` that a learning stage would store under a name outside the grammar.
 
@@ -110,17 +81,6 @@ def check_task_option(cfg: Any) -> None:
     stage = str(getattr(cfg.get("stage"), "value", cfg.get("stage")))
     if stage in ("learn", "all") and cfg.get("task"):
         check_task_name(cfg.task, "task")
-
-
-def sweep_job() -> bool:
-    """True inside a job of a ``-m`` sweep (Hydra's mode is MULTIRUN); False otherwise, also without Hydra."""
-    try:
-        from hydra.core.hydra_config import HydraConfig
-        from hydra.types import RunMode
-
-        return bool(HydraConfig.get().mode == RunMode.MULTIRUN)
-    except (ImportError, ValueError):  # ValueError: HydraConfig is not set (compose API, plain Python)
-        return False
 
 
 # ---------------------------------------------------------------------- text for the CLI

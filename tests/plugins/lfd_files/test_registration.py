@@ -10,7 +10,7 @@ import pytest
 from omegaconf import OmegaConf
 
 import lfd
-from lfd.app.flow import Run
+from lfd.app.run import Run
 from lfd.app.summary import RunSummary
 from lfd.stages import Source
 from tests.conftest import REPO
