@@ -16,7 +16,7 @@ from functools import partial
 from importlib import resources
 from typing import Any
 
-from lfd.app.console.confirm import ConfirmConfig, ConfirmMode  # noqa: F401 (ConfirmMode: its old place)
+from lfd.app.console.confirm import ConfirmConfig
 from lfd.errors import PluginError
 from lfd.stages import SLOTS, Stage
 
