@@ -11,7 +11,11 @@ For every recording and arm (:func:`quality_report`):
   over ``smooth_s``; the stretch where it stays above half its peak), with ``worst_deviation_m``,
   ``worst_axis`` and ``worst_phase`` (approach, carry or retreat, from the recording's gripper);
 - ``suggestion``: "show the carry of the left arm again, 3.2-4.8 s: it passes 6 cm higher than the
-  reference" when the deviation exceeds ``flag_m``, else that nothing needs redoing.
+  reference" when the deviation exceeds ``flag_m``, else that nothing needs redoing;
+- ``flags``: the mistakes found by judging it against all the others, offsets removed
+  (:mod:`lfd.learning.quality_flags`: ``{kind, start_s, end_s, size}``, kind among detour, pause,
+  wobble, overshoot, regrasp), and ``show_again``: one line per flag, "demo3, left arm: show again
+  from 4.2 s to 5.1 s (a pause of 0.9 s where the others move)".
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from lfd.learning.quality_flags import arm_flags, show_again
 from lfd.stages import DTW
 from lfd.types import ArmResult, Quality, Recording
 
@@ -141,7 +146,20 @@ def quality_report(
                 entry["_words"] = (phase, float(abs(mean[axis])), words, float(t[lo]), float(t[hi]))
             report.setdefault(name, {})[arm] = entry
         _suggest([arms[arm] for arms in report.values() if arm in arms], arm, flag_m)
+        _add_flags(report, recordings, res, arm, dtw)
     return report
+
+
+def _add_flags(
+    report: dict[str, dict[str, dict[str, Any]]], recordings: Sequence[Recording], res: ArmResult, arm: str, dtw: DTW
+) -> None:
+    """``flags`` and ``show_again`` per entry (:mod:`lfd.learning.quality_flags`), on the recorded positions."""
+    streams = [recordings[k].arms[arm] for k in res.recording_ids]
+    names = [recordings[k].name or f"recording {k}" for k in res.recording_ids]
+    found = arm_flags([s.t for s in streams], [s.pose for s in streams], [s.gripper for s in streams], dtw)
+    for name, flags in zip(names, found):
+        report[name][arm]["flags"] = flags
+        report[name][arm]["show_again"] = [show_again(name, arm, f) for f in flags]
 
 
 def _regrasps(stream: Any) -> tuple[int, float]:

@@ -1,68 +1,192 @@
-"""How well the demonstration quality report finds the mistakes the simulated teachers were told to make.
+"""Precision and recall of the quality report's flags per class, on real recordings with injected mistakes and on
+the simulated teachers with theirs.
 
 Run from the repository root::
 
-    python -m tests.bench.bench_quality_report              # 100 seeds
-    python -m tests.bench.bench_quality_report --seeds 10
+    python -m tests.bench.bench_quality_report                  # real sets and 30 simulated seeds
+    python -m tests.bench.bench_quality_report --seeds 0        # real sets only
+    python -m tests.bench.bench_quality_report --only robottasks9 --seeds 5
 
-Per seed, 5 simulated teachers demonstrate the assembly (``mistake_probability`` 0.3: a teacher
-makes one mistake, detour, regrasp, overshoot or jerky, on one arm; the recording's metadata
-names the kind and the arm). The task is learned as ``python -m lfd`` learns it and the report is
-made. A (recording, arm) is *flagged* when the report suggests showing a part of it again; it is
-*faulty* when the teacher made the mistake on that arm. Precision and recall are counted over
-every (recording, arm), and per kind of mistake.
+Real (``../shared/data``; a set that is absent is named and skipped): every task of ``robottasks9`` (9 Franka
+tasks x 9 demonstrations, 7-D, 60 Hz) and ``helloworld_franka`` (7 letters x 8, 2-D). Per task, each class is
+injected into one demonstration (seeded: which one and where along the motion) at two sizes a person would
+notice (:data:`SIZES`; :mod:`tests.bench.quality_inject`), and :func:`lfd.learning.quality_flags.arm_flags`
+judges the task's demonstrations. These sets have no gripper stream: every demonstration of a task is given
+one that grips over the middle half, so that a regrasp (an opening inside it) can be injected.
+
+Simulated: per seed, 5 teachers (``mistake_probability`` 0.3: detour, regrasp, overshoot or jerky, named
+in the recording's metadata; jerky is the ``wobble`` class), both arms; teachers make no pause mistakes, so
+a pause is injected into one mistake-free (recording, arm) per seed.
+
+Counting: a flag is *right* when its kind is the injected (or the teacher's) mistake on that (recording, arm)
+and, for injections, its window overlaps the injected one (0.5 s of slack); every other flag is false. Recall
+per class = mistakes with a right flag / mistakes; precision = right flags / flags of that class. The flags on
+the clean recordings (no injection; the mistake-free simulated teachers) are counted apart.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from collections import Counter
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 import lfd
-from lfd.app.flow import LearningStages, learn_arms
-from lfd.learning.quality import assess
+from lfd.learning.quality_flags import KINDS, arm_flags
 from tests.bench.bench_correct import cpu
+from tests.bench.quality_inject import inject
+
+DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data"
+SIZES = {"detour": (0.04, 0.06), "pause": (1.0, 1.5), "wobble": (0.006, 0.01), "overshoot": (0.03, 0.05)}
+SIZES["regrasp"] = (0.4, 0.8)
+UNITS = {"detour": "m", "pause": "s", "wobble": "m", "overshoot": "m", "regrasp": "s"}
+SLACK_S = 0.5
+
+Stream = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def real_tasks(only: set[str] | None) -> list[tuple[str, list[Stream]]]:
+    """``(task, streams)`` of every real set present: (t, pose (n, 7) m, gripper) per demonstration."""
+    out = []
+    for name in ("robottasks9", "helloworld_franka"):
+        folder = DATA / name
+        if only and name not in only:
+            continue
+        if not folder.is_dir():
+            print(f"  {name}: skipped, {folder} is absent")
+            continue
+        for f in sorted(folder.glob("*.npy")):
+            if name == "robottasks9":
+                arms = [r.arms["left"] for r in lfd.create("source", "files", path=str(f)).load()]
+                demos = [(a.t, a.pose) for a in arms]
+            else:  # (8, 1000, 2) cm at 60 Hz: planar, z = 0, identity orientation
+                demos = []
+                for xy in np.load(f) / 100.0:
+                    n = len(xy)
+                    demos.append((np.arange(n) / 60.0, np.column_stack([xy, np.zeros((n, 4)), np.ones(n)])))
+            streams = []
+            for t, pose in demos:
+                grip = np.zeros(len(t), bool)
+                grip[len(t) // 4 : 3 * len(t) // 4] = True
+                streams.append((t, pose, grip))
+            out.append((f"{name}/{f.stem}", streams))
+    return out
+
+
+def flags_of(streams: list[Stream], dtw: Any) -> list[list[dict[str, Any]]]:
+    return arm_flags([s[0] for s in streams], [s[1] for s in streams], [s[2] for s in streams], dtw)
+
+
+class Tally:
+    """Right, false and missed flags per class."""
+
+    def __init__(self) -> None:
+        self.right: Counter[str] = Counter()
+        self.false: Counter[str] = Counter()
+        self.mistakes: Counter[str] = Counter()
+        self.clean_false: Counter[str] = Counter()
+        self.clean_demos = 0
+
+    def count(self, flags: list[list[dict]], truth: Mapping[int, tuple[str, tuple | None]], clean: bool) -> None:
+        """``truth``: demonstration index -> (kind, window or None) of its mistake."""
+        for mistake, _ in truth.values():
+            self.mistakes[mistake] += 1
+        for i, demo_flags in enumerate(flags):
+            kind, window = truth.get(i, ("", None))
+            hit = False
+            for f in demo_flags:
+                near = window is None or (f["start_s"] <= window[1] + SLACK_S and window[0] - SLACK_S <= f["end_s"])
+                if f["kind"] == kind and near and not hit:
+                    self.right[kind] += 1
+                    hit = True
+                else:
+                    self.false[f["kind"]] += 1
+                    if clean and i not in truth:
+                        self.clean_false[f["kind"]] += 1
+            self.clean_demos += clean and i not in truth
+
+    def row(self, kind: str) -> str:
+        r, f, m = self.right[kind], self.false[kind], self.mistakes[kind]
+        recall = f"{r / m:.2f} ({r}/{m})" if m else "-"
+        precision = f"{r / (r + f):.2f} ({r}/{r + f})" if r + f else "-"
+        return f"{recall} | {precision}"
+
+
+def run_real(only: set[str] | None, dtw: Any, seed: int = 0) -> Tally:
+    tally = Tally()
+    rng = np.random.default_rng(seed)
+    for task, streams in real_tasks(only):
+        clean = flags_of(streams, dtw)
+        tally.count(clean, {}, clean=True)
+        for kind in KINDS:
+            for size in SIZES[kind]:
+                i, where = int(rng.integers(len(streams))), float(rng.uniform(0.25, 0.75))
+                changed, window = inject(streams[i], kind, size, where, rng)
+                trial = list(streams)
+                trial[i] = changed
+                tally.count(flags_of(trial, dtw), {i: (kind, window)}, clean=False)
+        print(f"  {task}: clean flags {sum(map(len, clean))}", flush=True)
+    return tally
+
+
+def run_sim(seeds: int, dtw: Any) -> Tally:
+    tally = Tally()
+    rng = np.random.default_rng(1)
+    for seed in range(seeds):
+        recs = lfd.create("source", "sim", n_teachers=5, seed=seed).load(seed=seed)
+        for arm in ("left", "right"):
+            streams = [(r.arms[arm].t, r.arms[arm].pose, r.arms[arm].gripper) for r in recs]
+            truth = {
+                i: ({"jerky": "wobble"}.get(r.meta["mistake"], r.meta["mistake"]), None)
+                for i, r in enumerate(recs)
+                if r.meta.get("mistake") and r.meta.get("mistake_arm") == arm
+            }
+            tally.count(flags_of(streams, dtw), truth, clean=True)
+            free = [i for i in range(len(recs)) if i not in truth]
+            i = int(rng.choice(free))
+            changed, window = inject(streams[i], "pause", SIZES["pause"][seed % 2], float(rng.uniform(0.25, 0.75)), rng)
+            trial = list(streams)
+            trial[i] = changed
+            pauses = [[f for f in demo if f["kind"] == "pause"] for demo in flags_of(trial, dtw)]
+            tally.count(pauses, {i: ("pause", window)}, clean=False)
+        print(f"  seed {seed}: mistakes {sum(tally.mistakes.values())}", flush=True)
+    return tally
 
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=100)
+    ap.add_argument("--seeds", type=int, default=30, help="simulated seeds (0: real sets only)")
+    ap.add_argument("--only", default="", help="comma-separated real sets (default: both)")
     args = ap.parse_args(argv)
-    stages = LearningStages(
-        lfd.create("dtw", "numba"),
-        lfd.create("compute", "local"),
-        lfd.create("selector", "paper"),
-        lfd.create("gmm", "numpy", random_state=0),
-    )
-    tp = fp = fn = tn = 0
-    by_kind: dict[str, list[int]] = {}
+    dtw = lfd.create("dtw", "numba")
     start = time.perf_counter()
-    for seed in range(args.seeds):
-        recs = lfd.create("source", "sim", n_teachers=5, seed=seed).load(seed=seed)
-        results = learn_arms(recs, stages, 400)
-        report = assess(recs, results, stages.dtw).report
-        for rec in recs:
-            for arm in results:
-                flagged = str(report[rec.name][arm]["suggestion"]).startswith("show")
-                faulty = rec.meta.get("mistake") is not None and rec.meta.get("mistake_arm") == arm
-                tp += flagged and faulty
-                fp += flagged and not faulty
-                fn += faulty and not flagged
-                tn += not flagged and not faulty
-                if faulty:
-                    by_kind.setdefault(rec.meta["mistake"], [0, 0])[0 if flagged else 1] += 1
-        print(f"  seed {seed:3d}: tp {tp} fp {fp} fn {fn} tn {tn} ({time.perf_counter() - start:.0f} s)", flush=True)
-    precision = tp / max(tp + fp, 1)
-    recall = tp / max(tp + fn, 1)
+    real = run_real(set(args.only.split(",")) - {""} or None, dtw)
+    real_s = time.perf_counter() - start
+    sim = run_sim(args.seeds, dtw)
+    sim_s = time.perf_counter() - start - real_s
     print()
-    print(f"| {args.seeds} seeds x 5 teachers x 2 arms (CPU: {cpu()}) | value |")
-    print("|---|---|")
-    print(f"| faulty (recording, arm) | {tp + fn} |")
-    print(f"| flagged | {tp + fp} |")
-    print(f"| precision | {precision:.2f} ({tp}/{tp + fp}) |")
-    print(f"| recall | {recall:.2f} ({tp}/{tp + fn}) |")
-    for kind, (found, missed) in sorted(by_kind.items()):
-        print(f"| recall on {kind} | {found / max(found + missed, 1):.2f} ({found}/{found + missed}) |")
+    print(f"CPU: {cpu()}; real {real_s:.0f} s, simulated {args.seeds} seeds {sim_s:.0f} s")
+    print()
+    print("| class | injected sizes (real) | real recall | real precision | simulated recall | simulated precision |")
+    print("|---|---|---|---|---|---|")
+    for kind in KINDS:
+        sizes = ", ".join(
+            f"{s * 100:.0f} cm"
+            if UNITS[kind] == "m" and s >= 0.01
+            else f"{s * 1000:.0f} mm"
+            if UNITS[kind] == "m"
+            else f"{s:.1f} s"
+            for s in SIZES[kind]
+        )
+        print(f"| {kind} | {sizes} | {real.row(kind)} | {sim.row(kind)} |")
+    for label, tally in (("real", real), ("simulated", sim)):
+        false = ", ".join(f"{k} {tally.clean_false[k]}" for k in KINDS if tally.clean_false[k]) or "none"
+        total = sum(tally.clean_false.values())
+        print(f"\n{label}: false flags on the {tally.clean_demos} clean (recording, arm): {total} ({false})")
 
 
 if __name__ == "__main__":
