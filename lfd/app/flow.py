@@ -71,7 +71,7 @@ def load(run: Run) -> list[Recording]:
             run.hook, "load", read_source, labels={"source": name}, reader=source, seed=int(run.cfg.seed)
         ).recordings
         checks.require_recordings(
-            recordings, f"source={name}" + (f" ({source.path})" if hasattr(source, "path") else "")
+            recordings, f"source={name}" + (f" ({path})" if (path := source.get_params(deep=False).get("path")) else "")
         )
         return recordings
     from lfd.io.store import RecordingStore
