@@ -22,10 +22,11 @@ import numpy as np
 
 from lfd import checks
 from lfd.learning.ends import pin_ends
+from lfd.learning.frames import Framed, selection_frames
 from lfd.learning.poses import prepare_poses, reproduction_error
 from lfd.maths.gmr import TIME_SD_FLOOR, learned_trajectory
 from lfd.params import Interval, check_param
-from lfd.stages import GMM
+from lfd.stages import GMM, FramedGMM
 from lfd.steps import LearningStages, Progress, progress_of, step, with_progress
 from lfd.types import ARMS, ArmResult, Distances, Fitted, Learned, Recording, Reproduced, Selected, Selection
 
@@ -102,7 +103,10 @@ def learn_arm(
         recording_ids=ids,
     ).selection
     X = np.concatenate([np.column_stack([selection.t, demo]) for demo in selection.aligned])
-    fitted = step(hook, "gmm", fit_mixture, labels=label, X=X, gmm=stages.gmm, progress=progress_of(hook, f"EM {arm}"))
+    # gmm=tpgmm sees each selected demonstration from its frames (its start, the world, its grasps' objects)
+    frames = selection_frames(recordings, arm, ids, selection) if isinstance(stages.gmm, FramedGMM) else None
+    progress_em = progress_of(hook, f"EM {arm}")
+    fitted = step(hook, "gmm", fit_mixture, labels=label, X=X, gmm=stages.gmm, progress=progress_em, frames=frames)
     out = step(hook, "gmr", regress, labels=label, model=fitted.model, selection=selection, n_points=n_points)
     return ArmResult(
         arm,
@@ -136,9 +140,16 @@ def select(
     return Selected(stages.selector.select(series, times, distances, stages.dtw), recording_ids)
 
 
-def fit_mixture(X: np.ndarray, gmm: GMM, progress: Progress = None) -> Fitted:
-    """EM on ``X`` (n_samples, 8) = [t, pose]; ``scores``: K -> BIC of every K the backend tried."""
-    gmm.fit(X, **with_progress(gmm.fit, progress))
+def fit_mixture(X: np.ndarray, gmm: GMM, progress: Progress = None, frames: Framed | None = None) -> Fitted:
+    """EM on ``X`` (n_samples, 8) = [t, pose]; ``scores``: K -> BIC of every K the backend tried.
+
+    ``frames`` (:func:`lfd.learning.frames.selection_frames`: rows per demonstration, their frames (N, F, 7),
+    the frames' names) go to a :class:`~lfd.stages.FramedGMM`'s ``fit_frames`` (``gmm=tpgmm``).
+    """
+    if frames is not None and isinstance(gmm, FramedGMM):
+        gmm.fit_frames(X, *frames)
+    else:
+        gmm.fit(X, **with_progress(gmm.fit, progress))
     assert gmm.log_likelihood_ is not None, f"{type(gmm).__name__}.fit did not set log_likelihood_"
     scores = getattr(gmm, "n_components_scores_", None) or getattr(gmm, "bic_", None) or {}
     return Fitted(gmm.model_, float(gmm.log_likelihood_), {int(k): float(v) for k, v in scores.items()})

@@ -7,9 +7,7 @@ the gripper, at the following open the nearest other one. Objects are in their t
 (:func:`lfd.geometry.flat_pose`: the rotation about the vertical only).
 
 A frame ``(p, q)`` maps a sample ``x = [t, position, quaternion]`` (8,) seen from it to the world by
-``x = A x_local + b`` with ``A = diag(1, R(q), L(q))`` and ``b = (0, p, 0)``, ``L(q)`` the matrix of
-``r -> q * r``: exact for positions, and for quaternions as 4-vectors (``A`` is orthogonal; a
-Gaussian over quaternions as 4-vectors is the stated approximation, renormalised after GMR).
+``x = A x_local + b`` (:func:`lfd.maths.tp.affine`, re-exported here).
 """
 
 from __future__ import annotations
@@ -18,13 +16,17 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from lfd import quaternion as quat
 from lfd.errors import DataError
 from lfd.geometry import flat_pose, point_box_distance
 from lfd.learning.conditioning import from_tangent, to_tangent
+from lfd.maths.tp import affine
 from lfd.types import Recording, Selection
 
+#: what FramedGMM.fit_frames takes beside X: rows per demonstration, frames (N, F, 7), the frames' names
+Framed = tuple[list[int], np.ndarray, tuple[str, ...]]
+
 __all__ = [
+    "Framed",
     "WORLD",
     "PIN_FADE",
     "frame_names",
@@ -70,7 +72,7 @@ def demonstration_frames(rec: Recording, arm: str) -> np.ndarray:
 
 def selection_frames(
     recordings: Sequence[Recording], arm: str, recording_ids: Sequence[int], selection: Selection
-) -> tuple[list[int], np.ndarray, tuple[str, ...]]:
+) -> Framed:
     """What :meth:`lfd.stages.FramedGMM.fit_frames` needs beside ``X``: per selected demonstration its rows,
     its frames (N, F, 7) and the frames' names; ``selection`` indexes ``recording_ids`` (indices in ``recordings``).
 
@@ -87,26 +89,6 @@ def selection_frames(
             "Leave out the demonstrations that differ, or use another gmm."
         )
     return [len(selection.t)] * len(recs), np.asarray(frames), frame_names(arm, (len(frames[0]) - 2) // 2)
-
-
-def _left_matrix(q: np.ndarray) -> np.ndarray:
-    """(4, 4) matrix of ``r -> q * r`` (scalar-last quaternions)."""
-    return np.stack([quat.multiply(q, e) for e in np.eye(4)], axis=1)
-
-
-def affine(frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The maps of frames (..., 7) on ``[t, pose]`` samples: ``A`` (..., 8, 8) orthogonal and ``b`` (..., 8)."""
-    frames = np.asarray(frames, dtype=np.float64)
-    lead = frames.shape[:-1]
-    flat = frames.reshape(-1, 7)
-    A = np.zeros((len(flat), 8, 8))
-    A[:, 0, 0] = 1.0
-    q = quat.normalize(flat[:, 3:])
-    A[:, 1:4, 1:4] = np.stack([quat.rotate(qi, np.eye(3)).T for qi in q])  # columns: R e_i
-    A[:, 4:, 4:] = np.stack([_left_matrix(qi) for qi in q])
-    b = np.zeros((len(flat), 8))
-    b[:, 1:4] = flat[:, :3]
-    return A.reshape(*lead, 8, 8), b.reshape(*lead, 8)
 
 
 def to_frame(X: np.ndarray, frame: np.ndarray) -> np.ndarray:

@@ -1,11 +1,9 @@
-"""Task-parameterised mixtures (Calinon's TP-GMM, as pbdlib): the product of the frames' Gaussians in a new scene.
+"""A task-parameterised mixture (``gmm=tpgmm``) reproduced in a new scene: the product of its frames' GMR.
 
-A :class:`FramedMixture` holds, per component ``k`` and frame ``j``, a Gaussian ``(mu_kj, Sigma_kj)`` over
-``[t, pose]`` seen from frame ``j`` (:mod:`lfd.learning.frames`). In a scene whose frames map by
-``(A_j, b_j)``, each becomes ``N(A_j mu_kj + b_j, A_j Sigma_kj A_j^T)`` in the world, and the component is
-their product: ``Sigma_k = (sum_j Sigma_kj'^-1)^-1``, ``mu_k = Sigma_k sum_j Sigma_kj'^-1 mu_kj'``. GMR on
-time of the product mixture gives the trajectory; the action points are then pinned to the objects
-(:func:`lfd.learning.frames.pinned`), so that every grasp and release sits where its object is.
+A :class:`~lfd.maths.tp.FramedMixture` holds a Gaussian per component and frame (:mod:`lfd.learning.frames`).
+In a new scene, each frame's regression on time is mapped to the world with that frame's pose there and the
+frames' Gaussians are multiplied (:func:`lfd.maths.tp.framed_trajectory`); the action points are then pinned
+to the objects (:func:`lfd.learning.frames.pinned`), so that every grasp and release sits where its object is.
 
 :func:`reproduce_in_scene` is what the online phase calls with the perceived objects and the robot's start.
 """
@@ -13,59 +11,17 @@ time of the product mixture gives the trajectory; the action points are then pin
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from lfd.errors import DataError
 from lfd.geometry import compose, flat_pose
-from lfd.learning.frames import WORLD, affine, pinned
+from lfd.learning.frames import WORLD, pinned
 from lfd.maths.gmr import learned_trajectory
+from lfd.maths.tp import FramedMixture, framed_trajectory
 from lfd.types import ActionPoint, LearnedTrajectory, MixtureModel, ObjectObservation
 
-__all__ = ["FramedMixture", "product", "scene_frames", "reproduce_in_scene"]
-
-_FLIP = np.diag([1.0, 1, 1, 1, -1, -1, -1, -1])  # q -> -q on a [t, pose] Gaussian
-
-
-@dataclass(frozen=True)
-class FramedMixture(MixtureModel):
-    """A TP-GMM. The base fields (D = 8) are its product in ``reference_frames``; the learned trajectory's mixture.
-
-    Attributes
-    ----------
-    frame_means : ndarray, shape (K, F, 8)
-    frame_covariances : ndarray, shape (K, F, 8, 8)
-    frame_names : tuple of str, length F
-        ``("start", "left_pick_1", "left_place_1", ...)``: the task's object labels after ``start``.
-    reference_frames : ndarray, shape (F, 7)
-        The frames of the first aligned demonstration (the reference).
-    """
-
-    frame_means: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 8)))
-    frame_covariances: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 8, 8)))
-    frame_names: tuple[str, ...] = ()
-    reference_frames: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))
-
-
-def product(
-    frame_means: np.ndarray, frame_covariances: np.ndarray, frames: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """The product over frames of each component's Gaussians mapped to the world by ``frames`` (F, 7).
-
-    Returns means (K, 8) and covariances (K, 8, 8). Each frame's quaternion block is put in the
-    hemisphere of the first frame's before multiplying (q and -q are one rotation).
-    """
-    A, b = affine(frames)  # (F, 8, 8), (F, 8)
-    mu = np.einsum("fij,kfj->kfi", A, frame_means) + b[None]  # (K, F, 8)
-    sig = np.einsum("fij,kfjl,fml->kfim", A, frame_covariances, A)  # (K, F, 8, 8)
-    flip = np.einsum("kfi,ki->kf", mu[..., 4:], mu[:, 0, 4:]) < 0  # (K, F)
-    mu = np.where(flip[..., None], mu @ _FLIP, mu)
-    sig = np.where(flip[..., None, None], _FLIP @ sig @ _FLIP, sig)
-    prec = np.linalg.inv(sig)
-    cov = np.linalg.inv(prec.sum(axis=1))
-    mean = np.einsum("kij,kj->ki", cov, np.einsum("kfij,kfj->ki", prec, mu))
-    return mean, 0.5 * (cov + np.swapaxes(cov, -1, -2))
+__all__ = ["FramedMixture", "scene_frames", "reproduce_in_scene"]
 
 
 def scene_frames(
@@ -101,8 +57,8 @@ def reproduce_in_scene(
     Parameters
     ----------
     model : MixtureModel
-        The arm's model (``Task.arms[arm].model``); a :class:`FramedMixture` (``gmm=tpgmm``) is multiplied
-        in the scene's frames first, any other backend's mixture is regressed as it is.
+        The arm's model (``Task.arms[arm].model``); a :class:`FramedMixture` (``gmm=tpgmm``) is regressed in
+        the scene's frames, any other backend's mixture as it is (then only the pins adapt it).
     t : ndarray, shape (m,)
         The learned trajectory's times (``Task.arms[arm].trajectory.t``).
     start : ndarray, shape (7,), or None
@@ -119,10 +75,11 @@ def reproduce_in_scene(
     LearnedTrajectory
         ``pose`` (m, 7), unit quaternions; ``covariance`` the GMR's, before pinning.
     """
+    t = np.asarray(t, dtype=np.float64)
     if isinstance(model, FramedMixture):
-        mean, cov = product(model.frame_means, model.frame_covariances, scene_frames(model, start, objects))
-        model = MixtureModel(model.priors, mean, cov)
-    traj = learned_trajectory(model, np.asarray(t, dtype=np.float64))
+        traj = framed_trajectory(model, t, scene_frames(model, start, objects))
+    else:
+        traj = learned_trajectory(model, t)
     pins: dict[int, np.ndarray] = {} if start is None else {0: np.asarray(start, dtype=np.float64)}
     for ap in action_points:
         if ap.grasp_offset is not None and ap.pick in objects:

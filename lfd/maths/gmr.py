@@ -178,11 +178,20 @@ def learned_trajectory(model: MixtureModel, t: np.ndarray, time_floor: float = T
             "Pass e.g. np.linspace(t0, t1, m)."
         )
     from lfd.maths.manifold import ManifoldMixture, on_manifold
+    from lfd.maths.tp import FramedMixture, framed_trajectory
 
+    if isinstance(model, FramedMixture):  # gmm=tpgmm: GMR in each frame, then their product
+        return framed_trajectory(model, t, time_floor=time_floor)
     model = time_floored(model, time_floor)
     if isinstance(model, ManifoldMixture):  # gmm=riemannian: GMR on R^3 x S^3
         return on_manifold(model, t)
     mean, cov = gmr(model, t)
+    return normalised(t, mean, cov)
+
+
+def normalised(t: np.ndarray, mean: np.ndarray, cov: np.ndarray) -> LearnedTrajectory:
+    """The trajectory of a regressed pose Gaussian, ``mean`` (m, 7) and ``cov`` (m, 7, 7) at times ``t`` (m,):
+    unit quaternions, their covariance propagated through the normalisation (see :func:`learned_trajectory`)."""
     norm = np.linalg.norm(mean[:, 3:], axis=1)
     if (norm < QUATERNION_NORM_FLOOR).any():
         row = int(np.argmax(norm < QUATERNION_NORM_FLOOR))

@@ -6,8 +6,9 @@ A component is responsible for a sample as ``pi_k prod_j N(x_j | mu_kj, Sigma_kj
 frames, one M-step per frame (weighted means and covariances, eigenvalues floored at ``reg_covar``).
 The initial mixture is ``K`` equal slices along time (seeded by nothing random). ``fit(X)`` alone, without
 frames, is a plain GMM (one frame, the world). The fitted ``model_`` is a
-:class:`lfd.learning.tp.FramedMixture`: its product in the reference demonstration's frames (D = 8)
-gives the learned trajectory, and :func:`lfd.learning.tp.reproduce_in_scene` the one in a new scene.
+:class:`lfd.maths.tp.FramedMixture`: its GMR in the reference demonstration's frames is the learned
+trajectory (:func:`lfd.maths.gmr.learned_trajectory`), and :func:`lfd.learning.tp.reproduce_in_scene` the
+one in a new scene.
 """
 
 from __future__ import annotations
@@ -22,8 +23,8 @@ from lfd.learning.components import auto_components
 from lfd.learning.frames import to_frame
 from lfd.learning.mixture import DEFAULT_REG_COVAR, FitResult, MixtureEstimator, check_data, thinned
 from lfd.learning.poses import chordal_mean
-from lfd.learning.tp import FramedMixture, product
 from lfd.maths.gaussian import floor_eigenvalues, log_gaussian, logsumexp
+from lfd.maths.tp import FramedMixture, affine
 from lfd.stages import FramedGMM
 from lfd.types import MixtureModel
 
@@ -105,7 +106,10 @@ class TaskParameterisedGMM(MixtureEstimator, FramedGMM):
         bics = {k: -2.0 * scores[k] * len(rows) + n_par[k] * np.log(len(rows)) for k in candidates}
         best = min(candidates, key=lambda k: bics[k])
         means, covs, priors, n_iter, converged, history = fits[best]
-        mean, cov = product(means, covs, frames[0])
+        # the base mixture: the world frame's (a plain GMM of the data), else frame 0 mapped by the reference
+        j = list(names).index("world") if "world" in names else 0
+        A, b = affine(frames[0, j])
+        mean, cov = means[:, j] @ A.T + b, A @ covs[:, j] @ A.T
         self.model_ = FramedMixture(priors, mean, cov, means, covs, tuple(names), frames[0])
         self.log_likelihood_ = scores[best]
         self.n_components_, self.n_iter_, self.converged_ = best, n_iter, converged

@@ -163,3 +163,20 @@ def test_selection_frames_need_the_same_grasps_in_every_demonstration(fitted):
     bare = Recording(arms=recs[2].arms, objects=(), name="bare")
     with pytest.raises(DataError, match=r"the same number of grasps.*received 'd0': 1, 'd1': 1, 'bare': 0"):
         selection_frames([*recs[:2], bare], "left", (0, 1, 2), sel)
+
+
+@pytest.mark.slow  # DTW's numba kernels load (up to 40 s on 2 shared cores); the learning itself takes 2 s
+def test_the_learn_step_fits_tpgmm_on_the_selected_demonstrations_frames(fitted):
+    from lfd.learning.arms import LearningStages, learn_arms
+
+    recs = list(fitted[0][:4])
+    stages = LearningStages(
+        lfd.create("dtw", "numba"),
+        lfd.create("compute", "local"),
+        lfd.create("selector", "paper", k="all"),
+        lfd.create("gmm", "tpgmm", n_components=8),
+    )
+    result = learn_arms(recs, stages, 100)["left"]
+    assert isinstance(result.model, FramedMixture) and result.model.frame_names == frame_names("left", 1)
+    assert result.model.frame_means.shape == (8, 4, 8) and result.trajectory.pose.shape == (100, 7)
+    assert result.rmse_position_m < 0.06  # measured 44 mm; gmm=numpy on the same 4 demonstrations: 35 mm
