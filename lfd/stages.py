@@ -248,6 +248,14 @@ class Executor(Stage):
     def execute(self, task: Task, scene: Sequence[ObjectObservation]) -> ExecutionReport:
         """Perform the task and check its success."""
 
+    def workspace(self) -> dict[str, dict[str, Any]] | None:
+        """Where each arm reaches, for matching's refusals (:mod:`lfd.online.reach`); None: not known.
+
+        Per arm: ``base`` (3,) in the world frame, ``reach_m`` (the tool flange's reach from it),
+        ``tool_m`` (the tool's length beyond the flange), ``robot`` (its name as a person says it).
+        """
+        return None
+
 
 CONTRACTS: dict[str, type[Stage]] = {
     "source": Source,

@@ -111,7 +111,7 @@ STEPS: dict[str, StepSpec] = {
         "against the simulator's truth), or None.",
     ),
     "match": StepSpec(
-        (), ("scene",), t.Matched, "The stored task whose objects match the scene, and every candidate's score."
+        (), ("scene",), t.Matched, "The task matching the scene, every candidate's score, ``why``: what was compared."
     ),
     "preview": StepSpec((), ("task",), t.Played, "The task played in the virtual environment: predicted checks."),
     "confirm": StepSpec(

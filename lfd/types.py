@@ -733,6 +733,7 @@ class Matched(NamedTuple):
     score: float
     assignment: dict[str, str]
     candidates: list[dict[str, Any]]
+    why: str = ""  # what matching compared (``online.match_why``)
 
 
 class Played(NamedTuple):

@@ -84,14 +84,17 @@ def perceive(seed: int, perception: ScenePerception) -> Perceived:
     return Perceived(tuple(perception.perceive(seed=seed)))
 
 
-def match_scene(scene: tuple[ObjectObservation, ...], library_path: Path) -> Matched:
+def match_scene(
+    scene: tuple[ObjectObservation, ...], library_path: Path, workspace: dict[str, dict[str, Any]] | None = None
+) -> Matched:
+    """The matched task; ``workspace``: the executor's (:meth:`lfd.stages.Executor.workspace`), for the refusals."""
     import dataclasses
 
     from lfd.io.library import TaskLibrary
     from lfd.online.matching import match
 
     with TaskLibrary(library_path) as lib:
-        result = match(lib, scene)
+        result = match(lib, scene, workspace=workspace)
     assert result.loaded is not None
     return Matched(
         result.loaded,
@@ -99,6 +102,7 @@ def match_scene(scene: tuple[ObjectObservation, ...], library_path: Path) -> Mat
         float(result.score),
         dict(result.assignment),
         [dataclasses.asdict(c) for c in result.candidates],
+        result.why,
     )
 
 
