@@ -6,7 +6,8 @@ or whips. The bound comes from the demonstrations the task was learned from: at 
 largest step between two of their samples over that interval: metres and degrees per second) and
 stores them, with :data:`MARGIN`, in the task's ``provenance["step_limits"]``. In the preview,
 :func:`within_step_limits` allows each step of the reproduction at most that speed times the
-step's own time interval times the margin, so the bound is the same whatever the sampling rates.
+step's own time interval times the margin, so the bound is the same whatever the sampling rates
+(the speeds are taken at least :data:`FLOOR_M_S` and :data:`FLOOR_DEG_S`).
 A task learned before lfd stored the limits passes, and its details say that no bound is known.
 
 The check is named ``within_step_limits`` in ``ExecutionReport.checks`` (both built-in
@@ -24,12 +25,16 @@ import numpy as np
 from lfd import quaternion as quat
 from lfd.types import ArmStream, Reproduction, Task
 
-__all__ = ["CHECK", "MARGIN", "demonstrated_limits", "step_words", "within_step_limits"]
+__all__ = ["CHECK", "FLOOR_DEG_S", "FLOOR_M_S", "MARGIN", "demonstrated_limits", "step_words", "within_step_limits"]
 
 CHECK = "within_step_limits"
 #: the reproduction may move this many times as fast as the demonstrations' fastest (it is adapted to
 #: objects that moved, which shortens or lengthens its stretches)
 MARGIN = 2.0
+#: the speeds allowed at least (before the margin): demonstrations that never turn (a tool held pointing
+#: down, position-only recordings) would otherwise allow no turn at all, not even towards a turned box
+FLOOR_M_S = 0.05
+FLOOR_DEG_S = 30.0
 
 
 def demonstrated_limits(streams: Sequence[ArmStream], margin: float = MARGIN) -> dict[str, float]:
@@ -65,8 +70,10 @@ def _arm_check(arm: str, t: np.ndarray, pose: np.ndarray, limits: Mapping[str, f
     step = np.linalg.norm(np.diff(pose[:, :3], axis=0), axis=1)  # (m - 1,)
     turn = quat.angle_deg(pose[1:, 3:], pose[:-1, 3:])
     margin = float(limits["margin"])
-    bound_m = margin * float(limits["speed_m_s"]) * dt
-    bound_deg = margin * float(limits["angular_speed_deg_s"]) * dt
+    speed = max(float(limits["speed_m_s"]), FLOOR_M_S)
+    turning = max(float(limits["angular_speed_deg_s"]), FLOOR_DEG_S)
+    bound_m = margin * speed * dt
+    bound_deg = margin * turning * dt
     # the step that goes furthest beyond its bound (a zero bound: any motion at all is beyond it)
     ratio = np.maximum(step / np.maximum(bound_m, 1e-12), turn / np.maximum(bound_deg, 1e-12))
     i = int(np.argmax(ratio))
@@ -87,7 +94,8 @@ def _arm_check(arm: str, t: np.ndarray, pose: np.ndarray, limits: Mapping[str, f
     )
     bound = (
         f"{1000 * out['bound_m']:.1f} mm and {out['bound_deg']:.1f} degrees (the demonstrations' fastest, "
-        f"{float(limits['speed_m_s']):.3f} m/s and {float(limits['angular_speed_deg_s']):.0f} deg/s, times {margin:g})"
+        f"{float(limits['speed_m_s']):.3f} m/s and {float(limits['angular_speed_deg_s']):.0f} deg/s, taken at least "
+        f"{FLOOR_M_S:g} m/s and {FLOOR_DEG_S:g} deg/s, times {margin:g})"
     )
     if ok:
         out["why"] = f"{arm} arm: its largest step against its bound: {sizes}, within {bound}"

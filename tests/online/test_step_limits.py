@@ -12,7 +12,7 @@ import pytest
 import lfd
 from lfd import quaternion as quat
 from lfd.app.console.checks import failure_words
-from lfd.online.step_limits import CHECK, MARGIN, demonstrated_limits, within_step_limits
+from lfd.online.step_limits import CHECK, FLOOR_DEG_S, MARGIN, demonstrated_limits, within_step_limits
 from lfd.types import ArmModel, ArmStream, LearnedTrajectory, Reproduction, Task
 from tests.online import synthetic_task as st
 
@@ -102,3 +102,31 @@ def test_the_dryrun_preview_reports_the_check_and_its_words() -> None:
     jumped = executor.preview(_turned(_limited_task(), "left", 60, 40.0), st.scene())
     assert jumped.checks[CHECK] is False and not jumped.success
     assert re.search(r"within_step_limits: left arm moves .* degrees between the samples at", failure_words(jumped))
+
+
+def test_the_learn_flow_stores_each_arms_limits_from_its_selected_recordings() -> None:
+    from omegaconf import OmegaConf
+
+    from lfd.app.flow import provenance
+
+    recs = [st.recording(i) for i in range(3)]
+    results = st.arm_results(recs, (0, 2))
+    stored = provenance(OmegaConf.create({"seed": 0}), recs, results)["step_limits"]
+    for arm in ("left", "right"):
+        assert stored[arm] == demonstrated_limits([recs[0].arms[arm], recs[2].arms[arm]])
+
+
+def test_demonstrations_that_never_turn_still_allow_a_slow_turn() -> None:
+    task = _limited_task()
+    assert task.provenance["step_limits"]["left"]["angular_speed_deg_s"] == 0.0  # the synthetic tool never turns
+    t = task.arms["left"].trajectory.t
+    slow = np.radians(FLOOR_DEG_S) * (t - t[0])  # FLOOR_DEG_S deg/s about z, within the margin
+    arms = dict(task.arms)
+    traj = task.arms["left"].trajectory
+    pose = traj.pose.copy()
+    pose[:, 3:] = quat.multiply(np.stack([np.zeros_like(t)] * 2 + [np.sin(slow / 2), np.cos(slow / 2)], 1), pose[:, 3:])
+    arms["left"] = ArmModel(task.arms["left"].model, LearnedTrajectory(t, pose, traj.covariance))
+    turning = dataclasses.replace(task, arms=arms)
+    ok, details = within_step_limits(turning, _played(turning))
+    assert ok and details["left"]["turn_deg"] > 0.49 * details["left"]["bound_deg"], details["left"]["why"]
+    assert "taken at least 0.05 m/s and 30 deg/s" in details["left"]["why"]
