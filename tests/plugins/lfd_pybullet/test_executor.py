@@ -39,6 +39,7 @@ def test_adapted_execution_follows_moved_objects(executor, synth, assembly):
         "nothing_dropped",
         "no_collision",
         "within_joint_limits",
+        "within_step_limits",
     }
     assert report.frames is None and report.details["adapted"] is True
     assert (
