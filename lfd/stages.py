@@ -3,9 +3,10 @@
 Stage objects follow scikit-learn's habits: ``__init__`` stores
 hyper-parameters only (exactly the YAML keys), learned state ends in ``_``,
 ``fit`` returns ``self``. Stages do no file I/O and no logging: the pipeline
-hands them data and the run log observes them through hooks. A long method
-(``load``, ``fit``, ``preview``, ``execute``) may declare an optional keyword argument
-``progress``: the pipeline then passes a ``progress(done, total)`` callback (``lfd_progress``).
+hands them data and the run log observes them through hooks. The long methods take an optional
+keyword argument ``progress`` (:data:`Progress`) in the contract (``Source.load``, ``GMM.fit``,
+``Compute.pairwise``; an executor's ``preview`` and ``execute`` may declare it): the pipeline passes a
+``progress(done, total)`` callback (``lfd_progress``), or None; an implementation may ignore it.
 
 =========  ==============================================================
 slot       contract
@@ -39,6 +40,7 @@ from lfd.types import ArmResult, ExecutionReport, ObjectObservation, Recording, 
 
 __all__ = [
     "SLOTS",
+    "Progress",
     "CONTRACTS",
     "Stage",
     "check_is_fitted",
@@ -53,6 +55,9 @@ __all__ = [
     "ScenePerception",
     "Executor",
 ]
+
+#: the optional ``progress(done, total)`` callback of the long methods (``lfd_progress``)
+Progress = Callable[[int, int], None] | None
 
 SLOTS = ("source", "dtw", "compute", "selector", "gmm", "segmenter", "perception", "scene", "executor")
 
@@ -69,11 +74,12 @@ class Source(Stage):
     live: ClassVar[bool] = False
 
     @abstractmethod
-    def load(self, *, seed: int = 0, start: int = 0) -> list[Recording]:
+    def load(self, *, seed: int = 0, start: int = 0, progress: Progress = None) -> list[Recording]:
         """Return the recordings, checked with :func:`lfd.checks.check_recordings`.
 
         ``seed`` seeds every random part; ``start`` is how many recordings the
-        store already holds, so that a live source numbers new teachers after them.
+        store already holds, so that a live source numbers new teachers after them;
+        ``progress(done, total)``, if given, hears of each one recorded (a live source).
         """
 
 
@@ -145,15 +151,17 @@ class Selector(Stage):
 
 
 class GMM(Stage):
-    """Gaussian mixture fitted with EM. After ``fit``: ``model_`` and ``log_likelihood_``."""
+    """Gaussian mixture fitted with EM. After ``fit``: ``model_``, ``log_likelihood_`` and, where the
+    backend tried several K or scored the one it fitted, ``n_components_scores_`` (K -> BIC)."""
 
     slot = "gmm"
     model_: Any = None
     log_likelihood_: float | None = None
+    n_components_scores_: dict[int, float] | None = None
 
     @abstractmethod
-    def fit(self, X: np.ndarray) -> GMM:
-        """Fit on ``X`` of shape (n_samples, D); return ``self``."""
+    def fit(self, X: np.ndarray, progress: Progress = None) -> GMM:
+        """Fit on ``X`` of shape (n_samples, D); return ``self``. ``progress(done, total)``: EM iterations."""
 
 
 class FramedGMM(GMM):

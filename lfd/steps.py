@@ -26,12 +26,11 @@ from typing import Any, TypeVar
 from lfd import types as t
 from lfd.errors import LfdError
 from lfd.plugins import stage_error
-from lfd.stages import DTW, GMM, Compute, Selector, Stage
+from lfd.stages import DTW, GMM, Compute, Progress, Selector, Stage
 
 __all__ = ["StepSpec", "STEPS", "LearningStages", "step", "notify", "progress_of", "with_progress", "Progress"]
 
 Out = TypeVar("Out", bound=tuple)
-Progress = Callable[[int, int], None] | None
 
 
 @dataclass(frozen=True)

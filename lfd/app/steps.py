@@ -34,7 +34,7 @@ __all__ = ["record", "read_source", "read_store", "segment", "figures", "store",
 
 
 def record(live: Source, store: Any, seed: int, progress: Progress = None) -> Acquired:
-    recordings = live.load(seed=seed, start=len(store), **with_progress(live.load, progress))
+    recordings = live.load(seed=seed, start=len(store), progress=progress)
     return Acquired(recordings, [str(p) for p in store.append(recordings)])
 
 
@@ -114,4 +114,5 @@ def play(
     obstacles: tuple[ObjectObservation, ...] = (),
 ) -> Played:
     extra = {"obstacles": obstacles} if obstacles else {}  # executors without obstacle support keep working
+    # the executors' progress and obstacles: found by signature until their contract declares them (issue 23)
     return Played(action(task, scene, **with_progress(action, progress), **extra))

@@ -27,7 +27,7 @@ from lfd.learning.poses import prepare_poses, reproduction_error
 from lfd.maths.gmr import TIME_SD_FLOOR, learned_trajectory
 from lfd.params import Interval, check_param
 from lfd.stages import GMM, FramedGMM
-from lfd.steps import LearningStages, Progress, progress_of, step, with_progress
+from lfd.steps import LearningStages, Progress, progress_of, step
 from lfd.types import ARMS, ArmResult, Distances, Fitted, Learned, Recording, Reproduced, Selected, Selection
 
 __all__ = [
@@ -149,9 +149,9 @@ def fit_mixture(X: np.ndarray, gmm: GMM, progress: Progress = None, frames: Fram
     if frames is not None and isinstance(gmm, FramedGMM):
         gmm.fit_frames(X, *frames)
     else:
-        gmm.fit(X, **with_progress(gmm.fit, progress))
+        gmm.fit(X, progress=progress)
     assert gmm.log_likelihood_ is not None, f"{type(gmm).__name__}.fit did not set log_likelihood_"
-    scores = getattr(gmm, "n_components_scores_", None) or getattr(gmm, "bic_", None) or {}
+    scores = gmm.n_components_scores_ or {}
     return Fitted(gmm.model_, float(gmm.log_likelihood_), {int(k): float(v) for k, v in scores.items()})
 
 

@@ -29,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -128,10 +129,12 @@ class FilesSource(Source):
         self.gripper_threshold = gripper_threshold
         self.objects = objects
 
-    def load(self, *, seed: int = 0, start: int = 0) -> list[Recording]:
+    def load(
+        self, *, seed: int = 0, start: int = 0, progress: Callable[[int, int], None] | None = None
+    ) -> list[Recording]:
         """Read, convert and check every recording.
 
-        ``seed`` and ``start`` are ignored: files are read as they are.
+        ``seed``, ``start`` and ``progress`` are ignored: files are read as they are, quickly.
 
         Returns
         -------

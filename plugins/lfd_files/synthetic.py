@@ -10,6 +10,7 @@ selector should not pick them.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any, ClassVar
 
 import numpy as np
@@ -135,8 +136,10 @@ class SyntheticSource(Source):
                 f"{self.n_recordings} (at least one regular demonstration). Got {self.n_outliers} instead."
             )
 
-    def load(self, *, seed: int = 0, start: int = 0) -> list[Recording]:
-        """The recordings; ``seed`` and ``start`` are ignored (the constructor's ``seed`` decides).
+    def load(
+        self, *, seed: int = 0, start: int = 0, progress: Callable[[int, int], None] | None = None
+    ) -> list[Recording]:
+        """The recordings; ``seed``, ``start`` and ``progress`` are ignored (the constructor's ``seed`` decides).
 
         Returns
         -------

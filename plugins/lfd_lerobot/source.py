@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -66,8 +67,10 @@ class LerobotSource(Source):
         self.gripper_threshold = gripper_threshold
         self.gripper_closed = gripper_closed
 
-    def load(self, *, seed: int = 0, start: int = 0) -> list[Recording]:
-        """Read every episode (``seed`` and ``start`` are unused)."""
+    def load(
+        self, *, seed: int = 0, start: int = 0, progress: Callable[[int, int], None] | None = None
+    ) -> list[Recording]:
+        """Read every episode (``seed``, ``start`` and ``progress`` are unused)."""
         from lfd.checks import check_recordings
         from lfd.io.lerobot import read_dataset
         from lfd.io.sidecar import read_objects, sidecar_for

@@ -32,6 +32,7 @@ they are removed in lfd 0.3.0.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -207,8 +208,10 @@ right_joint_prefix : str or None
         """Every ``.mcap`` file this source reads, in order."""
         return [f for bag in self.bags() for f in bag.files]
 
-    def load(self, *, seed: int = 0, start: int = 0) -> list[Recording]:
-        """Read every bag (``seed`` and ``start`` are unused: nothing is random or numbered here).
+    def load(
+        self, *, seed: int = 0, start: int = 0, progress: Callable[[int, int], None] | None = None
+    ) -> list[Recording]:
+        """Read every bag (``seed``, ``start`` and ``progress`` are unused: nothing is random or numbered here).
 
         In a folder, a bag that cannot be read or learned from is skipped with a logged
         warning, as in the recordings store (:func:`lfd.io.store.read_each`); a bag named
