@@ -196,9 +196,9 @@ def returning(record):
 
 @pytest.fixture
 def written(tmp_path):
-    """A run log of every step and a failing step, run through lfd.app.steps.step with a pluggy manager."""
+    """A run log of every step and a failing step, run through lfd.steps.step with a pluggy manager."""
     outputs = _outputs()
-    assert set(outputs) | {"acquire"} == set(hookspecs.STEPS)  # every step has its say
+    assert set(outputs) | {"acquire"} == set(STEPS)  # every step has its say
     pm = pluggy.PluginManager("lfd")
     pm.add_hookspecs(hookspecs)
     path = tmp_path / "run.mcap"

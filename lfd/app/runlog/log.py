@@ -38,7 +38,7 @@ Channels (``<i>`` = index in load order, ``<arm>`` = left/right)
 ``/<preview|execute>/{scene,report,tf}``, ``/<preview|execute>/<arm>/{ee_pose,path}``,
 ``/<preview|execute>/<arm>/avoidance/{learned_path,bent_path}`` (an arm bent around obstacles),
 ``/correct`` and ``/correct/<arm>/{path,ee_pose}`` (``stage=correct``), ``/confirm``,
-``/learn``, ``/figures``. Every step of :data:`lfd.hookspecs.STEPS` has a handler (:data:`HANDLERS`).
+``/learn``, ``/figures``. Every step of :data:`lfd.steps.STEPS` has a handler (:data:`HANDLERS`).
 """
 
 from __future__ import annotations

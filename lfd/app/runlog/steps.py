@@ -1,4 +1,4 @@
-"""What the run log writes for each step: one handler per step of :data:`lfd.hookspecs.STEPS`.
+"""What the run log writes for each step: one handler per step of :data:`lfd.steps.STEPS`.
 
 The learning's steps here, the online phase's in :mod:`lfd.app.runlog.online`. A handler is a function
 ``(log, arm, outputs)`` registered with :func:`lfd.app.runlog.toolkit.handles`;

@@ -3,7 +3,7 @@
 :class:`Toolkit` holds the writer and the timeline's cursor (:meth:`Toolkit.now`, module docstring of
 :mod:`lfd.app.runlog.log`, "Clock") and draws JSON, time series and boxes; :class:`lfd.app.runlog.log.RunLog`
 is the toolkit as an observer. A handler is a function ``(log, arm, outputs)`` registered with :func:`handles`
-for steps of :data:`lfd.hookspecs.STEPS`; the handlers are in :mod:`lfd.app.runlog.steps` (learning) and
+for steps of :data:`lfd.steps.STEPS`; the handlers are in :mod:`lfd.app.runlog.steps` (learning) and
 :mod:`lfd.app.runlog.online` (the online phase and ``stage=correct``).
 """
 
@@ -15,9 +15,9 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from lfd.hookspecs import STEPS
 from lfd.io import foxglove
 from lfd.io.jsonable import jsonable
+from lfd.steps import STEPS
 from lfd.types import ObjectObservation, Recording
 
 __all__ = [
@@ -45,7 +45,7 @@ def color_of(arm: str, alpha: float = 1.0) -> dict[str, float]:
 
 
 Handler = Callable[["Toolkit", str, dict[str, Any]], None]
-#: step name -> the function that logs its outputs (every step of lfd.hookspecs.STEPS has one)
+#: step name -> the function that logs its outputs (every step of lfd.steps.STEPS has one)
 HANDLERS: dict[str, Handler] = {}
 _H = TypeVar("_H", bound=Handler)
 
@@ -54,7 +54,7 @@ def handles(*steps: str) -> Callable[[_H], _H]:
     """Register the decorated function as the run log's handler of ``steps``."""
     unknown = [s for s in steps if s not in STEPS]
     if unknown:
-        raise KeyError(f"run-log handler for unknown step(s) {unknown}: expected names of lfd.hookspecs.STEPS")
+        raise KeyError(f"run-log handler for unknown step(s) {unknown}: expected names of lfd.steps.STEPS")
 
     def register(handler: _H) -> _H:
         for name in steps:
