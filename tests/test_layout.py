@@ -29,9 +29,6 @@ PLUGINS = REPO / "plugins"
 MAX_LINES = 300
 LONG_ALLOWED = {
     "lfd/types.py",
-    # temporary: the issue-23 planning work splits these two; the coordinator removes them from here then
-    "plugins/lfd_pybullet/executor.py",
-    "plugins/lfd_pybullet/world.py",
 }
 TOP_LEVEL = ("types", "stages", "errors", "params", "hookspecs", "plugins", "checks", "quaternion", "geometry")
 SKIPPED_DIRS = {"build", "dist", "__pycache__", ".eggs"}

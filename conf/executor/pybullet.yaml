@@ -21,4 +21,7 @@ settle_s: 0.5             # simulated seconds after the last arm, before the che
 clearance_m: 0.05         # kept from every obstacle (scene.obstacles) while moving; retreated = this far from every box
 avoid: true               # bend the path around scene.obstacles (false: play it as learned; no_collision is still checked)
 max_deviation_m: 0.3      # the farthest the path may move to get around an obstacle
+planner: auto             # band (bend the tool path) | ompl (OMPL plans, the plan extra) | auto: band, OMPL where it fails
+planning_time_s: 1.0      # OMPL's budget per planned part, seconds
+max_tilt_deg: 30.0        # a held box stays within this of how it was grasped while a plan moves it (180: any)
 table_height: ${cell.table_height}

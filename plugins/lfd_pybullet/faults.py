@@ -84,3 +84,39 @@ def obstacle_on_path(
         if not any(overlap(post, obj, 0.01) for obj in scene):
             return post
     return post
+
+
+def tall_post(
+    task: Task,
+    scene: tuple[ObjectObservation, ...],
+    rng: np.random.Generator,
+    table_height: float = 0.75,
+    name: str = "post",
+) -> tuple[ObjectObservation, str, int]:
+    """A tall post (30-40 cm high, 4-6 cm wide) on the table 10-20 cm from one of the task's action points.
+
+    The action point (a grasp or a release of either arm) and the post's bearing from it are drawn
+    from ``rng``; a post that would touch a box of the scene (within 1 cm) is drawn again.
+
+    Returns
+    -------
+    post : ObjectObservation
+    arm : str
+        The arm whose action point it stands by.
+    sample : int
+        That action point's sample in the arm's reproduction.
+    """
+    rep = reproduce(task, assign(task, scene, 0.01))
+    points = []
+    for arm in rep.arm_order:
+        grip = np.asarray(rep.gripper[arm], bool)
+        points += [(arm, int(k)) for k in np.flatnonzero(grip[1:] != grip[:-1])]
+    while True:
+        arm, k = points[int(rng.integers(len(points)))]
+        height, width = rng.uniform(0.30, 0.40), rng.uniform(0.04, 0.06)
+        bearing, gap = rng.uniform(0.0, 2 * np.pi), rng.uniform(0.10, 0.20)
+        xy = rep.pose[arm][k, :2] + gap * np.array([np.cos(bearing), np.sin(bearing)])
+        centre = np.array([xy[0], xy[1], table_height + height / 2, 0.0, 0.0, 0.0, 1.0])
+        post = ObjectObservation(name, centre, np.array([width, width, height]))
+        if not any(overlap(post, obj, 0.01) for obj in scene):
+            return post, arm, k

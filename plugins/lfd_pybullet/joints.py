@@ -18,6 +18,7 @@ from lfd.online.matching import assign
 from lfd.online.placements import placements
 from lfd.online.reproduction import reproduce
 from lfd.types import ExecutionReport, ObjectObservation, Task
+from lfd_pybullet.outcome import task_outcome
 
 __all__ = ["replay"]
 
@@ -66,6 +67,8 @@ def replay(
     for arm in plans:  # the k-th opening of an arm is its k-th placement's release
         for p, held in zip([p for p in placements(task) if p.arm == arm], releases[arm]):
             held_at_release[p.release] = held
-    checks, details = executor._checks(world, task, rep, assignment, start, held_at_release, lost)
+    checks, details = task_outcome(
+        world, task, rep, assignment, start, held_at_release, lost, executor.clearance_m, executor.table_height
+    )
     details.update({"replayed": "joint trajectories", "sim_time_s": float(world.time), "robot": world.robot.name})
     return ExecutionReport(success=all(checks.values()), checks=checks, details=details)

@@ -19,7 +19,7 @@ import tempfile
 from collections.abc import Iterator
 from typing import Any
 
-__all__ = ["quiet_stdio", "pybullet", "BulletClient", "connect"]
+__all__ = ["quiet_stdio", "pybullet", "BulletClient", "connect", "display_available"]
 
 _log = logging.getLogger("lfd.pybullet")
 
@@ -73,3 +73,10 @@ def connect(gui: bool) -> Any:
     """A ``BulletClient`` in GUI or DIRECT mode, connected without printing ``argv[0]=``."""
     with quiet_stdio():
         return BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+
+
+def display_available() -> bool:
+    """True when a GUI window can open (always on macOS / Windows; X11 or Wayland on Linux)."""
+    if not sys.platform.startswith("linux"):
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))

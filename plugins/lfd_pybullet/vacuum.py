@@ -7,7 +7,7 @@ pressed up to 1 cm in) and the cup's centre lies over that face (plus a small ma
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 import numpy as np
@@ -108,3 +108,40 @@ class VacuumGripper:
             if box_alive:
                 self._p.setCollisionFilterPair(self._arm, self._box_body, self._cup, -1, 1)
         self._constraint, self.held, self._box_body = None, None, None
+
+
+class Grippers:
+    """The vacuum grippers of :class:`lfd_pybullet.world.World`'s arms (a mixin): switch, read, seal."""
+
+    _vacuum: dict[str, VacuumGripper]
+    _boxes: dict[str, int]
+    _sizes: dict[str, np.ndarray]
+
+    object_poses: Callable[[], dict[str, np.ndarray]]  # the world's (declared here for the type checker)
+    ee_pose: Callable[[str], np.ndarray]
+
+    def gripper(self, arm: str) -> bool:
+        """True while ``arm``'s vacuum is switched on."""
+        return self._vacuum[arm].on
+
+    def held(self, arm: str) -> str | None:
+        """Name of the box ``arm`` holds, or None."""
+        return self._vacuum[arm].held
+
+    def set_gripper(self, arm: str, on: bool) -> bool:
+        """Switch ``arm``'s vacuum on or off; return True when it now holds a box.
+
+        Switched on away from any box, the vacuum stays armed and seals as soon as its
+        suction face comes within :data:`GRASP_DISTANCE_M` of a box face.
+        """
+        vacuum = self._vacuum[arm]
+        vacuum.on = bool(on)
+        if not on:
+            vacuum.release(box_alive=vacuum.held in self._boxes)
+            return False
+        return vacuum.held is not None or self._seal(arm)
+
+    def _seal(self, arm: str) -> bool:
+        poses = self.object_poses()
+        boxes = {n: (self._boxes[n], poses[n], self._sizes[n]) for n in poses}
+        return self._vacuum[arm].seal(self.ee_pose(arm), boxes, skip=[v.held for v in self._vacuum.values()])

@@ -23,8 +23,6 @@ Typical use (the executor, the sim source)::
 
 from __future__ import annotations
 
-import os
-import sys
 import tempfile
 import time
 from collections.abc import Sequence
@@ -35,8 +33,8 @@ import numpy as np
 from lfd.errors import StageUnavailableError
 from lfd.quaternion import from_axis_angle
 from lfd.types import ObjectObservation
-from lfd_pybullet import overlay
 from lfd_pybullet.bodies import Vector, box_body, place_boxes
+from lfd_pybullet.cell_views import CellViews
 from lfd_pybullet.layout import (
     DEFAULT_OBJECTS,
     TOOL_DOWN,
@@ -46,9 +44,9 @@ from lfd_pybullet.layout import (
     layout_from_params,
     task_checks,
 )
-from lfd_pybullet.quiet import connect, pybullet
+from lfd_pybullet.quiet import connect, display_available, pybullet
 from lfd_pybullet.robots import ROBOTS, RobotModel, robot_model
-from lfd_pybullet.vacuum import GRASP_DISTANCE_M, VacuumGripper
+from lfd_pybullet.vacuum import GRASP_DISTANCE_M, Grippers, VacuumGripper
 
 __all__ = [
     "World",
@@ -69,14 +67,7 @@ ARMS = ("left", "right")
 _HOLD_FORCE_N = 400.0
 
 
-def display_available() -> bool:
-    """True when a GUI window can open (always on macOS / Windows; X11 or Wayland on Linux)."""
-    if not sys.platform.startswith("linux"):
-        return True
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-
-
-class World:
+class World(CellViews, Grippers):
     """The simulated cell. Build once (URDF loading is the slow part), :meth:`reset` between runs.
 
     Parameters
@@ -283,103 +274,7 @@ class World:
         state = self._client.getLinkState(self._arms[arm], self._tip[arm], computeForwardKinematics=1)
         return np.array([*state[4], *state[5]])
 
-    def link_pose(self, arm: str, link: str | None = None) -> np.ndarray | None:
-        """World pose (7,) of ``arm``'s link ``link`` (None: the root); None when the model has no such link."""
-        p, body = self._client, self._arms[arm]
-        if link is None:
-            pos, q = p.getBasePositionAndOrientation(body)
-            return np.array([*pos, *q])
-        for j in range(p.getNumJoints(body)):
-            if p.getJointInfo(body, j)[12].decode() == link:
-                state = p.getLinkState(body, j, computeForwardKinematics=1)
-                return np.array([*state[4], *state[5]])
-        return None
-
-    def link_frames(self, arm: str) -> dict[str, np.ndarray]:
-        """World pose (7,) of every link of ``arm``'s model, named ``<arm>_<link>`` (lfd_pybullet.robot_view)."""
-        from lfd_pybullet.robot_view import link_frames
-
-        return link_frames(self._client, self._arms[arm], arm)
-
-    def link_parents(self, arm: str) -> dict[str, str]:
-        """Each link of ``arm``'s model and its parent link; the root's is ``world``."""
-        from lfd_pybullet.robot_view import link_parents
-
-        return link_parents(self._client, self._arms[arm], arm)
-
-    def robot_description(self) -> str:
-        """The URDF of both arms at their mounts, links prefixed with the arm (lfd_pybullet.robot_view)."""
-        from lfd_pybullet.robot_view import cell_urdf
-
-        mounts = {arm: next(iter(self.link_frames(arm).values())) for arm in self._arms}  # root links first
-        return cell_urdf(self.robot.urdf_text, mounts)
-
-    def joint_names(self, arm: str) -> list[str]:
-        """The names of ``arm``'s moving joints, prefixed with the arm (``left_shoulder_pan_joint``, ...)."""
-        info = [self._client.getJointInfo(self._arms[arm], j) for j in self._joints[arm]]
-        return [f"{arm}_{i[1].decode()}" for i in info]
-
-    def joints(self, arm: str) -> np.ndarray:
-        """Measured joint angles (n_joints,), radians."""
-        return np.array([s[0] for s in self._client.getJointStates(self._arms[arm], self._joints[arm])])
-
-    def object_poses(self) -> dict[str, np.ndarray]:
-        """Current pose (7,) of every box, by name."""
-        get = self._client.getBasePositionAndOrientation
-        return {name: np.array([*pos, *q]) for name, (pos, q) in ((n, get(b)) for n, b in self._boxes.items())}
-
-    def objects(self) -> tuple[ObjectObservation, ...]:
-        """The true boxes (pose and size) as :class:`ObjectObservation`."""
-        poses = self.object_poses()
-        return tuple(ObjectObservation(n, poses[n], self._sizes[n]) for n in self._boxes)
-
-    def checks(self) -> tuple[dict[str, bool], dict[str, float]]:
-        """The assembly's success checks on the current box poses (see :func:`task_checks`)."""
-        return task_checks(self.layout, self.object_poses())
-
-    # ---- vacuum grippers ----------------------------------------------------------
-    def gripper(self, arm: str) -> bool:
-        """True while ``arm``'s vacuum is switched on."""
-        return self._vacuum[arm].on
-
-    def held(self, arm: str) -> str | None:
-        """Name of the box ``arm`` holds, or None."""
-        return self._vacuum[arm].held
-
-    def set_gripper(self, arm: str, on: bool) -> bool:
-        """Switch ``arm``'s vacuum on or off; return True when it now holds a box.
-
-        Switched on away from any box, the vacuum stays armed and seals as soon as its
-        suction face comes within :data:`GRASP_DISTANCE_M` of a box face.
-        """
-        vacuum = self._vacuum[arm]
-        vacuum.on = bool(on)
-        if not on:
-            vacuum.release(box_alive=vacuum.held in self._boxes)
-            return False
-        return vacuum.held is not None or self._seal(arm)
-
-    def _seal(self, arm: str) -> bool:
-        poses = self.object_poses()
-        boxes = {n: (self._boxes[n], poses[n], self._sizes[n]) for n in poses}
-        return self._vacuum[arm].seal(self.ee_pose(arm), boxes, skip=[v.held for v in self._vacuum.values()])
-
     # ---- pictures and shutdown ----------------------------------------------------
-    def render(
-        self,
-        width: int = 320,
-        height: int = 240,
-        eye: Sequence[float] = overlay.EYE,
-        target: Sequence[float] = overlay.TARGET,
-        fov_deg: float = overlay.FOV_DEG,
-    ) -> np.ndarray:
-        """Picture of the cell (TinyRenderer, works headless): ndarray (height, width, 3) uint8."""
-        p = self._client
-        view = p.computeViewMatrix(list(eye), list(target), [0, 0, 1])
-        proj = p.computeProjectionMatrixFOV(fov_deg, width / height, 0.05, 10.0)
-        _, _, rgba, _, _ = p.getCameraImage(width, height, view, proj, renderer=pybullet.ER_TINY_RENDERER)
-        return np.asarray(rgba, np.uint8).reshape(height, width, 4)[..., :3].copy()
-
     def close(self) -> None:
         """Disconnect from pybullet and delete the generated URDF. Safe to call twice."""
         if getattr(self, "_client", None) is not None:

@@ -55,13 +55,18 @@ def test_a_contact_names_the_arms_link_or_held_box_and_when(assembly, scene, exe
             assert report.frame_times[0] <= contact["t"] <= report.frame_times[-1]
 
 
-def test_no_way_around_is_said_before_anything_moves(assembly, scene, executors):
+def test_no_way_around_is_said_before_anything_moves(assembly, scene):
     # a post right beside the grasp point: the arm's wrist cannot keep 5 cm from it at the grasp
+    # (planner=band: the elastic band's own words; auto's are in test_planner.py)
     a = {o.name: o for o in scene}["A"]
     post = parse_obstacles(
         [{"name": "post", "position": [a.pose[0] - 0.075, a.pose[1], 0.85], "size": [0.04, 0.04, 0.2]}]
     )[0]
-    report = executors[True].preview(assembly, scene, obstacles=[post])
+    band = lfd.create("executor", "pybullet", render=False, planner="band")
+    try:
+        report = band.preview(assembly, scene, obstacles=[post])
+    finally:
+        band.close()
     assert not report.success and report.checks == {"no_collision": False}
     assert "left arm: the path stays" in report.details["infeasible"]
     assert "sim_time_s" not in report.details  # nothing was simulated
