@@ -21,7 +21,7 @@ from lfd._version import __version__
 from lfd.hookspecs import hookimpl
 
 if TYPE_CHECKING:
-    from collections.abc import Sequence
+    from collections.abc import Mapping, Sequence
 
     from lfd.api import LearnResult
     from lfd.io.library import TaskLibrary
@@ -76,11 +76,13 @@ def learn(path: str | os.PathLike[str] | None = None, **options: Any) -> LearnRe
     return _learn(path, **options)
 
 
-def reproduce(task: Any, scene: Sequence[ObjectObservation], adapt: bool = True) -> Reproduction:
+def reproduce(
+    task: Any, scene: Sequence[ObjectObservation], adapt: bool = True, start: Mapping[str, Any] | None = None
+) -> Reproduction:
     """A stored task (or ``lfd.learn``'s result) reproduced on a scene's objects: see :func:`lfd.api.reproduce`."""
     from lfd.api import reproduce as _reproduce
 
-    return _reproduce(task, scene, adapt)
+    return _reproduce(task, scene, adapt, start)
 
 
 def _checked_path(path: Path) -> Path:

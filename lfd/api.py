@@ -21,7 +21,7 @@ from __future__ import annotations
 import os
 import tempfile
 import warnings
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
@@ -226,7 +226,12 @@ class LearnResult:
         )
 
 
-def reproduce(task: TaskType | LearnResult, scene: Sequence[ObjectObservation], adapt: bool = True) -> Reproduction:
+def reproduce(
+    task: TaskType | LearnResult,
+    scene: Sequence[ObjectObservation],
+    adapt: bool = True,
+    start: Mapping[str, Sequence[float] | np.ndarray] | None = None,
+) -> Reproduction:
     """The reproduction of ``task`` on the objects of ``scene``, as the executors build it (every arm).
 
     Parameters
@@ -237,6 +242,8 @@ def reproduce(task: TaskType | LearnResult, scene: Sequence[ObjectObservation], 
         The perceived objects (name, pose (7,), size (3,)); each task label finds its object by size.
     adapt : bool
         Follow the objects where they stand now (False: replay the learned trajectories).
+    start : dict of str to array-like, shape (7,), optional
+        Per arm the robot's current pose, where that arm's reproduction begins (as the online phase does).
 
     Returns
     -------
@@ -260,4 +267,11 @@ def reproduce(task: TaskType | LearnResult, scene: Sequence[ObjectObservation], 
             f"{[type(o).__name__ for o in objects] or 'no objects'}. Perceive the scene first, e.g. "
             "lfd.create('scene', 'files', path=...).perceive()."
         )
-    return build(task, assign(task, objects), adapt=adapt)
+    begin = {arm: np.asarray(pose, dtype=np.float64) for arm, pose in (start or {}).items()}
+    unknown = sorted(set(begin) - set(task.arms))
+    if unknown:
+        raise DataError(
+            f"lfd.reproduce: start names the arms {unknown}, which task {task.name!r} does not have: expected some "
+            f"of {sorted(task.arms)}. Give the start of the task's arms."
+        )
+    return build(task, assign(task, objects), adapt=adapt, start=begin or None)

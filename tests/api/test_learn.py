@@ -123,6 +123,12 @@ def test_a_stored_task_is_reproduced_on_a_scene(demos):
     np.testing.assert_allclose(
         followed.pose["left"][grasp, :3] - replay.pose["left"][grasp, :3], [0.05, 0, 0], atol=2e-3
     )
+    here = followed.pose["left"][0] + [0.0, 0.03, 0.0, 0, 0, 0, 0]  # the robot 3 cm beside the learned start
+    begun = lfd.reproduce(result, moved, start={"left": here})
+    np.testing.assert_allclose(begun.pose["left"][0], here, atol=1e-9)
+    np.testing.assert_allclose(begun.pose["left"][grasp], followed.pose["left"][grasp], atol=1e-9)  # faded by then
+    with pytest.raises(DataError, match=r"start names the arms \['right'\], which task .* does not have"):
+        lfd.reproduce(result, moved, start={"right": here})
     with pytest.raises(ParameterError, match=r"lfd.reproduce: expected a Task .* received str"):
         lfd.reproduce("pouring", scene)
     with pytest.raises(DataError, match=r"lfd.reproduce: expected a scene of ObjectObservation .* received no objects"):
