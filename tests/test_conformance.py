@@ -15,6 +15,7 @@ An implementation whose optional dependency is missing raises
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import inspect
 import json
@@ -420,12 +421,18 @@ def test_every_slot_has_a_contract_run():
     assert set(CONTRACT_RUNS) == set(SLOTS)
 
 
+#: lfd 0.1's names, kept until lfd 0.3.0: they keep the contract, and say that they are deprecated
+DEPRECATED = {("scene", "file"): r"scene=file is deprecated .* use scene=files"}
+
+
 @pytest.mark.parametrize("impl", _params(IMPLEMENTATIONS))
 def test_contract_on_a_small_real_input(impl: Implementation, inputs: Inputs):
     stage = construct(impl, inputs)
     stage.set_params(**SMALL.get((impl.slot, impl.name), {}))
+    deprecated = DEPRECATED.get((impl.slot, impl.name))
     try:
-        CONTRACT_RUNS[impl.slot](stage, inputs)
+        with pytest.warns(DeprecationWarning, match=deprecated) if deprecated else contextlib.nullcontext():
+            CONTRACT_RUNS[impl.slot](stage, inputs)
     except StageUnavailableError as exc:  # an optional dependency is missing
         pytest.skip(f"{impl.slot}={impl.name}: {exc}")
     finally:
