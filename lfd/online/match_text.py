@@ -106,3 +106,21 @@ def match_why(
     else:
         parts.append("the robot's workspace not checked (the executor declares none)")
     return "; ".join(parts)
+
+
+def refusal(refused: Sequence[CandidateScore], n: int, scene: Sequence[ObjectObservation], margin_m: float) -> Any:
+    """The :class:`NoMatchError` of a scene that ``n`` tasks match but cannot reach (``refused``: the first few)."""
+    from lfd.errors import NoMatchError
+
+    lines = "; ".join(f"{s.name!r} v{s.version}: " + "; ".join(s.refused) for s in refused)
+    why = (
+        f"refused: the scene's boxes match {n} task(s) by size and by how they stand to each other, "
+        f"but are beyond what the task can reach ({lines})"
+    )
+    return NoMatchError(
+        f"No task is done on this scene: {why}. Expected the boxes within the robot's workspace and within "
+        f"{margin_m:.2f} m of where the demonstrations had them, received scene {scene_text(scene)}. Move the "
+        "boxes closer to the robot and to their demonstrated places, or teach the task with the boxes there "
+        "(python -m lfd stage=learn).",
+        why,
+    )

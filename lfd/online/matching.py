@@ -44,7 +44,7 @@ import numpy as np
 from lfd.errors import NoMatchError
 from lfd.geometry import distinct_objects
 from lfd.online import reach, relations
-from lfd.online.match_text import describe, differences, match_why, scene_text
+from lfd.online.match_text import describe, differences, match_why, refusal, scene_text
 from lfd.types import Candidate, CandidateScore, MatchResult, ObjectObservation, Task
 
 if TYPE_CHECKING:
@@ -128,16 +128,15 @@ def score_candidates(
     mean_cost = (np.bincount(owner, weights=cost[rows, cols], minlength=len(candidates)) + counts - assigned) / counts
     fitted = (misfits == 0) & (assigned == counts)
     scores = np.where(fitted, np.clip(1.0 - mean_cost, 0.0, None) * counts / np.maximum(n, counts), 0.0)
-    out = []
-    for i, cand in enumerate(candidates):
-        r, c = pairs[i]
-        assignment = {label: scene[j].name for a, j in zip(r, c) for label in cand.objects[a].labels}
-        diffs: list[str] = []
-        refused: list[str] = []
+    # Relations and reach, best score first; without ``explain`` only until one candidate passes (a library
+    # of thousands of tasks of the same boxes: the rest cannot win).
+    checked: dict[int, tuple[list[str], list[str]]] = {}
+    for i in np.argsort(-scores, kind="stable"):
         if fitted[i]:
-            objs, seen = [cand.objects[a] for a in r], [scene[j] for j in c]
-            if compare_relations:
-                diffs = relations.relation_differences(
+            r, c = pairs[i]
+            objs, seen = [candidates[i].objects[a] for a in r], [scene[j] for j in c]
+            diffs = (
+                relations.relation_differences(
                     np.array([o.position for o in objs]),
                     np.array([o.size for o in objs]),
                     s_pos[c],
@@ -145,9 +144,20 @@ def score_candidates(
                     [describe(o) for o in objs],
                     [o.name for o in seen],
                 )
-            if not diffs:
-                refused = reach.refusals(objs, seen, workspace, margin_m)
-        elif explain:
+                if compare_relations
+                else []
+            )
+            checked[i] = (diffs, [] if diffs else reach.refusals(objs, seen, workspace, margin_m))
+            if not explain and checked[i] == ([], []):
+                break
+    out = []
+    for i, cand in enumerate(candidates):
+        r, c = pairs[i]
+        assignment = {label: scene[j].name for a, j in zip(r, c) for label in cand.objects[a].labels}
+        diffs, refused = checked.get(i, ([], []))
+        if fitted[i] and i not in checked:
+            diffs = ["relations not compared: a task with a higher score matched"]
+        elif not fitted[i] and explain:
             block = slice(first[i], first[i] + counts[i])
             diffs = differences(cand, scene, r, c, dsize[block], dpos[block], fits[block], size_tolerance_m, gate)
         matched = bool(fitted[i]) and not diffs and not refused
@@ -207,17 +217,8 @@ def best_match(
         return MatchResult(best.name, best.version, best.score, best.assignment, tuple(scores), why)
     refused = [s for s in scores if s.refused]
     if refused:
-        lines = "; ".join(f"{s.name!r} v{s.version}: " + "; ".join(s.refused) for s in refused[:n_nearest])
-        why = (
-            f"refused: the scene's boxes match {len(refused)} task(s) by size and by how they stand to each other, "
-            f"but are beyond what the task can reach ({lines})"
-        )
-        raise NoMatchError(
-            f"No task is done on this scene: {why}. Expected the boxes within the robot's workspace and within "
-            f"{reach.EXTRAPOLATION_MARGIN_M:.2f} m of where the demonstrations had them, received scene "
-            f"{scene_text(scene)}. Move the boxes closer to the robot and to their demonstrated places, or "
-            "teach the task with the boxes there (python -m lfd stage=learn).",
-            why,
+        raise refusal(
+            refused[:n_nearest], len(refused), scene, reach.EXTRAPOLATION_MARGIN_M if margin_m is None else margin_m
         )
     nearest = {(s.name, s.version) for s in sorted(scores, key=lambda s: s.cost)[:n_nearest]}
     near = score_candidates(

@@ -42,17 +42,15 @@ def relations(centres: np.ndarray, sizes: np.ndarray, slack_m: float = 0.0) -> d
     c, s = np.asarray(centres, float).reshape(-1, 3), np.asarray(sizes, float).reshape(-1, 3)
     bottom, top = c[:, 2] - s[:, 2] / 2.0, c[:, 2] + s[:, 2] / 2.0
     radius = s[:, :2].min(axis=1) / 2.0
-    out: dict[tuple[int, int], str] = {}
     tol = HEIGHT_TOLERANCE_M + slack_m
-    for i in range(len(c)):
-        for j in range(len(c)):
-            if i == j:
-                continue
-            d = float(np.linalg.norm(c[i, :2] - c[j, :2]))
-            if abs(bottom[i] - top[j]) <= tol and d <= radius[j] + slack_m:
-                out[(i, j)] = "on"
-            elif i < j and abs(bottom[i] - bottom[j]) <= tol and d - radius[i] - radius[j] <= BESIDE_GAP_M + slack_m:
-                out[(i, j)] = "beside"
+    d = np.linalg.norm(c[:, None, :2] - c[None, :, :2], axis=-1)  # (n, n) horizontal centre distances
+    off = ~np.eye(len(c), dtype=bool)
+    on = off & (np.abs(bottom[:, None] - top[None, :]) <= tol) & (d <= radius[None, :] + slack_m)
+    gap = d - radius[:, None] - radius[None, :]
+    level = np.abs(bottom[:, None] - bottom[None, :]) <= tol
+    beside = np.triu(off & level & (gap <= BESIDE_GAP_M + slack_m) & ~on & ~on.T)
+    out = {(int(i), int(j)): "on" for i, j in zip(*np.nonzero(on))}
+    out.update({(int(i), int(j)): "beside" for i, j in zip(*np.nonzero(beside))})
     return out
 
 
