@@ -1,1 +1,2 @@
-"""The offline learning phase as functions: pose preparation, the GMM estimator base, task assembly."""
+"""The offline learning phase as functions: the learning of every arm (:mod:`.arms`: ``learn_arms``),
+pose preparation, the GMM estimator base, conditioning on a start, task assembly."""
