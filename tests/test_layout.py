@@ -30,7 +30,19 @@ MAX_LINES = 300
 LONG_ALLOWED = {
     "lfd/types.py",
 }
-TOP_LEVEL = ("types", "stages", "errors", "params", "hookspecs", "plugins", "checks", "quaternion", "geometry")
+TOP_LEVEL = (
+    "types",
+    "stages",
+    "errors",
+    "params",
+    "hookspecs",
+    "steps",
+    "plugins",
+    "checks",
+    "quaternion",
+    "geometry",
+    "api",
+)
 SKIPPED_DIRS = {"build", "dist", "__pycache__", ".eggs"}
 
 
