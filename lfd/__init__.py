@@ -6,9 +6,9 @@ The public names are stable: ``create``, ``available``, ``load_recordings``,
 load only when a stage needs them.
 
 Layout: the top-level modules are the plugin-author API (``types``, ``stages``,
-``errors``, ``params``, ``hookspecs``, ``plugins``, ``checks``, ``quaternion``,
-``geometry``); below them ``maths/`` (pure numpy), ``learning/``, ``online/``,
-``io/`` (files) and ``app/`` (the Hydra application: ``python -m lfd``).
+``errors``, ``params``, ``hookspecs``, ``steps``, ``plugins``, ``checks``, ``quaternion``,
+``geometry``) and the notebook's (``api``); below them ``maths/`` (pure numpy), ``learning/``,
+``online/``, ``io/`` (files) and ``app/`` (the Hydra application: ``python -m lfd``).
 """
 
 from __future__ import annotations
