@@ -19,7 +19,9 @@ above into the MCAP run log (``/lfd/log``) and collects its warnings for ``summa
 from __future__ import annotations
 
 import logging
+import re
 import sys
+import warnings as _warnings  # run_logging's parameter is called warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any, TextIO
@@ -32,11 +34,13 @@ __all__ = [
     "ConsoleHandler",
     "configure_console",
     "run_logging",
+    "deprecations_logged",
     "is_lfd",
     "StepLog",
 ]
 
 _LEVEL_WORDS = {logging.WARNING: "warning", logging.ERROR: "error", logging.CRITICAL: "error"}
+_LFD_DEPRECATION = r".*deprecated since lfd "  # the words of every deprecation lfd says (CHANGELOG.md's policy)
 
 
 def is_lfd(name: str) -> bool:
@@ -153,10 +157,30 @@ def run_logging(run_log: Any, warnings: list[str]) -> Iterator[Any]:
         logger.setLevel(logging.INFO)
     logger.addHandler(handler)
     try:
-        yield handler
+        with deprecations_logged():
+            yield handler
     finally:
         logger.removeHandler(handler)
         logger.setLevel(level)
+
+
+@contextmanager
+def deprecations_logged() -> Iterator[None]:
+    """During the block, lfd's own ``DeprecationWarning`` (:func:`lfd._version.deprecated`, the renamed hooks) is a
+    WARNING of ``lfd.deprecation``, once per place: Python hides a DeprecationWarning outside ``__main__``, so a
+    command line's user would never see it; as a record, the console, ``lfd.log`` and ``summary.json`` say it."""
+    with _warnings.catch_warnings():  # restores the filters and showwarning afterwards
+        _warnings.filterwarnings("default", category=DeprecationWarning, message=_LFD_DEPRECATION)
+        shown = _warnings.showwarning
+
+        def show(message: Any, category: type[Warning], *args: Any, **kwargs: Any) -> None:
+            if issubclass(category, DeprecationWarning) and re.match(_LFD_DEPRECATION, str(message)):
+                logging.getLogger("lfd.deprecation").warning("%s", message)
+            else:
+                shown(message, category, *args, **kwargs)
+
+        _warnings.showwarning = show
+        yield
 
 
 class StepLog:

@@ -65,3 +65,15 @@ def test_the_current_hook_names_do_not_warn():
     with warnings.catch_warnings():
         warnings.simplefilter("error", DeprecationWarning)
         pm.register(Observer())
+
+
+def test_a_run_says_lfd_s_deprecations_as_its_warnings():
+    """Python hides a DeprecationWarning outside __main__: in a run, lfd's are logged (console, lfd.log, summary)."""
+    from lfd.app.logs import run_logging
+
+    said: list[str] = []
+    with pytest.warns(DeprecationWarning, match="another library") as left_to_python, run_logging(None, said):
+        warnings.warn("another library's old API", DeprecationWarning, stacklevel=1)
+        deprecated("scene=file", "scene=files")
+    assert said == ["scene=file is deprecated since lfd 0.2.0 and will be removed in lfd 0.3.0: use scene=files."]
+    assert [str(w.message) for w in left_to_python] == ["another library's old API"]
