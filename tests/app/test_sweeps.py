@@ -47,7 +47,8 @@ def test_joblib_sweep_runs_each_job_in_parallel_with_its_own_summary(tmp_path: P
     for job in jobs:
         summary = json.loads((job / "summary.json").read_text())
         assert summary["exit_status"] == 0, summary.get("error")
-        assert summary["arms"]["left"]["reference"] is not None
+        left = summary["arms"]["left"]
+        assert left["reference"] in range(len(summary["recordings"])) and left["partner"] != left["reference"]
         overrides = yaml.safe_load((job / ".hydra" / "overrides.yaml").read_text())
         swept |= {o for o in overrides if o.startswith("dtw=")}
     assert swept == {"dtw=numba", "dtw=dtaidistance"}
