@@ -164,10 +164,15 @@ def test_without_conditioning_start_is_a_clear_error(demos, monkeypatch):
 
 
 def test_import_lfd_loads_neither_the_api_nor_hydra():
-    code = "import sys, lfd; lfd.learn; print(sorted(m for m in sys.modules if m in ('lfd.api', 'hydra', 'numpy')))"
+    heavy = "('lfd.api', 'lfd.steps', 'hydra', 'numpy')"
+    code = f"import sys, lfd; lfd.learn; print(sorted(m for m in sys.modules if m in {heavy}))"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "[]"
+    import lfd.hookspecs
+    import lfd.steps
+
+    assert lfd.hookspecs.STEPS is lfd.steps.STEPS  # one declaration, found where observers look too
 
 
 @pytest.mark.slow  # matplotlib renders 8 figures (about 10 s on 2 shared cores)
