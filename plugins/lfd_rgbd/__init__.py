@@ -17,8 +17,8 @@ from lfd import hookimpl
 def lfd_register(registry):
     """Register ``perception=truth``, ``perception=rgbd`` and ``scene=cloud``."""
     from lfd_rgbd.perception import RgbdPerception
-    from lfd_rgbd.truth import TruthPerception
     from lfd_rgbd.scene import CloudScene
+    from lfd_rgbd.truth import TruthPerception
 
     registry.add("perception", "truth", TruthPerception)
     registry.add("perception", "rgbd", RgbdPerception)
