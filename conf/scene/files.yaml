@@ -1,5 +1,5 @@
 # The perceived scene read from a file (scene=files, like source=files): JSON ({"objects": [{name, pose, size}, ...]})
-# or an lfd recording (MCAP). scene=file is lfd 0.1's name of this option.
+# or an lfd recording (MCAP). scene=file is lfd 0.1's name of this option (deprecated, removed in lfd 0.3.0).
 name: files
 path: ???
 # boxes the demonstrations never saw, which the executor avoids (null: none), e.g.
