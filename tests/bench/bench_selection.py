@@ -191,18 +191,24 @@ def _counts(counter: Counter[str]) -> str:
     return " ".join(f"{kind}:{count}" for kind, count in sorted(counter.items())) or "-"
 
 
-def run(quick: bool, n_seeds: int | None = None, verbose: bool = False) -> list[dict]:
-    """The benchmark rows (see the module docstring): one per selector ``dims``."""
+def run(quick: bool, n_seeds: int | None = None, verbose: bool = False, first: int = 0) -> list[dict]:
+    """The benchmark rows (see the module docstring), over seeds ``first .. first + n_seeds - 1``."""
     n_seeds = n_seeds or (10 if quick else 100)
     stages = _stages(DIMS[0])
     alternatives = {row: lfd.create("selector", "paper", **params) for row, params in ROWS.items()}
     params = sim_params()
     start = time.perf_counter()
     outcomes = []
-    for seed in range(n_seeds):
+    for seed in range(first, first + n_seeds):
         outcomes.append(seed_outcome(seed, stages, alternatives, params))
-        if verbose:
-            print(f"seed {seed}: {time.perf_counter() - start:.0f} s", file=sys.stderr, flush=True)
+        if verbose:  # each row's cumulative count of seeds clean on both arms, so that a cut-short run still says
+            clean = {row: summarise(outcomes, row)["success_both_seeds"] for row in (DIMS[0], *ROWS)}
+            said = ", ".join(f"{row} {n}/{len(outcomes)}" for row, n in clean.items())
+            print(
+                f"seed {seed}: {time.perf_counter() - start:.0f} s; clean on both arms: {said}",
+                file=sys.stderr,
+                flush=True,
+            )
     seconds = round(time.perf_counter() - start, 1)
     rows = [summarise(outcomes, row) for row in (DIMS[0], *ROWS)]
     for row in rows:
@@ -217,8 +223,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="seeds 0..9 instead of 0..99")
     parser.add_argument("--seeds", type=int, default=None, help="number of seeds (0..N-1)")
+    parser.add_argument("--first", type=int, default=0, help="the first seed (seeds FIRST..FIRST+N-1)")
     args = parser.parse_args()
-    rows = run(args.quick, args.seeds, verbose=True)
+    rows = run(args.quick, args.seeds, verbose=True, first=args.first)
     print(
         f"{rows[0]['seeds']} seeds, 5 teachers each, {rows[0]['seconds']} s "
         f"({rows[0]['seconds_per_seed']} s per seed: acquisition + learning)"
