@@ -3,8 +3,9 @@
 Public keys (scripts and checks rely on them; keep them stable):
 ``arms.<arm>.{similarity, reference, partner, n_components, log_likelihood,
 rmse_position_m, rmse_orientation_deg, final_point_error_m, n_components_scores}`` and ``online.{task, score, decision,
-success, ...}``. Parts of the flow that did not run leave their key out. The file is strict JSON: a NaN or an
-infinity is written as ``null`` (:mod:`lfd.io.jsonable`).
+success, ...}`` (typed: :class:`lfd.app.online_summary.OnlineSummary`, whose docstring says how to add a key).
+Parts of the flow that did not run leave their key out. The file is strict JSON: a NaN or an infinity is written
+as ``null`` (:mod:`lfd.io.jsonable`).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from lfd._version import __version__
+from lfd.app.online_summary import OnlineSummary, Part
 from lfd.hookspecs import hookimpl
 from lfd.io.jsonable import dumps, jsonable
 from lfd.learning.ends import final_point_error
@@ -55,7 +57,7 @@ class RunSummary:
     recordings: list[dict[str, Any]] | None = None
     task: dict[str, Any] | None = None
     figures: list[str] | None = None
-    online: dict[str, Any] | None = None
+    online: OnlineSummary | None = None
     library: dict[str, Any] | None = None
     correct: dict[str, Any] | None = None
     export: dict[str, Any] | None = None
@@ -89,7 +91,8 @@ class RunSummary:
             "error",
             "exit_status",
         )
-        out = {key: jsonable(getattr(self, key)) for key in order if getattr(self, key) is not None}
+        parts = {key: getattr(self, key) for key in order if getattr(self, key) is not None}
+        out = {key: jsonable(part.to_json() if isinstance(part, Part) else part) for key, part in parts.items()}
         if not out.get("warnings"):
             out.pop("warnings", None)
         for arm, entry in out.get("arms", {}).items():
@@ -118,6 +121,7 @@ class RunSummary:
             for q in arms.values():
                 if str(q.get("suggestion", "")).startswith("show"):
                     lines.append(f"  quality: {name}: {q['suggestion']}")
+                lines.extend(f"  quality: {line}" for line in q.get("show_again", []))  # one per flag
         if self.task and self.task.get("version"):
             lines.append(
                 f"  task {self.task['name']!r} stored as version {self.task['version']}: "
@@ -125,13 +129,13 @@ class RunSummary:
             )
         elif self.task:
             lines.append(f"  task not stored: {self.task['why']}")
-        if self.online and "score" in self.online:
+        if self.online is not None:
             o = self.online
-            checks = o.get("checks", o.get("predicted_checks", {}))
+            checks = o.checks if o.checks is not None else (o.predicted_checks or {})
             failed = [k for k, v in checks.items() if not v]
             lines.append(
-                f"  online: matched {o['task']!r} (score {o['score']:.3f}), decision {o.get('decision')}, "
-                f"success {o.get('success')}" + (f" (failed: {', '.join(failed)})" if failed else "")
+                f"  online: matched {o.matched.task!r} (score {o.matched.score:.3f}), decision {o.decision}, "
+                f"success {o.success}" + (f" (failed: {', '.join(failed)})" if failed else "")
             )
         if self.correct:
             c = self.correct

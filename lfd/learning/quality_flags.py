@@ -14,7 +14,8 @@ overshoot    going on past where the others stop at the end of an action, back  
 regrasp      the gripper opened and closed again where the others keep it       s (open)
 ===========  =================================================================  ==========
 
-``start_s`` and ``end_s`` are on the demonstration's own clock, from its first sample.
+``start_s`` and ``end_s`` are on the demonstration's own clock, from its first sample (a regrasp's
+window runs from the grasp that was let go to the new one).
 :func:`show_again` says it in words: "recording 3, left arm: show again from 4.2 s to 5.1 s
 (a pause of 0.9 s where the others move)".
 """
@@ -70,7 +71,13 @@ def regrasps(al: Aligned, grippers: Sequence[np.ndarray], i: int) -> list[Candid
     if closes[i] > others_closes and gaps and not chosen:
         chosen = {int(np.argmax(held))}
     t = al.t[i]
-    return [("regrasp", gaps[k][0], gaps[k][1], float(t[gaps[k][1]] - t[gaps[k][0]]) + _dt(t)) for k in sorted(chosen)]
+    out = []
+    for k in sorted(chosen):
+        lo, hi = gaps[k]
+        grasped = np.flatnonzero(~g[:lo])  # the window starts at the grasp that was let go
+        start = int(grasped[-1]) + 1 if len(grasped) else 0
+        out.append(("regrasp", start, hi + 1, float(t[hi] - t[lo]) + _dt(t)))
+    return out
 
 
 def _dt(t: np.ndarray) -> float:

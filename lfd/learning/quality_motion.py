@@ -39,6 +39,9 @@ Candidate = tuple[str, int, int, float]
 #: (the real sets: at most 2.9 cm), a detour stands out
 DETOUR_M = 0.03
 DETOUR_Z = 4.0
+#: ... and DETOUR_PEAKS times the median of the others' largest excursions: where every teacher strays a few
+#: centimetres somewhere (the simulated ones' habits), a few more is no detour
+DETOUR_PEAKS = 2.5
 #: the slowly varying part of a deviation (a teacher's habit: a carry 2 cm higher throughout) is its running
 #: median over this share of the motion, and is not a detour
 HABIT_SHARE = 0.3
@@ -52,14 +55,14 @@ PAUSE_MOVE_M = 0.02
 WOBBLE_M = 0.005
 WOBBLE_Z = 3.0
 WOBBLE_FIT_S = 0.4
-#: an overshoot is an excursion along the consensus's incoming direction (cosine beyond this) in the last
-#: OVERSHOOT_TAIL of an action (the motion between two gripper switches, or to the end)
+#: an overshoot is an excursion along the way the consensus came since the action began (cosine beyond this)
+#: in the last OVERSHOOT_TAIL of an action (the motion between two gripper switches, or to the end)
 OVERSHOOT_COS = 0.6
-OVERSHOOT_TAIL = 0.35
+OVERSHOOT_TAIL = 0.5
 #: a demonstration's own path that, having come within OVERSHOOT_NEAR of where an action of its own ends, goes
 #: away from it again by more than OVERSHOOT_M, and OVERSHOOT_Z times the others' median, and back, overshot
 OVERSHOOT_NEAR = 0.01
-OVERSHOOT_M = 0.02
+OVERSHOOT_M = 0.025
 OVERSHOOT_Z = 3.0
 
 
@@ -123,23 +126,23 @@ def detours(
     one goes on along the consensus's incoming direction in the last part of an action (``actions``: reference
     index ranges), else ``detour``."""
     offsets, size = exc
-    limit = np.maximum(DETOUR_M, DETOUR_Z * _others(size, al, i, 75.0))
+    peaks = np.delete(np.array([float(s.max()) for s in size]), i)
+    limit = np.maximum(max(DETOUR_M, DETOUR_PEAKS * float(np.median(peaks))), DETOUR_Z * _others(size, al, i, 75.0))
     dt = _dt(al.t[i])
     at_ref = to_own(np.arange(len(al.consensus), dtype=float), al.paths[i], len(size[i]))
     out: list[Candidate] = []
     for lo, hi, peak in _windows(size[i], limit, max(1, int(0.15 / dt))):
         k = int(round(at_ref[peak]))
-        kind = "overshoot" if _is_overshoot(al, offsets[i][peak], k, actions, dt) else "detour"
+        kind = "overshoot" if _is_overshoot(al, offsets[i][peak], k, actions) else "detour"
         out.append((kind, lo, hi, float(size[i][peak])))
     return out
 
 
-def _is_overshoot(al: Aligned, offset: np.ndarray, k: int, actions: list[tuple[int, int]], dt: float) -> bool:
+def _is_overshoot(al: Aligned, offset: np.ndarray, k: int, actions: list[tuple[int, int]]) -> bool:
     for a_lo, a_hi in actions:
         if not a_lo <= k <= a_hi or k < a_hi - OVERSHOOT_TAIL * (a_hi - a_lo):
             continue
-        back = max(0, k - int(round(1.0 / dt)))
-        incoming = al.consensus[k] - al.consensus[back]
+        incoming = al.consensus[k] - al.consensus[a_lo]  # the way the action has come (a carry: the box to here)
         denom = float(np.linalg.norm(incoming) * np.linalg.norm(offset))
         return denom > 0 and float(incoming @ offset) / denom > OVERSHOOT_COS
     return False

@@ -3,9 +3,9 @@ the simulated teachers with theirs.
 
 Run from the repository root::
 
-    python -m tests.bench.bench_quality_report                  # real sets and 30 simulated seeds
+    python -m tests.bench.bench_quality_report                  # real sets and simulated seeds 30-59
     python -m tests.bench.bench_quality_report --seeds 0        # real sets only
-    python -m tests.bench.bench_quality_report --only robottasks9 --seeds 5
+    python -m tests.bench.bench_quality_report --only none --first-seed 0 --seeds 5
 
 Real (``../shared/data``; a set that is absent is named and skipped): every task of ``robottasks9`` (9 Franka
 tasks x 9 demonstrations, 7-D, 60 Hz) and ``helloworld_franka`` (7 letters x 8, 2-D). Per task, each class is
@@ -133,10 +133,10 @@ def run_real(only: set[str] | None, dtw: Any, seed: int = 0) -> Tally:
     return tally
 
 
-def run_sim(seeds: int, dtw: Any) -> Tally:
+def run_sim(seeds: range, dtw: Any) -> Tally:
     tally = Tally()
     rng = np.random.default_rng(1)
-    for seed in range(seeds):
+    for seed in seeds:
         recs = lfd.create("source", "sim", n_teachers=5, seed=seed).load(seed=seed)
         for arm in ("left", "right"):
             streams = [(r.arms[arm].t, r.arms[arm].pose, r.arms[arm].gripper) for r in recs]
@@ -160,16 +160,18 @@ def run_sim(seeds: int, dtw: Any) -> Tally:
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=30, help="simulated seeds (0: real sets only)")
-    ap.add_argument("--only", default="", help="comma-separated real sets (default: both)")
+    ap.add_argument("--first-seed", type=int, default=30, help="the first simulated seed (0-29 tuned the limits)")
+    ap.add_argument("--only", default="", help="comma-separated real sets (default: both; none: skip them)")
     args = ap.parse_args(argv)
     dtw = lfd.create("dtw", "numba")
     start = time.perf_counter()
     real = run_real(set(args.only.split(",")) - {""} or None, dtw)
     real_s = time.perf_counter() - start
-    sim = run_sim(args.seeds, dtw)
+    sim = run_sim(range(args.first_seed, args.first_seed + args.seeds), dtw)
     sim_s = time.perf_counter() - start - real_s
     print()
-    print(f"CPU: {cpu()}; real {real_s:.0f} s, simulated {args.seeds} seeds {sim_s:.0f} s")
+    seeds = f"seeds {args.first_seed}-{args.first_seed + args.seeds - 1}"
+    print(f"CPU: {cpu()}; real {real_s:.0f} s, simulated {seeds} {sim_s:.0f} s")
     print()
     print("| class | injected sizes (real) | real recall | real precision | simulated recall | simulated precision |")
     print("|---|---|---|---|---|---|")

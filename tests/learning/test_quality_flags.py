@@ -101,3 +101,29 @@ def test_the_report_carries_flags_and_show_again_per_recording_and_arm(synth):
             for flag, line in zip(entry["flags"], entry["show_again"], strict=True):
                 assert set(flag) == {"kind", "start_s", "end_s", "size"} and flag["kind"] in KINDS
                 assert line.startswith(f"{name}, {arm} arm: show again from ")
+
+
+def test_the_printed_report_and_the_quality_figure_say_what_to_show_again(synth):
+    from lfd.app.figures.quality import figure_quality
+    from lfd.app.summary import RunSummary
+
+    flag = {"kind": "pause", "start_s": 4.2, "end_s": 5.1, "size": 0.9}
+    line = show_again("demo1", "left", flag)
+    quality = {
+        "demo0": {"left": {"rank": 1, "distance": 0.0, "selected": True, "suggestion": "nothing", "flags": []}},
+        "demo1": {
+            "left": {
+                "rank": 2,
+                "distance": 1.0,
+                "selected": True,
+                "suggestion": "nothing",
+                "flags": [flag],
+                "show_again": [line],
+            }
+        },
+    }
+    report = RunSummary(stage="learn", paths={}, quality=quality).report()
+    assert f"  quality: {line}" in report.splitlines()
+    result = synth.arm_results([synth.recording(seed=s, name=f"demo{s}") for s in range(2)])["left"]
+    texts = [t.get_text() for t in figure_quality(quality, result).axes[0].texts]
+    assert any("show again 4.2-5.1 s: pause (0.9 s)" in t for t in texts)

@@ -3,7 +3,8 @@
 - ``orientation_<arm>``: the rotation angle from the reference demonstration over the common time
   base, for every other aligned demonstration and for the reproduction (GMR), in degrees;
 - ``quality_<arm>``: per recording, its summed DTW distance to the reference (eq. 2) as a bar,
-  selected ones filled, with its rank, its worst stretch and the report's suggestion.
+  selected ones filled, with its rank, its worst stretch, the report's suggestion and, one a line,
+  each flag's window to show again (:mod:`lfd.learning.quality_flags`).
 """
 
 from __future__ import annotations
@@ -62,12 +63,17 @@ def figure_quality(quality: dict[str, Any], result: ArmResult) -> Any:
     ax = fig.subplots()
     y = np.arange(len(rows))[::-1]
     for yi, (_name, item) in zip(y, rows):
-        flagged = str(item["suggestion"]).startswith("show")
+        flags = item.get("flags") or []
+        flagged = bool(flags) or str(item["suggestion"]).startswith("show")
         colour = "tab:red" if flagged else ("tab:blue" if item["selected"] else "0.75")
         ax.barh(yi, item["distance"], color=colour, edgecolor="k", lw=0.5)
         window = item.get("worst_window_s")
         where = f"worst {window[0]:.1f}-{window[1]:.1f} s: " if window else ""
         note = f"  #{item['rank']}  {where}{item['suggestion']}"
+        # what to show again, one flag a line: "show again 4.2-5.1 s: pause (0.9 s)"
+        for f in flags:
+            unit = f"{f['size']:.1f} s" if f["kind"] in ("pause", "regrasp") else f"{f['size'] * 100:.1f} cm"
+            note += f"\n      show again {f['start_s']:.1f}-{f['end_s']:.1f} s: {f['kind']} ({unit})"
         ax.text(item["distance"], yi, note, va="center", fontsize=7)
     ax.set_yticks(y, [name for name, _ in rows], fontsize=8)
     ax.set_xlabel("summed DTW distance to the reference (eq. 2)")
