@@ -97,15 +97,28 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--only", default="")
     ap.add_argument("--k", default="2,all", help="the selector.k of the conditioned rows")
     ap.add_argument("--demos", type=int, default=0, help="keep the first N demonstrations of each task (4: wiping's)")
+    ap.add_argument(
+        "--rows",
+        default="",
+        help="only these of bench_quality's rows (comma-separated; with a baseline that uses none)",
+    )
     args = ap.parse_args(argv)
     if args.demos:
         tasks = bq.tasks
         bq.tasks = lambda name, quick: [(t, recs[: args.demos]) for t, recs in tasks(name, quick)]
     ks = tuple(int(k) if k.isdigit() else k for k in args.k.split(","))
-    methods = [*bq.methods(), *rows(ks)]
+    keep = set(args.rows.split(",")) | {bq.lfd_label(bq.default_k())} if args.rows else None
+    methods = [*(m for m in bq.methods() if keep is None or m.name in keep), *rows(ks)]
     start = time.perf_counter()
     names = [n for n in bq.SETS if not args.only or n in args.only.split(",")]
     results = {n: bq.run_set(n, args.quick, methods) for n in names if (bq.DATA / n).is_dir()}
+    import json
+    from pathlib import Path
+
+    out = Path(bq.REPO / "outputs" / "bench" / f"quality-conditioned-{time.strftime('%Y%m%d-%H%M%S')}.json")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps({"results": results, "notes": dict(NOTES)}, default=float))
+    print(f"written: {out}")
     text, _ = bq.summarise(results, methods)
     print(f"\nCPU: {bq.cpu()}; {time.perf_counter() - start:.0f} s in all\n\n{text}\n\nnotes: {dict(NOTES)}")
 
