@@ -275,7 +275,10 @@ def lfd_label(k: int | str) -> str:
 def methods(riemannian: bool = False) -> list[Method]:
     """The benchmark's rows, lfd's configurations first. Another row is one more :class:`Method` in this list
     (for example lfd's reproduction conditioned on the held-out start, ``uses="start"``)."""
+    from tests.bench import quality_conditioned  # it imports this module back only when its rows run
+
     rows = [Method(lfd_label(k), "none", lfd_method({"k": k}), False) for k in (2, "auto", "all")]
+    rows += quality_conditioned.rows(("all",))  # lfd k=all conditioned on the start, tpgmm start frame
     if riemannian:
         rows += [Method(f"lfd k={k} riemannian", "none", lfd_method({"k": k}, "riemannian"), False) for k in (2, "all")]
     rows += [

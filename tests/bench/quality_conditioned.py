@@ -13,6 +13,7 @@
 ``--demos 4`` keeps 4 demonstrations per task (3 to train on, as wiping), where conditioning falls back.
 
 Each row is a :class:`tests.bench.bench_quality.Method` (``uses="start"``); see :func:`rows`.
+``bench_quality.methods()`` includes ``rows(("all",))``.
 """
 
 from __future__ import annotations
@@ -108,7 +109,8 @@ def main(argv: list[str] | None = None) -> None:
         bq.tasks = lambda name, quick: [(t, recs[: args.demos]) for t, recs in tasks(name, quick)]
     ks = tuple(int(k) if k.isdigit() else k for k in args.k.split(","))
     keep = set(args.rows.split(",")) | {bq.lfd_label(bq.default_k())} if args.rows else None
-    methods = [*(m for m in bq.methods() if keep is None or m.name in keep), *rows(ks)]
+    extra = [m for m in rows(ks) if m.name not in {b.name for b in bq.methods()}]  # bench_quality has k=all's
+    methods = [*(m for m in bq.methods() if keep is None or m.name in keep or m.uses == "start"), *extra]
     start = time.perf_counter()
     names = [n for n in bq.SETS if not args.only or n in args.only.split(",")]
     results = {n: bq.run_set(n, args.quick, methods) for n in names if (bq.DATA / n).is_dir()}
