@@ -91,7 +91,7 @@ def _perform(cfg: Any, run_dir: Path, summary: Any) -> int:
                     observers.append(live)
                 for observer in observers:
                     pm.register(observer, name=f"{type(observer).__name__}-{id(observer)}")
-                status = perform(Run(cfg, run_dir, pm.hook, summary, recordings, library))
+                status = perform(Run(cfg, run_dir, pm.hook, summary, recordings, library, pm))
             except NoMatchError as exc:
                 status = _failed(summary, exc, EXIT_NO_MATCH)
             except LfdError as exc:

@@ -11,6 +11,8 @@ application (the flow, the online phase, the commands) can take a typed ``run: R
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -19,7 +21,7 @@ from lfd.io.task_names import safe_task_name
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
-    from pluggy import HookRelay
+    from pluggy import HookRelay, PluginManager
 
     from lfd.app.summary import RunSummary
 
@@ -28,7 +30,11 @@ __all__ = ["Run", "default_task_name", "sweep_job"]
 
 @dataclass
 class Run:
-    """One run: the composed config, the observers' hook, the summary, the recordings store and the library."""
+    """One run: the composed config, the observers' hook, the summary, the recordings store and the library.
+
+    ``plugins`` is the plugin manager behind ``hook``, for an observer of a part of the run
+    (:meth:`observed_by`); ``None`` where nothing observes (a test, a notebook).
+    """
 
     cfg: DictConfig
     run_dir: Path
@@ -36,6 +42,7 @@ class Run:
     summary: RunSummary
     recordings_path: Path
     library_path: Path
+    plugins: PluginManager | None = None
 
     def build(self, slot: str) -> Any:
         """The stage object of ``slot`` as the config describes it (``name`` + parameters)."""
@@ -44,6 +51,19 @@ class Run:
 
         name, params = stage_params(self.cfg.get(slot), slot)
         return create(slot, name, **params)
+
+    @contextlib.contextmanager
+    def observed_by(self, observer: object) -> Iterator[None]:
+        """``observer`` sees the steps of the ``with`` block (the operator console, the online phase's)."""
+        if self.plugins is None:
+            yield
+            return
+        name = f"{type(observer).__name__}-{id(observer)}"
+        self.plugins.register(observer, name=name)
+        try:
+            yield
+        finally:
+            self.plugins.unregister(name=name)
 
 
 def default_task_name(cfg: Any) -> str:

@@ -30,7 +30,14 @@ from lfd.plugins import create
 from lfd.steps import step
 from lfd.types import Corrected, Loaded, Recording, Task
 
-__all__ = ["correct_command", "correction_hint", "suggest_corrections"]
+__all__ = ["RELEARN_HINT", "correct_command", "correction_hint", "suggest_corrections"]
+
+#: the other way on after a rejection or a failed execution: more whole demonstrations
+RELEARN_HINT = (
+    "To improve the task, record more demonstrations and relearn:\n"
+    "  python -m lfd stage=acquire        # appends new teachers to the recordings store\n"
+    "  python -m lfd stage=learn          # relearns; the library keeps the earlier version"
+)
 
 
 def correct_command(run: Run) -> int:
