@@ -121,6 +121,7 @@ class RunSummary:
             for q in arms.values():
                 if str(q.get("suggestion", "")).startswith("show"):
                     lines.append(f"  quality: {name}: {q['suggestion']}")
+                lines.extend(f"  quality: {line}" for line in q.get("show_again", []))  # one per flag
         if self.task and self.task.get("version"):
             lines.append(
                 f"  task {self.task['name']!r} stored as version {self.task['version']}: "
