@@ -96,9 +96,9 @@ def _not_json(constant: str) -> None:
 
 def test_adding_an_arm_s_avoidance_key_is_one_field():
     @dataclass
-    class Planned(ArmAvoidance):
-        planner: str | None = None  # the one line that writes online.avoidance.<arm>.planner
+    class Reached(ArmAvoidance):
+        reach_m: float | None = None  # the one line that writes online.avoidance.<arm>.reach_m
 
-    part = Planned.from_details({**AVOIDED, "planner": "ompl", "unknown": 1})
-    assert part.to_json()["planner"] == "ompl" and "unknown" not in part.to_json()
-    assert "planner" not in ArmAvoidance.from_details({**AVOIDED, "planner": "ompl"}).to_json()
+    part = Reached.from_details({**AVOIDED, "reach_m": 0.9, "unknown": 1})
+    assert part.to_json()["reach_m"] == 0.9 and "unknown" not in part.to_json()
+    assert "reach_m" not in ArmAvoidance.from_details({**AVOIDED, "reach_m": 0.9}).to_json()
