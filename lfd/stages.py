@@ -28,7 +28,7 @@ from __future__ import annotations
 
 from abc import abstractmethod
 from collections.abc import Callable, Sequence
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -41,6 +41,7 @@ from lfd.types import ArmResult, ExecutionReport, ObjectObservation, Recording, 
 __all__ = [
     "SLOTS",
     "Progress",
+    "JointPlanner",
     "CONTRACTS",
     "Stage",
     "check_is_fitted",
@@ -58,6 +59,7 @@ __all__ = [
 
 #: the optional ``progress(done, total)`` callback of the long methods (``lfd_progress``)
 Progress = Callable[[int, int], None] | None
+Boxes = Sequence[ObjectObservation]  # the perceived objects of a scene, or its obstacles
 
 SLOTS = ("source", "dtw", "compute", "selector", "gmm", "segmenter", "perception", "scene", "executor")
 
@@ -249,12 +251,18 @@ class Executor(Stage):
     slot = "executor"
 
     @abstractmethod
-    def preview(self, task: Task, scene: Sequence[ObjectObservation]) -> ExecutionReport:
-        """Simulate the task on ``scene`` and predict its outcome; renders frames."""
+    def preview(self, task: Task, scene: Boxes, progress: Progress = None, obstacles: Boxes = ()) -> ExecutionReport:
+        """Simulate the task on ``scene``, clear of ``obstacles`` (boxes), and predict its outcome; renders frames.
+
+        ``progress(done, total)``, if given, is called as it goes (an executor may ignore it).
+        """
 
     @abstractmethod
-    def execute(self, task: Task, scene: Sequence[ObjectObservation]) -> ExecutionReport:
-        """Perform the task and check its success."""
+    def execute(self, task: Task, scene: Boxes, progress: Progress = None, obstacles: Boxes = ()) -> ExecutionReport:
+        """Perform the task (clear of ``obstacles``) and check its success."""
+
+    def close(self) -> None:
+        """Release what the executor holds (simulation clients, a robot's connection); default nothing."""
 
     def workspace(self) -> dict[str, dict[str, Any]] | None:
         """Where each arm reaches, for matching's refusals (:mod:`lfd.online.reach`); None: not known.
@@ -263,6 +271,20 @@ class Executor(Stage):
         ``tool_m`` (the tool's length beyond the flange), ``robot`` (its name as a person says it).
         """
         return None
+
+
+@runtime_checkable
+class JointPlanner(Protocol):
+    """An executor with a robot model, as the robot exports need it (``executor=pybullet``): the joint plan of a
+    preview, the joint limits, home configuration, forward kinematics and frames, and a joint-space replay."""
+
+    def joint_plan(self, task: Task, scene: Sequence[ObjectObservation]) -> tuple[ExecutionReport, dict]: ...
+    def joint_limits(self, arm: str) -> dict[str, Any]: ...
+    def home_joints(self, arm: str) -> np.ndarray: ...
+    def tip_poses(self, arm: str, q: np.ndarray) -> np.ndarray: ...
+    def robot_frames(self, arm: str) -> dict[str, np.ndarray]: ...
+    def replay(self, task: Task, scene: Sequence[ObjectObservation], plans: dict) -> ExecutionReport: ...
+    def program_collisions(self, scene: Boxes, programs: dict, boxes_at_turn: dict, obstacles: Boxes = ()) -> list: ...
 
 
 CONTRACTS: dict[str, type[Stage]] = {

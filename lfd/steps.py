@@ -16,8 +16,6 @@ stage that raises anything but an :class:`~lfd.errors.LfdError` is named by a
 
 from __future__ import annotations
 
-import functools
-import inspect
 import logging
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -28,7 +26,7 @@ from lfd.errors import LfdError
 from lfd.plugins import stage_error
 from lfd.stages import DTW, GMM, Compute, Progress, Selector, Stage
 
-__all__ = ["StepSpec", "STEPS", "LearningStages", "step", "notify", "progress_of", "with_progress", "Progress"]
+__all__ = ["StepSpec", "STEPS", "LearningStages", "step", "notify", "progress_of", "Progress"]
 
 Out = TypeVar("Out", bound=tuple)
 
@@ -280,18 +278,3 @@ def progress_of(hook: Any, task: str) -> Callable[[int, int], None] | None:
     if hook is None:
         return None
     return lambda done, total: notify(hook, "lfd_progress", task=task, done=int(done), total=int(total))
-
-
-def with_progress(method: Callable[..., Any], progress: Callable[[int, int], None] | None) -> dict[str, Any]:
-    """``{"progress": progress}`` when ``method`` accepts it (an optional argument of a stage's method), else ``{}``."""
-    if progress is None or not _takes_progress(getattr(method, "__func__", method)):
-        return {}
-    return {"progress": progress}
-
-
-@functools.lru_cache(maxsize=256)
-def _takes_progress(function: Callable[..., Any]) -> bool:
-    try:
-        return "progress" in inspect.signature(function).parameters
-    except (TypeError, ValueError):
-        return False

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from lfd.stages import ScenePerception, Segmenter, Source
-from lfd.steps import Progress, with_progress
+from lfd.steps import Progress
 from lfd.types import (
     Acquired,
     ArmResult,
@@ -113,6 +113,5 @@ def play(
     progress: Progress = None,
     obstacles: tuple[ObjectObservation, ...] = (),
 ) -> Played:
-    extra = {"obstacles": obstacles} if obstacles else {}  # executors without obstacle support keep working
-    # the executors' progress and obstacles: found by signature until their contract declares them (issue 23)
-    return Played(action(task, scene, **with_progress(action, progress), **extra))
+    # Executor.preview and execute take both in the contract (lfd.stages.Executor)
+    return Played(action(task, scene, progress=progress, obstacles=obstacles))

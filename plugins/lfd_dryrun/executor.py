@@ -40,33 +40,24 @@ import numpy as np
 
 from lfd import geometry as geo
 from lfd.online.detour import avoidance_record, detour, infeasible_report, path_clearance
-from lfd.online.matching import assign
-from lfd.online.obstacles import check_obstacles
+from lfd.online.executor_base import ReproducingExecutor
 from lfd.online.placements import placements
-from lfd.online.reproduction import reproduce
 from lfd.online.step_limits import CHECK as STEP_CHECK
 from lfd.online.step_limits import within_step_limits
 from lfd.params import Interval
-from lfd.stages import Executor
+from lfd.stages import Progress
 from lfd.types import ExecutionReport, ObjectObservation, Reproduction, Task
 
 
-class DryRunExecutor(Executor):
+class DryRunExecutor(ReproducingExecutor):
     """Predict a task's outcome on a scene without moving anything (see module docstring)."""
 
     _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
-        "adapt": [bool],
-        "pin_action_points": [bool],
-        "hold_fraction": [Interval(float, 0.0, 0.5)],
-        "size_tolerance_m": [Interval(float, 0.0, None, closed="neither")],
+        **ReproducingExecutor._parameter_constraints,  # adapt, ..., max_deviation_m: the options every executor has
         "grasp_tolerance_m": [Interval(float, 0.0, None, closed="neither")],
         "place_tolerance_m": [Interval(float, 0.0, None, closed="neither")],
-        "clearance_m": [Interval(float, 0.0, None)],
         "max_shift_m": [Interval(float, 0.0, None, closed="neither")],
         "max_speed_m_s": [Interval(float, 0.0, None, closed="neither")],
-        "fps": [Interval(float, 0.0, None, closed="neither")],
-        "avoid": [bool],
-        "max_deviation_m": [Interval(float, 0.0, None, closed="neither")],
     }
 
     def __init__(
@@ -98,13 +89,21 @@ class DryRunExecutor(Executor):
         self.max_deviation_m = max_deviation_m
 
     def preview(
-        self, task: Task, scene: Sequence[ObjectObservation], obstacles: Sequence[ObjectObservation] = ()
+        self,
+        task: Task,
+        scene: Sequence[ObjectObservation],
+        progress: Progress = None,
+        obstacles: Sequence[ObjectObservation] = (),
     ) -> ExecutionReport:
-        """Predict the outcome of ``task`` on ``scene`` (with ``obstacles``)."""
+        """Predict the outcome of ``task`` on ``scene`` (with ``obstacles``); too quick to report ``progress``."""
         return self._predict(task, scene, tuple(obstacles))
 
     def execute(
-        self, task: Task, scene: Sequence[ObjectObservation], obstacles: Sequence[ObjectObservation] = ()
+        self,
+        task: Task,
+        scene: Sequence[ObjectObservation],
+        progress: Progress = None,
+        obstacles: Sequence[ObjectObservation] = (),
     ) -> ExecutionReport:
         """The same prediction: a dry run moves nothing."""
         return self._predict(task, scene, tuple(obstacles))
@@ -114,11 +113,7 @@ class DryRunExecutor(Executor):
         self, task: Task, scene: Sequence[ObjectObservation], obstacles: tuple[ObjectObservation, ...] = ()
     ) -> ExecutionReport:
         self.validate_params()
-        assignment = assign(task, scene, self.size_tolerance_m)
-        check_obstacles(obstacles, assignment)
-        rep = reproduce(
-            task, assignment, adapt=self.adapt, hold_fraction=self.hold_fraction, pin=self.pin_action_points
-        )
+        assignment, rep = self.reproduce_on(task, scene, obstacles)
         avoidance: dict[str, Any] = {}
         if obstacles and self.avoid:
             learned = rep

@@ -50,11 +50,10 @@ from typing import Any, ClassVar
 import numpy as np
 
 from lfd.online.detour import infeasible_report
+from lfd.online.executor_base import ReproducingExecutor
 from lfd.online.matching import assign
 from lfd.online.obstacles import check_obstacles
-from lfd.online.reproduction import reproduce
 from lfd.params import Interval, Options
-from lfd.stages import Executor
 from lfd.types import ExecutionReport, ObjectObservation, Task
 from lfd_pybullet.abilities import RobotAbilities
 from lfd_pybullet.avoid import PLANNERS, avoid_obstacles
@@ -66,28 +65,21 @@ from lfd_pybullet.recorder import Progress, Recorder
 from lfd_pybullet.robots import ROBOTS
 
 
-class PybulletExecutor(RobotAbilities, ArmPlayer, Executor):
+class PybulletExecutor(RobotAbilities, ArmPlayer, ReproducingExecutor):
     """Preview and execute a task on the simulated cell (see module docstring)."""
 
     _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
-        "adapt": [bool],
-        "pin_action_points": [bool],
-        "hold_fraction": [Interval(float, 0.0, 0.5)],
-        "size_tolerance_m": [Interval(float, 0.0, None, closed="neither")],
+        **ReproducingExecutor._parameter_constraints,  # adapt, ..., max_deviation_m: the options every executor has
         "robot": [Options(ROBOTS)],
         "gui": [bool],
         "render": [bool],
         "overlays": [bool],
-        "fps": [Interval(float, 0.0, None, closed="neither")],
         "width": [Interval(int, 16, 4096)],
         "height": [Interval(int, 16, 4096)],
         "physics_substeps": [Interval(int, 1, 20)],
         "dwell_s": [Interval(float, 0.0, None)],
         "settle_s": [Interval(float, 0.0, None)],
-        "clearance_m": [Interval(float, 0.0, None)],
         "table_height": [Interval(float, 0.3, 1.5)],
-        "avoid": [bool],
-        "max_deviation_m": [Interval(float, 0.0, None, closed="neither")],
         "planner": [Options(PLANNERS)],
         "planning_time_s": [Interval(float, 0.0, None, closed="neither")],
         "max_tilt_deg": [Interval(float, 0.0, 180.0)],
@@ -210,10 +202,7 @@ class PybulletExecutor(RobotAbilities, ArmPlayer, Executor):
         # The boxes stand on the table: their height comes from the table and their perceived size,
         # not from the camera's noisy z (the cell placed them so). x, y and yaw are the perceived ones.
         placed = world.objects()
-        assignment = assign(task, placed, self.size_tolerance_m)
-        rep = reproduce(
-            task, assignment, adapt=self.adapt, hold_fraction=self.hold_fraction, pin=self.pin_action_points
-        )
+        assignment, rep = self.reproduce_on(task, placed)
         avoidance: dict[str, Any] = {}
         self.joint_targets_: dict[str, np.ndarray] = {}  # per planned arm: (m, n) joint targets at its samples
         if obstacles and self.avoid:

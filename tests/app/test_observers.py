@@ -17,7 +17,7 @@ from lfd import hookimpl, hookspecs
 from lfd.errors import DataError, PluginError, StageError
 from lfd.learning.arms import LearningStages, learn_arms
 from lfd.stages import DTW
-from lfd.steps import notify, progress_of, step, with_progress
+from lfd.steps import notify, progress_of, step
 from lfd.types import ArmStream, Distances, Recording
 
 
@@ -116,19 +116,6 @@ def test_the_step_error_hooks_see_the_named_error(pm):
             times=[],
         )
     assert recorder.seen == [("start", "select"), ("error", "select")]
-
-
-def test_with_progress_passes_the_callback_only_where_it_is_accepted():
-    def takes(x, progress=None):
-        return progress
-
-    def does_not(x):
-        return x
-
-    callback = lambda done, total: None  # noqa: E731
-    assert with_progress(takes, callback) == {"progress": callback}
-    assert with_progress(does_not, callback) == {}
-    assert with_progress(takes, None) == {}
 
 
 # --------------------------------------------------------------------------- stages that raise, through learn_arms

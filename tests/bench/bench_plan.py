@@ -80,17 +80,17 @@ def _table(rows: dict[str, list[dict]], solvable: list[bool], title: str) -> Non
     for label, got in rows.items():
         near = [r["closest"] for r in got if r["closest"] is not None]
         closest = f"{statistics.median(near) * 1000:.0f} mm, {min(near) * 1000:.0f} mm" if near else "-"
-        plans = [p for r in got for p in r["planning"]]
+        plans = [p for r in got if not r["refused"] for p in r["planning"]]  # the plans that were played
+        refusing = [p for r in got if r["refused"] for p in r["planning"]]
         moved = [r for r in got if not r["refused"]]
         ok_solvable = sum(r["success"] for r, s in zip(got, solvable) if s)
+        planning = f"{_median(plans)}, {max(plans):.2f}" if plans else "-"
+        planning += f" ({_median(refusing)} to refuse)" if refusing else ""
         print(
             f"| {label} | {sum(r['success'] for r in got)}/{n} | {ok_solvable}/{sum(solvable)} | "
             f"{sum(r['collision'] for r in got)}/{n} | {sum(r['refused'] for r in got)}/{n} | {closest} | "
-            f"{max([r['tilt'] for r in moved] or [0.0]):.0f} deg | "
-            f"{_median(plans)}, {max(plans):.2f}"
-            * bool(plans)
-            + "-" * (not plans)
-            + f" | {_median([r['deviation'] for r in moved])} |"
+            f"{max([r['tilt'] for r in moved] or [0.0]):.0f} deg | {planning} | "
+            f"{_median([r['deviation'] for r in moved])} |"
         )
 
 
@@ -106,15 +106,23 @@ def _save(path: str | None, kind: str, seed: int, arm: str, label: str, row: dic
 def print_tables(path: str) -> None:
     """The tables of the rows a run (or several) appended to ``path``."""
     rows = [json.loads(line) for line in Path(path).read_text().splitlines() if line.strip()]
-    tall = sorted({(r["seed"], r["arm"]) for r in rows if r["kind"] == "tall"})
     by = {(r["kind"], r["seed"], r["arm"], r["label"]): r for r in rows}
     labels = [*CONFIGS]
+    # the scenes every configuration and the reference ran on (a run stopped part-way leaves the rest out)
+    tall = sorted(
+        {(r["seed"], r["arm"]) for r in rows if r["kind"] == "tall"}
+        - {(s, a) for _, s, a, _ in by for lb in [*labels, "reference"] if ("tall", s, a, lb) not in by}
+    )
     solvable = [bool(by.get(("tall", s, a, "reference"), {}).get("success")) for s, a in tall]
     ref = next((r["reference_s"] for r in rows if r["label"] == "reference"), float("nan"))
     table = {lb: [by[("tall", s, a, lb)] for s, a in tall if ("tall", s, a, lb) in by] for lb in labels}
     print()
     _table(table, solvable, f"{len(tall)} scenes, a tall post by an action point (CPU: {cpu()}; reference {ref:g} s)")
-    short = sorted({(r["seed"], r["arm"]) for r in rows if r["kind"] == "short"})
+    short = sorted(
+        (s, a)
+        for s, a in {(r["seed"], r["arm"]) for r in rows if r["kind"] == "short"}
+        if all(("short", s, a, lb) in by for lb in ("band", "auto"))
+    )
     if short:
         print()
         got = {lb: [by[("short", s, a, lb)] for s, a in short] for lb in ("band", "auto")}

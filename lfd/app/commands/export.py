@@ -36,6 +36,7 @@ from lfd.app.run import Run, default_task_name
 from lfd.errors import LibraryError, ParameterError, StageUnavailableError
 from lfd.io.export_target import write_export
 from lfd.io.task_names import check_task_name
+from lfd.stages import JointPlanner
 from lfd.types import ObjectObservation, Task
 
 __all__ = ["FORMATS", "export_command", "demonstrated_scene", "check_start_option", "export_starts"]
@@ -73,9 +74,10 @@ def _task(run: Run) -> Task:
         return lib.get(name, version)
 
 
-def _executor(run: Run, need: str) -> Any:
+def _executor(run: Run, need: str) -> JointPlanner:
+    """The executor, when it has a robot model (:class:`lfd.stages.JointPlanner`: ``need`` is one of its methods)."""
     executor = run.build("executor")
-    if not hasattr(executor, need):
+    if not isinstance(executor, JointPlanner):
         fmt = getattr(run.cfg.export.format, "value", run.cfg.export.format)
         raise StageUnavailableError(
             f"stage=export export.format={fmt} needs the robot model of an executor that has {need}(): expected "

@@ -54,12 +54,9 @@ def _render(
     executor = lfd.create("executor", name, **{**params, "render": True})
     executor.frame_slice_ = part  # frames k, k + n, ... (the pybullet recorder reads it)
     try:
-        extra = {"obstacles": tuple(obstacles)} if obstacles else {}
-        report = executor.preview(task, list(scene), **extra)
+        report = executor.preview(task, list(scene), obstacles=tuple(obstacles))
     finally:
-        close = getattr(executor, "close", None)
-        if close is not None:
-            close()
+        executor.close()
     if report.frames is not None:
         np.save(path, np.asarray(report.frames, np.uint8), allow_pickle=False)
 
