@@ -105,3 +105,22 @@ def test_a_post_by_the_grasp_is_refused_before_anything_moves_naming_arm_action_
     why = report.details["infeasible"]
     assert why.startswith("left arm: at the ") and "'post'" in why and "executor." in why, why
     assert report.details["avoidance"]["left"]["planner"] == "ompl"
+
+
+@pytest.mark.slow
+def test_auto_without_ompl_stays_with_the_band_and_says_so(assembly, scene, no_ompl):
+    from lfd.online.obstacles import parse_obstacles
+
+    a = {o.name: o for o in scene}["A"]
+    post = parse_obstacles(
+        [{"name": "post", "position": [a.pose[0] - 0.075, a.pose[1], 0.85], "size": [0.04, 0.04, 0.2]}]
+    )[0]
+    ex = lfd.create("executor", "pybullet", render=False)
+    try:
+        report = ex.preview(assembly, scene, obstacles=[post])
+    finally:
+        ex.close()
+    left = report.details["avoidance"]["left"]
+    assert left["planner"] == "band" and not left["feasible"]
+    assert "the path stays" in left["why"] and "'ompl' package is not installed" in left["why"]
+    assert "lfd[plan]" in report.details["infeasible"]
