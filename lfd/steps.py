@@ -21,6 +21,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
+from pluggy import HookCaller
+
 from lfd import types as t
 from lfd.errors import LfdError
 from lfd.plugins import stage_error
@@ -246,7 +248,7 @@ def notify(hook: Any, hook_name: str, **kwargs: Any) -> None:
     if hook is None:
         return
     caller = getattr(hook, hook_name)
-    impls = caller.get_hookimpls() if hasattr(caller, "get_hookimpls") else None
+    impls = caller.get_hookimpls() if isinstance(caller, HookCaller) else None
     if impls is None or any(i.hookwrapper or i.wrapper for i in impls):  # not plain pluggy implementations
         _guarded(caller, "a hook wrapper" if impls else "the hook", hook_name, kwargs)
         return
