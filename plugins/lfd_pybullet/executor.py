@@ -170,6 +170,15 @@ class PybulletExecutor(RobotAbilities, ArmPlayer, ReproducingExecutor):
             world.close()
         self._worlds: dict[str, Any] = {}  # mode -> World
 
+    def workspace(self) -> dict[str, dict[str, Any]]:
+        """Each arm's base and reach on the cell (:mod:`lfd_pybullet.reach`): matching refuses boxes beyond it."""
+        from lfd_pybullet.layout import layout_from_params
+        from lfd_pybullet.reach import workspace
+        from lfd_pybullet.robots import robot_model
+
+        model = robot_model(self.robot, type(self).__name__).name  # ur10 falls back to kuka_iiwa without its URDF
+        return workspace(model, layout_from_params(None, self.table_height, owner=type(self).__name__))
+
     def _world(self, mode: str) -> Any:
         from lfd_pybullet.world import World, layout_from_params
 

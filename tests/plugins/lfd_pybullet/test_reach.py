@@ -28,3 +28,11 @@ def test_a_box_beyond_the_ur5s_reach_is_refused(synth, assembly):
         NoMatchError, match=r"outside the robot's workspace: right_pick_1 \('B'\) .* the UR5 reaches 0\.85 m"
     ):
         best_match(cand, scene, workspace=workspace("ur5", layout_from_params()))
+
+
+def test_the_pybullet_executor_declares_its_arms_workspace():
+    import lfd
+
+    ws = lfd.create("executor", "pybullet", robot="ur5").workspace()
+    assert sorted(ws) == ["left", "right"] and ws["left"]["reach_m"] == 0.85 and ws["right"]["tool_m"] == 0.10
+    assert lfd.create("executor", "dryrun").workspace() is None  # no robot model: nothing is checked
