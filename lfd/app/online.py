@@ -92,7 +92,10 @@ class _Phase:
         """Perceive, match, preview, then the green light and the execution; the exit status."""
         run = self.run
         seen = step(run.hook, "perceive", perceive_scene, seed=int(run.cfg.seed), perception=run.build("scene"))
-        matched = step(run.hook, "match", match_scene, scene=seen.scene, library_path=run.library_path)
+        workspace = run.build("executor").workspace()  # where the robot reaches: matching refuses beyond it
+        matched = step(
+            run.hook, "match", match_scene, scene=seen.scene, library_path=run.library_path, workspace=workspace
+        )
         self.task, self.scene, self.obstacles = matched.task, seen.scene, seen.obstacles
         self.summary = OnlineSummary(MatchedTask.of(matched), obstacles=[o.name for o in self.obstacles] or None)
         from lfd.app.perceived import summary_keys

@@ -53,16 +53,18 @@ def _json(value: Any) -> Any:
 
 @dataclass
 class MatchedTask(Part):
-    """``online.{task, version, score, assignment}``: the stored task that matched the scene."""
+    """``online.{task, version, score, assignment, match_why}``: the stored task that matched the scene."""
 
     task: str
     version: int
     score: float
     assignment: dict[str, str]
+    match_why: str | None = None  # what matching compared (sizes, relations, the rigid move, the reach)
 
     @classmethod
     def of(cls, matched: Matched) -> MatchedTask:
-        return cls(matched.task.name, matched.task.version, float(matched.score), dict(matched.assignment))
+        why = matched.why or None
+        return cls(matched.task.name, matched.task.version, float(matched.score), dict(matched.assignment), why)
 
 
 @dataclass

@@ -15,3 +15,4 @@ def test_boxes_moved_20_cm_and_turned_45_degrees_are_matched_and_the_task_is_don
     online = summary_of(run)["online"]
     assert proc.returncode == 0 and online["success"] is True, proc.stdout + proc.stderr
     assert online["task"] == "assembly" and 0.0 < online["score"] < 0.9  # the pose distance lowers the score
+    assert "found by size" in online["match_why"] and "up to a rigid move of the scene" in online["match_why"]
