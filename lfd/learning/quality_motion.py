@@ -133,18 +133,24 @@ def detours(
     out: list[Candidate] = []
     for lo, hi, peak in _windows(size[i], limit, max(1, int(0.15 / dt))):
         k = int(round(at_ref[peak]))
-        kind = "overshoot" if _is_overshoot(al, offsets[i][peak], k, actions) else "detour"
+        kind = "overshoot" if _is_overshoot(al, offsets[i][peak], k, actions, dt) else "detour"
         out.append((kind, lo, hi, float(size[i][peak])))
     return out
 
 
-def _is_overshoot(al: Aligned, offset: np.ndarray, k: int, actions: list[tuple[int, int]]) -> bool:
+def _cos(a: np.ndarray, b: np.ndarray) -> float:
+    denom = float(np.linalg.norm(a) * np.linalg.norm(b))
+    return float(a @ b) / denom if denom > 0 else 0.0
+
+
+def _is_overshoot(al: Aligned, offset: np.ndarray, k: int, actions: list[tuple[int, int]], dt: float) -> bool:
     for a_lo, a_hi in actions:
         if not a_lo <= k <= a_hi or k < a_hi - OVERSHOOT_TAIL * (a_hi - a_lo):
             continue
-        incoming = al.consensus[k] - al.consensus[a_lo]  # the way the action has come (a carry: the box to here)
-        denom = float(np.linalg.norm(incoming) * np.linalg.norm(offset))
-        return denom > 0 and float(incoming @ offset) / denom > OVERSHOOT_COS
+        # along the way the action has come (a carry: from the box to here), and not across the way it goes here
+        came = al.consensus[k] - al.consensus[a_lo]
+        here = al.consensus[min(k + 1, len(al.consensus) - 1)] - al.consensus[max(k - int(round(1.0 / dt)), 0)]
+        return _cos(came, offset) > OVERSHOOT_COS and _cos(here, offset) > 0.2
     return False
 
 
@@ -212,32 +218,28 @@ def wobbles(al: Aligned, i: int, amp: list[np.ndarray]) -> list[Candidate]:
 
 
 def overshoots(
-    al: Aligned, i: int, past: list[list[tuple[int, int, float]]], exc: tuple[list[np.ndarray], list[np.ndarray]]
+    al: Aligned, i: int, past: list[list[tuple[int, int, float, int]]], exc: tuple[list[np.ndarray], list[np.ndarray]]
 ) -> list[Candidate]:
     """Demonstration i going on past where an action of its own ends (``past`` from :func:`past_ends`) beyond
-    OVERSHOOT_M and OVERSHOOT_Z times the others' median, and off the consensus by at least half of it there
-    (``exc`` from :func:`excursions`: a letter whose stroke passes its end point is no overshoot). Its own path,
-    so that no alignment hides a few centimetres."""
-    level = float(np.median([s for j, found in enumerate(past) if j != i for *_, s in found] or [0.0]))
+    OVERSHOOT_M and OVERSHOOT_Z times the others' median, and off the consensus by at least half of it where it
+    is farthest (``exc`` from :func:`excursions`: a letter whose stroke passes its end point is no overshoot).
+    Its own path, so that no alignment hides a few centimetres."""
+    level = float(np.median([f[2] for j, found in enumerate(past) if j != i for f in found] or [0.0]))
     limit = max(OVERSHOOT_M, OVERSHOOT_Z * level)
     off = exc[1][i]
-    return [
-        ("overshoot", lo, hi, size)
-        for lo, hi, size in past[i]
-        if size > limit and float(off[lo : hi + 1].max()) >= 0.5 * size
-    ]
+    return [("overshoot", lo, hi, size) for lo, hi, size, peak in past[i] if size > limit and off[peak] >= 0.5 * size]
 
 
-def past_ends(al: Aligned, grippers: list[np.ndarray]) -> list[list[tuple[int, int, float]]]:
+def past_ends(al: Aligned, grippers: list[np.ndarray]) -> list[list[tuple[int, int, float, int]]]:
     """Per demonstration, per action end (a gripper switch, its last sample): ``(lo, hi, size)``, the stretch from
     its first arrival at the end point to its return, and how far (m) it went away in between; once per arm for
     :func:`overshoots`."""
     return [_past_ends(p, np.asarray(g, bool)) for p, g in zip(al.p, grippers)]
 
 
-def _past_ends(p: np.ndarray, gripper: np.ndarray) -> list[tuple[int, int, float]]:
-    """``(lo, hi, size)`` per action end of ``p`` (n, 3): from the first time it comes within OVERSHOOT_NEAR of the
-    end point to when it is back, and how far (m) it went from it in between."""
+def _past_ends(p: np.ndarray, gripper: np.ndarray) -> list[tuple[int, int, float, int]]:
+    """``(lo, hi, size, peak)`` per action end of ``p`` (n, 3): from the first time it comes within OVERSHOOT_NEAR of
+    the end point to when it is back, how far (m) it went from it in between, and where it was farthest."""
     ends = [*np.flatnonzero(np.diff(gripper.astype(np.int8))).tolist(), len(p) - 1]
     starts = [0, *(e + 1 for e in ends[:-1])]
     out = []
@@ -250,5 +252,5 @@ def _past_ends(p: np.ndarray, gripper: np.ndarray) -> list[tuple[int, int, float
         peak = arrive + int(np.argmax(away[arrive:]))
         back = np.flatnonzero(away[peak:] <= 0.2 * away[peak])
         hi = peak + (int(back[0]) if len(back) else len(away) - 1 - peak)
-        out.append((s + arrive, s + hi, float(away[peak])))
+        out.append((s + arrive, s + hi, float(away[peak]), s + peak))
     return out
