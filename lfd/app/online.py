@@ -28,11 +28,11 @@ from typing import Any
 from lfd.app.config import stage_params
 from lfd.app.console.checks import failure_words
 from lfd.app.figures.preview_video import VIDEO_FILE, BackgroundVideo, renders_frames
-from lfd.app.online_summary import ArmAvoidance, MatchedTask, OnlineSummary
+from lfd.app.online_summary import ArmAvoidance, MatchedTask, OnlineSummary, Unmatched
 from lfd.app.run import Run
 from lfd.app.steps import match_scene, perceive, play
 from lfd.app.stopping import EXIT_NOT_DONE
-from lfd.errors import DataError, StageUnavailableError
+from lfd.errors import DataError, NoMatchError, StageUnavailableError
 from lfd.stages import Executor, ScenePerception
 from lfd.steps import progress_of, step
 from lfd.types import ExecutionReport, ObjectObservation, Perceived
@@ -93,9 +93,13 @@ class _Phase:
         run = self.run
         seen = step(run.hook, "perceive", perceive_scene, seed=int(run.cfg.seed), perception=run.build("scene"))
         workspace = run.build("executor").workspace()  # where the robot reaches: matching refuses beyond it
-        matched = step(
-            run.hook, "match", match_scene, scene=seen.scene, library_path=run.library_path, workspace=workspace
-        )
+        try:
+            matched = step(
+                run.hook, "match", match_scene, scene=seen.scene, library_path=run.library_path, workspace=workspace
+            )
+        except NoMatchError as exc:  # exit status 3: online.match_why says what was compared, or why refused
+            run.summary.online = Unmatched(exc.why)
+            raise
         self.task, self.scene, self.obstacles = matched.task, seen.scene, seen.obstacles
         self.summary = OnlineSummary(MatchedTask.of(matched), obstacles=[o.name for o in self.obstacles] or None)
         from lfd.app.perceived import summary_keys

@@ -23,7 +23,7 @@ from typing import Any
 
 from lfd.types import Matched
 
-__all__ = ["Part", "MatchedTask", "ArmAvoidance", "OnlineSummary"]
+__all__ = ["Part", "MatchedTask", "Unmatched", "ArmAvoidance", "OnlineSummary"]
 
 
 class Part:
@@ -65,6 +65,13 @@ class MatchedTask(Part):
     def of(cls, matched: Matched) -> MatchedTask:
         why = matched.why or None
         return cls(matched.task.name, matched.task.version, float(matched.score), dict(matched.assignment), why)
+
+
+@dataclass
+class Unmatched(Part):
+    """``online.match_why`` of a scene that no task matched, or that matching refused (exit status 3)."""
+
+    match_why: str
 
 
 @dataclass

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from lfd._version import __version__
-from lfd.app.online_summary import OnlineSummary, Part
+from lfd.app.online_summary import OnlineSummary, Part, Unmatched
 from lfd.hookspecs import hookimpl
 from lfd.io.jsonable import dumps, jsonable
 from lfd.learning.ends import final_point_error
@@ -57,7 +57,7 @@ class RunSummary:
     recordings: list[dict[str, Any]] | None = None
     task: dict[str, Any] | None = None
     figures: list[str] | None = None
-    online: OnlineSummary | None = None
+    online: OnlineSummary | Unmatched | None = None
     library: dict[str, Any] | None = None
     correct: dict[str, Any] | None = None
     export: dict[str, Any] | None = None
@@ -129,7 +129,7 @@ class RunSummary:
             )
         elif self.task:
             lines.append(f"  task not stored: {self.task['why']}")
-        if self.online is not None:
+        if isinstance(self.online, OnlineSummary):
             o = self.online
             checks = o.checks if o.checks is not None else (o.predicted_checks or {})
             failed = [k for k, v in checks.items() if not v]
