@@ -125,7 +125,8 @@ def _correction(run: Run, task: Task, arm: str) -> Recording:
     from lfd.io.store import RecordingStore
 
     # one teacher, told what was wrong: no mistake this time
-    teacher = source.set_params(n_teachers=1, mistake_probability=0.0) if hasattr(source, "n_teachers") else source
+    one = "n_teachers" in source.get_params(deep=False)  # a simulated cell's teachers: one, without mistakes
+    teacher = source.set_params(n_teachers=1, mistake_probability=0.0) if one else source
     start = len(RecordingStore(run.recordings_path)) if run.recordings_path.exists() else 0
     return step(
         run.hook,
