@@ -9,6 +9,7 @@ regrasp in seconds. ``where`` in (0, 1) places the mistake along the motion.
 from __future__ import annotations
 
 import numpy as np
+from scipy.ndimage import minimum_filter1d
 
 from lfd.geometry import min_jerk
 
@@ -53,7 +54,13 @@ def inject(stream: Stream, kind: str, size: float, where: float, rng: np.random.
         return (t, pose, grip), (float(t[lo]), float(t[hi]))
     if kind == "pause":  # stands still for `size` s where it was moving
         speed = np.linalg.norm(np.gradient(pose[:, :3], axis=0), axis=1)
-        moving = np.flatnonzero(speed > 0.5 * np.median(speed))
+        # where it moves briskly: half the median speed of its moving samples (an arm may wait for most of a
+        # session while the other one works; a pause next to that wait would only lengthen it)
+        brisk = 0.5 * np.median(speed[speed > 0.01 * speed.max()])
+        # ... and still moving a second either side (a pause just before a wait is matched to that wait)
+        around = minimum_filter1d(speed, size=max(3, int(2.0 / dt)), mode="nearest")
+        moving = np.flatnonzero((speed > brisk) & (around > 0.2 * brisk))
+        moving = moving if len(moving) else np.flatnonzero(speed > brisk)
         k = int(moving[np.argmin(np.abs(moving - k))])
         m = int(round(size / dt))
         pose = np.concatenate([pose[:k], np.repeat(pose[k : k + 1], m, axis=0), pose[k:]])
