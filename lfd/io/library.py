@@ -41,6 +41,7 @@ from pathlib import Path
 from lfd._version import __version__
 from lfd.errors import LibraryError
 from lfd.io import library_schema as schema
+from lfd.io.library_frames import read_frames, with_frames
 from lfd.io.library_open import enable_wal, open_library
 from lfd.io.library_rows import (
     CHOSEN,
@@ -265,8 +266,9 @@ class TaskLibrary:
                 "ORDER BY position",
                 (row[0],),
             ).fetchall()
+            frames = read_frames(cur, row[0], self._version)
         with decoding(self.path, "reading it", name, row[1]):
-            return decode_task(name, row, objects, arms)
+            return with_frames(decode_task(name, row, objects, arms), frames)
 
     def candidates(self) -> builtins.list[Candidate]:  # builtins: the method list() shadows the type here
         """The active version of every task as :class:`lfd.types.Candidate` (no trajectory read).

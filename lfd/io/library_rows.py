@@ -21,6 +21,7 @@ from lfd._version import __version__
 from lfd.errors import LfdError, LibraryError
 from lfd.geometry import distinct_objects
 from lfd.io import library_schema as schema
+from lfd.io.library_frames import insert_frames
 from lfd.types import (
     Action,
     ArmModel,
@@ -281,6 +282,7 @@ def insert_task(cur: sqlite3.Cursor, task: Task, version: int, created: str, act
             for i, (arm, m) in enumerate(task.arms.items())
         ],
     )
+    insert_frames(cur, tid, task.arms)  # positions as in ``arms``
 
 
 def version_arg(version: object, path: Path) -> int | None:

@@ -11,7 +11,8 @@ Tables (no pickles anywhere):
 - ``shapes``: the distinct perceived objects (centre, size) in plain columns,
   so that matching reads one small table and deserialises no trajectory;
 - ``arms``: per arm the mixture model and the learned trajectory with its
-  covariance, as ``.npy`` bytes (exact float64 round trip).
+  covariance, as ``.npy`` bytes (exact float64 round trip);
+- ``arm_frames``: the frames of a task-parameterised arm model (``gmm=tpgmm``).
 
 Schema versions
 ---------------
@@ -25,6 +26,9 @@ Schema versions
    version matching uses (``active_version``; NULL: the newest stored one). A
    version-2 file is migrated when opened for writing: each name gets its highest
    stored version and no active marker, so matching behaves as before.
+4. ``arm_frames``: a task-parameterised arm model's frames (:mod:`lfd.io.library_frames`), one row per
+   framed arm keyed by ``(task_id, position)``. A version-3 file is migrated when opened for writing (an
+   empty table: its tasks stay plain mixtures); read-only, it is read as it is, without frames.
 
 A file is an lfd library when its ``meta`` table says ``created_by = 'lfd ...'``
 and has a ``schema_version``; :func:`identify` checks that, the version, and the
@@ -62,8 +66,8 @@ __all__ = [
     "action_points_from_json",
 ]
 
-SCHEMA_VERSION = 3
-TABLES = ("objects", "shapes", "arms")  # the tables of a task's rows besides ``tasks``
+SCHEMA_VERSION = 4
+TABLES = ("objects", "shapes", "arms", "arm_frames")  # the tables of a task's rows besides ``tasks``
 MAX_VERSION = 2**62  # far beyond any real count; SQLite's integers end at 2**63 - 1
 _REQUIRED: dict[int, dict[str, set[str]]] = {  # schema version -> the tables and columns it adds
     1: {
@@ -86,7 +90,13 @@ _REQUIRED: dict[int, dict[str, set[str]]] = {  # schema version -> the tables an
     },
     2: {"tasks": {"labels", "action_points"}},
     3: {"names": {"name", "last_version", "active_version"}},
+    4: {"arm_frames": {"task_id", "position", "frame_names", "frame_means", "frame_covariances", "reference_frames"}},
 }
+FRAMES_DDL = (
+    "CREATE TABLE arm_frames (task_id INTEGER NOT NULL, position INTEGER NOT NULL, frame_names TEXT NOT NULL, "
+    "frame_means BLOB NOT NULL, frame_covariances BLOB NOT NULL, reference_frames BLOB NOT NULL, "
+    "PRIMARY KEY (task_id, position))"
+)
 
 _DDL = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -109,6 +119,7 @@ CREATE TABLE arms (
     t BLOB NOT NULL, pose BLOB NOT NULL, covariance BLOB NOT NULL, PRIMARY KEY (task_id, arm));
 CREATE TABLE names (name TEXT PRIMARY KEY, last_version INTEGER NOT NULL, active_version INTEGER);
 """
+_DDL += FRAMES_DDL + ";\n"
 
 
 def create(cur: sqlite3.Cursor, created_by: str) -> None:
@@ -198,6 +209,8 @@ def migrate(cur: sqlite3.Cursor, from_version: int) -> None:
     if from_version < 3:
         cur.execute("CREATE TABLE names (name TEXT PRIMARY KEY, last_version INTEGER NOT NULL, active_version INTEGER)")
         cur.execute("INSERT INTO names SELECT name, MAX(version), NULL FROM tasks GROUP BY name")
+    if from_version < 4:
+        cur.execute(FRAMES_DDL)
     cur.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),))
 
 

@@ -113,7 +113,7 @@ def lfd_library(path: Path, synth, versions: int = 1) -> Path:
 @pytest.mark.parametrize(
     ("value", "pattern"),
     [
-        ("abc", r"its schema_version: expected an integer in \[1, 3\], received 'abc'"),
+        ("abc", rf"its schema_version: expected an integer in \[1, {SCHEMA_VERSION}\], received 'abc'"),
         ("-1", r"received '-1'"),
         ("0", r"received '0'"),
         ("2.0", r"received '2\.0'"),

@@ -102,12 +102,13 @@ def test_matching_considers_the_active_version_of_every_name(tmp_path, synth):
 
 # ------------------------------------------------------------------ schema 2 -> 3
 def _schema_2_library(path, synth) -> None:
-    """A library as lfd wrote schema 2 (no 'names' table), with versions 1 and 2 of 'assembly'."""
+    """A library as lfd wrote schema 2 (no 'names', nor schema 4's 'arm_frames'), versions 1 and 2 of 'assembly'."""
     with TaskLibrary(path) as lib:
         lib.add(synth.task(seed=0))
         lib.add(synth.task(seed=1))
     with sqlite3.connect(path) as conn:
         conn.execute("DROP TABLE names")
+        conn.execute("DROP TABLE arm_frames")
         conn.execute("UPDATE meta SET value = '2' WHERE key = 'schema_version'")
     conn.close()
 
