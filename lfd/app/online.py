@@ -20,7 +20,6 @@ the phase hands its page only to the green light, which waits for the click.
 from __future__ import annotations
 
 import contextlib
-import inspect
 import time
 from collections.abc import Iterator
 from typing import Any
@@ -32,7 +31,7 @@ from lfd.app.online_summary import ArmAvoidance, MatchedTask, OnlineSummary, Unm
 from lfd.app.run import Run
 from lfd.app.steps import match_scene, perceive, play
 from lfd.app.stopping import EXIT_NOT_DONE
-from lfd.errors import DataError, NoMatchError, StageUnavailableError
+from lfd.errors import DataError, NoMatchError
 from lfd.stages import Executor, ScenePerception
 from lfd.steps import progress_of, step
 from lfd.types import ExecutionReport, ObjectObservation, Perceived
@@ -47,13 +46,6 @@ def perceive_scene(seed: int, perception: ScenePerception) -> Perceived:
     scene = perceive(seed, perception).scene
     record = perception_record(perception, scene, seed)
     return Perceived(scene, tuple(perception.perceive_obstacles(seed=seed)), record)
-
-
-def _accepts_obstacles(method: Any) -> bool:
-    try:
-        return "obstacles" in inspect.signature(method).parameters
-    except (TypeError, ValueError):
-        return False
 
 
 def online(run: Run) -> int:
@@ -131,15 +123,8 @@ class _Phase:
 
     def _obstacles_for(self, executor: Executor) -> dict[str, tuple[ObjectObservation, ...]]:
         """The executor's ``obstacles`` argument, when ``scene.obstacles`` lists any."""
-        if not self.obstacles:
-            return {}
-        if not _accepts_obstacles(executor.preview):
-            raise StageUnavailableError(
-                f"scene.obstacles lists {len(self.obstacles)} obstacle(s), but executor={self.run.cfg.executor.name} "
-                "cannot avoid obstacles (its preview takes no obstacles argument): expected an executor that does, "
-                "such as executor=pybullet or executor=dryrun. Use one of them, or remove scene.obstacles."
-            )
-        return {"obstacles": self.obstacles}
+        # every executor takes them (lfd.stages.Executor's contract)
+        return {"obstacles": self.obstacles} if self.obstacles else {}
 
     def _preview(self, executor: Executor, extra: dict[str, Any]) -> ExecutionReport:
         """The task played in the virtual environment; no collision-free path stops the run here."""

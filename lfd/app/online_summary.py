@@ -83,6 +83,9 @@ class ArmAvoidance(Part):
     min_clearance_m: float | None = None
     max_deviation_m: float | None = None
     iterations: int | None = None
+    planner: str | None = None  # what kept it clear: band, or ompl (executor.planner; issue 23)
+    planning_s: float | None = None  # the time OMPL took for this arm
+    max_tilt_deg: float | None = None  # the held box's largest tilt from how it was grasped
 
     @classmethod
     def from_details(cls, details: Mapping[str, Any]) -> ArmAvoidance:
