@@ -106,10 +106,8 @@ def pose_in_frame(t: float, pose: _Vector, frame: str = FRAME) -> dict[str, Any]
     return {"timestamp": stamp(t), "frame_id": frame, "pose": pose_msg(pose)}
 
 
-_POSE_IN_FRAME = (
-    '{"timestamp":{"sec":%d,"nsec":%d},"frame_id":%s,"pose":{"position":{"x":%r,"y":%r,"z":%r},'
-    '"orientation":{"x":%r,"y":%r,"z":%r,"w":%r}}}'
-)
+_POSE = '{"position":{"x":%r,"y":%r,"z":%r},"orientation":{"x":%r,"y":%r,"z":%r,"w":%r}}'
+_POSE_IN_FRAME = '{"timestamp":{"sec":%d,"nsec":%d},"frame_id":%s,"pose":' + _POSE + "}"
 
 
 def poses_in_frame_json(
@@ -125,6 +123,19 @@ def poses_in_frame_json(
         (_POSE_IN_FRAME % (*divmod(origin_ns + to_ns(t), 1_000_000_000), name, *p)).encode()
         for t, p in zip(times, poses.tolist())
     ]
+
+
+def poses_in_frame_encoded(t: float, poses: np.ndarray, frame: str = FRAME, origin_ns: int = 0) -> bytes:
+    """``json.dumps(poses_in_frame(t, poses, frame))``'s bytes, its stamp shifted by ``origin_ns``, poses (n, 7).
+
+    The same template as :func:`poses_in_frame_json`: a whole path as dicts, walked by the stamp
+    shift and the encoder, was most of the run log's time at the paper's size."""
+    poses = np.asarray(poses, dtype=np.float64).reshape(-1, 7)
+    if not np.isfinite(poses).all():
+        raise ValueError("Out of range float values are not JSON compliant")
+    sec, nsec = divmod(origin_ns + to_ns(t), 1_000_000_000)
+    body = ",".join([_POSE % tuple(p) for p in poses.tolist()])
+    return f'{{"timestamp":{{"sec":{sec},"nsec":{nsec}}},"frame_id":{json.dumps(frame)},"poses":[{body}]}}'.encode()
 
 
 def poses_in_frame(t: float, poses: np.ndarray, frame: str = FRAME) -> dict[str, Any]:

@@ -18,6 +18,7 @@ __all__ = ["shift_stamps", "JsonMcapWriter"]
 
 def shift_stamps(message: Any, origin_ns: int) -> Any:
     """``message`` with ``origin_ns`` added to every Foxglove ``timestamp`` ``{sec, nsec}`` in it."""
+    # only dicts and lists are walked: a call per number of a long array was most of the shift's time
     if isinstance(message, dict):
         out = {}
         for key, value in message.items():
@@ -25,10 +26,10 @@ def shift_stamps(message: Any, origin_ns: int) -> Any:
                 sec, nsec = divmod(int(value["sec"]) * 1_000_000_000 + int(value["nsec"]) + origin_ns, 1_000_000_000)
                 out[key] = {"sec": sec, "nsec": nsec}
             else:
-                out[key] = shift_stamps(value, origin_ns)
+                out[key] = shift_stamps(value, origin_ns) if isinstance(value, (dict, list)) else value
         return out
     if isinstance(message, list):
-        return [shift_stamps(v, origin_ns) for v in message]
+        return [shift_stamps(v, origin_ns) if isinstance(v, (dict, list)) else v for v in message]
     return message
 
 

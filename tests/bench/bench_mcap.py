@@ -8,12 +8,18 @@ same exact arrays but nothing Foxglove can show.
 
 from __future__ import annotations
 
+import contextlib
+import json
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
+from unittest import mock
 
 import numpy as np
 
 from lfd.app.runlog.log import RunLog
+from lfd.io import foxglove, mcap_writer
 from lfd.io.recordings import read_recording, save_recording
 from lfd.io.store import RecordingStore
 from tests.bench.measure import best_of
@@ -44,7 +50,9 @@ def run(quick: bool = False) -> list[dict]:
             log.lfd_step_start(step="load", inputs={})
             log.lfd_step_end(step="load", inputs={}, outputs={"recordings": [rec] * 5})
 
-    t_runlog = best_of(runlog, repeats=2)
+    t_runlog = best_of(runlog, repeats=3)
+    with _before_pr24():
+        t_runlog_before = best_of(runlog, repeats=3)
     samples = sum(len(s) for s in rec.arms.values())
     what = f"{len(rec.arms)} arms x {samples // len(rec.arms)} samples, {path.stat().st_size / 1e6:.2f} MB file"
     return [
@@ -61,8 +69,50 @@ def run(quick: bool = False) -> list[dict]:
             "note": what,
         },
         {"case": "RecordingStore.append", "seconds": round(t_append, 4), "note": what},
-        {"case": "run log of the load step, 5 recordings", "seconds": round(t_runlog, 4), "note": what},
+        {
+            "case": "run log of the load step, 5 recordings",
+            "seconds": round(t_runlog, 4),
+            "time_vs_before": round(t_runlog / t_runlog_before, 2),
+            "note": what,
+        },
+        {
+            "case": "the same, encoded as before issue 24 (path as dicts, every number walked)",
+            "seconds": round(t_runlog_before, 4),
+            "note": "the same bytes",
+        },
     ]
+
+
+def _shift_stamps_before(message: Any, origin_ns: int) -> Any:
+    """lfd.io.mcap_writer.shift_stamps before issue 24: one call per value, numbers included."""
+    if isinstance(message, dict):
+        out = {}
+        for key, value in message.items():
+            if key == "timestamp" and isinstance(value, dict) and set(value) == {"sec", "nsec"}:
+                sec, nsec = divmod(int(value["sec"]) * 1_000_000_000 + int(value["nsec"]) + origin_ns, 1_000_000_000)
+                out[key] = {"sec": sec, "nsec": nsec}
+            else:
+                out[key] = _shift_stamps_before(value, origin_ns)
+        return out
+    if isinstance(message, list):
+        return [_shift_stamps_before(v, origin_ns) for v in message]
+    return message
+
+
+@contextlib.contextmanager
+def _before_pr24() -> Iterator[None]:
+    """The run log's encoding before issue 24, side by side in one run: the path built as dicts, walked
+    whole by the stamp shift and written by ``json.dumps`` (the bytes are the same)."""
+
+    def path_before(t: float, poses: np.ndarray, frame: str = foxglove.FRAME, origin_ns: int = 0) -> bytes:
+        message = _shift_stamps_before(foxglove.poses_in_frame(t, poses, frame), origin_ns)
+        return json.dumps(message, separators=(",", ":"), allow_nan=False).encode()
+
+    with (
+        mock.patch.object(foxglove, "poses_in_frame_encoded", path_before),
+        mock.patch.object(mcap_writer, "shift_stamps", _shift_stamps_before),
+    ):
+        yield
 
 
 def main() -> None:

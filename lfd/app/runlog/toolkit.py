@@ -112,7 +112,8 @@ class Toolkit:
         """
         at = self.now() if at is None else at
         rel = np.asarray(t, float) - float(t[0]) if len(t) else np.zeros(0)
-        self.writer.write(f"{topic}/path", "foxglove.PosesInFrame", at, foxglove.poses_in_frame(at, pose))
+        path = foxglove.poses_in_frame_encoded(at, pose, origin_ns=self.writer.origin_ns)
+        self.writer.write_encoded(f"{topic}/path", "foxglove.PosesInFrame", at, path)
         keep = _thin(rel)
         poses = foxglove.poses_in_frame_json([at] * len(keep), np.asarray(pose)[keep], origin_ns=self.writer.origin_ns)
         for data in poses:
