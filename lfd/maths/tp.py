@@ -16,13 +16,21 @@ would otherwise move the components along time.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from itertools import combinations
 
 import numpy as np
 
 from lfd import quaternion as quat
 from lfd.types import LearnedTrajectory, MixtureModel
 
-__all__ = ["FramedMixture", "affine", "framed_trajectory"]
+__all__ = [
+    "FramedMixture",
+    "affine",
+    "frame_disagreement",
+    "frame_gaussians",
+    "framed_trajectory",
+    "product_trajectory",
+]
 
 _FLIP = np.diag([1.0, 1, 1, -1, -1, -1, -1])  # q -> -q on a pose Gaussian
 
@@ -71,6 +79,75 @@ def affine(frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return A.reshape(*lead, 8, 8), b.reshape(*lead, 8)
 
 
+def frame_gaussians(
+    model: FramedMixture, t: np.ndarray, frames: np.ndarray | None = None, time_floor: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each frame's GMR on times ``t`` (m,) mapped to the world: means (F, m, 7) and covariances (F, m, 7, 7).
+
+    ``frames`` (F, 7) None: the reference demonstration's. The quaternions are put in the first frame's
+    hemisphere (q and -q are one rotation), so that the Gaussians can be multiplied or compared.
+    """
+    from lfd.maths.gmr import TIME_SD_FLOOR, gmr, time_floored
+
+    t = np.asarray(t, dtype=np.float64)
+    A, b = affine(model.reference_frames if frames is None else frames)  # (F, 8, 8), (F, 8)
+    share = TIME_SD_FLOOR if time_floor is None else time_floor
+    means: list[np.ndarray] = []
+    covs: list[np.ndarray] = []
+    for j in range(len(model.frame_names)):
+        mean, cov = gmr(time_floored(model.frame(j), share), t)  # (m, 7), (m, 7, 7) seen from frame j
+        a = A[j, 1:, 1:]
+        mean, cov = mean @ a.T + b[j, 1:], a @ cov @ a.T
+        if means:
+            flip = np.einsum("mi,mi->m", mean[:, 3:], means[0][:, 3:]) < 0
+            mean = np.where(flip[:, None], mean @ _FLIP, mean)
+            cov = np.where(flip[:, None, None], _FLIP @ cov @ _FLIP, cov)
+        means.append(mean)
+        covs.append(0.5 * (cov + np.swapaxes(cov, -1, -2)))
+    return np.asarray(means), np.asarray(covs)
+
+
+def frame_disagreement(means: np.ndarray, covs: np.ndarray, product: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """How little the frames support their product, per sample.
+
+    Where a frame is confident (small spread) and the others are not, the product follows it: it lies
+    within a few of that frame's standard deviations. Where confident frames predict places far apart,
+    the product lies between them, where no frame put it.
+
+    Parameters
+    ----------
+    means : ndarray, shape (F, m, 7)
+    covs : ndarray, shape (F, m, 7, 7)
+        :func:`frame_gaussians`' output.
+    product : ndarray, shape (m, 7)
+        The product's poses (:func:`product_trajectory`).
+
+    Returns
+    -------
+    sd : ndarray, shape (m,)
+        The product's position from the nearest frame's prediction, in that frame's standard deviations
+        (Mahalanobis on the positions).
+    metres : ndarray, shape (m,)
+        The largest distance between two frames' predicted positions.
+    """
+    d = product[None, :, :3] - means[:, :, :3]  # (F, m, 3)
+    sd = np.sqrt(np.einsum("fmi,fmi->fm", d, np.linalg.solve(covs[:, :, :3, :3], d[..., None])[..., 0]))
+    metres = np.zeros(means.shape[1])
+    for i, j in combinations(range(len(means)), 2):
+        metres = np.maximum(metres, np.linalg.norm(means[i, :, :3] - means[j, :, :3], axis=1))
+    return sd.min(axis=0), metres
+
+
+def product_trajectory(t: np.ndarray, means: np.ndarray, covs: np.ndarray) -> LearnedTrajectory:
+    """The product of the frames' Gaussians (F, m, 7) and (F, m, 7, 7) on times ``t`` (m,): unit quaternions."""
+    from lfd.maths.gmr import normalised
+
+    prec = np.linalg.inv(covs)  # (F, m, 7, 7)
+    cov = np.linalg.inv(prec.sum(axis=0))
+    info = np.einsum("fmij,fmj->mi", prec, means)
+    return normalised(np.asarray(t, dtype=np.float64), np.einsum("mij,mj->mi", cov, info), cov)
+
+
 def framed_trajectory(
     model: FramedMixture, t: np.ndarray, frames: np.ndarray | None = None, time_floor: float | None = None
 ) -> LearnedTrajectory:
@@ -80,25 +157,5 @@ def framed_trajectory(
     (None: its default), applied to each frame's mixture. Quaternions are unit; the covariance is the
     product's, propagated through the normalisation as there.
     """
-    from lfd.maths.gmr import TIME_SD_FLOOR, gmr, normalised, time_floored
-
     t = np.asarray(t, dtype=np.float64)
-    A, b = affine(model.reference_frames if frames is None else frames)  # (F, 8, 8), (F, 8)
-    share = TIME_SD_FLOOR if time_floor is None else time_floor
-    prec_sum = np.zeros((len(t), 7, 7))
-    info = np.zeros((len(t), 7))
-    first = None
-    for j in range(len(model.frame_names)):
-        mean, cov = gmr(time_floored(model.frame(j), share), t)  # (m, 7), (m, 7, 7) seen from frame j
-        a = A[j, 1:, 1:]
-        mean, cov = mean @ a.T + b[j, 1:], a @ cov @ a.T
-        if first is None:
-            first = mean[:, 3:]
-        flip = np.einsum("mi,mi->m", mean[:, 3:], first) < 0  # q and -q are one rotation: one hemisphere
-        mean = np.where(flip[:, None], mean @ _FLIP, mean)
-        cov = np.where(flip[:, None, None], _FLIP @ cov @ _FLIP, cov)
-        prec = np.linalg.inv(0.5 * (cov + np.swapaxes(cov, -1, -2)))
-        prec_sum += prec
-        info += np.einsum("mij,mj->mi", prec, mean)
-    cov = np.linalg.inv(prec_sum)
-    return normalised(t, np.einsum("mij,mj->mi", cov, info), cov)
+    return product_trajectory(t, *frame_gaussians(model, t, frames, time_floor))

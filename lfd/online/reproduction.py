@@ -265,7 +265,7 @@ def arm_poses(
     model, learned = task.arms[arm].model, task.arms[arm].trajectory
     if assignment is not None and isinstance(model, FramedMixture) and model.frame_names:
         points = task.action_points.get(arm, ()) if pin else ()
-        return np.asarray(reproduce_in_scene(model, learned.t, start, dict(assignment), points).pose, float)
+        return np.asarray(reproduce_in_scene(model, learned.t, start, dict(assignment), points, arm).pose, float)
     pose = adapt_trajectory(task, arm, assignment, hold_fraction, pin=pin)
     if start is None:
         return pose

@@ -38,7 +38,7 @@ def test_start_from_turns_the_start_and_fades_out():
 def test_a_task_parameterised_model_is_reproduced_in_the_scenes_frames(synth, assembly, monkeypatch):
     calls = []
 
-    def fake(model, t, start, objects, points):
+    def fake(model, t, start, objects, points, arm="arm"):
         calls.append((start, sorted(objects), len(points)))
         pose = np.tile([0.5, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], (len(t), 1))
         return dataclasses.replace(assembly.arms["left"].trajectory, pose=pose)

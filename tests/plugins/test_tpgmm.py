@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import itertools
+import logging
+import re
 
 import numpy as np
 import pytest
@@ -63,9 +65,9 @@ def fitted():
     return _fitted()
 
 
-def _fitted(n_demos: int = 8, k: int = 20):
+def _fitted(n_demos: int = 8, k: int = 20, spread: float = 0.05):
     rng = np.random.default_rng(3)
-    recs = [_recording(*_scene(rng, 0.05), f"d{i}") for i in range(n_demos)]
+    recs = [_recording(*_scene(rng, spread), f"d{i}") for i in range(n_demos)]
     X = np.concatenate([np.column_stack([T, r.arms["left"].pose]) for r in recs])
     frames = np.array([demonstration_frames(r, "left") for r in recs])
     gmm = lfd.create("gmm", "tpgmm", n_components=k)
@@ -90,7 +92,7 @@ def test_frames_of_a_demonstration_and_their_maps():
     np.testing.assert_allclose(to_frame(x[None], frames[2])[0, 1:], GRASP_OFFSET, atol=1e-12)
 
 
-def test_tpgmm_reproduces_a_new_scene_better_than_a_plain_gmm_with_the_action_points_exact(fitted):
+def test_tpgmm_reproduces_a_new_scene_better_than_a_plain_gmm_with_the_action_points_exact(fitted, caplog):
     _, gmm, plain = fitted
     assert isinstance(gmm.model_, FramedMixture) and gmm.model_.frame_means.shape == (20, 4, 8)
     rng = np.random.default_rng(11)
@@ -115,6 +117,31 @@ def test_tpgmm_reproduces_a_new_scene_better_than_a_plain_gmm_with_the_action_po
         assert quat.angle_deg(unpinned[GRASP_AT, 3:], truth[GRASP_AT, 3:]) < 5.0  # the box's turn is followed
     assert np.mean(tp_err) < 0.5 * np.mean(plain_err), (tp_err, plain_err)  # measured: 28 mm against 88 mm
     assert np.mean(tp_err) < 0.04
+    assert "frames disagree" not in caplog.text  # the frames agree here: the product is kept
+
+
+def test_frames_that_disagree_fall_back_to_the_world_mixture_with_a_warning(caplog):
+    """Demonstrations whose boxes barely moved: every frame is confident, and in a scene 20 cm away they
+    predict places far apart; their product would lie where none of them put the arm."""
+    _, gmm, _ = _fitted(n_demos=3, k=10, spread=0.002)
+    start, pick, place = _scene(np.random.default_rng(5), 0.0)
+    pick, place = compose(pick, _yawed(0.2, 0.0, 0.8, z=0.0)), compose(place, _yawed(-0.1, -0.15, -0.8, z=0.0))
+    objects = {"left_pick_1": ObjectObservation("A", pick, SIZE), "left_place_1": ObjectObservation("B", place, SIZE)}
+    points = (ActionPoint(GRASP_AT, RELEASE_AT, "left_pick_1", "left_place_1", GRASP_OFFSET, RELEASE_OFFSET),)
+    with caplog.at_level(logging.WARNING, logger="lfd.learning.tp"):
+        out = reproduce_in_scene(gmm.model_, T, start, objects, points, arm="left").pose
+    assert re.search(
+        r"the left arm's frames disagree from \d+\.\d\d s on \(worst at \d+\.\d\d s: their predicted positions "
+        r"\d+ mm apart.*falls back to the world-frame reproduction",
+        caplog.text,
+    ), caplog.text
+    from lfd.maths.gmr import learned_trajectory
+
+    world = pinned(
+        learned_trajectory(gmm.model_, T).pose, {0: start, GRASP_AT: out[GRASP_AT], RELEASE_AT: out[RELEASE_AT]}
+    )
+    np.testing.assert_allclose(out, world, atol=1e-9)  # the whole arm: the world mixture's path, pinned
+    np.testing.assert_allclose(out[GRASP_AT], compose(flat_pose(pick), GRASP_OFFSET), atol=1e-9)
 
 
 def test_the_demonstrated_scene_is_the_learned_trajectory_and_plain_fit_is_a_gmm(fitted):
