@@ -26,6 +26,8 @@ Success checks (``ExecutionReport.checks``), on the simulated outcome:
   model's position range (a target that inverse kinematics wanted beyond it is clipped onto
   it: the arm could not follow the path there). Speeds and accelerations are the export's:
   ``stage=export`` retimes the plan to the robot's limits (:mod:`lfd.io.joint_program`);
+- ``within_step_limits``: no step of the reproduction between two of its samples goes beyond the
+  demonstrations' fastest over that interval, with a margin (:mod:`lfd.online.step_limits`).
 
 With obstacles and ``avoid`` (the default), the reproduction is first bent
 around them (:func:`lfd.online.detour.detour`): the tool and the carried box
@@ -53,6 +55,8 @@ from lfd.online.detour import infeasible_report
 from lfd.online.executor_base import ReproducingExecutor
 from lfd.online.matching import assign
 from lfd.online.obstacles import check_obstacles
+from lfd.online.step_limits import CHECK as STEP_CHECK
+from lfd.online.step_limits import within_step_limits
 from lfd.params import Interval, Options
 from lfd.types import ExecutionReport, ObjectObservation, Task
 from lfd_pybullet.abilities import RobotAbilities
@@ -237,6 +241,7 @@ class PybulletExecutor(RobotAbilities, ArmPlayer, ReproducingExecutor):
         )
         checks["no_collision"] = not rec.watch.collisions
         checks["within_joint_limits"], details["joint_limits"] = position_margins(world, self.last_commands_)
+        checks[STEP_CHECK], details["step_limits"] = within_step_limits(task, rep)
         details.update(
             collisions=rec.watch.collisions,
             obstacle_clearance_m={arm: float(d) for arm, d in rec.watch.closest.items()},
