@@ -10,10 +10,9 @@ and a size (m, or s for a pause); :mod:`lfd.learning.quality_flags` turns them i
 from __future__ import annotations
 
 import numpy as np
-from scipy.ndimage import gaussian_filter1d, median_filter, uniform_filter1d
-from scipy.signal import savgol_filter
 
 from lfd.learning.quality_align import Aligned, to_own, to_ref
+from lfd.maths.filters import gaussian_smooth, moving_mean, moving_median, savgol_smooth
 
 __all__ = [
     "DETOUR_M",
@@ -81,7 +80,7 @@ def _excursions(al: Aligned) -> list[np.ndarray]:
     out = []
     for dev in al.deviation:
         size = max(3, int(HABIT_SHARE * len(dev)) | 1)
-        out.append(dev - median_filter(dev, size=(size, 1), mode="nearest"))
+        out.append(dev - moving_median(dev, size))
     return out
 
 
@@ -116,7 +115,7 @@ def excursions(al: Aligned) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """Per demonstration: its excursion from the consensus (n_i, 3), its habit removed, and that excursion's size
     (n_i,), smoothed over 0.1 s (m); computed once per arm for :func:`detours`."""
     exc = _excursions(al)
-    return exc, [np.linalg.norm(gaussian_filter1d(e, 0.1 / _dt(t), axis=0), axis=1) for e, t in zip(exc, al.t)]
+    return exc, [np.linalg.norm(gaussian_smooth(e, 0.1 / _dt(t)), axis=1) for e, t in zip(exc, al.t)]
 
 
 def detours(
@@ -157,7 +156,7 @@ def _is_overshoot(al: Aligned, offset: np.ndarray, k: int, actions: list[tuple[i
 def _speeds(t: np.ndarray, p: np.ndarray) -> np.ndarray:
     v = np.linalg.norm(np.diff(p, axis=0), axis=1) / np.maximum(np.diff(t), 1e-9)
     v = np.concatenate([v[:1], v]) if len(v) else np.zeros(len(p))
-    return uniform_filter1d(v, max(1, int(round(0.1 / _dt(t)))), mode="nearest")
+    return moving_mean(v, max(1, int(round(0.1 / _dt(t)))))
 
 
 def pauses(al: Aligned, i: int) -> list[Candidate]:
@@ -202,8 +201,8 @@ def amplitudes(al: Aligned) -> list[np.ndarray]:
     for t, p in zip(al.t, al.p):
         dt = _dt(t)
         width = max(5, int(WOBBLE_FIT_S / dt) | 1)
-        resid = p - savgol_filter(p, width, 3, axis=0, mode="nearest") if len(p) > width else np.zeros_like(p)
-        power = uniform_filter1d((resid**2).sum(axis=1), max(1, int(round(0.5 / dt))), mode="nearest")
+        resid = p - savgol_smooth(p, width, 3) if len(p) > width else np.zeros_like(p)
+        power = moving_mean((resid**2).sum(axis=1), max(1, int(round(0.5 / dt))))
         amp.append(np.sqrt(2.0 * np.maximum(power, 0.0)))
     return amp
 
