@@ -17,11 +17,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from enum import Enum
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from lfd._version import deprecated
 from lfd.errors import StageUnavailableError
 from lfd.types import Decided, ExecutionReport
+
+if TYPE_CHECKING:  # the page imports viser: only for the type
+    from lfd.app.console.page import OperatorConsole
 
 __all__ = [
     "CONFIRM_CHOICES",
@@ -120,7 +123,7 @@ def decide(
     task: str,
     files: tuple[str, ...] = (),
     timeout_s: float | None = None,
-    console: Any = None,
+    console: OperatorConsole | None = None,
     allow_predicted_failure: bool = False,
     tty: bool | None = None,
 ) -> Decided:
@@ -165,7 +168,7 @@ def confirm_decision(
     tty: bool | None = None,
     files: tuple[str, ...] = (),
     timeout_s: float | None = None,
-    console: Any = None,
+    console: OperatorConsole | None = None,
 ) -> tuple[str, str]:
     """The decision (``"accepted"`` or ``"rejected"``) and how it was made (``decided_by``)."""
     if choice == "console":
@@ -184,7 +187,9 @@ def confirm_decision(
     return confirm(choice, report, task, asked, tty), "terminal"
 
 
-def _console_decision(console: Any, task: str, files: tuple[str, ...], timeout_s: float | None) -> str:
+def _console_decision(
+    console: OperatorConsole | None, task: str, files: tuple[str, ...], timeout_s: float | None
+) -> str:
     """The click on the console's Execute or Reject; no click within ``timeout_s``: rejected."""
     if console is None:
         raise StageUnavailableError(
@@ -197,8 +202,7 @@ def _console_decision(console: Any, task: str, files: tuple[str, ...], timeout_s
     if answer is None:
         said = f"no decision in the console within confirm.timeout_s={timeout_s}: the task is not executed"
         print(said)
-        if hasattr(console, "say"):
-            console.say(f"**No decision in time**: {said}.")
+        console.say(f"**No decision in time**: {said}.")
         return "rejected"
     return answer
 
